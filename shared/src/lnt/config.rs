@@ -1,0 +1,232 @@
+//! The configuration of the Leave No Trace controller.
+
+use serde::{Deserialize, Serialize};
+use std::fmt;
+use std::str::FromStr;
+
+/// Which training protocol the controller runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Mode {
+    /// Leave No Trace: forward episodes with early aborts, reset episodes, hard resets only after
+    /// failed reset attempts.
+    Lnt,
+    /// The usual episodic RL: the forward policy only, a hard reset after every forward episode.
+    StatusQuo,
+    /// The non-episodic baseline of §6.1: forward episodes back to back, never a reset.
+    ForwardOnly,
+}
+
+/// How the reset ensemble's Q-values of a proposed action fold into the one value compared with
+/// `Q_min` (paper §4.4).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum AbortRule {
+    /// Never abort.
+    None,
+    /// Optimistic: abort only if every member is below `Q_min` (max).
+    Max,
+    /// Realistic: abort if the mean is below `Q_min`.
+    Mean,
+    /// Pessimistic: abort if any member is below `Q_min` (min).
+    Min,
+}
+
+impl AbortRule {
+    /// Folds the ensemble's values. `None` and an empty ensemble give +inf (never below `Q_min`);
+    /// a NaN member makes the result NaN, which the controller treats as an abort.
+    pub fn fold(self, q: &[f32]) -> f32 {
+        if q.is_empty() {
+            return f32::INFINITY;
+        }
+        if q.iter().any(|v| v.is_nan()) && self != AbortRule::None {
+            return f32::NAN;
+        }
+        match self {
+            AbortRule::None => f32::INFINITY,
+            AbortRule::Max => q.iter().copied().fold(f32::NEG_INFINITY, f32::max),
+            AbortRule::Min => q.iter().copied().fold(f32::INFINITY, f32::min),
+            AbortRule::Mean => q.iter().sum::<f32>() / q.len() as f32,
+        }
+    }
+
+    /// The name used on the command line and in files.
+    pub fn name(self) -> &'static str {
+        match self {
+            AbortRule::None => "none",
+            AbortRule::Max => "max",
+            AbortRule::Mean => "mean",
+            AbortRule::Min => "min",
+        }
+    }
+}
+
+impl fmt::Display for AbortRule {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for AbortRule {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "none" => Ok(AbortRule::None),
+            "max" | "optimistic" => Ok(AbortRule::Max),
+            "mean" | "realistic" => Ok(AbortRule::Mean),
+            "min" | "pessimistic" => Ok(AbortRule::Min),
+            _ => Err(format!(
+                "unknown abort rule '{s}' (expected none, max, mean or min)"
+            )),
+        }
+    }
+}
+
+/// When failed reset attempts call for a hard reset. With one attempt both rules are the same.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum HardResetRule {
+    /// The paper's Algorithm 1: a hard reset when none of the last N reset episodes ended in
+    /// `S_reset`, with a forward episode run (from wherever the failed reset stopped) between
+    /// them.
+    Interleaved,
+    /// N reset attempts back to back, then a hard reset (the reading of later reimplementations).
+    BackToBack,
+}
+
+/// What the forward agent learns from an aborted action (which was never executed).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum AbortRecord {
+    /// Record `(s, a)` for the forward agent as a zero-reward terminal: "this action ends the try
+    /// with nothing". With forward rewards in [0, 1] this teaches the forward agent to avoid what
+    /// gets aborted. The reset agent never sees it.
+    ZeroTerminal,
+    /// Record nothing: the forward agent never learns of the abort.
+    Nothing,
+}
+
+/// The knobs of Algorithm 1.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LntConfig {
+    /// The protocol.
+    pub mode: Mode,
+    /// `T_f`: the most env steps in one forward episode.
+    pub forward_steps: u32,
+    /// `T_r`: the most env steps in one reset attempt.
+    pub reset_steps: u32,
+    /// How the reset ensemble's values fold (only in [`Mode::Lnt`]).
+    pub abort_rule: AbortRule,
+    /// `Q_min`: a forward action whose folded reset Q-value is below this is aborted.
+    pub q_min: f32,
+    /// `r_min`: `S_reset = {s : r_r(s) > r_min}`.
+    pub reset_reward_min: f32,
+    /// `N`: failed reset attempts before a hard reset.
+    pub reset_attempts: u32,
+    /// How the N attempts are counted.
+    pub hard_reset_rule: HardResetRule,
+    /// What the forward agent learns from an abort.
+    pub abort_record: AbortRecord,
+    /// How many abort states the controller keeps (the count goes on past it).
+    pub abort_log_capacity: usize,
+}
+
+impl Default for LntConfig {
+    /// The paper's continuous-task settings: `Q_min` 10 with the min rule, `r_min` 0.7, one reset
+    /// attempt, 100-step episodes.
+    fn default() -> Self {
+        LntConfig {
+            mode: Mode::Lnt,
+            forward_steps: 100,
+            reset_steps: 100,
+            abort_rule: AbortRule::Min,
+            q_min: 10.0,
+            reset_reward_min: 0.7,
+            reset_attempts: 1,
+            hard_reset_rule: HardResetRule::Interleaved,
+            abort_record: AbortRecord::ZeroTerminal,
+            abort_log_capacity: 100_000,
+        }
+    }
+}
+
+/// A configuration value that cannot work, named.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ConfigError(pub String);
+
+impl fmt::Display for ConfigError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for ConfigError {}
+
+impl LntConfig {
+    /// Checks every field, naming the first one that cannot work.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let err = |m: String| Err(ConfigError(m));
+        if self.forward_steps == 0 {
+            return err("forward_steps (T_f) must be at least 1".into());
+        }
+        if self.reset_steps == 0 {
+            return err("reset_steps (T_r) must be at least 1".into());
+        }
+        if self.reset_attempts == 0 {
+            return err("reset_attempts (N) must be at least 1".into());
+        }
+        if !self.q_min.is_finite() {
+            return err(format!("q_min must be a finite number, got {}", self.q_min));
+        }
+        if !self.reset_reward_min.is_finite() {
+            return err(format!(
+                "reset_reward_min (r_min) must be a finite number, got {}",
+                self.reset_reward_min
+            ));
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rules_fold_the_ensemble() {
+        let q = [0.2, 0.5, 0.8];
+        assert_eq!(AbortRule::Max.fold(&q), 0.8);
+        assert_eq!(AbortRule::Min.fold(&q), 0.2);
+        assert!((AbortRule::Mean.fold(&q) - 0.5).abs() < 1e-6);
+        assert_eq!(AbortRule::None.fold(&q), f32::INFINITY);
+        assert_eq!(AbortRule::Min.fold(&[]), f32::INFINITY);
+        assert!(AbortRule::Max.fold(&[0.3, f32::NAN]).is_nan());
+        assert_eq!(AbortRule::None.fold(&[f32::NAN]), f32::INFINITY);
+    }
+
+    #[test]
+    fn rules_parse_by_name() {
+        for r in [AbortRule::None, AbortRule::Max, AbortRule::Mean, AbortRule::Min] {
+            assert_eq!(r.name().parse::<AbortRule>(), Ok(r));
+        }
+        assert_eq!("optimistic".parse::<AbortRule>(), Ok(AbortRule::Max));
+        let e = "median".parse::<AbortRule>().unwrap_err();
+        assert!(e.contains("median"), "{e}");
+    }
+
+    #[test]
+    fn validation_names_the_field() {
+        assert!(LntConfig::default().validate().is_ok());
+        let bad = |f: fn(&mut LntConfig), name: &str| {
+            let mut c = LntConfig::default();
+            f(&mut c);
+            let e = c.validate().unwrap_err().0;
+            assert!(e.contains(name), "{e}");
+        };
+        bad(|c| c.forward_steps = 0, "forward_steps");
+        bad(|c| c.reset_steps = 0, "reset_steps");
+        bad(|c| c.reset_attempts = 0, "reset_attempts");
+        bad(|c| c.q_min = f32::NAN, "q_min");
+        bad(|c| c.reset_reward_min = f32::INFINITY, "reset_reward_min");
+    }
+}

@@ -1,0 +1,405 @@
+//! Algorithm 1 of the paper as an explicit state machine.
+//!
+//! An actor calls [`Controller::step`] once per decision. The controller asks [`Policies`] for the
+//! acting policy's action and, before every forward action in [`Mode::Lnt`], for the reset
+//! ensemble's Q-values of `(s, a)`; it folds them by the [`AbortRule`] and refuses the action if
+//! the result is below `Q_min` (an *early abort*: the action is never executed and the reset
+//! policy takes over). A reset attempt runs up to `T_r` steps and ends early on reaching
+//! `S_reset = {s : r_r(s) > r_min}`; after N failed attempts (counted by the
+//! [`HardResetRule`]) the env is hard reset.
+//!
+//! What the original code got wrong is done right here: the observation after any reset is the
+//! fresh one; an aborted action never becomes a transition (no "teleport" to the post-reset
+//! state); every transition keeps both rewards; nothing is averaged, so an abort on the first step
+//! gives no NaN.
+
+use super::config::{AbortRecord, AbortRule, ConfigError, HardResetRule, LntConfig, Mode};
+use super::counters::{AbortLog, Counters};
+use crate::env::{Env, GroundTruth};
+
+/// Which policy acts.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Phase {
+    /// The forward (task) policy.
+    Forward,
+    /// The reset policy.
+    Reset,
+}
+
+/// How the controller gets actions and Q-values, whatever computes them (tables, networks, a
+/// snapshot received from the learner).
+pub trait Policies<O, A> {
+    /// The forward policy's action in `obs` (with exploration, if the caller wants it).
+    fn forward_action(&mut self, obs: &O) -> A;
+    /// The reset policy's action in `obs`.
+    fn reset_action(&mut self, obs: &O) -> A;
+    /// Writes the Q-value of `(obs, action)` of every member of the reset ensemble into `out`
+    /// (which the controller clears first).
+    fn reset_q_values(&mut self, obs: &O, action: &A, out: &mut Vec<f32>);
+}
+
+/// One executed env step, with everything either agent learns from.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Transition<O, A> {
+    /// Which policy acted.
+    pub phase: Phase,
+    /// The state the action was taken in.
+    pub obs: O,
+    /// The executed action.
+    pub action: A,
+    /// The state reached.
+    pub next_obs: O,
+    /// `r_f` of the step.
+    pub reward_forward: f32,
+    /// `r_r` of the state reached.
+    pub reward_reset: f32,
+    /// The forward task terminated here (the forward agent does not bootstrap past it).
+    pub terminated: bool,
+    /// The acting phase's episode was cut here by a limit (`T_f`, `T_r`, the env's own limit or a
+    /// broken simulation). An episode cut by an abort ends on the abort, not on a transition.
+    pub truncated: bool,
+    /// `next_obs` lies in `S_reset` (`r_r > r_min`).
+    pub in_reset_region: bool,
+    /// Ground truth of the state reached.
+    pub truth: GroundTruth,
+}
+
+/// A forward action refused by the reset ensemble. It was never executed.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AbortEvent<O, A> {
+    /// The state in which the action was proposed.
+    pub obs: O,
+    /// The refused action.
+    pub action: A,
+    /// The folded reset Q-value that fell below `Q_min` (NaN counts as below).
+    pub q: f32,
+    /// Whether the forward agent should learn `(obs, action)` as a zero-reward terminal
+    /// ([`AbortRecord::ZeroTerminal`]). The reset agent never learns from an abort.
+    pub teach_forward: bool,
+}
+
+/// What the decision of one tick did.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Event<O, A> {
+    /// The action was executed.
+    Executed(Transition<O, A>),
+    /// The forward action was aborted.
+    Aborted(AbortEvent<O, A>),
+}
+
+/// Why a forward episode ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ForwardEndCause {
+    /// The forward task terminated.
+    Terminated,
+    /// `T_f` steps, or the env's own limit.
+    TimeLimit,
+    /// An early abort (a truncation, for the reset agent and for every count).
+    Aborted,
+    /// The simulation broke.
+    EnvBroken,
+}
+
+/// The end of one forward episode.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ForwardEnd {
+    /// Why it ended.
+    pub cause: ForwardEndCause,
+    /// Executed steps in it (0 if its first action was aborted).
+    pub length: u32,
+}
+
+/// Why the env was hard reset.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum HardResetCause {
+    /// N reset attempts failed ([`Mode::Lnt`]).
+    FailedResets,
+    /// After every forward episode ([`Mode::StatusQuo`]).
+    Episodic,
+    /// The simulation broke.
+    EnvBroken,
+}
+
+/// What one call of [`Controller::step`] did. The bookkeeping after the decision (ends of
+/// episodes, hard resets) is reported here too, in the order: forward end, reset end, hard reset.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Tick<O, A> {
+    /// The phase whose policy decided.
+    pub phase: Phase,
+    /// The decision's effect.
+    pub event: Event<O, A>,
+    /// A forward episode ended with this tick.
+    pub forward_end: Option<ForwardEnd>,
+    /// A reset attempt ended with this tick: `Some(true)` if it reached `S_reset` (possibly in 0
+    /// steps, when the forward episode ended inside `S_reset`).
+    pub reset_end: Option<bool>,
+    /// The env was hard reset at the end of this tick.
+    pub hard_reset: Option<HardResetCause>,
+}
+
+/// The Leave No Trace controller of one env.
+pub struct Controller<E: Env> {
+    config: LntConfig,
+    env: E,
+    phase: Phase,
+    obs: E::Obs,
+    in_reset_region: bool,
+    irreversible: bool,
+    /// Executed steps in the current forward episode or reset attempt.
+    phase_steps: u32,
+    /// Reset attempts in a row that failed since the last success or hard reset.
+    failed_attempts: u32,
+    /// Executed forward steps since the status-quo counterfactual last counted a reset.
+    status_quo_steps: u32,
+    counters: Counters,
+    abort_log: AbortLog<E::Obs>,
+    q_buf: Vec<f32>,
+}
+
+impl<E: Env> Controller<E> {
+    /// Validates `config`, places the env in its initial state (seeding it with `seed`; this first
+    /// placement is not counted as a hard reset) and begins a forward episode.
+    pub fn new(config: LntConfig, mut env: E, seed: u64) -> Result<Self, ConfigError> {
+        config.validate()?;
+        let start = env.reset(Some(seed));
+        let in_reset_region = start.reward_reset > config.reset_reward_min;
+        let abort_log = AbortLog::new(config.abort_log_capacity);
+        Ok(Controller {
+            config,
+            env,
+            phase: Phase::Forward,
+            obs: start.obs,
+            in_reset_region,
+            irreversible: start.truth.irreversible,
+            phase_steps: 0,
+            failed_attempts: 0,
+            status_quo_steps: 0,
+            counters: Counters::default(),
+            abort_log,
+            q_buf: Vec::new(),
+        })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &LntConfig {
+        &self.config
+    }
+    /// The env.
+    pub fn env(&self) -> &E {
+        &self.env
+    }
+    /// The phase of the next decision.
+    pub fn phase(&self) -> Phase {
+        self.phase
+    }
+    /// The current observation (the one the next decision is made in).
+    pub fn obs(&self) -> &E::Obs {
+        &self.obs
+    }
+    /// The running totals.
+    pub fn counters(&self) -> &Counters {
+        &self.counters
+    }
+    /// The states of the early aborts so far.
+    pub fn abort_log(&self) -> &AbortLog<E::Obs> {
+        &self.abort_log
+    }
+
+    /// Makes one decision: a forward action (after the abort check) or a reset action.
+    pub fn step<P: Policies<E::Obs, E::Action>>(&mut self, policies: &mut P) -> Tick<E::Obs, E::Action> {
+        match self.phase {
+            Phase::Forward => self.forward_decision(policies),
+            Phase::Reset => self.reset_decision(policies),
+        }
+    }
+
+    fn forward_decision<P: Policies<E::Obs, E::Action>>(
+        &mut self,
+        policies: &mut P,
+    ) -> Tick<E::Obs, E::Action> {
+        self.counters.forward_decisions += 1;
+        let action = policies.forward_action(&self.obs);
+        if self.config.mode == Mode::Lnt && self.config.abort_rule != AbortRule::None {
+            self.q_buf.clear();
+            policies.reset_q_values(&self.obs, &action, &mut self.q_buf);
+            let q = self.config.abort_rule.fold(&self.q_buf);
+            // `!(q >= q_min)` also aborts on NaN: an unknown value is not an approval.
+            if !(q >= self.config.q_min) {
+                self.counters.early_aborts += 1;
+                self.abort_log
+                    .push(self.counters.forward_decisions - 1, self.obs.clone());
+                let event = Event::Aborted(AbortEvent {
+                    obs: self.obs.clone(),
+                    action,
+                    q,
+                    teach_forward: self.config.abort_record == AbortRecord::ZeroTerminal,
+                });
+                let mut tick = self.tick(Phase::Forward, event);
+                self.end_forward_episode(ForwardEndCause::Aborted, &mut tick);
+                return tick;
+            }
+        }
+        let (mut transition, broken) = self.execute(Phase::Forward, action);
+        self.counters.forward_steps += 1;
+        self.status_quo_steps += 1;
+        if transition.terminated || self.status_quo_steps >= self.config.forward_steps {
+            self.counters.status_quo_hard_resets += 1;
+            self.status_quo_steps = 0;
+        }
+        let time_limit = self.phase_steps >= self.config.forward_steps || transition.truncated;
+        let cause = if broken {
+            Some(ForwardEndCause::EnvBroken)
+        } else if transition.terminated {
+            Some(ForwardEndCause::Terminated)
+        } else if time_limit {
+            Some(ForwardEndCause::TimeLimit)
+        } else {
+            None
+        };
+        transition.truncated = matches!(
+            cause,
+            Some(ForwardEndCause::TimeLimit | ForwardEndCause::EnvBroken)
+        );
+        let mut tick = self.tick(Phase::Forward, Event::Executed(transition));
+        if let Some(cause) = cause {
+            self.end_forward_episode(cause, &mut tick);
+        }
+        tick
+    }
+
+    fn reset_decision<P: Policies<E::Obs, E::Action>>(
+        &mut self,
+        policies: &mut P,
+    ) -> Tick<E::Obs, E::Action> {
+        let action = policies.reset_action(&self.obs);
+        let (mut transition, broken) = self.execute(Phase::Reset, action);
+        self.counters.reset_steps += 1;
+        let success = transition.in_reset_region && !broken;
+        let timed_out = self.phase_steps >= self.config.reset_steps || transition.truncated;
+        transition.truncated = !success && (timed_out || broken);
+        let mut tick = self.tick(Phase::Reset, Event::Executed(transition));
+        if broken {
+            tick.reset_end = Some(false);
+            self.hard_reset(HardResetCause::EnvBroken, &mut tick);
+        } else if success {
+            self.reset_succeeded(&mut tick);
+        } else if timed_out {
+            self.reset_failed(&mut tick);
+        }
+        tick
+    }
+
+    /// Executes `action` in the env and updates what every step updates. Returns the transition
+    /// (its `truncated` is the env's own, for the caller to complete) and whether the env broke.
+    fn execute(&mut self, phase: Phase, action: E::Action) -> (Transition<E::Obs, E::Action>, bool) {
+        let step = self.env.step(&action);
+        self.phase_steps += 1;
+        if step.truth.irreversible && !self.irreversible {
+            self.counters.irreversible_entries += 1;
+        }
+        self.irreversible = step.truth.irreversible;
+        self.in_reset_region = step.reward_reset > self.config.reset_reward_min;
+        let obs = std::mem::replace(&mut self.obs, step.obs.clone());
+        let transition = Transition {
+            phase,
+            obs,
+            action,
+            next_obs: step.obs,
+            reward_forward: step.reward_forward,
+            reward_reset: step.reward_reset,
+            terminated: step.terminated,
+            truncated: step.truncated,
+            in_reset_region: self.in_reset_region,
+            truth: step.truth,
+        };
+        (transition, step.truth.needs_hard_reset)
+    }
+
+    fn tick(&self, phase: Phase, event: Event<E::Obs, E::Action>) -> Tick<E::Obs, E::Action> {
+        Tick {
+            phase,
+            event,
+            forward_end: None,
+            reset_end: None,
+            hard_reset: None,
+        }
+    }
+
+    fn end_forward_episode(&mut self, cause: ForwardEndCause, tick: &mut Tick<E::Obs, E::Action>) {
+        let length = self.phase_steps;
+        self.counters.forward_episodes += 1;
+        self.counters.forward_episode_steps += u64::from(length);
+        if cause == ForwardEndCause::Aborted {
+            self.counters.aborted_episodes += 1;
+        }
+        tick.forward_end = Some(ForwardEnd { cause, length });
+        if cause == ForwardEndCause::EnvBroken {
+            self.hard_reset(HardResetCause::EnvBroken, tick);
+            return;
+        }
+        match self.config.mode {
+            Mode::StatusQuo => self.hard_reset(HardResetCause::Episodic, tick),
+            Mode::ForwardOnly => self.begin(Phase::Forward),
+            Mode::Lnt => self.begin_reset_attempt(tick),
+        }
+    }
+
+    fn begin_reset_attempt(&mut self, tick: &mut Tick<E::Obs, E::Action>) {
+        self.counters.reset_attempts += 1;
+        if self.in_reset_region {
+            self.reset_succeeded(tick);
+        } else {
+            self.begin(Phase::Reset);
+        }
+    }
+
+    fn reset_succeeded(&mut self, tick: &mut Tick<E::Obs, E::Action>) {
+        self.counters.reset_successes += 1;
+        self.failed_attempts = 0;
+        tick.reset_end = Some(true);
+        self.begin(Phase::Forward);
+    }
+
+    fn reset_failed(&mut self, tick: &mut Tick<E::Obs, E::Action>) {
+        self.failed_attempts += 1;
+        tick.reset_end = Some(false);
+        if self.failed_attempts >= self.config.reset_attempts {
+            self.hard_reset(HardResetCause::FailedResets, tick);
+            return;
+        }
+        match self.config.hard_reset_rule {
+            HardResetRule::Interleaved => self.begin(Phase::Forward),
+            HardResetRule::BackToBack => {
+                self.counters.reset_attempts += 1;
+                self.begin(Phase::Reset);
+            }
+        }
+    }
+
+    /// Samples the initial state distribution; the fresh observation replaces the old one.
+    fn hard_reset(&mut self, cause: HardResetCause, tick: &mut Tick<E::Obs, E::Action>) {
+        let start = self.env.reset(None);
+        self.obs = start.obs;
+        self.in_reset_region = start.reward_reset > self.config.reset_reward_min;
+        self.irreversible = start.truth.irreversible;
+        self.failed_attempts = 0;
+        self.counters.hard_resets += 1;
+        if cause == HardResetCause::EnvBroken {
+            self.counters.forced_hard_resets += 1;
+        }
+        tick.hard_reset = Some(cause);
+        self.begin(Phase::Forward);
+    }
+
+    fn begin(&mut self, phase: Phase) {
+        self.phase = phase;
+        self.phase_steps = 0;
+    }
+}
+
+#[cfg(test)]
+#[path = "controller_tests.rs"]
+mod tests;

@@ -1,0 +1,457 @@
+//! The controller's transitions and counters, on real gridworlds driven by scripted policies.
+
+use super::*;
+use crate::env::{Reset, Space, Step};
+use crate::envs::grid_layout::GridLayout;
+use crate::envs::gridworld::Gridworld;
+use std::collections::VecDeque;
+
+const E: usize = 1;
+const S: usize = 2;
+const W: usize = 3;
+
+/// Policies that play fixed action queues and answer Q-queries with a function of `(s, a)`.
+struct Script {
+    forward: VecDeque<usize>,
+    reset: VecDeque<usize>,
+    q: fn(usize, usize) -> Vec<f32>,
+    q_queries: usize,
+}
+
+impl Script {
+    fn new(forward: &[usize], reset: &[usize], q: fn(usize, usize) -> Vec<f32>) -> Self {
+        Script {
+            forward: forward.iter().copied().collect(),
+            reset: reset.iter().copied().collect(),
+            q,
+            q_queries: 0,
+        }
+    }
+}
+
+impl Policies<usize, usize> for Script {
+    fn forward_action(&mut self, _obs: &usize) -> usize {
+        self.forward.pop_front().expect("forward script ran out")
+    }
+    fn reset_action(&mut self, _obs: &usize) -> usize {
+        self.reset.pop_front().expect("reset script ran out")
+    }
+    fn reset_q_values(&mut self, obs: &usize, action: &usize, out: &mut Vec<f32>) {
+        self.q_queries += 1;
+        out.extend((self.q)(*obs, *action));
+    }
+}
+
+fn high(_: usize, _: usize) -> Vec<f32> {
+    vec![1.0, 0.9]
+}
+
+fn config(t_f: u32, t_r: u32) -> LntConfig {
+    LntConfig {
+        forward_steps: t_f,
+        reset_steps: t_r,
+        abort_rule: AbortRule::Max,
+        q_min: 0.5,
+        reset_reward_min: 0.5,
+        ..LntConfig::default()
+    }
+}
+
+fn controller(layout: &str, config: LntConfig) -> Controller<Gridworld> {
+    Controller::new(config, Gridworld::new(GridLayout::parse(layout).unwrap()), 0).unwrap()
+}
+
+fn executed(t: &Tick<usize, usize>) -> &Transition<usize, usize> {
+    match &t.event {
+        Event::Executed(tr) => tr,
+        Event::Aborted(a) => panic!("expected an executed step, got an abort {a:?}"),
+    }
+}
+
+#[test]
+fn abort_refuses_the_action_and_hands_over_to_the_reset_policy() {
+    // Moving east from cell 1 would enter X; the ensemble says so.
+    fn q(s: usize, a: usize) -> Vec<f32> {
+        if s == 1 && a == E {
+            vec![0.1, 0.3]
+        } else {
+            vec![0.9, 0.2]
+        }
+    }
+    let mut c = controller("S.X.G", config(10, 5));
+    let mut p = Script::new(&[E, E], &[W], q);
+    let t = c.step(&mut p);
+    assert_eq!(executed(&t).next_obs, 1);
+    assert!(t.forward_end.is_none());
+    let t = c.step(&mut p);
+    match &t.event {
+        Event::Aborted(a) => {
+            assert_eq!((a.obs, a.action), (1, E));
+            assert!((a.q - 0.3).abs() < 1e-6, "max rule folds to 0.3");
+            assert!(a.teach_forward);
+        }
+        e => panic!("expected an abort, got {e:?}"),
+    }
+    assert_eq!(
+        t.forward_end,
+        Some(ForwardEnd {
+            cause: ForwardEndCause::Aborted,
+            length: 1
+        })
+    );
+    assert_eq!(c.env().position(), 1, "the aborted action was never executed");
+    assert_eq!(c.phase(), Phase::Reset);
+    let t = c.step(&mut p);
+    let tr = executed(&t);
+    assert_eq!(
+        (tr.phase, tr.obs, tr.next_obs, tr.in_reset_region),
+        (Phase::Reset, 1, 0, true)
+    );
+    assert_eq!(t.reset_end, Some(true));
+    assert_eq!(c.phase(), Phase::Forward);
+    let n = *c.counters();
+    assert_eq!((n.early_aborts, n.forward_steps, n.reset_steps), (1, 1, 1));
+    assert_eq!(
+        (n.forward_episodes, n.aborted_episodes, n.forward_decisions),
+        (1, 1, 2)
+    );
+    assert_eq!((n.reset_attempts, n.reset_successes, n.hard_resets), (1, 1, 0));
+    assert_eq!(c.abort_log().entries, vec![(1, 1)]);
+    assert_eq!(p.q_queries, 2, "one check before every forward action");
+}
+
+#[test]
+fn abort_on_the_first_step_succeeds_the_reset_at_once_and_gives_no_nan() {
+    fn low(_: usize, _: usize) -> Vec<f32> {
+        vec![0.0]
+    }
+    let mut c = controller("S.G", config(10, 5));
+    let mut p = Script::new(&[E, E], &[], low);
+    let t = c.step(&mut p);
+    assert!(matches!(t.event, Event::Aborted(_)));
+    assert_eq!(
+        t.forward_end,
+        Some(ForwardEnd {
+            cause: ForwardEndCause::Aborted,
+            length: 0
+        })
+    );
+    assert_eq!(t.reset_end, Some(true), "the reset attempt begins in S_reset");
+    assert_eq!(c.phase(), Phase::Forward);
+    c.step(&mut p);
+    let n = c.counters();
+    assert_eq!((n.reset_attempts, n.reset_successes, n.reset_steps), (2, 2, 0));
+    assert_eq!(n.mean_forward_episode_length(), 0.0);
+    assert_eq!(
+        n.status_quo_hard_resets, 0,
+        "aborts are not episodes of the episodic learner"
+    );
+}
+
+#[test]
+fn nan_q_values_abort_and_rule_none_never_asks() {
+    fn nan(_: usize, _: usize) -> Vec<f32> {
+        vec![f32::NAN, 1.0]
+    }
+    let mut c = controller("S.G", config(10, 5));
+    let mut p = Script::new(&[E], &[], nan);
+    assert!(matches!(c.step(&mut p).event, Event::Aborted(_)));
+
+    let mut c = controller(
+        "S.G",
+        LntConfig {
+            abort_rule: AbortRule::None,
+            ..config(10, 5)
+        },
+    );
+    let mut p = Script::new(&[E, E], &[], nan);
+    c.step(&mut p);
+    let t = c.step(&mut p);
+    assert_eq!(t.forward_end.map(|e| e.cause), Some(ForwardEndCause::Terminated));
+    assert_eq!(p.q_queries, 0);
+}
+
+#[test]
+fn abort_record_nothing_is_reported() {
+    fn low(_: usize, _: usize) -> Vec<f32> {
+        vec![0.0]
+    }
+    let mut c = controller(
+        "S.G",
+        LntConfig {
+            abort_record: AbortRecord::Nothing,
+            ..config(10, 5)
+        },
+    );
+    match c.step(&mut Script::new(&[E], &[], low)).event {
+        Event::Aborted(a) => assert!(!a.teach_forward),
+        e => panic!("{e:?}"),
+    }
+}
+
+#[test]
+fn reaching_the_goal_terminates_and_the_reset_brings_it_back() {
+    let mut c = controller("S.G", config(10, 5));
+    let mut p = Script::new(&[E, E], &[W, W], high);
+    c.step(&mut p);
+    let t = c.step(&mut p);
+    let tr = executed(&t);
+    assert!(tr.terminated && !tr.truncated && tr.reward_forward == 1.0 && tr.reward_reset == 0.0);
+    assert_eq!(
+        t.forward_end,
+        Some(ForwardEnd {
+            cause: ForwardEndCause::Terminated,
+            length: 2
+        })
+    );
+    assert_eq!(c.counters().status_quo_hard_resets, 1);
+    c.step(&mut p);
+    let t = c.step(&mut p);
+    assert_eq!(t.reset_end, Some(true));
+    assert_eq!(executed(&t).reward_reset, 1.0);
+}
+
+#[test]
+fn failed_reset_hard_resets_with_a_fresh_observation() {
+    let mut c = controller("SX.G", config(3, 2));
+    let mut p = Script::new(&[E, E, E], &[W, W], high);
+    let t = c.step(&mut p);
+    assert!(executed(&t).truth.irreversible);
+    c.step(&mut p);
+    let t = c.step(&mut p);
+    assert!(executed(&t).truncated, "T_f cuts the episode");
+    assert_eq!(
+        t.forward_end,
+        Some(ForwardEnd {
+            cause: ForwardEndCause::TimeLimit,
+            length: 3
+        })
+    );
+    c.step(&mut p);
+    let t = c.step(&mut p);
+    assert!(executed(&t).truncated && !executed(&t).in_reset_region);
+    assert_eq!(
+        (t.reset_end, t.hard_reset),
+        (Some(false), Some(HardResetCause::FailedResets))
+    );
+    assert_eq!(
+        *c.obs(),
+        0,
+        "the observation after the hard reset is the fresh one"
+    );
+    assert_eq!(c.phase(), Phase::Forward);
+    let n = c.counters();
+    assert_eq!(
+        (
+            n.hard_resets,
+            n.irreversible_entries,
+            n.reset_attempts,
+            n.reset_successes
+        ),
+        (1, 1, 1, 0)
+    );
+    assert_eq!((n.forward_steps, n.reset_steps), (3, 2));
+}
+
+#[test]
+fn interleaved_attempts_run_forward_episodes_between_them() {
+    let cfg = LntConfig {
+        reset_attempts: 2,
+        hard_reset_rule: HardResetRule::Interleaved,
+        ..config(1, 1)
+    };
+    let mut c = controller("SX.G", cfg);
+    let mut p = Script::new(&[E, E], &[W, W], high);
+    c.step(&mut p); // forward into X, T_f = 1
+    let t = c.step(&mut p); // reset fails
+    assert_eq!((t.reset_end, t.hard_reset), (Some(false), None));
+    assert_eq!(
+        c.phase(),
+        Phase::Forward,
+        "a forward episode runs between the attempts"
+    );
+    c.step(&mut p);
+    let t = c.step(&mut p);
+    assert_eq!(t.hard_reset, Some(HardResetCause::FailedResets));
+    let n = c.counters();
+    assert_eq!((n.forward_episodes, n.reset_attempts, n.hard_resets), (2, 2, 1));
+}
+
+#[test]
+fn interleaved_window_restarts_after_a_success() {
+    // N = 2: fail, succeed, fail is no hard reset; a second failure in a row is.
+    let cfg = LntConfig {
+        reset_attempts: 2,
+        ..config(2, 1)
+    };
+    let mut c = controller("S....G", cfg);
+    let mut p = Script::new(&[E, E, W, W, E, E, E, E], &[W, W, W], high);
+    for _ in 0..3 {
+        c.step(&mut p); // E, E, then the reset W fails at cell 1
+    }
+    assert_eq!(c.counters().reset_attempts - c.counters().reset_successes, 1);
+    c.step(&mut p);
+    let t = c.step(&mut p); // W, W: back at the start, so the attempt succeeds at once
+    assert_eq!(t.reset_end, Some(true));
+    c.step(&mut p);
+    c.step(&mut p);
+    let t = c.step(&mut p); // E, E, reset fails: one failure since the success
+    assert_eq!((t.reset_end, t.hard_reset), (Some(false), None));
+    c.step(&mut p);
+    c.step(&mut p);
+    let t = c.step(&mut p);
+    assert_eq!(t.hard_reset, Some(HardResetCause::FailedResets));
+    assert_eq!(c.counters().hard_resets, 1);
+}
+
+#[test]
+fn back_to_back_attempts_follow_each_other() {
+    let cfg = LntConfig {
+        reset_attempts: 2,
+        hard_reset_rule: HardResetRule::BackToBack,
+        ..config(1, 1)
+    };
+    let mut c = controller("SX.G", cfg);
+    let mut p = Script::new(&[E], &[W, W], high);
+    c.step(&mut p);
+    let t = c.step(&mut p);
+    assert_eq!((t.reset_end, t.hard_reset), (Some(false), None));
+    assert_eq!(c.phase(), Phase::Reset, "the next attempt follows at once");
+    let t = c.step(&mut p);
+    assert_eq!(t.hard_reset, Some(HardResetCause::FailedResets));
+    let n = c.counters();
+    assert_eq!((n.forward_episodes, n.reset_attempts, n.hard_resets), (1, 2, 1));
+}
+
+#[test]
+fn status_quo_hard_resets_after_every_forward_episode() {
+    let mut c = controller(
+        "S..G",
+        LntConfig {
+            mode: Mode::StatusQuo,
+            ..config(2, 5)
+        },
+    );
+    let mut p = Script::new(&[E, E, E, E], &[], high);
+    c.step(&mut p);
+    let t = c.step(&mut p);
+    assert_eq!(t.hard_reset, Some(HardResetCause::Episodic));
+    assert_eq!(*c.obs(), 0);
+    c.step(&mut p);
+    c.step(&mut p);
+    let n = c.counters();
+    assert_eq!(
+        (
+            n.hard_resets,
+            n.status_quo_hard_resets,
+            n.reset_attempts,
+            n.reset_steps
+        ),
+        (2, 2, 0, 0)
+    );
+    assert_eq!(p.q_queries, 0, "the episodic learner has no aborts");
+}
+
+#[test]
+fn forward_only_never_resets() {
+    let mut c = controller(
+        "SX.G",
+        LntConfig {
+            mode: Mode::ForwardOnly,
+            ..config(2, 5)
+        },
+    );
+    let mut p = Script::new(&[E; 6], &[], high);
+    for _ in 0..6 {
+        let t = c.step(&mut p);
+        assert!(t.hard_reset.is_none() && t.reset_end.is_none());
+    }
+    let n = c.counters();
+    assert_eq!(
+        (
+            n.forward_episodes,
+            n.hard_resets,
+            n.reset_steps,
+            n.irreversible_entries
+        ),
+        (3, 0, 0, 1)
+    );
+    assert_eq!(n.status_quo_hard_resets, 3);
+    assert_eq!(p.q_queries, 0);
+}
+
+#[test]
+fn status_quo_counterfactual_counts_forward_experience_not_aborted_episodes() {
+    // Each forward episode is one step and then an abort; T_f = 3 steps make one episodic reset.
+    fn q(s: usize, _: usize) -> Vec<f32> {
+        if s == 1 { vec![0.0] } else { vec![1.0] }
+    }
+    let mut c = controller("S...G", config(3, 5));
+    let mut p = Script::new(&[E, E, E, E, E, E], &[W, W, W], q);
+    for _ in 0..9 {
+        c.step(&mut p); // E, abort, W: three times
+    }
+    let n = c.counters();
+    assert_eq!((n.forward_steps, n.early_aborts, n.forward_episodes), (3, 3, 3));
+    assert_eq!(n.status_quo_hard_resets, 1);
+}
+
+/// A gridworld whose simulation "breaks" on one given step, as a physics env may.
+struct Breaking {
+    inner: Gridworld,
+    steps: usize,
+    break_at: usize,
+}
+
+impl Env for Breaking {
+    type Obs = usize;
+    type Action = usize;
+    fn observation_space(&self) -> &Space {
+        self.inner.observation_space()
+    }
+    fn action_space(&self) -> &Space {
+        self.inner.action_space()
+    }
+    fn reset(&mut self, seed: Option<u64>) -> Reset<usize> {
+        self.inner.reset(seed)
+    }
+    fn step(&mut self, action: &usize) -> Step<usize> {
+        self.steps += 1;
+        let mut s = self.inner.step(action);
+        s.truth.needs_hard_reset = self.steps == self.break_at;
+        s
+    }
+}
+
+#[test]
+fn a_broken_simulation_forces_a_hard_reset_in_either_phase() {
+    for (break_at, phase) in [(2, Phase::Forward), (4, Phase::Reset)] {
+        let env = Breaking {
+            inner: Gridworld::new(GridLayout::parse("S....G").unwrap()),
+            steps: 0,
+            break_at,
+        };
+        let mut c = Controller::new(config(3, 5), env, 0).unwrap();
+        let mut p = Script::new(&[E, E, E], &[S, S], high);
+        let mut forced = None;
+        for _ in 0..break_at {
+            let t = c.step(&mut p);
+            if let Some(cause) = t.hard_reset {
+                forced = Some((t.phase, cause, executed(&t).truncated));
+            }
+        }
+        assert_eq!(forced, Some((phase, HardResetCause::EnvBroken, true)));
+        assert_eq!(
+            (c.counters().hard_resets, c.counters().forced_hard_resets),
+            (1, 1)
+        );
+        assert_eq!((*c.obs(), c.phase()), (0, Phase::Forward));
+    }
+}
+
+#[test]
+fn bad_config_is_refused_by_name() {
+    let env = Gridworld::new(GridLayout::parse("S.G").unwrap());
+    let e = Controller::new(config(0, 5), env, 0).err().unwrap();
+    assert!(e.0.contains("forward_steps"), "{e}");
+}
