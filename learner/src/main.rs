@@ -1,1 +1,31 @@
-fn main() {}
+//! `lnt-learner`: trains the agents. Each subcommand is one job; `deploy/lnt` dispatches to them.
+
+use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
+use lnt_learner::gridworld_study;
+use lnt_shared::cli::{finish, program_name};
+use std::process::ExitCode;
+
+/// The lnt learner.
+#[derive(Parser, Debug)]
+#[command(version, about = "lnt learner: trains the forward and reset agents")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// The paper's gridworld study (§5, Fig. 1-3, App. C): tabular LNT over seeds and Q_min values.
+    Gridworld(gridworld_study::Args),
+}
+
+fn main() -> ExitCode {
+    let matches = Cli::command().bin_name(program_name("lnt-learner")).get_matches();
+    let cli = match Cli::from_arg_matches(&matches) {
+        Ok(cli) => cli,
+        Err(e) => e.exit(),
+    };
+    finish(match cli.command {
+        Command::Gridworld(args) => gridworld_study::run(&args),
+    })
+}

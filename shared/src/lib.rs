@@ -1,11 +1,13 @@
 //! `lnt-shared`: the contracts every lnt process agrees on.
 //!
+//! - [`cli`]: how every binary reports a failure and exits.
 //! - [`env`]: the Gymnasium-shaped environment trait, with both rewards and ground truth.
 //! - [`lnt`]: the Leave No Trace controller (Algorithm 1 of the paper) as a step-at-a-time state
 //!   machine, its configuration, abort rules and counters.
 //! - [`envs`]: the environments themselves.
 //! - [`seeding`]: every random stream derived from one root seed.
 
+pub mod cli;
 pub mod env;
 pub mod envs;
 pub mod lnt;

@@ -82,6 +82,63 @@ impl FromStr for AbortRule {
     }
 }
 
+impl FromStr for Mode {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "lnt" => Ok(Mode::Lnt),
+            "status-quo" => Ok(Mode::StatusQuo),
+            "forward-only" => Ok(Mode::ForwardOnly),
+            _ => Err(format!(
+                "unknown mode '{s}' (expected lnt, status-quo or forward-only)"
+            )),
+        }
+    }
+}
+
+impl Mode {
+    /// The name used on the command line and in files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Mode::Lnt => "lnt",
+            Mode::StatusQuo => "status-quo",
+            Mode::ForwardOnly => "forward-only",
+        }
+    }
+}
+
+impl fmt::Display for Mode {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for HardResetRule {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "interleaved" => Ok(HardResetRule::Interleaved),
+            "back-to-back" => Ok(HardResetRule::BackToBack),
+            _ => Err(format!(
+                "unknown hard reset rule '{s}' (expected interleaved or back-to-back)"
+            )),
+        }
+    }
+}
+
+impl FromStr for AbortRecord {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "zero-terminal" => Ok(AbortRecord::ZeroTerminal),
+            "nothing" => Ok(AbortRecord::Nothing),
+            _ => Err(format!(
+                "unknown abort record '{s}' (expected zero-terminal or nothing)"
+            )),
+        }
+    }
+}
+
 /// When failed reset attempts call for a hard reset. With one attempt both rules are the same.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -212,6 +269,15 @@ mod tests {
         assert_eq!("optimistic".parse::<AbortRule>(), Ok(AbortRule::Max));
         let e = "median".parse::<AbortRule>().unwrap_err();
         assert!(e.contains("median"), "{e}");
+        for m in [Mode::Lnt, Mode::StatusQuo, Mode::ForwardOnly] {
+            assert_eq!(m.name().parse::<Mode>(), Ok(m));
+        }
+        assert!("episodic".parse::<Mode>().unwrap_err().contains("episodic"));
+        assert_eq!(
+            "back-to-back".parse::<HardResetRule>(),
+            Ok(HardResetRule::BackToBack)
+        );
+        assert_eq!("nothing".parse::<AbortRecord>(), Ok(AbortRecord::Nothing));
     }
 
     #[test]

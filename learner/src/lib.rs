@@ -1,0 +1,10 @@
+//! `lnt-learner`: the learner role. It trains the forward and reset agents from experience and
+//! hands out their parameters.
+//!
+//! - [`tabular`]: ensembles of Q-tables, the agents of the gridworld study.
+//! - [`gridworld_study`]: the paper's §5 experiments, run in-process over seeds and `Q_min`.
+//! - [`plotting`]: the font set-up every plot shares.
+
+pub mod gridworld_study;
+pub mod plotting;
+pub mod tabular;

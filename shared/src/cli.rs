@@ -1,0 +1,62 @@
+//! How every lnt binary ends: a clear message naming the problem, and an exit code that tells
+//! bad input (2) from a failure at run time (1).
+
+use std::fmt;
+use std::process::ExitCode;
+
+/// Why a command failed.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Failure {
+    /// Bad input from the user: flags, a config, a layout or checkpoint file. Exit code 2.
+    Input(String),
+    /// Something failed while running (I/O, a lost peer). Exit code 1.
+    Runtime(String),
+}
+
+impl Failure {
+    /// The process exit code for this failure.
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            Failure::Input(_) => 2,
+            Failure::Runtime(_) => 1,
+        }
+    }
+}
+
+impl fmt::Display for Failure {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Failure::Input(m) | Failure::Runtime(m) => f.write_str(m),
+        }
+    }
+}
+
+impl std::error::Error for Failure {}
+
+/// Prints `error: ...` for a failure and turns the result into the process's exit code.
+pub fn finish(result: Result<(), Failure>) -> ExitCode {
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(f) => {
+            eprintln!("error: {f}");
+            ExitCode::from(f.exit_code())
+        }
+    }
+}
+
+/// The program name to show in usage lines: `LNT_PROG` (set by `deploy/lnt`) or `default`.
+pub fn program_name(default: &str) -> String {
+    std::env::var("LNT_PROG").unwrap_or_else(|_| default.to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn input_failures_exit_2_and_runtime_failures_1() {
+        assert_eq!(Failure::Input("x".into()).exit_code(), 2);
+        assert_eq!(Failure::Runtime("y".into()).exit_code(), 1);
+        assert_eq!(Failure::Input("bad layout".into()).to_string(), "bad layout");
+    }
+}
