@@ -2,7 +2,7 @@
 //! different random initializations (paper App. F.1), acting ε-greedily on the ensemble mean and
 //! learning online from every transition.
 
-use lnt_shared::lnt::{Event, Policies, Tick};
+use lnt_shared::lnt::{Event, Phase, Policies, Tick};
 use lnt_shared::seeding::Rng;
 use rand::Rng as _;
 
@@ -86,26 +86,17 @@ impl QEnsemble {
     }
 
     /// One Q-learning step on every member, each bootstrapping from its own table:
-    /// `Q_m(s, a) += lr · (r + γ · max_a' Q_m(s', a') · [not terminal] − Q_m(s, a))`.
-    pub fn update(&mut self, s: usize, a: usize, r: f32, next: usize, terminal: bool, gamma: f32, lr: f32) {
+    /// `Q_m(s, a) += lr · (r + γ · max_a' Q_m(s', a') − Q_m(s, a))`, where `next = None` (a
+    /// terminal) drops the bootstrap term.
+    pub fn update(&mut self, s: usize, a: usize, r: f32, next: Option<usize>, gamma: f32, lr: f32) {
         for m in 0..self.members {
-            let bootstrap = if terminal {
-                0.0
-            } else {
+            let bootstrap = next.map_or(0.0, |n| {
                 (0..self.actions)
-                    .map(|b| self.value(m, next, b))
+                    .map(|b| self.value(m, n, b))
                     .fold(f32::NEG_INFINITY, f32::max)
-            };
+            });
             let i = self.index(m, s, a);
             self.q[i] += lr * (r + gamma * bootstrap - self.q[i]);
-        }
-    }
-
-    /// One step towards a terminal target `r` on every member (no next state).
-    pub fn update_terminal(&mut self, s: usize, a: usize, r: f32, lr: f32) {
-        for m in 0..self.members {
-            let i = self.index(m, s, a);
-            self.q[i] += lr * (r - self.q[i]);
         }
     }
 }
@@ -164,24 +155,19 @@ impl TabularAgents {
         match &tick.event {
             Event::Executed(t) => {
                 let shared = p.shared_experience;
-                if shared || t.phase == lnt_shared::lnt::Phase::Forward {
-                    self.forward.update(
-                        t.obs,
-                        t.action,
-                        t.reward_forward,
-                        t.next_obs,
-                        t.terminated,
-                        p.gamma,
-                        p.lr,
-                    );
+                let next = |end: bool| (!end).then_some(t.next_obs);
+                if shared || t.phase == Phase::Forward {
+                    let (r, next) = (t.reward_forward, next(t.terminated));
+                    self.forward.update(t.obs, t.action, r, next, p.gamma, p.lr);
                 }
-                if shared || t.phase == lnt_shared::lnt::Phase::Reset {
-                    let (r, done) = (t.reward_reset, t.in_reset_region);
-                    self.reset
-                        .update(t.obs, t.action, r, t.next_obs, done, p.gamma, p.lr);
+                if shared || t.phase == Phase::Reset {
+                    let (r, next) = (t.reward_reset, next(t.in_reset_region));
+                    self.reset.update(t.obs, t.action, r, next, p.gamma, p.lr);
                 }
             }
-            Event::Aborted(a) if a.teach_forward => self.forward.update_terminal(a.obs, a.action, 0.0, p.lr),
+            Event::Aborted(a) if a.teach_forward => {
+                self.forward.update(a.obs, a.action, 0.0, None, p.gamma, p.lr)
+            }
             Event::Aborted(_) => {}
         }
     }
@@ -221,14 +207,14 @@ mod tests {
         let mut rng = seeding::rng(0, &["t"], 0);
         let mut q = QEnsemble::new(2, 2, 2, (0.0, 1.0), &mut rng);
         let max1: Vec<f32> = (0..2).map(|m| q.value(m, 1, 0).max(q.value(m, 1, 1))).collect();
-        q.update(0, 1, 0.5, 1, false, 0.9, 1.0);
-        for m in 0..2 {
-            assert!((q.value(m, 0, 1) - (0.5 + 0.9 * max1[m])).abs() < 1e-6);
+        q.update(0, 1, 0.5, Some(1), 0.9, 1.0);
+        for (m, max) in max1.iter().enumerate() {
+            assert!((q.value(m, 0, 1) - (0.5 + 0.9 * max)).abs() < 1e-6);
         }
         let before = q.value(0, 0, 0);
-        q.update(0, 0, 1.0, 1, true, 0.9, 0.5);
+        q.update(0, 0, 1.0, None, 0.9, 0.5);
         assert!((q.value(0, 0, 0) - (before + 0.5 * (1.0 - before))).abs() < 1e-6);
-        q.update_terminal(1, 1, 0.0, 1.0);
+        q.update(1, 1, 0.0, None, 0.9, 1.0);
         assert_eq!((q.value(0, 1, 1), q.value(1, 1, 1)), (0.0, 0.0));
     }
 
@@ -244,7 +230,7 @@ mod tests {
             seen.iter().all(|&n| n > 50),
             "ties spread over all actions: {seen:?}"
         );
-        q.update_terminal(0, 2, 1.0, 1.0);
+        q.update(0, 2, 1.0, None, 0.9, 1.0);
         assert!((0..50).all(|_| q.greedy(0, &mut rng) == 2));
         assert!((0..50).any(|_| q.epsilon_greedy(0, 1.0, &mut rng) != 2));
     }

@@ -98,7 +98,7 @@ fn greedy_check(
         if lnt.mode == Mode::Lnt {
             q.clear();
             agents.reset.values(s, a, q);
-            if !(lnt.abort_rule.fold(q) >= lnt.q_min) {
+            if !lnt.abort_rule.approves(q, lnt.q_min).0 {
                 return GoalReached::None;
             }
         }

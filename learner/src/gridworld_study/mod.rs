@@ -52,25 +52,25 @@ pub struct Args {
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
     /// Discount γ of both agents.
-    #[arg(long, default_value_t = 0.9)]
+    #[arg(long, default_value_t = 0.9, allow_negative_numbers = true)]
     pub gamma: f32,
     /// Learning rate of both agents (1.0: the world is deterministic).
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     pub lr: f32,
     /// ε of the forward policy's ε-greedy exploration.
-    #[arg(long, default_value_t = 0.8)]
+    #[arg(long, default_value_t = 0.8, allow_negative_numbers = true)]
     pub eps_forward: f32,
     /// ε of the reset policy.
-    #[arg(long, default_value_t = 0.05)]
+    #[arg(long, default_value_t = 0.05, allow_negative_numbers = true)]
     pub eps_reset: f32,
     /// Q-tables per agent (App. F.1: 5).
     #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u64).range(1..))]
     pub ensemble: u64,
     /// The forward tables start at U(LO, HI).
-    #[arg(long, value_delimiter = ',', num_args = 2, default_value = "0,0.1", value_names = ["LO", "HI"])]
+    #[arg(long, value_delimiter = ',', num_args = 2, default_value = "0,0.1", allow_negative_numbers = true, value_names = ["LO", "HI"])]
     pub forward_init: Vec<f32>,
     /// The reset tables start at U(LO, HI).
-    #[arg(long, value_delimiter = ',', num_args = 2, default_value = "0,1", value_names = ["LO", "HI"])]
+    #[arg(long, value_delimiter = ',', num_args = 2, default_value = "0,1", allow_negative_numbers = true, value_names = ["LO", "HI"])]
     pub reset_init: Vec<f32>,
     /// T_f: the most steps of a forward episode.
     #[arg(long, default_value_t = 50, value_parser = clap::value_parser!(u32).range(1..))]
@@ -98,7 +98,8 @@ pub struct Args {
     /// A run stops unsolved after this many env steps.
     #[arg(long, default_value_t = 30_000, value_parser = clap::value_parser!(u64).range(1..))]
     pub max_env_steps: u64,
-    /// ... or after this many forward decisions, aborted ones included.
+    /// A run stops unsolved after this many forward decisions, aborted ones included (so a run
+    /// whose every first action is aborted still ends).
     #[arg(long, default_value_t = 30_000, value_parser = clap::value_parser!(u64).range(1..))]
     pub max_decisions: u64,
     /// Worker threads (0: one per core).

@@ -53,13 +53,8 @@ pub fn early_aborts(path: &Path, layout: &GridLayout, summary: &Summary) -> Resu
     );
     let root = BitMapBackend::new(path, size).into_drawing_area();
     root.fill(&WHITE).map_err(err)?;
-    let vmax = summary
-        .entries
-        .iter()
-        .flat_map(|e| e.abort_counts_mean.iter().flatten())
-        .fold(0.0, |a: f64, &b| a.max(b));
     let title = format!(
-        "Early aborts per cell, mean over {} seeds ({}; darkest = {vmax:.1})",
+        "Early aborts per cell, mean over {} seeds ({}; each panel on its own scale)",
         summary.seeds, summary.layout.name
     );
     root.draw(&Text::new(title, (12, 12), (FONT, 20).into_font()))
@@ -70,13 +65,7 @@ pub fn early_aborts(path: &Path, layout: &GridLayout, summary: &Summary) -> Resu
             .iter()
             .filter(|o| o.abort_rule == e.abort_rule)
             .count() as i32;
-        draw_panel(
-            &root,
-            layout,
-            e,
-            vmax,
-            (col * panel_w + 12, header + row * panel_h),
-        )?;
+        draw_panel(&root, layout, e, (col * panel_w + 12, header + row * panel_h))?;
     }
     root.present().map_err(err)
 }
@@ -85,10 +74,14 @@ fn draw_panel<DB: DrawingBackend>(
     root: &DrawingArea<DB, plotters::coord::Shift>,
     layout: &GridLayout,
     e: &Entry,
-    vmax: f64,
     (x0, y0): (i32, i32),
 ) -> Result<(), String> {
-    let label = format!("{}, Q_min = {}", e.abort_rule, e.q_min);
+    let vmax = e
+        .abort_counts_mean
+        .iter()
+        .flatten()
+        .fold(0.0, |a: f64, &b| a.max(b));
+    let label = format!("{}, Q_min = {} (darkest {vmax:.1})", e.abort_rule, e.q_min);
     root.draw(&Text::new(label, (x0, y0 + 4), (FONT, 16).into_font()))
         .map_err(err)?;
     let centered = Pos::new(HPos::Center, VPos::Center);
@@ -134,19 +127,38 @@ fn draw_panel<DB: DrawingBackend>(
     Ok(())
 }
 
-/// Hard resets (left) and steps to solve (right) against `Q_min`, one line per rule. A missing
-/// point means no seed of that entry solved the task (as in Fig. 11).
+/// One line chart: its title, its y-axis label, and the value it draws of each entry.
+type Panel = (String, &'static str, fn(&Entry) -> Option<f64>);
+
+/// Hard resets, steps to solve, and the solved and reversible-goal fractions against `Q_min`, one
+/// line per rule. A missing point means no seed of that entry solved the task (as in Fig. 11).
 pub fn q_min(path: &Path, summary: &Summary) -> Result<(), String> {
     ensure_font()?;
-    let root = BitMapBackend::new(path, (1100, 440)).into_drawing_area();
+    let root = BitMapBackend::new(path, (1100, 880)).into_drawing_area();
     root.fill(&WHITE).map_err(err)?;
-    let (left, right) = root.split_horizontally(550);
-    let hard: fn(&Entry) -> Option<f64> = |e| Some(e.hard_resets_median);
-    let steps: fn(&Entry) -> Option<f64> = |e| e.steps_to_solve_median;
-    let title_l = format!("Median hard resets ({} seeds)", summary.seeds);
-    let title_r = format!("Median env steps to solve ({} seeds)", summary.seeds);
-    line_chart(&left, &title_l, "hard resets", summary, hard)?;
-    line_chart(&right, &title_r, "env steps", summary, steps)?;
+    let panels = root.split_evenly((2, 2));
+    let n = summary.seeds;
+    let charts: [Panel; 4] = [
+        (format!("Median hard resets ({n} seeds)"), "hard resets", |e| {
+            Some(e.hard_resets_median)
+        }),
+        (
+            "Median env steps to solve (solved seeds)".into(),
+            "env steps",
+            |e| e.steps_to_solve_median,
+        ),
+        (format!("Fraction of {n} seeds solved"), "solved", |e| {
+            Some(e.solved_fraction)
+        }),
+        (
+            "Final greedy policy reaches a reversible goal".into(),
+            "fraction of seeds",
+            |e| Some(e.reversible_goal_fraction),
+        ),
+    ];
+    for (area, (title, y_desc, value)) in panels.iter().zip(charts) {
+        line_chart(area, &title, y_desc, summary, value)?;
+    }
     root.present().map_err(err)
 }
 

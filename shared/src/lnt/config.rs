@@ -50,6 +50,13 @@ impl AbortRule {
         }
     }
 
+    /// Folds `q` and tells whether the proposed action is approved: the folded value is at least
+    /// `q_min` (a NaN is never an approval). Returns the decision and the folded value.
+    pub fn approves(self, q: &[f32], q_min: f32) -> (bool, f32) {
+        let folded = self.fold(q);
+        (folded >= q_min, folded)
+    }
+
     /// The name used on the command line and in files.
     pub fn name(self) -> &'static str {
         match self {
@@ -259,6 +266,16 @@ mod tests {
         assert_eq!(AbortRule::Min.fold(&[]), f32::INFINITY);
         assert!(AbortRule::Max.fold(&[0.3, f32::NAN]).is_nan());
         assert_eq!(AbortRule::None.fold(&[f32::NAN]), f32::INFINITY);
+        assert_eq!(
+            AbortRule::Min.approves(&q, 0.2),
+            (true, 0.2),
+            "Q_min itself is approved"
+        );
+        assert!(!AbortRule::Min.approves(&q, 0.3).0);
+        assert!(
+            !AbortRule::Max.approves(&[f32::NAN], -1.0).0,
+            "NaN is never an approval"
+        );
     }
 
     #[test]

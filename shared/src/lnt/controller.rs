@@ -225,9 +225,8 @@ impl<E: Env> Controller<E> {
         if self.config.mode == Mode::Lnt && self.config.abort_rule != AbortRule::None {
             self.q_buf.clear();
             policies.reset_q_values(&self.obs, &action, &mut self.q_buf);
-            let q = self.config.abort_rule.fold(&self.q_buf);
-            // `!(q >= q_min)` also aborts on NaN: an unknown value is not an approval.
-            if !(q >= self.config.q_min) {
+            let (approved, q) = self.config.abort_rule.approves(&self.q_buf, self.config.q_min);
+            if !approved {
                 self.counters.early_aborts += 1;
                 self.abort_log
                     .push(self.counters.forward_decisions - 1, self.obs.clone());

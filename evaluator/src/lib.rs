@@ -1,0 +1,3 @@
+//! `lnt-evaluator`: the evaluator role. It runs a copy of the forward policy by the paper's
+//! protocol (a fixed number of steps from the initial state distribution, average reward per step),
+//! in the learner as a thread or standalone from a checkpoint.
