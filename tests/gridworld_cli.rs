@@ -164,6 +164,7 @@ fn help_explains_every_flag() {
         "--eps-forward",
         "--eps-reset",
         "--ensemble",
+        "--act-by",
         "--forward-init",
         "--reset-init",
         "--forward-steps",

@@ -54,13 +54,28 @@ impl QEnsemble {
         (0..self.members).map(|m| self.value(m, s, a)).sum::<f32>() / self.members as f32
     }
 
-    /// The action of highest mean value in `s`, ties broken uniformly at random.
-    pub fn greedy(&self, s: usize, rng: &mut Rng) -> usize {
+    /// The ensemble maximum of `Q(s, a)`.
+    pub fn max(&self, s: usize, a: usize) -> f32 {
+        (0..self.members)
+            .map(|m| self.value(m, s, a))
+            .fold(f32::NEG_INFINITY, f32::max)
+    }
+
+    /// How the ensemble scores `(s, a)` when it acts.
+    pub fn score(&self, s: usize, a: usize, by: ActBy) -> f32 {
+        match by {
+            ActBy::Mean => self.mean(s, a),
+            ActBy::Max => self.max(s, a),
+        }
+    }
+
+    /// The action of highest score in `s`, ties broken uniformly at random.
+    pub fn greedy(&self, s: usize, by: ActBy, rng: &mut Rng) -> usize {
         let mut best = f32::NEG_INFINITY;
         let mut ties = 0u32;
         let mut choice = 0;
         for a in 0..self.actions {
-            let v = self.mean(s, a);
+            let v = self.score(s, a, by);
             if v > best {
                 best = v;
                 ties = 1;
@@ -77,11 +92,11 @@ impl QEnsemble {
     }
 
     /// ε-greedy: a uniform action with probability `epsilon`, else [`QEnsemble::greedy`].
-    pub fn epsilon_greedy(&self, s: usize, epsilon: f32, rng: &mut Rng) -> usize {
+    pub fn epsilon_greedy(&self, s: usize, by: ActBy, epsilon: f32, rng: &mut Rng) -> usize {
         if rng.random::<f32>() < epsilon {
             rng.random_range(0..self.actions)
         } else {
-            self.greedy(s, rng)
+            self.greedy(s, by, rng)
         }
     }
 
@@ -101,6 +116,32 @@ impl QEnsemble {
     }
 }
 
+/// How an ensemble scores actions when it acts (greedily, or in the greedy part of ε-greedy).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ActBy {
+    /// The ensemble mean.
+    Mean,
+    /// The ensemble maximum: optimism in the face of uncertainty, the upper end of the ensemble's
+    /// spread (as in the UCB exploration over Q-ensembles of Chen et al. 2017, which the paper cites
+    /// in §4.4). In an absorbing cell this makes the reset agent try the action some member still
+    /// rates highest, so every member learns quickly that nothing leads out.
+    Max,
+}
+
+impl std::str::FromStr for ActBy {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "mean" => Ok(ActBy::Mean),
+            "max" => Ok(ActBy::Max),
+            _ => Err(format!(
+                "unknown ensemble action rule '{s}' (expected mean or max)"
+            )),
+        }
+    }
+}
+
 /// The learning settings of both tabular agents.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TabularParams {
@@ -114,6 +155,8 @@ pub struct TabularParams {
     pub eps_reset: f32,
     /// Tables per ensemble.
     pub ensemble: usize,
+    /// How both ensembles score actions when they act.
+    pub act_by: ActBy,
     /// The forward tables' initial values are drawn from U(lo, hi).
     pub forward_init: (f32, f32),
     /// The reset tables' initial values are drawn from U(lo, hi).
@@ -146,6 +189,11 @@ impl TabularAgents {
         }
     }
 
+    /// The learning settings.
+    pub fn params(&self) -> &TabularParams {
+        &self.params
+    }
+
     /// Learns from one tick of the controller. An executed step teaches both agents (with shared
     /// experience), each with its own reward: the forward agent stops bootstrapping where the task
     /// terminated, the reset agent where it reached `S_reset`. An abort teaches only the forward
@@ -176,12 +224,12 @@ impl TabularAgents {
 impl Policies<usize, usize> for TabularAgents {
     fn forward_action(&mut self, obs: &usize) -> usize {
         self.forward
-            .epsilon_greedy(*obs, self.params.eps_forward, &mut self.rng)
+            .epsilon_greedy(*obs, self.params.act_by, self.params.eps_forward, &mut self.rng)
     }
 
     fn reset_action(&mut self, obs: &usize) -> usize {
         self.reset
-            .epsilon_greedy(*obs, self.params.eps_reset, &mut self.rng)
+            .epsilon_greedy(*obs, self.params.act_by, self.params.eps_reset, &mut self.rng)
     }
 
     fn reset_q_values(&mut self, obs: &usize, action: &usize, out: &mut Vec<f32>) {
@@ -224,14 +272,25 @@ mod tests {
         let mut q = QEnsemble::new(1, 4, 1, (0.0, 0.0), &mut rng);
         let mut seen = [0; 4];
         for _ in 0..400 {
-            seen[q.greedy(0, &mut rng)] += 1;
+            seen[q.greedy(0, ActBy::Mean, &mut rng)] += 1;
         }
         assert!(
             seen.iter().all(|&n| n > 50),
             "ties spread over all actions: {seen:?}"
         );
         q.update(0, 2, 1.0, None, 0.9, 1.0);
-        assert!((0..50).all(|_| q.greedy(0, &mut rng) == 2));
-        assert!((0..50).any(|_| q.epsilon_greedy(0, 1.0, &mut rng) != 2));
+        assert!((0..50).all(|_| q.greedy(0, ActBy::Mean, &mut rng) == 2));
+        assert!((0..50).any(|_| q.epsilon_greedy(0, ActBy::Mean, 1.0, &mut rng) != 2));
+    }
+
+    #[test]
+    fn acting_by_max_follows_the_most_optimistic_member() {
+        let mut rng = seeding::rng(0, &["t"], 0);
+        let mut q = QEnsemble::new(1, 2, 2, (0.0, 0.0), &mut rng);
+        // Member 0 rates action 0 at 0.9; both members rate action 1 at 0.5.
+        q.q = vec![0.9, 0.5, 0.0, 0.5];
+        assert_eq!(q.greedy(0, ActBy::Max, &mut rng), 0);
+        assert_eq!(q.greedy(0, ActBy::Mean, &mut rng), 1);
+        assert_eq!(q.score(0, 0, ActBy::Max), 0.9);
     }
 }

@@ -94,7 +94,7 @@ fn greedy_check(
 ) -> GoalReached {
     let mut s = env.reset(None).obs;
     for _ in 0..lnt.forward_steps {
-        let a = agents.forward.greedy(s, rng);
+        let a = agents.forward.greedy(s, agents.params().act_by, rng);
         if lnt.mode == Mode::Lnt {
             q.clear();
             agents.reset.values(s, a, q);

@@ -6,7 +6,7 @@ pub mod experiment;
 pub mod plots;
 pub mod summary;
 
-use crate::tabular::TabularParams;
+use crate::tabular::{ActBy, TabularParams};
 use experiment::{RunKey, StudyConfig};
 use lnt_shared::cli::Failure;
 use lnt_shared::envs::grid_layout::{BUILTIN_LAYOUTS, GridLayout};
@@ -66,6 +66,10 @@ pub struct Args {
     /// Q-tables per agent (App. F.1: 5).
     #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u64).range(1..))]
     pub ensemble: u64,
+    /// How both ensembles score actions when they act: max (optimistic: the most hopeful member,
+    /// as UCB over Q-ensembles) or mean.
+    #[arg(long, default_value = "max")]
+    pub act_by: ActBy,
     /// The forward tables start at U(LO, HI).
     #[arg(long, value_delimiter = ',', num_args = 2, default_value = "0,0.1", allow_negative_numbers = true, value_names = ["LO", "HI"])]
     pub forward_init: Vec<f32>,
@@ -178,6 +182,7 @@ pub fn study_config(args: &Args) -> Result<StudyConfig, Failure> {
             eps_forward: args.eps_forward,
             eps_reset: args.eps_reset,
             ensemble: args.ensemble as usize,
+            act_by: args.act_by,
             forward_init: init_range("forward-init", &args.forward_init)?,
             reset_init: init_range("reset-init", &args.reset_init)?,
             shared_experience: !args.no_shared_experience,
