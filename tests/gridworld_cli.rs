@@ -4,6 +4,7 @@
 use lnt_tests::{bin, deploy, run, scratch, stderr, stdout};
 use std::path::Path;
 
+/// Runs `lnt-learner gridworld` with `args`.
 fn gridworld(args: &[&str]) -> std::process::Output {
     let mut all = vec!["gridworld"];
     all.extend_from_slice(args);
@@ -89,7 +90,7 @@ fn an_earlier_summary_is_never_overwritten_unasked() {
     let dir = scratch("keep-summary");
     std::fs::write(dir.join("summary.json"), "earlier results").unwrap();
     let d = dir.to_str().unwrap();
-    let out = gridworld(&[
+    let small = [
         "--run-dir",
         d,
         "--seeds",
@@ -98,23 +99,14 @@ fn an_earlier_summary_is_never_overwritten_unasked() {
         "0",
         "--abort-rule",
         "max",
-    ]);
+    ];
+    let out = gridworld(&small);
     assert_refused(&out, &["already holds", "--overwrite"]);
     assert_eq!(
         std::fs::read_to_string(dir.join("summary.json")).unwrap(),
         "earlier results"
     );
-    let out = gridworld(&[
-        "--run-dir",
-        d,
-        "--seeds",
-        "1",
-        "--q-min",
-        "0",
-        "--abort-rule",
-        "max",
-        "--overwrite",
-    ]);
+    let out = gridworld(&[&small[..], &["--overwrite"]].concat());
     assert!(out.status.success(), "{}", stderr(&out));
     assert!(
         std::fs::read_to_string(dir.join("summary.json"))

@@ -5,9 +5,10 @@ use lnt_tests::{bin, run, scratch, stderr};
 use serde_json::Value;
 use std::path::Path;
 
-fn study(dir: &Path, args: &[&str]) -> Value {
+/// Runs a study into `dir` with the whitespace-separated flags `args`; returns its summary.
+fn study(dir: &Path, args: &str) -> Value {
     let mut all = vec!["gridworld", "--run-dir", dir.to_str().unwrap(), "--overwrite"];
-    all.extend_from_slice(args);
+    all.extend(args.split_whitespace());
     let out = run(&bin("lnt-learner"), &all);
     assert!(out.status.success(), "the study failed: {}", stderr(&out));
     serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
@@ -33,16 +34,7 @@ fn early_aborts_cut_hard_resets_on_the_absorbing_layout() {
     let dir = scratch("absorbing");
     let s = study(
         &dir,
-        &[
-            "--layout",
-            "absorbing",
-            "--seeds",
-            "6",
-            "--q-min",
-            "0,0.4",
-            "--abort-rule",
-            "max",
-        ],
+        "--layout absorbing --seeds 6 --q-min 0,0.4 --abort-rule max",
     );
     let (lo, hi) = (entry(&s, "max", 0.0), entry(&s, "max", 0.4));
     assert_eq!(num(lo, "early_aborts_median"), 0.0, "Q_min = 0 never aborts");
@@ -76,16 +68,7 @@ fn aborts_steer_the_forward_policy_to_the_reversible_goal() {
     let dir = scratch("two-goals");
     let s = study(
         &dir,
-        &[
-            "--layout",
-            "two-goals",
-            "--seeds",
-            "6",
-            "--q-min",
-            "0,0.4",
-            "--abort-rule",
-            "max",
-        ],
+        "--layout two-goals --seeds 6 --q-min 0,0.4 --abort-rule max",
     );
     let (lo, hi) = (entry(&s, "max", 0.0), entry(&s, "max", 0.4));
     assert!(num(hi, "reversible_goal_fraction") >= 0.6, "{hi}");
@@ -107,36 +90,12 @@ fn aborts_steer_the_forward_policy_to_the_reversible_goal() {
 
 #[test]
 fn the_same_seed_gives_the_same_study() {
-    let args = [
-        "--layout",
-        "two-goals",
-        "--seeds",
-        "3",
-        "--q-min",
-        "0.2",
-        "--abort-rule",
-        "max,min",
-        "--seed",
-        "7",
-    ];
-    let a = study(&scratch("same-a"), &args);
-    let b = study(&scratch("same-b"), &args);
+    let args = "--layout two-goals --seeds 3 --q-min 0.2 --abort-rule max,min --seed";
+
+    let a = study(&scratch("same-a"), &format!("{args} 7"));
+    let b = study(&scratch("same-b"), &format!("{args} 7"));
     assert_eq!(a["entries"], b["entries"]);
-    let c = study(
-        &scratch("same-c"),
-        &[
-            "--layout",
-            "two-goals",
-            "--seeds",
-            "3",
-            "--q-min",
-            "0.2",
-            "--abort-rule",
-            "max,min",
-            "--seed",
-            "8",
-        ],
-    );
+    let c = study(&scratch("same-c"), &format!("{args} 8"));
     assert_ne!(a["entries"], c["entries"], "another root seed gives other runs");
 }
 
@@ -144,16 +103,7 @@ fn the_same_seed_gives_the_same_study() {
 fn status_quo_and_forward_only_modes() {
     let sq = study(
         &scratch("status-quo"),
-        &[
-            "--mode",
-            "status-quo",
-            "--seeds",
-            "3",
-            "--q-min",
-            "0.4",
-            "--abort-rule",
-            "max",
-        ],
+        "--mode status-quo --seeds 3 --q-min 0.4 --abort-rule max",
     );
     for r in entry(&sq, "max", 0.4)["runs"].as_array().unwrap() {
         assert_eq!(r["early_aborts"], 0, "the episodic learner never aborts");
@@ -165,16 +115,7 @@ fn status_quo_and_forward_only_modes() {
     }
     let fo = study(
         &scratch("forward-only"),
-        &[
-            "--mode",
-            "forward-only",
-            "--seeds",
-            "3",
-            "--q-min",
-            "0.4",
-            "--abort-rule",
-            "max",
-        ],
+        "--mode forward-only --seeds 3 --q-min 0.4 --abort-rule max",
     );
     for r in entry(&fo, "max", 0.4)["runs"].as_array().unwrap() {
         assert_eq!(r["hard_resets"], 0, "forward-only never resets: {r}");
