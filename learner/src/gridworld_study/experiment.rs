@@ -14,10 +14,16 @@ use lnt_shared::lnt::{AbortRule, Controller, Event, LntConfig, Mode};
 use lnt_shared::seeding::{self, Rng};
 use serde::{Deserialize, Serialize};
 
-/// Everything a run needs but the abort rule, `Q_min` and the seed.
+/// The resolved configuration of a study: what it sweeps and everything each run shares.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct StudyConfig {
-    /// The controller's settings (its `abort_rule` and `q_min` are set per run).
+    /// The abort rules swept, in order.
+    pub abort_rules: Vec<AbortRule>,
+    /// The `Q_min` values swept, ascending.
+    pub q_mins: Vec<f32>,
+    /// Seeds per (abort rule, `Q_min`).
+    pub seeds: u64,
+    /// The controller's settings; each run replaces `abort_rule` and `q_min` by its own.
     pub lnt: LntConfig,
     /// The tabular agents' settings.
     pub agents: TabularParams,
@@ -25,7 +31,7 @@ pub struct StudyConfig {
     pub solve_streak: u32,
     /// A run stops unsolved after this many env steps (forward and reset).
     pub max_env_steps: u64,
-    /// ... or after this many forward decisions, aborted ones included.
+    /// A run stops unsolved after this many forward decisions, aborted ones included.
     pub max_decisions: u64,
     /// The root of every random stream.
     pub root_seed: u64,

@@ -161,12 +161,22 @@ pub fn study_config(args: &Args) -> Result<StudyConfig, Failure> {
     check_unit("lr", args.lr, true)?;
     check_unit("eps-forward", args.eps_forward, false)?;
     check_unit("eps-reset", args.eps_reset, false)?;
+    let mut q_mins = args.q_min.clone();
+    q_mins.sort_by(f32::total_cmp);
+    q_mins.dedup();
+    let mut abort_rules: Vec<AbortRule> = Vec::new();
+    for r in &args.abort_rule {
+        if !abort_rules.contains(r) {
+            abort_rules.push(*r);
+        }
+    }
     let lnt = LntConfig {
         mode: args.mode,
         forward_steps: args.forward_steps,
         reset_steps: args.reset_steps,
-        abort_rule: args.abort_rule.first().copied().unwrap_or(AbortRule::Max),
-        q_min: args.q_min.first().copied().unwrap_or(0.0),
+        abort_rule: abort_rules.first().copied().unwrap_or(AbortRule::Max),
+        q_min: q_mins.first().copied().unwrap_or(0.0),
+        // r_r is 1 at the start and 0 elsewhere: S_reset is the start cell for any r_min in [0, 1).
         reset_reward_min: 0.5,
         reset_attempts: args.reset_attempts,
         hard_reset_rule: args.hard_reset_rule,
@@ -175,6 +185,9 @@ pub fn study_config(args: &Args) -> Result<StudyConfig, Failure> {
     };
     lnt.validate().map_err(|e| input(e.0))?;
     Ok(StudyConfig {
+        abort_rules,
+        q_mins,
+        seeds: args.seeds,
         lnt,
         agents: TabularParams {
             gamma: args.gamma,
@@ -244,23 +257,15 @@ fn prepare_run_dir(args: &Args) -> Result<PathBuf, Failure> {
     Ok(dir)
 }
 
-/// Runs every (rule, `Q_min`, seed), in parallel, and aggregates them in a fixed order.
-pub fn sweep(
-    layout: &GridLayout,
-    config: &StudyConfig,
-    rules: &[AbortRule],
-    q_mins: &[f32],
-    seeds: u64,
-) -> Vec<Entry> {
-    let mut q_sorted = q_mins.to_vec();
-    q_sorted.sort_by(f32::total_cmp);
-    q_sorted.dedup();
-    let mut rules_unique = rules.to_vec();
-    rules_unique.dedup();
-    let keys: Vec<RunKey> = rules_unique
+/// Runs every (rule, `Q_min`, seed) of the study, in parallel, and aggregates them in the order
+/// of the configuration.
+pub fn sweep(layout: &GridLayout, config: &StudyConfig) -> Vec<Entry> {
+    let seeds = config.seeds;
+    let keys: Vec<RunKey> = config
+        .abort_rules
         .iter()
         .flat_map(|&abort_rule| {
-            q_sorted.iter().flat_map(move |&q_min| {
+            config.q_mins.iter().flat_map(move |&q_min| {
                 (0..seeds).map(move |seed| RunKey {
                     abort_rule,
                     q_min,
@@ -334,8 +339,8 @@ pub fn run(args: &Args) -> Result<(), Failure> {
     }
     let dir = prepare_run_dir(args)?;
     let start = Instant::now();
-    let entries = sweep(&layout, &config, &args.abort_rule, &args.q_min, args.seeds);
-    let comparison = summary::compare(&entries, &args.abort_rule);
+    let entries = sweep(&layout, &config);
+    let comparison = summary::compare(&entries, &config.abort_rules);
     let summary = Summary {
         layout: LayoutInfo {
             name: args.layout.clone(),
