@@ -44,6 +44,14 @@ pub fn finish(result: Result<(), Failure>) -> ExitCode {
     }
 }
 
+/// Writes `text` to standard output. A closed pipe (`lnt ... | head`) is not an error: the
+/// reader has what it wanted, so the rest is dropped instead of panicking as `println!` would.
+pub fn say(text: &str) {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    let _ = out.write_all(text.as_bytes()).and_then(|()| out.flush());
+}
+
 /// The program name to show in usage lines: `LNT_PROG` (set by `deploy/lnt`) or `default`.
 pub fn program_name(default: &str) -> String {
     std::env::var("LNT_PROG").unwrap_or_else(|_| default.to_string())

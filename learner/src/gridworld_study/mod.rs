@@ -8,7 +8,7 @@ pub mod summary;
 
 use crate::tabular::{ActBy, TabularParams};
 use experiment::{RunKey, StudyConfig};
-use lnt_shared::cli::Failure;
+use lnt_shared::cli::{Failure, say};
 use lnt_shared::envs::grid_layout::{BUILTIN_LAYOUTS, GridLayout};
 use lnt_shared::lnt::{AbortRecord, AbortRule, HardResetRule, LntConfig, Mode};
 use rayon::prelude::*;
@@ -290,12 +290,16 @@ fn write(path: &Path, text: &str) -> Result<(), Failure> {
         .map_err(|e| Failure::Runtime(format!("cannot write '{}': {e}", path.display())))
 }
 
-fn print_table(s: &Summary) {
-    println!(
+fn table(s: &Summary) -> String {
+    use std::fmt::Write;
+    let mut t = String::new();
+    let _ = writeln!(
+        t,
         "layout {} · mode {} · {} seeds per row",
         s.layout.name, s.mode, s.seeds
     );
-    println!(
+    let _ = writeln!(
+        t,
         "{:<5} {:>6} {:>12} {:>14} {:>13} {:>7} {:>11}",
         "rule", "Q_min", "hard resets", "steps to solve", "early aborts", "solved", "reversible"
     );
@@ -303,7 +307,8 @@ fn print_table(s: &Summary) {
         let steps = e
             .steps_to_solve_median
             .map_or_else(|| "-".into(), |v| format!("{v:.0}"));
-        println!(
+        let _ = writeln!(
+            t,
             "{:<5} {:>6} {:>12} {:>14} {:>13} {:>7.2} {:>11.2}",
             e.abort_rule.name(),
             e.q_min,
@@ -316,7 +321,8 @@ fn print_table(s: &Summary) {
     }
     for c in &s.comparison {
         let pct = |v: Option<f64>| v.map_or_else(|| "-".into(), |v| format!("{:+.0}%", 100.0 * v));
-        println!(
+        let _ = writeln!(
+            t,
             "{}: Q_min {} -> {}: hard resets cut {}, steps to solve {}",
             c.abort_rule,
             c.q_min_from,
@@ -325,6 +331,7 @@ fn print_table(s: &Summary) {
             pct(c.steps_to_solve_growth)
         );
     }
+    t
 }
 
 /// `deploy/lnt gridworld`: checks the input, runs the sweep, writes the results.
@@ -357,7 +364,7 @@ pub fn run(args: &Args) -> Result<(), Failure> {
     write(&dir.join("summary.json"), &json)?;
     let toml = toml::to_string(&summary.config).map_err(|e| Failure::Runtime(e.to_string()))?;
     write(&dir.join("config.toml"), &toml)?;
-    print_table(&summary);
+    say(&table(&summary));
     for (name, drawn) in [
         (
             "early_aborts.png",
@@ -369,6 +376,10 @@ pub fn run(args: &Args) -> Result<(), Failure> {
             eprintln!("warning: {name} not drawn: {e}");
         }
     }
-    println!("results in {} ({:.1} s)", dir.display(), summary.wall_s);
+    say(&format!(
+        "results in {} ({:.1} s)\n",
+        dir.display(),
+        summary.wall_s
+    ));
     Ok(())
 }
