@@ -1,0 +1,262 @@
+//! The payloads that cross process boundaries. Every type is `repr(C)`, self-contained and has a
+//! versioned type name: bump the `_vN` suffix on any change of layout, so that a process built
+//! from other sources is refused when it opens a service instead of misreading the bytes.
+
+use crate::lnt::{Counters, Phase};
+use iceoryx2::prelude::ZeroCopySend;
+
+/// The largest observation any task has (the walker and cheetah have 18).
+pub const MAX_OBS: usize = 32;
+/// The largest action any task has (the cheetah and walker have 6).
+pub const MAX_ACT: usize = 8;
+/// Transitions per [`TransitionBatch`].
+pub const BATCH_LEN: usize = 64;
+
+/// Bits of [`TransitionRecord::flags`].
+pub mod flags {
+    /// The forward task terminated at `next_obs`.
+    pub const TERMINATED: u32 = 1;
+    /// The acting phase's episode was cut at this step by a limit.
+    pub const TRUNCATED: u32 = 1 << 1;
+    /// `next_obs` lies in `S_reset`.
+    pub const IN_RESET_REGION: u32 = 1 << 2;
+    /// `next_obs` is irreversible (ground truth, for metrics only).
+    pub const IRREVERSIBLE: u32 = 1 << 3;
+    /// The reset policy acted (otherwise the forward policy).
+    pub const RESET_PHASE: u32 = 1 << 4;
+    /// Not an executed step but an aborted forward action, recorded for the forward agent as a
+    /// zero-reward terminal; `next_obs` is meaningless and the reset agent never learns from it.
+    pub const ABORT: u32 = 1 << 5;
+}
+
+/// One transition as sent: the observations and action zero-padded to the fixed maxima.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
+#[type_name("lnt::TransitionRecord_v1")]
+pub struct TransitionRecord {
+    /// The state acted in (the first `obs_dim` values).
+    pub obs: [f32; MAX_OBS],
+    /// The state reached (the first `obs_dim` values).
+    pub next_obs: [f32; MAX_OBS],
+    /// The action (the first `act_dim` values).
+    pub action: [f32; MAX_ACT],
+    /// `r_f` of the step.
+    pub reward_forward: f32,
+    /// `r_r` of the state reached.
+    pub reward_reset: f32,
+    /// [`flags`] bits.
+    pub flags: u32,
+    /// Padding that keeps the layout explicit.
+    pub reserved: u32,
+    /// The version of the parameter snapshot whose policy chose the action.
+    pub policy_version: u64,
+}
+
+impl Default for TransitionRecord {
+    fn default() -> Self {
+        TransitionRecord {
+            obs: [0.0; MAX_OBS],
+            next_obs: [0.0; MAX_OBS],
+            action: [0.0; MAX_ACT],
+            reward_forward: 0.0,
+            reward_reset: 0.0,
+            flags: 0,
+            reserved: 0,
+            policy_version: 0,
+        }
+    }
+}
+
+impl TransitionRecord {
+    /// Whether the reset policy acted.
+    pub fn phase(&self) -> Phase {
+        if self.flags & flags::RESET_PHASE != 0 {
+            Phase::Reset
+        } else {
+            Phase::Forward
+        }
+    }
+
+    /// Whether all the given flag bits are set.
+    pub fn has(&self, bits: u32) -> bool {
+        self.flags & bits == bits
+    }
+}
+
+/// An actor's counters as sent (the fields of [`Counters`], in order).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ZeroCopySend)]
+#[type_name("lnt::CountersWire_v1")]
+pub struct CountersWire {
+    /// The fields of [`Counters`], in declaration order.
+    pub values: [u64; 13],
+}
+
+impl From<&Counters> for CountersWire {
+    fn from(c: &Counters) -> Self {
+        CountersWire {
+            values: [
+                c.forward_steps,
+                c.reset_steps,
+                c.forward_decisions,
+                c.hard_resets,
+                c.forced_hard_resets,
+                c.early_aborts,
+                c.reset_attempts,
+                c.reset_successes,
+                c.forward_episodes,
+                c.aborted_episodes,
+                c.forward_episode_steps,
+                c.irreversible_entries,
+                c.status_quo_hard_resets,
+            ],
+        }
+    }
+}
+
+impl From<&CountersWire> for Counters {
+    fn from(w: &CountersWire) -> Self {
+        let v = w.values;
+        Counters {
+            forward_steps: v[0],
+            reset_steps: v[1],
+            forward_decisions: v[2],
+            hard_resets: v[3],
+            forced_hard_resets: v[4],
+            early_aborts: v[5],
+            reset_attempts: v[6],
+            reset_successes: v[7],
+            forward_episodes: v[8],
+            aborted_episodes: v[9],
+            forward_episode_steps: v[10],
+            irreversible_entries: v[11],
+            status_quo_hard_resets: v[12],
+        }
+    }
+}
+
+/// Up to [`BATCH_LEN`] transitions of one actor, with its running totals at the last of them.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, ZeroCopySend)]
+#[type_name("lnt::TransitionBatch_v1")]
+pub struct TransitionBatch {
+    /// The sending actor's rank.
+    pub actor: u32,
+    /// How many of `records` are filled.
+    pub len: u32,
+    /// The actor's batch sequence number (gaps reveal dropped batches).
+    pub seq: u64,
+    /// The observation dimension of the task.
+    pub obs_dim: u32,
+    /// The action dimension of the task.
+    pub act_dim: u32,
+    /// The actor's counters after the last record.
+    pub counters: CountersWire,
+    /// Seconds the actor spent in IPC calls so far (for the IPC share of its time).
+    pub ipc_seconds: f64,
+    /// Seconds the actor has run so far.
+    pub busy_seconds: f64,
+    /// The transitions.
+    pub records: [TransitionRecord; BATCH_LEN],
+}
+
+/// The header of a parameter snapshot; the payload is the flat `[f32]` parameter arena.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ZeroCopySend)]
+#[type_name("lnt::SnapshotHeader_v1")]
+pub struct SnapshotHeader {
+    /// Increases with every published snapshot.
+    pub version: u64,
+    /// Learner updates done when it was taken.
+    pub learner_updates: u64,
+    /// Env steps received when it was taken.
+    pub env_steps: u64,
+    /// A hash of the parameter layout (network sizes, ensemble size, order of the parts); a
+    /// reader refuses a snapshot whose hash differs from its own.
+    pub layout_hash: u64,
+    /// How many `f32` follow.
+    pub floats: u64,
+}
+
+/// What the learner tells every actor: run, pause or stop, and how far they may go.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ZeroCopySend)]
+#[type_name("lnt::RunControl_v1")]
+pub struct RunControl {
+    /// [`RunControl::RUN`], [`RunControl::PAUSE`] or [`RunControl::STOP`].
+    pub state: u32,
+    /// Padding.
+    pub reserved: u32,
+    /// Each actor may take env steps up to this total (a rate limit that holds the ratio of
+    /// updates to data; `u64::MAX` for none).
+    pub step_allowance: u64,
+    /// Increases with every change.
+    pub generation: u64,
+}
+
+impl RunControl {
+    /// Step the environments.
+    pub const RUN: u32 = 0;
+    /// Hold, keeping the state.
+    pub const PAUSE: u32 = 1;
+    /// Finish: flush, say goodbye, exit.
+    pub const STOP: u32 = 2;
+}
+
+/// An actor asks the operator for a hard reset of its env.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ZeroCopySend)]
+#[type_name("lnt::HardResetRequest_v1")]
+pub struct HardResetRequest {
+    /// The actor's rank.
+    pub actor: u32,
+    /// Why: 0 failed reset attempts, 1 episodic (status quo), 2 broken simulation, 3 start.
+    pub reason: u32,
+    /// The actor's hard resets so far.
+    pub count: u64,
+}
+
+/// The operator's answer: the world is reset (or may be reset by the simulator).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ZeroCopySend)]
+#[type_name("lnt::HardResetResponse_v1")]
+pub struct HardResetResponse {
+    /// The actor the answer is for.
+    pub actor: u32,
+    /// 1 when the reset is done (or granted to the simulator).
+    pub done: u32,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn counters_round_trip_through_the_wire() {
+        let c = Counters {
+            forward_steps: 1,
+            reset_steps: 2,
+            forward_decisions: 3,
+            hard_resets: 4,
+            forced_hard_resets: 5,
+            early_aborts: 6,
+            reset_attempts: 7,
+            reset_successes: 8,
+            forward_episodes: 9,
+            aborted_episodes: 10,
+            forward_episode_steps: 11,
+            irreversible_entries: 12,
+            status_quo_hard_resets: 13,
+        };
+        assert_eq!(Counters::from(&CountersWire::from(&c)), c);
+    }
+
+    #[test]
+    fn flags_tell_the_phase() {
+        let mut r = TransitionRecord::default();
+        assert_eq!(r.phase(), Phase::Forward);
+        r.flags = flags::RESET_PHASE | flags::TRUNCATED;
+        assert_eq!(r.phase(), Phase::Reset);
+        assert!(r.has(flags::TRUNCATED) && !r.has(flags::ABORT));
+    }
+}

@@ -1,0 +1,59 @@
+//! Inter-process communication over iceoryx2 shared memory: the messages ([`messages`]) and one
+//! builder per service ([`services`]), so every process agrees on both.
+//!
+//! Every service of a run is named `lnt/<run>/...`, so runs on one machine never meet. The
+//! generic `S: Service` is `ipc::Service` between processes and `local::Service` when the learner
+//! hosts the actors in-process (`--inline`).
+
+pub mod messages;
+pub mod services;
+
+use std::fmt;
+
+/// Makes iceoryx2 log only errors (it warns, harmlessly, that no config file was loaded), unless
+/// `IOX2_LOG_LEVEL` says otherwise. Call once at the start of a process.
+pub fn quiet_logs() {
+    iceoryx2::prelude::set_log_level_from_env_or(iceoryx2::prelude::LogLevel::Error);
+}
+
+/// A failure of shared-memory communication, named.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct IpcError(pub String);
+
+impl fmt::Display for IpcError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for IpcError {}
+
+/// The name of a run: lower-case letters, digits, `-` and `_`, 1 to 40 characters.
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+pub struct RunName(String);
+
+impl RunName {
+    /// Checks `name`.
+    pub fn new(name: &str) -> Result<Self, IpcError> {
+        let ok = !name.is_empty()
+            && name.len() <= 40
+            && name
+                .bytes()
+                .all(|b| b.is_ascii_lowercase() || b.is_ascii_digit() || b == b'-' || b == b'_');
+        if ok {
+            Ok(RunName(name.to_string()))
+        } else {
+            Err(IpcError(format!(
+                "run name '{name}' must be 1 to 40 characters of a-z, 0-9, '-' and '_'"
+            )))
+        }
+    }
+
+    /// The name.
+    pub fn as_str(&self) -> &str {
+        &self.0
+    }
+}
+
+#[cfg(test)]
+mod tests;
