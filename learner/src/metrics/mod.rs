@@ -1,0 +1,167 @@
+//! What a training run records over time: one [`MetricsRow`] per report, into `metrics.csv` and
+//! TensorBoard event files with the same keys.
+
+pub mod tensorboard;
+
+use serde::Serialize;
+use std::fs::File;
+use std::path::Path;
+
+/// One report of a training run. `None` fields are empty in the CSV and absent from TensorBoard.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct MetricsRow {
+    /// Seconds since the run started.
+    pub wall_s: f64,
+    /// Env steps of all actors, forward and reset.
+    pub env_steps: u64,
+    /// Env steps by forward policies.
+    pub forward_steps: u64,
+    /// Env steps by reset policies.
+    pub reset_steps: u64,
+    /// Learner updates (of either agent).
+    pub learner_updates: u64,
+    /// Hard resets so far.
+    pub hard_resets: u64,
+    /// Early aborts so far.
+    pub early_aborts: u64,
+    /// Hard resets the episodic learner would have needed for the same forward experience.
+    pub status_quo_hard_resets: u64,
+    /// Entries into irreversible states so far (ground truth).
+    pub irreversible_entries: u64,
+    /// The latest evaluation: average forward reward per step.
+    pub eval_reward: Option<f64>,
+    /// Reset attempts that reached `S_reset`, over all so far.
+    pub reset_success_rate: f64,
+    /// Mean executed steps of the forward episodes so far.
+    pub forward_episode_length: f64,
+    /// Mean standard deviation of the reset ensemble's Q over the last sampled batch.
+    pub reset_q_spread: Option<f64>,
+    /// Env steps per second since the last report.
+    pub env_steps_per_s: f64,
+    /// Learner updates per second since the last report.
+    pub updates_per_s: f64,
+    /// Snapshot versions between the policy that acted and the newest, averaged over the
+    /// transitions received since the last report.
+    pub policy_lag: f64,
+}
+
+impl MetricsRow {
+    /// `(TensorBoard tag, value)` of every present field but the wall time.
+    pub fn scalars(&self) -> Vec<(&'static str, f64)> {
+        let mut v = vec![
+            ("lnt/env_steps", self.env_steps as f64),
+            ("lnt/forward_steps", self.forward_steps as f64),
+            ("lnt/reset_steps", self.reset_steps as f64),
+            ("train/learner_updates", self.learner_updates as f64),
+            ("lnt/hard_resets", self.hard_resets as f64),
+            ("lnt/early_aborts", self.early_aborts as f64),
+            ("lnt/status_quo_hard_resets", self.status_quo_hard_resets as f64),
+            ("lnt/irreversible_entries", self.irreversible_entries as f64),
+            ("lnt/reset_success_rate", self.reset_success_rate),
+            ("lnt/forward_episode_length", self.forward_episode_length),
+            ("time/env_steps_per_s", self.env_steps_per_s),
+            ("time/updates_per_s", self.updates_per_s),
+            ("train/policy_lag", self.policy_lag),
+        ];
+        if let Some(r) = self.eval_reward {
+            v.push(("eval/reward", r));
+        }
+        if let Some(s) = self.reset_q_spread {
+            v.push(("lnt/reset_q_spread", s));
+        }
+        v
+    }
+}
+
+/// Writes every row to `metrics.csv` and to a TensorBoard event file in the run directory.
+pub struct MetricsSink {
+    csv: csv::Writer<File>,
+    events: tensorboard::EventWriter,
+}
+
+impl MetricsSink {
+    /// Opens both files in `dir` (a resumed run appends to its CSV).
+    pub fn open(dir: &Path) -> std::io::Result<Self> {
+        let path = dir.join("metrics.csv");
+        let resumed = path.exists();
+        let file = std::fs::OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(&path)?;
+        let csv = csv::WriterBuilder::new().has_headers(!resumed).from_writer(file);
+        Ok(MetricsSink {
+            csv,
+            events: tensorboard::EventWriter::create(dir)?,
+        })
+    }
+
+    /// Records one row, stepped by env steps in TensorBoard.
+    pub fn write(&mut self, row: &MetricsRow) -> std::io::Result<()> {
+        self.csv.serialize(row).map_err(std::io::Error::other)?;
+        self.csv.flush()?;
+        for (tag, value) in row.scalars() {
+            self.events.scalar(tag, row.env_steps, value)?;
+        }
+        self.events.flush()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rows_go_to_csv_and_tensorboard_with_the_same_keys() {
+        let dir = std::env::temp_dir().join(format!("lnt-metrics-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let mut sink = MetricsSink::open(&dir).unwrap();
+        let row = MetricsRow {
+            env_steps: 100,
+            hard_resets: 2,
+            eval_reward: Some(0.5),
+            ..Default::default()
+        };
+        sink.write(&row).unwrap();
+        sink.write(&MetricsRow {
+            env_steps: 200,
+            ..row.clone()
+        })
+        .unwrap();
+        drop(sink);
+        let mut again = MetricsSink::open(&dir).unwrap();
+        again
+            .write(&MetricsRow {
+                env_steps: 300,
+                eval_reward: None,
+                ..row
+            })
+            .unwrap();
+        let text = std::fs::read_to_string(dir.join("metrics.csv")).unwrap();
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(
+            lines.len(),
+            4,
+            "one header, three rows, also after reopening: {text}"
+        );
+        assert!(lines[0].starts_with("wall_s,env_steps,"));
+        assert!(lines[3].contains(",,"), "an absent eval reward is an empty field");
+        let tb: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap()
+            .filter_map(|e| e.ok())
+            .filter(|e| e.file_name().to_string_lossy().starts_with("events.out.tfevents"))
+            .collect();
+        assert_eq!(
+            tb.len(),
+            2,
+            "one event file per sink: {:?}",
+            std::fs::read_dir(&dir)
+                .unwrap()
+                .map(|e| e.unwrap().file_name())
+                .collect::<Vec<_>>()
+        );
+        let records = tensorboard::read_records(&tb[0].path()).unwrap();
+        assert!(records.len() > 10);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
