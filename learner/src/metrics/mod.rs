@@ -151,15 +151,7 @@ mod tests {
             .filter_map(|e| e.ok())
             .filter(|e| e.file_name().to_string_lossy().starts_with("events.out.tfevents"))
             .collect();
-        assert_eq!(
-            tb.len(),
-            2,
-            "one event file per sink: {:?}",
-            std::fs::read_dir(&dir)
-                .unwrap()
-                .map(|e| e.unwrap().file_name())
-                .collect::<Vec<_>>()
-        );
+        assert_eq!(tb.len(), 2, "one event file per sink, never replaced");
         let records = tensorboard::read_records(&tb[0].path()).unwrap();
         assert!(records.len() > 10);
         std::fs::remove_dir_all(&dir).unwrap();
