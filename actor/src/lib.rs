@@ -1,3 +1,12 @@
-//! `lnt-actor`: the actor role. An actor steps its environments under the Leave No Trace
+//! `lnt-actor`: the actor role. An actor steps its environment under the Leave No Trace
 //! controller (`lnt_shared::lnt`), asks a snapshot of the reset ensemble to approve every forward
 //! action, and sends its transitions to the learner.
+//!
+//! - [`adder`]: ticks of the controller → batches of transitions for the learner.
+//! - [`snapshot_client`]: the latest parameter snapshot of the learner.
+
+pub mod adder;
+pub mod snapshot_client;
+
+#[cfg(test)]
+mod tests;

@@ -2,7 +2,7 @@
 //! versioned type name: bump the `_vN` suffix on any change of layout, so that a process built
 //! from other sources is refused when it opens a service instead of misreading the bytes.
 
-use crate::lnt::{Counters, Phase};
+use crate::lnt::{AbortEvent, Counters, Event, Phase, Tick, Transition};
 use iceoryx2::prelude::ZeroCopySend;
 
 /// The largest observation any task has (the walker and cheetah have 18).
@@ -80,6 +80,56 @@ impl TransitionRecord {
     /// Whether all the given flag bits are set.
     pub fn has(&self, bits: u32) -> bool {
         self.flags & bits == bits
+    }
+}
+
+fn pad<const N: usize>(v: &[f32]) -> [f32; N] {
+    let mut out = [0.0; N];
+    out[..v.len()].copy_from_slice(v);
+    out
+}
+
+impl TransitionRecord {
+    /// The record of an executed step. Panics if a vector exceeds [`MAX_OBS`] or [`MAX_ACT`]
+    /// (actors check their task's dimensions once at start).
+    pub fn executed(t: &Transition<Vec<f32>, Vec<f32>>, policy_version: u64) -> Self {
+        let bit = |on: bool, b: u32| if on { b } else { 0 };
+        TransitionRecord {
+            obs: pad(&t.obs),
+            next_obs: pad(&t.next_obs),
+            action: pad(&t.action),
+            reward_forward: t.reward_forward,
+            reward_reset: t.reward_reset,
+            flags: bit(t.terminated, flags::TERMINATED)
+                | bit(t.truncated, flags::TRUNCATED)
+                | bit(t.in_reset_region, flags::IN_RESET_REGION)
+                | bit(t.truth.irreversible, flags::IRREVERSIBLE)
+                | bit(t.phase == Phase::Reset, flags::RESET_PHASE),
+            reserved: 0,
+            policy_version,
+        }
+    }
+
+    /// The record of an aborted forward action, for the forward agent only.
+    pub fn aborted(a: &AbortEvent<Vec<f32>, Vec<f32>>, policy_version: u64) -> Self {
+        TransitionRecord {
+            obs: pad(&a.obs),
+            next_obs: pad(&a.obs),
+            action: pad(&a.action),
+            flags: flags::ABORT | flags::TERMINATED,
+            policy_version,
+            ..TransitionRecord::default()
+        }
+    }
+
+    /// The record of whatever a tick of the controller produced for the learner: an executed step,
+    /// an abort to teach the forward agent, or nothing (an abort recorded as nothing).
+    pub fn of_tick(tick: &Tick<Vec<f32>, Vec<f32>>, policy_version: u64) -> Option<Self> {
+        match &tick.event {
+            Event::Executed(t) => Some(Self::executed(t, policy_version)),
+            Event::Aborted(a) if a.teach_forward => Some(Self::aborted(a, policy_version)),
+            Event::Aborted(_) => None,
+        }
     }
 }
 
@@ -249,6 +299,58 @@ mod tests {
             status_quo_hard_resets: 13,
         };
         assert_eq!(Counters::from(&CountersWire::from(&c)), c);
+    }
+
+    #[test]
+    fn ticks_become_records_and_aborts_never_teleport() {
+        use crate::env::GroundTruth;
+        let t = Transition {
+            phase: Phase::Reset,
+            obs: vec![1.0, 2.0],
+            action: vec![0.5],
+            next_obs: vec![3.0, 4.0],
+            reward_forward: 0.1,
+            reward_reset: 0.9,
+            terminated: false,
+            truncated: true,
+            in_reset_region: true,
+            truth: GroundTruth {
+                irreversible: true,
+                needs_hard_reset: false,
+            },
+        };
+        let tick = |event| Tick {
+            phase: Phase::Forward,
+            event,
+            forward_end: None,
+            reset_end: None,
+            hard_reset: None,
+        };
+        let r = TransitionRecord::of_tick(&tick(Event::Executed(t)), 7).unwrap();
+        assert_eq!(
+            (&r.obs[..3], &r.next_obs[..3], r.action[0]),
+            (&[1.0, 2.0, 0.0][..], &[3.0, 4.0, 0.0][..], 0.5)
+        );
+        assert_eq!(
+            (r.reward_forward, r.reward_reset, r.policy_version),
+            (0.1, 0.9, 7)
+        );
+        assert!(r.has(flags::TRUNCATED | flags::IN_RESET_REGION | flags::IRREVERSIBLE | flags::RESET_PHASE));
+        assert!(!r.has(flags::TERMINATED) && !r.has(flags::ABORT));
+        let abort = |teach| AbortEvent {
+            obs: vec![5.0, 6.0],
+            action: vec![-1.0],
+            q: 0.0,
+            teach_forward: teach,
+        };
+        let a = TransitionRecord::of_tick(&tick(Event::Aborted(abort(true))), 8).unwrap();
+        assert!(a.has(flags::ABORT | flags::TERMINATED));
+        assert_eq!(
+            (a.reward_forward, a.next_obs[0]),
+            (0.0, 5.0),
+            "no jump to a post-reset state"
+        );
+        assert!(TransitionRecord::of_tick(&tick(Event::Aborted(abort(false))), 8).is_none());
     }
 
     #[test]

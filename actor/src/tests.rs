@@ -1,0 +1,86 @@
+//! The actor's ports over iceoryx2's process-local transport.
+
+use crate::adder::Adder;
+use crate::snapshot_client::SnapshotClient;
+use iceoryx2::prelude::*;
+use lnt_shared::ipc::messages::{BATCH_LEN, SnapshotHeader, TransitionRecord};
+use lnt_shared::ipc::services::{self, Limits};
+use lnt_shared::ipc::{RunName, quiet_logs};
+use lnt_shared::lnt::Counters;
+
+const LIMITS: Limits = Limits { max_actors: 2 };
+
+fn node() -> Node<local::Service> {
+    quiet_logs();
+    NodeBuilder::new().create::<local::Service>().unwrap()
+}
+
+#[test]
+fn the_adder_sends_full_batches_and_flushes_the_rest() {
+    let node = node();
+    let run = RunName::new("a-adder").unwrap();
+    let factory = services::transitions(&node, &run, LIMITS).unwrap();
+    let learner = factory.subscriber_builder().create().unwrap();
+    let mut adder = Adder::new(&factory, 1, 4, 2).unwrap();
+    let counters = Counters {
+        forward_steps: 70,
+        ..Counters::default()
+    };
+    for i in 0..BATCH_LEN + 6 {
+        let r = TransitionRecord {
+            reward_forward: i as f32,
+            ..TransitionRecord::default()
+        };
+        adder.add(r, &counters).unwrap();
+    }
+    let full = learner.receive().unwrap().expect("a full batch went out");
+    assert_eq!(
+        (full.len as usize, full.seq, full.actor, full.obs_dim),
+        (BATCH_LEN, 0, 1, 4)
+    );
+    assert!(learner.receive().unwrap().is_none(), "the rest waits");
+    adder.flush(&counters).unwrap();
+    let rest = learner.receive().unwrap().unwrap();
+    assert_eq!((rest.len, rest.seq), (6, 1));
+    assert_eq!(rest.records[5].reward_forward, (BATCH_LEN + 5) as f32);
+    assert_eq!(rest.counters.values[0], 70);
+    assert!(
+        Adder::new(&factory, 1, 64, 2).is_err(),
+        "too large an observation is refused"
+    );
+}
+
+#[test]
+fn the_snapshot_client_takes_the_latest_and_refuses_another_layout() {
+    let node = node();
+    let run = RunName::new("a-snap").unwrap();
+    let factory = services::snapshot(&node, &run, LIMITS).unwrap();
+    let publisher = factory
+        .publisher_builder()
+        .initial_max_slice_len(4)
+        .create()
+        .unwrap();
+    let publish = |version: u64, hash: u64, len: usize| {
+        let mut s = publisher.loan_slice_uninit(len).unwrap();
+        *s.user_header_mut() = SnapshotHeader {
+            version,
+            layout_hash: hash,
+            floats: len as u64,
+            ..Default::default()
+        };
+        s.write_from_slice(&vec![version as f32; len]).send().unwrap();
+    };
+    let mut client = SnapshotClient::new(&factory, 0xAB, 4).unwrap();
+    assert!(!client.poll().unwrap() && client.header().is_none());
+    publish(1, 0xAB, 4);
+    assert!(client.poll().unwrap());
+    assert_eq!(
+        (client.header().unwrap().version, client.params()),
+        (1, &[1.0f32; 4][..])
+    );
+    publish(2, 0xCD, 4);
+    let e = client.poll().unwrap_err();
+    assert!(e.0.contains("layout") && e.0.contains("00000000000000cd"), "{e}");
+    publish(3, 0xAB, 3);
+    assert!(client.poll().is_err(), "a snapshot of another size is refused");
+}
