@@ -4,8 +4,10 @@
 //!
 //! - [`adder`]: ticks of the controller → batches of transitions for the learner.
 //! - [`snapshot_client`]: the latest parameter snapshot of the learner.
+//! - [`operator_client`]: hard resets through the operator.
 
 pub mod adder;
+pub mod operator_client;
 pub mod snapshot_client;
 
 #[cfg(test)]

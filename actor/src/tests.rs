@@ -3,7 +3,7 @@
 use crate::adder::Adder;
 use crate::snapshot_client::SnapshotClient;
 use iceoryx2::prelude::*;
-use lnt_shared::ipc::messages::{BATCH_LEN, SnapshotHeader, TransitionRecord};
+use lnt_shared::ipc::messages::{BATCH_LEN, HardResetRequest, SnapshotHeader, TransitionRecord};
 use lnt_shared::ipc::services::{self, Limits};
 use lnt_shared::ipc::{RunName, quiet_logs};
 use lnt_shared::lnt::Counters;
@@ -83,4 +83,64 @@ fn the_snapshot_client_takes_the_latest_and_refuses_another_layout() {
     assert!(e.0.contains("layout") && e.0.contains("00000000000000cd"), "{e}");
     publish(3, 0xAB, 3);
     assert!(client.poll().is_err(), "a snapshot of another size is refused");
+}
+
+#[test]
+fn hard_resets_wait_for_the_operator_and_fail_without_one() {
+    use crate::operator_client::{OperatedEnv, OperatorClient};
+    use lnt_shared::env::Env;
+    use lnt_shared::envs::grid_layout::GridLayout;
+    use lnt_shared::envs::gridworld::Gridworld;
+    use lnt_shared::ipc::messages::HardResetResponse;
+    use std::rc::Rc;
+
+    quiet_logs();
+    let run = RunName::new("a-operator").unwrap();
+    // The operator lives on another thread, as it lives in another process in a real run.
+    let (ready_tx, ready_rx) = std::sync::mpsc::channel();
+    let operator = std::thread::spawn({
+        let run = run.clone();
+        move || {
+            let node = NodeBuilder::new().create::<local_threadsafe::Service>().unwrap();
+            let factory = services::hard_reset(&node, &run, LIMITS).unwrap();
+            let server = factory.server_builder().create().unwrap();
+            ready_tx.send(()).unwrap();
+            let mut reasons = Vec::new();
+            while reasons.len() < 2 {
+                if let Some(req) = server.receive().unwrap() {
+                    reasons.push(req.payload().reason);
+                    req.send_copy(HardResetResponse {
+                        actor: req.payload().actor,
+                        done: 1,
+                    })
+                    .unwrap();
+                }
+                std::thread::sleep(std::time::Duration::from_millis(1));
+            }
+            reasons
+        }
+    });
+    ready_rx.recv().unwrap();
+    let node = Rc::new(NodeBuilder::new().create::<local_threadsafe::Service>().unwrap());
+    let factory = services::hard_reset(&node, &run, LIMITS).unwrap();
+    let client = OperatorClient::new(node.clone(), &factory, 0).unwrap();
+    let mut env = OperatedEnv::new(Gridworld::new(GridLayout::builtin("absorbing").unwrap()), client);
+    env.reset(Some(1));
+    env.step(&1);
+    assert_eq!(env.reset(None).obs, env.inner().layout().start);
+    assert!(env.take_failure().is_none());
+    assert_eq!(
+        operator.join().unwrap(),
+        vec![HardResetRequest::START, HardResetRequest::PROTOCOL]
+    );
+    // With the operator gone, a reset still happens but the failure is reported.
+    drop(factory);
+    let client_factory = services::hard_reset(&node, &run, LIMITS).unwrap();
+    let mut alone = OperatedEnv::new(
+        Gridworld::new(GridLayout::builtin("absorbing").unwrap()),
+        OperatorClient::new(node.clone(), &client_factory, 0).unwrap(),
+    );
+    alone.reset(None);
+    let e = alone.take_failure().expect("no operator");
+    assert!(e.0.contains("operator"), "{e}");
 }

@@ -260,10 +260,17 @@ impl RunControl {
 pub struct HardResetRequest {
     /// The actor's rank.
     pub actor: u32,
-    /// Why: 0 failed reset attempts, 1 episodic (status quo), 2 broken simulation, 3 start.
+    /// Why: [`HardResetRequest::PROTOCOL`] or [`HardResetRequest::START`].
     pub reason: u32,
     /// The actor's hard resets so far.
     pub count: u64,
+}
+
+impl HardResetRequest {
+    /// A reset the controller decided (failed resets, the episodic protocol, a broken simulation).
+    pub const PROTOCOL: u32 = 0;
+    /// The first placement of the world.
+    pub const START: u32 = 3;
 }
 
 /// The operator's answer: the world is reset (or may be reset by the simulator).

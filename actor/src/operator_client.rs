@@ -1,0 +1,139 @@
+//! Hard resets go through the operator: before the env samples its initial state, the actor asks
+//! the operator (the simulator itself by default; a person with `--manual-resets`) and waits for
+//! the answer. The wait never outlives the operator: if it goes away, or the process is told to
+//! stop, the actor gives up and says why.
+
+use iceoryx2::node::Node;
+use iceoryx2::port::client::Client;
+use iceoryx2::service::Service;
+use iceoryx2::service::port_factory::request_response::PortFactory;
+use lnt_shared::env::{Env, Reset, Space, Step};
+use lnt_shared::ipc::IpcError;
+use lnt_shared::ipc::messages::{HardResetRequest, HardResetResponse};
+use std::rc::Rc;
+use std::time::Duration;
+
+/// Asks the operator for hard resets.
+pub struct OperatorClient<S: Service> {
+    node: Rc<Node<S>>,
+    client: Client<S, HardResetRequest, (), HardResetResponse, ()>,
+    rank: u32,
+    count: u64,
+}
+
+impl<S: Service> OperatorClient<S> {
+    /// A client for actor `rank`.
+    pub fn new(
+        node: Rc<Node<S>>,
+        factory: &PortFactory<S, HardResetRequest, (), HardResetResponse, ()>,
+        rank: u32,
+    ) -> Result<Self, IpcError> {
+        let client = factory
+            .client_builder()
+            .create()
+            .map_err(|e| IpcError(format!("cannot create the hard-reset client: {e:?}")))?;
+        Ok(OperatorClient {
+            node,
+            client,
+            rank,
+            count: 0,
+        })
+    }
+
+    /// Asks for one hard reset and waits until the operator has done it.
+    pub fn request(&mut self, why: u32) -> Result<(), IpcError> {
+        let req = HardResetRequest {
+            actor: self.rank,
+            reason: why,
+            count: self.count,
+        };
+        let pending = self
+            .client
+            .send_copy(req)
+            .map_err(|e| IpcError(format!("cannot send a hard-reset request: {e:?}")))?;
+        loop {
+            let answer = pending
+                .receive()
+                .map_err(|e| IpcError(format!("hard-reset answer: {e:?}")))?;
+            if let Some(a) = answer {
+                if a.payload().done == 1 {
+                    self.count += 1;
+                    return Ok(());
+                }
+                return Err(IpcError("the operator refused the hard reset".into()));
+            }
+            if !pending.is_connected() {
+                return Err(IpcError(
+                    "the operator (the learner) is gone: no one to hard reset the world".into(),
+                ));
+            }
+            if self.node.wait(Duration::from_millis(1)).is_err() {
+                return Err(IpcError("stopped while waiting for a hard reset".into()));
+            }
+        }
+    }
+}
+
+/// An env whose resets first go through the operator. If asking fails, the reset still happens
+/// (the state must stay valid) and the failure waits in [`OperatedEnv::take_failure`] for the
+/// actor's loop, which then stops.
+pub struct OperatedEnv<E, S: Service> {
+    inner: E,
+    operator: OperatorClient<S>,
+    placed: bool,
+    failure: Option<IpcError>,
+}
+
+impl<E, S: Service> OperatedEnv<E, S> {
+    /// Wraps `inner`.
+    pub fn new(inner: E, operator: OperatorClient<S>) -> Self {
+        OperatedEnv {
+            inner,
+            operator,
+            placed: false,
+            failure: None,
+        }
+    }
+
+    /// The wrapped env.
+    pub fn inner(&self) -> &E {
+        &self.inner
+    }
+
+    /// A failure to reach the operator, once.
+    pub fn take_failure(&mut self) -> Option<IpcError> {
+        self.failure.take()
+    }
+}
+
+impl<E: Env, S: Service> Env for OperatedEnv<E, S> {
+    type Obs = E::Obs;
+    type Action = E::Action;
+
+    fn observation_space(&self) -> &Space {
+        self.inner.observation_space()
+    }
+
+    fn action_space(&self) -> &Space {
+        self.inner.action_space()
+    }
+
+    fn reset(&mut self, seed: Option<u64>) -> Reset<E::Obs> {
+        let why = if self.placed {
+            HardResetRequest::PROTOCOL
+        } else {
+            HardResetRequest::START
+        };
+        self.placed = true;
+        if self.failure.is_none()
+            && let Err(e) = self.operator.request(why)
+        {
+            self.failure = Some(e);
+        }
+        self.inner.reset(seed)
+    }
+
+    fn step(&mut self, action: &E::Action) -> Step<E::Obs> {
+        self.inner.step(action)
+    }
+}
