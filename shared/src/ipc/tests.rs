@@ -95,7 +95,9 @@ fn a_service_of_another_layout_is_refused_by_name() {
         .publish_subscribe::<u64>()
         .create()
         .unwrap();
-    let e = services::control(&node, &r, LIMITS).err().expect("refused");
+    let Err(e) = services::control(&node, &r, LIMITS) else {
+        panic!("another layout must be refused")
+    };
     assert!(
         e.0.contains("lnt/t-layout/control") && e.0.contains("layout"),
         "{e}"
