@@ -2,6 +2,25 @@
 //!
 //! - [`gridworld`]: the didactic gridworld of the paper's §5, with absorbing cells, built from an
 //!   ASCII [`grid_layout`].
+//! - The paper's five continuous tasks on rapier, made by name with [`task::make`]:
+//!   [`cliff_cheetah`], [`cliff_walker`], [`pusher`], [`ball_in_cup`], [`peg_insertion`]. Their
+//!   rewards, reset regions, episode lengths and start distributions are in [`spec`]; what they
+//!   share is in [`physics`], [`articulation`], [`legged`], [`rewards`] and [`scene`].
 
 pub mod grid_layout;
 pub mod gridworld;
+
+pub mod articulation;
+pub mod ball_in_cup;
+pub mod cliff_cheetah;
+pub mod cliff_walker;
+pub mod legged;
+pub mod peg_insertion;
+pub mod physics;
+pub mod pusher;
+pub mod rewards;
+pub mod scene;
+pub mod spec;
+pub mod task;
+#[cfg(test)]
+mod task_tests;

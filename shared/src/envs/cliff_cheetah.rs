@@ -1,0 +1,179 @@
+//! Cliff cheetah: gym's planar half cheetah (its `half_cheetah.xml`: geometry, density-1000
+//! masses, joint damping, stiffness, armature 0.1, gears, friction 0.4) on a platform that ends in
+//! a cliff 14 m ahead, above a walled pit it cannot leave. Rewards and start distribution:
+//! [`super::spec`].
+
+use super::articulation::Hinge;
+use super::legged::{Legged, LeggedSpec, LinkSpec, VelNoise};
+use super::physics::{self, Settings};
+use super::rewards;
+use super::scene::Scene;
+use super::task::Model;
+use crate::seeding::Rng;
+
+/// The registry name.
+pub const NAME: &str = "cliff_cheetah";
+/// Where the platform ends (m).
+pub const CLIFF_X: f32 = 14.0;
+/// The torso's start height (m).
+pub const START_Y: f32 = 0.7;
+
+/// The cheetah's physics: 5 × 0.01 s rapier steps per env step, one solver iteration, static
+/// contacts at 480 Hz (physics.md §3, §6).
+pub const SETTINGS: Settings = Settings {
+    dt: 0.01,
+    substeps: 5,
+    solver_iterations: 1,
+    static_contact_hz: 480.0,
+    gravity_y: -9.81,
+    prediction_distance: None,
+};
+
+/// A MuJoCo capsule `(pos, axisangle about y, half length)` as endpoints in rapier's frame.
+fn geom(pos: [f32; 2], angle: f32, half: f32) -> ([f32; 2], [f32; 2], f32) {
+    let (a, b) = physics::capsule_ends(pos, [angle.sin(), angle.cos()], half);
+    (a, b, 0.046)
+}
+
+/// A cheetah hinge: MuJoCo turns about +y, which is clockwise here, so the limits flip and the
+/// gear is negated (a positive action turns the joint the way MuJoCo's does).
+fn hinge(pos: [f32; 2], range: [f32; 2], damping: f32, stiffness: f32, gear: f32) -> Hinge {
+    Hinge {
+        anchor_parent: pos,
+        anchor_child: [0.0, 0.0],
+        limits: [-range[1], -range[0]],
+        damping,
+        armature: 0.1,
+        stiffness,
+        gear: -gear,
+    }
+}
+
+/// The robot and terrain of gym's `half_cheetah.xml`.
+pub fn spec() -> LeggedSpec {
+    let link = |parent, pos, capsule, h| LinkSpec {
+        parent: Some(parent),
+        pos,
+        capsules: vec![capsule],
+        hinge: Some(h),
+    };
+    LeggedSpec {
+        links: vec![
+            LinkSpec {
+                parent: None,
+                pos: [0.0, START_Y],
+                capsules: vec![([-0.5, 0.0], [0.5, 0.0], 0.046), geom([0.6, 0.1], 0.87, 0.15)],
+                hinge: None,
+            },
+            link(
+                0,
+                [-0.5, 0.0],
+                geom([0.1, -0.13], -3.8, 0.145),
+                hinge([-0.5, 0.0], [-0.52, 1.05], 6.0, 240.0, 120.0),
+            ),
+            link(
+                1,
+                [0.16, -0.25],
+                geom([-0.14, -0.07], -2.03, 0.15),
+                hinge([0.16, -0.25], [-0.785, 0.785], 4.5, 180.0, 90.0),
+            ),
+            link(
+                2,
+                [-0.28, -0.14],
+                geom([0.03, -0.097], -0.27, 0.094),
+                hinge([-0.28, -0.14], [-0.4, 0.785], 3.0, 120.0, 60.0),
+            ),
+            link(
+                0,
+                [0.5, 0.0],
+                geom([-0.07, -0.12], 0.52, 0.133),
+                hinge([0.5, 0.0], [-1.0, 0.7], 4.5, 180.0, 120.0),
+            ),
+            link(
+                4,
+                [-0.14, -0.24],
+                geom([0.065, -0.09], -0.6, 0.106),
+                hinge([-0.14, -0.24], [-1.2, 0.87], 3.0, 120.0, 60.0),
+            ),
+            link(
+                5,
+                [0.13, -0.18],
+                geom([0.045, -0.07], -0.6, 0.07),
+                hinge([0.13, -0.18], [-0.5, 0.5], 1.5, 60.0, 30.0),
+            ),
+        ],
+        cliff_x: CLIFF_X,
+        friction: 0.4,
+        flip_angles: true,
+        z_from_start: true,
+    }
+}
+
+/// The cliff cheetah.
+pub struct CliffCheetah {
+    body: Legged,
+}
+
+impl CliffCheetah {
+    /// The robot and its world.
+    pub fn legged(&self) -> &Legged {
+        &self.body
+    }
+
+    /// The robot and its world, mutably.
+    pub fn legged_mut(&mut self) -> &mut Legged {
+        &mut self.body
+    }
+}
+
+/// Standing: the torso is not upside down (|pitch| < 90°).
+fn standing(pitch: f32) -> f32 {
+    if pitch.cos() > 0.0 { 1.0 } else { 0.0 }
+}
+
+impl Model for CliffCheetah {
+    const NAME: &'static str = NAME;
+    const EPISODE_STEPS: usize = 500;
+    const OBS_DIM: usize = 18;
+    const ACT_DIM: usize = 6;
+
+    fn build() -> Self {
+        CliffCheetah {
+            body: Legged::build(spec(), SETTINGS),
+        }
+    }
+
+    fn hard_reset(&mut self, rng: &mut Rng, noise: f32) {
+        self.body
+            .hard_reset(rng, 0.1 * noise, VelNoise::Normal(0.1 * noise));
+    }
+
+    fn step(&mut self, action: &[f32]) -> bool {
+        self.body.step(action)
+    }
+
+    fn observe(&self, out: &mut Vec<f32>) {
+        self.body.observe(out, f32::INFINITY);
+    }
+
+    fn rewards(&self, obs: &[f32], action: &[f32]) -> (f32, f32) {
+        let (x, pitch, vx) = (obs[0], obs[2], obs[9]);
+        let stand = standing(pitch);
+        let run = (vx / 10.0).clamp(0.0, 1.0);
+        let forward = rewards::with_control(run * stand, action);
+        let reset = rewards::with_control(rewards::location(x, CLIFF_X) * stand, action);
+        (forward, reset)
+    }
+
+    fn irreversible(&self) -> bool {
+        self.body.in_pit()
+    }
+
+    fn scene(&self) -> Scene {
+        self.body.scene(2.5, [-2.3, 1.4])
+    }
+
+    fn control_dt(&self) -> f32 {
+        SETTINGS.control_dt()
+    }
+}

@@ -1,0 +1,205 @@
+//! What the two cliff tasks share: a planar legged robot with a free root on a platform that
+//! ends in a cliff, a walled pit beyond it, MuJoCo-ordered observations and the pit test.
+
+use super::articulation::{Articulation, Hinge};
+use super::physics::{self, ROBOT, Settings, Sim, Snapshot, TERRAIN};
+use super::scene::{Role, Scene};
+use crate::seeding::Rng;
+use rand::Rng as _;
+use rapier2d::prelude::*;
+
+/// One body of a legged robot: its frame's position (relative to the parent's frame) and its
+/// capsules (in its own frame), as MuJoCo gives them.
+#[derive(Clone, Debug)]
+pub struct LinkSpec {
+    /// The index of the parent body in the spec's list (the root has none).
+    pub parent: Option<usize>,
+    /// The frame's position in the parent's frame (the root's: in the world).
+    pub pos: [f32; 2],
+    /// Capsules `(a, b, radius)` in the body frame.
+    pub capsules: Vec<([f32; 2], [f32; 2], f32)>,
+    /// The joint to the parent (ignored for the root).
+    pub hinge: Option<Hinge>,
+}
+
+/// The terrain and the robot of a cliff task.
+#[derive(Clone, Debug)]
+pub struct LeggedSpec {
+    /// The bodies, root first, each parent before its children.
+    pub links: Vec<LinkSpec>,
+    /// Where the platform ends (m); the pit is the 2 m beyond it, 2 m deep.
+    pub cliff_x: f32,
+    /// Friction of the feet and the ground.
+    pub friction: f32,
+    /// MuJoCo's hinges turn about +y (cheetah) or -y (walker): whether observations and
+    /// actions flip the sign of every angle to keep MuJoCo's conventions.
+    pub flip_angles: bool,
+    /// Whether the observed z is the torso's height above its start (MuJoCo's cheetah) rather
+    /// than above the ground (the walker's `rootz` has a reference of 1.25).
+    pub z_from_start: bool,
+}
+
+/// The platform's top (m): every start pose stands on it.
+pub const GROUND_Y: f32 = 0.0;
+/// The pit's depth below the platform (m).
+pub const PIT_DEPTH: f32 = 2.0;
+/// The pit's width (m).
+pub const PIT_WIDTH: f32 = 2.0;
+
+/// A legged robot in its world.
+pub struct Legged {
+    /// The world.
+    pub sim: Sim,
+    /// The robot.
+    pub robot: Articulation,
+    spec: LeggedSpec,
+    start: Snapshot,
+    root_y0: f32,
+    in_pit: bool,
+}
+
+impl Legged {
+    /// Builds the terrain and the robot at its start pose, with `settings`.
+    pub fn build(spec: LeggedSpec, settings: Settings) -> Legged {
+        let mut sim = Sim::new(settings);
+        let w = &mut sim.world;
+        let (c, d, f) = (spec.cliff_x, PIT_DEPTH, spec.friction);
+        physics::terrain_box(w, [-3.0, -d - 1.0], [c, GROUND_Y], f, Role::Terrain);
+        physics::terrain_box(w, [-3.0, GROUND_Y], [-2.0, GROUND_Y + 3.0], f, Role::Terrain);
+        physics::terrain_box(w, [c, -d - 1.0], [c + PIT_WIDTH, -d], f, Role::Hazard);
+        let wall_top = GROUND_Y + 1.0;
+        physics::terrain_box(
+            w,
+            [c + PIT_WIDTH, -d - 1.0],
+            [c + PIT_WIDTH + 1.0, wall_top],
+            f,
+            Role::Terrain,
+        );
+
+        let mut handles: Vec<RigidBodyHandle> = Vec::with_capacity(spec.links.len());
+        let mut world_pos: Vec<[f32; 2]> = Vec::with_capacity(spec.links.len());
+        for link in &spec.links {
+            let pos = match link.parent {
+                None => link.pos,
+                Some(p) => [world_pos[p][0] + link.pos[0], world_pos[p][1] + link.pos[1]],
+            };
+            let mass = link
+                .capsules
+                .iter()
+                .map(|(a, b, r)| physics::capsule_mass(*a, *b, *r, 1000.0))
+                .fold(MassProperties::default(), |acc, m| acc + m);
+            let body = w.insert_body(
+                RigidBodyBuilder::dynamic()
+                    .translation(physics::v(pos))
+                    .can_sleep(false)
+                    .additional_mass_properties(mass),
+            );
+            for (a, b, r) in &link.capsules {
+                let c = physics::capsule_collider(*a, *b, *r, Role::Robot)
+                    .friction(f)
+                    .collision_groups(physics::groups(ROBOT, TERRAIN));
+                w.insert_collider(c, Some(body));
+            }
+            handles.push(body);
+            world_pos.push(pos);
+        }
+        let mut pairs = Vec::new();
+        let mut hinges = Vec::new();
+        for (i, link) in spec.links.iter().enumerate() {
+            if let (Some(p), Some(h)) = (link.parent, link.hinge) {
+                pairs.push((handles[p], handles[i]));
+                hinges.push(h);
+            }
+        }
+        let robot = Articulation::build(w, &pairs, &hinges);
+        let start = sim.snapshot();
+        Legged {
+            sim,
+            robot,
+            root_y0: spec.links[0].pos[1],
+            spec,
+            start,
+            in_pit: false,
+        }
+    }
+
+    /// Restores the start pose and perturbs it: each generalized coordinate by
+    /// `U(-pos_noise, pos_noise)`, each velocity by `vel_noise` (uniform or normal).
+    pub fn hard_reset(&mut self, rng: &mut Rng, pos_noise: f32, vel_noise: VelNoise) {
+        self.sim.restore(&self.start);
+        self.in_pit = false;
+        let n = self.robot.num_coords();
+        let dq: Vec<f32> = (0..n).map(|_| rng.random_range(-1.0..=1.0) * pos_noise).collect();
+        let dv: Vec<f32> = (0..n)
+            .map(|_| match vel_noise {
+                VelNoise::Uniform(s) => rng.random_range(-1.0..=1.0) * s,
+                VelNoise::Normal(s) => physics::gaussian(rng) * s,
+            })
+            .collect();
+        self.robot.perturb(&mut self.sim.world, &dq, &dv);
+    }
+
+    /// Holds the torques of `action` and advances one env step; `false` if the physics broke.
+    pub fn step(&mut self, action: &[f32]) -> bool {
+        self.robot.apply_torques(&mut self.sim.world, action);
+        let ok = self.sim.advance();
+        let root = self.sim.world.bodies[self.robot.root()].translation();
+        if root.x > self.spec.cliff_x && root.y < GROUND_Y - 0.5 {
+            self.in_pit = true;
+        }
+        ok
+    }
+
+    /// The observation in MuJoCo's order and signs: qpos (x, z, pitch, hinge angles), then
+    /// qvel, each velocity clipped to `±vel_clip`.
+    pub fn observe(&self, out: &mut Vec<f32>, vel_clip: f32) {
+        let w = &self.sim.world;
+        let start = out.len();
+        self.robot.qpos(w, out);
+        let n = out.len() - start;
+        self.robot.qvel(w, out);
+        if self.spec.z_from_start {
+            out[start + 1] -= self.root_y0;
+        }
+        for (i, x) in out[start..].iter_mut().enumerate() {
+            let angle = i % n >= 2;
+            if self.spec.flip_angles && angle {
+                *x = -*x;
+            }
+            if i >= n {
+                *x = x.clamp(-vel_clip, vel_clip);
+            }
+        }
+    }
+
+    /// Whether the robot has fallen into the pit (sticky until the next hard reset).
+    pub fn in_pit(&self) -> bool {
+        self.in_pit
+    }
+
+    /// The root's world position.
+    pub fn root_position(&self) -> [f32; 2] {
+        let t = self.sim.world.bodies[self.robot.root()].translation();
+        [t.x, t.y]
+    }
+
+    /// A picture following the robot.
+    pub fn scene(&self, half_width: f32, y_range: [f32; 2]) -> Scene {
+        let [x, _] = self.root_position();
+        Scene {
+            shapes: self.sim.shapes(),
+            view_min: [x - half_width, y_range[0]],
+            view_max: [x + half_width, y_range[1]],
+            caption: format!("x {x:.2} m{}", if self.in_pit { ", in the pit" } else { "" }),
+        }
+    }
+}
+
+/// The velocity part of a start distribution.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum VelNoise {
+    /// `U(-s, s)` per DoF.
+    Uniform(f32),
+    /// `s·N(0, 1)` per DoF.
+    Normal(f32),
+}

@@ -1,0 +1,246 @@
+//! Pusher: a planar 3-link arm seen from above (no gravity) pushes a puck across a table to a
+//! goal. A puck pushed past the table's edge falls off for good: it is frozen where it left and
+//! no longer touches anything, until a hard reset. Rewards and start distribution:
+//! [`super::spec`].
+
+use super::articulation::{self, ArmLink, Articulation, Hinge};
+use super::physics::{self, OBJECT, ROBOT, Settings, Sim, Snapshot};
+use super::rewards;
+use super::scene::{Role, Scene};
+use super::task::Model;
+use crate::seeding::Rng;
+use rand::Rng as _;
+use rapier2d::prelude::*;
+
+/// The registry name.
+pub const NAME: &str = "pusher";
+/// Where the puck starts (m; the arm's base is the origin).
+pub const PUCK_START: [f32; 2] = [0.45, -0.3];
+/// Where the forward task wants the puck.
+pub const GOAL: [f32; 2] = [0.45, 0.3];
+/// The table: the puck's centre must stay within these x and y bounds (m).
+pub const TABLE_X: [f32; 2] = [-0.3, 0.75];
+/// The table's y bounds (m).
+pub const TABLE_Y: [f32; 2] = [-0.6, 0.6];
+/// The puck's radius (m).
+pub const PUCK_RADIUS: f32 = 0.05;
+/// Torque per unit of action (N·m).
+pub const GEAR: f32 = 2.0;
+
+/// 5 × 0.01 s rapier steps per env step, one solver iteration (physics.md §5).
+pub const SETTINGS: Settings = Settings {
+    dt: 0.01,
+    substeps: 5,
+    solver_iterations: 1,
+    static_contact_hz: 480.0,
+    gravity_y: 0.0,
+    prediction_distance: None,
+};
+
+/// The pusher.
+pub struct Pusher {
+    sim: Sim,
+    arm: Articulation,
+    puck: RigidBodyHandle,
+    puck_collider: ColliderHandle,
+    start: Snapshot,
+    fallen: bool,
+}
+
+impl Pusher {
+    /// The puck's centre.
+    pub fn puck(&self) -> [f32; 2] {
+        let t = self.sim.world.bodies[self.puck].translation();
+        [t.x, t.y]
+    }
+
+    /// The arm's tip (the end of the last link).
+    pub fn tip(&self) -> [f32; 2] {
+        let last = self.arm.link(self.arm.num_hinges() - 1);
+        let t = self.sim.world.bodies[last]
+            .position()
+            .transform_point(Vector::new(LINKS[2].length, 0.0));
+        [t.x, t.y]
+    }
+
+    /// Whether the puck has fallen off the table.
+    pub fn fallen(&self) -> bool {
+        self.fallen
+    }
+
+    /// Places the puck at `p` at rest (tests use it to stage a fall).
+    pub fn place_puck(&mut self, p: [f32; 2]) {
+        let b = &mut self.sim.world.bodies[self.puck];
+        b.set_translation(physics::v(p), true);
+        b.set_linvel(Vector::ZERO, true);
+    }
+
+    fn on_table(p: [f32; 2]) -> bool {
+        (TABLE_X[0]..=TABLE_X[1]).contains(&p[0]) && (TABLE_Y[0]..=TABLE_Y[1]).contains(&p[1])
+    }
+}
+
+/// The arm: 0.40, 0.32 and 0.16 m links of radius 0.04 and 1.63, 0.84, 0.19 kg.
+const LINKS: [ArmLink; 3] = [
+    ArmLink {
+        length: 0.40,
+        radius: 0.04,
+        mass: 1.63,
+        hinge: HINGE_SHOULDER,
+    },
+    ArmLink {
+        length: 0.32,
+        radius: 0.04,
+        mass: 0.84,
+        hinge: HINGE_DISTAL,
+    },
+    ArmLink {
+        length: 0.16,
+        radius: 0.04,
+        mass: 0.19,
+        hinge: HINGE_DISTAL,
+    },
+];
+const HINGE_SHOULDER: Hinge = Hinge {
+    anchor_parent: [0.0, 0.0],
+    anchor_child: [0.0, 0.0],
+    limits: [-2.2, 2.2],
+    damping: 1.0,
+    armature: 0.04,
+    stiffness: 0.0,
+    gear: GEAR,
+};
+const HINGE_DISTAL: Hinge = Hinge {
+    damping: 0.1,
+    ..HINGE_SHOULDER
+};
+
+impl Model for Pusher {
+    const NAME: &'static str = NAME;
+    const EPISODE_STEPS: usize = 100;
+    const OBS_DIM: usize = 12;
+    const ACT_DIM: usize = 3;
+
+    fn build() -> Self {
+        let mut sim = Sim::new(SETTINGS);
+        let w = &mut sim.world;
+        let arm = articulation::planar_arm(w, [0.0, 0.0], &LINKS, OBJECT);
+        let puck = w.insert_body(
+            RigidBodyBuilder::dynamic()
+                .translation(physics::v(PUCK_START))
+                .linear_damping(5.0)
+                .lock_rotations()
+                .can_sleep(false),
+        );
+        let puck_collider = w.insert_collider(
+            ColliderBuilder::ball(PUCK_RADIUS)
+                .mass(0.1)
+                .friction(0.3)
+                .collision_groups(physics::groups(OBJECT, ROBOT))
+                .user_data(physics::tag(Role::Object)),
+            Some(puck),
+        );
+        // Drawn only: the table and the goal touch nothing.
+        let none = physics::groups(Group::NONE, Group::NONE);
+        let table = w.insert_body(RigidBodyBuilder::fixed().translation(Vector::new(
+            (TABLE_X[0] + TABLE_X[1]) / 2.0,
+            (TABLE_Y[0] + TABLE_Y[1]) / 2.0,
+        )));
+        w.insert_collider(
+            ColliderBuilder::cuboid((TABLE_X[1] - TABLE_X[0]) / 2.0, (TABLE_Y[1] - TABLE_Y[0]) / 2.0)
+                .collision_groups(none)
+                .user_data(physics::tag(Role::Terrain)),
+            Some(table),
+        );
+        let goal = w.insert_body(RigidBodyBuilder::fixed().translation(physics::v(GOAL)));
+        w.insert_collider(
+            ColliderBuilder::ball(PUCK_RADIUS)
+                .collision_groups(none)
+                .user_data(physics::tag(Role::Goal)),
+            Some(goal),
+        );
+        let start = sim.snapshot();
+        Pusher {
+            sim,
+            arm,
+            puck,
+            puck_collider,
+            start,
+            fallen: false,
+        }
+    }
+
+    fn hard_reset(&mut self, rng: &mut Rng, noise: f32) {
+        self.sim.restore(&self.start);
+        self.fallen = false;
+        let mut u = |s: f32| rng.random_range(-1.0..=1.0) * s * noise;
+        let dq = [u(0.02), u(0.02), u(0.02)];
+        let dv = [u(0.005), u(0.005), u(0.005)];
+        let p = [PUCK_START[0] + u(0.05), PUCK_START[1] + u(0.05)];
+        self.arm.perturb(&mut self.sim.world, &dq, &dv);
+        self.place_puck(p);
+    }
+
+    fn step(&mut self, action: &[f32]) -> bool {
+        self.arm.apply_torques(&mut self.sim.world, action);
+        let ok = self.sim.advance();
+        if !self.fallen && !Pusher::on_table(self.puck()) {
+            self.fallen = true;
+            let w = &mut self.sim.world;
+            w.bodies[self.puck].set_body_type(RigidBodyType::Fixed, true);
+            w.colliders[self.puck_collider].set_enabled(false);
+        }
+        ok
+    }
+
+    fn observe(&self, out: &mut Vec<f32>) {
+        self.arm.qpos(&self.sim.world, out);
+        self.arm.qvel(&self.sim.world, out);
+        out.extend_from_slice(&self.tip());
+        out.extend_from_slice(&self.puck());
+        out.extend_from_slice(&GOAL);
+    }
+
+    fn rewards(&self, obs: &[f32], action: &[f32]) -> (f32, f32) {
+        let d = |a: &[f32], b: &[f32]| ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt();
+        let (tip, puck) = (&obs[6..8], &obs[8..10]);
+        let reach = rewards::closeness(d(tip, puck), 1.0);
+        let score = |target: &[f32]| {
+            let task = rewards::closeness(d(puck, target), 0.6);
+            rewards::with_control((2.0 * task + reach) / 3.0, action)
+        };
+        (score(&GOAL), score(&PUCK_START))
+    }
+
+    fn irreversible(&self) -> bool {
+        self.fallen
+    }
+
+    fn scene(&self) -> Scene {
+        let mut shapes = self.sim.shapes();
+        if self.fallen {
+            let p = self.puck();
+            shapes.push(super::scene::Shape {
+                geometry: super::scene::Geometry::Circle {
+                    center: p,
+                    radius: PUCK_RADIUS,
+                },
+                role: Role::Hazard,
+            });
+        }
+        Scene {
+            shapes,
+            view_min: [-0.5, -0.8],
+            view_max: [1.1, 0.8],
+            caption: if self.fallen {
+                "the puck fell off the table".to_string()
+            } else {
+                String::new()
+            },
+        }
+    }
+
+    fn control_dt(&self) -> f32 {
+        SETTINGS.control_dt()
+    }
+}

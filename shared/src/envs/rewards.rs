@@ -1,0 +1,85 @@
+//! The reward terms of the five tasks, each in [0, 1] (paper App. F.3). The formulas each task
+//! combines them into are in [`super::spec`].
+
+/// The weight of the control term in every reward: `r = (1 - W)·g(s) + W·control(a)`.
+pub const CONTROL_WEIGHT: f32 = 0.1;
+
+/// dm_control's `tolerance` with the `tanh_squared` sigmoid: 1 inside `[lo, hi]`, falling to
+/// `value_at_margin` at distance `margin` outside the bounds, and on towards 0.
+pub fn tolerance(x: f32, lo: f32, hi: f32, margin: f32, value_at_margin: f32) -> f32 {
+    if (lo..=hi).contains(&x) {
+        return 1.0;
+    }
+    let d = if x < lo { lo - x } else { x - hi } / margin;
+    let scale = (1.0 - value_at_margin).sqrt().atanh();
+    let t = (d * scale).tanh();
+    (1.0 - t * t).clamp(0.0, 1.0)
+}
+
+/// A distance made a score in [0, 1]: 1 at 0, falling linearly to 0 at `scale` and beyond.
+/// The paper's "negative Euclidean distance", normalized.
+pub fn closeness(distance: f32, scale: f32) -> f32 {
+    (1.0 - distance / scale).clamp(0.0, 1.0)
+}
+
+/// The paper's control penalty, made a score: `1 - ‖a‖/√d` for `a` in [-1, 1]^d, so 1 for
+/// no action and 0 for full action on every actuator.
+pub fn control(action: &[f32]) -> f32 {
+    if action.is_empty() {
+        return 1.0;
+    }
+    let n2: f32 = action.iter().map(|a| a * a).sum();
+    (1.0 - (n2 / action.len() as f32).sqrt()).clamp(0.0, 1.0)
+}
+
+/// A state score `g` and an action combined into a reward in [0, 1].
+pub fn with_control(g: f32, action: &[f32]) -> f32 {
+    let r = (1.0 - CONTROL_WEIGHT) * g.clamp(0.0, 1.0) + CONTROL_WEIGHT * control(action);
+    r.clamp(0.0, 1.0)
+}
+
+/// The cliff tasks' "distance from the origin along x", normalized: `0.75·near + 0.25·far`,
+/// where `near` is 1 within 0.5 m of the start and 0 beyond 1.5 m, and `far` falls linearly from
+/// 1 at the start to 0 at the cliff edge (`cliff` m away). Dense all the way to the edge, and
+/// above 0.7 only within about 0.9 m of the start.
+pub fn location(x: f32, cliff: f32) -> f32 {
+    let near = closeness((x.abs() - 0.5).max(0.0), 1.0);
+    let far = closeness(x.abs(), cliff);
+    0.75 * near + 0.25 * far
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tolerance_is_one_inside_and_value_at_margin_at_the_margin() {
+        assert_eq!(tolerance(10.0, 9.0, 11.0, 7.0, 0.05), 1.0);
+        assert!((tolerance(2.0, 9.0, 11.0, 7.0, 0.05) - 0.05).abs() < 1e-4);
+        assert!((tolerance(18.0, 9.0, 11.0, 7.0, 0.05) - 0.05).abs() < 1e-4);
+        assert!(tolerance(0.0, 9.0, 11.0, 7.0, 0.05) < 0.05);
+    }
+
+    #[test]
+    fn control_and_closeness_span_zero_to_one() {
+        assert_eq!(control(&[0.0, 0.0]), 1.0);
+        assert_eq!(control(&[1.0, -1.0]), 0.0);
+        assert!((control(&[1.0, 0.0, 0.0, 0.0]) - 0.5).abs() < 1e-6);
+        assert_eq!(closeness(0.0, 0.6), 1.0);
+        assert_eq!(closeness(0.9, 0.6), 0.0);
+        assert_eq!(with_control(1.0, &[0.0]), 1.0);
+        assert_eq!(with_control(0.0, &[1.0]), 0.0);
+        assert!((with_control(1.0, &[1.0]) - 0.9).abs() < 1e-6);
+    }
+
+    #[test]
+    fn location_is_dense_to_the_cliff_and_high_only_near_the_start() {
+        assert_eq!(location(0.0, 14.0), 1.0);
+        assert_eq!(location(0.5, 14.0), 0.75 + 0.25 * (1.0 - 0.5 / 14.0));
+        assert!(location(0.85, 14.0) > 0.7 && location(1.0, 14.0) < 0.7);
+        assert!(location(5.0, 14.0) > location(10.0, 14.0));
+        assert!(location(10.0, 14.0) > 0.0);
+        assert_eq!(location(14.5, 14.0), 0.0);
+        assert_eq!(location(-3.0, 14.0), location(3.0, 14.0));
+    }
+}
