@@ -1,1 +1,35 @@
-fn main() {}
+//! `lnt-evaluator`: evaluates and shows policies. Each subcommand is one job; `deploy/lnt`
+//! dispatches to them.
+
+use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
+use lnt_evaluator::render;
+use lnt_shared::cli::{finish, program_name};
+use std::process::ExitCode;
+
+/// The lnt evaluator.
+#[derive(Parser, Debug)]
+#[command(version, about = "lnt evaluator: runs and shows policies")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Draw frames of a continuous task under a policy: a PNG strip, or an animated GIF for a
+    /// `.gif` output.
+    Render(render::Args),
+}
+
+fn main() -> ExitCode {
+    let matches = Cli::command()
+        .bin_name(program_name("lnt-evaluator"))
+        .get_matches();
+    let cli = match Cli::from_arg_matches(&matches) {
+        Ok(cli) => cli,
+        Err(e) => e.exit(),
+    };
+    finish(match cli.command {
+        Command::Render(args) => render::run(&args),
+    })
+}

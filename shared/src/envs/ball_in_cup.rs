@@ -6,7 +6,7 @@
 use super::physics::{self, OBJECT, ROBOT, Settings, Sim, Snapshot};
 use super::rewards;
 use super::scene::{Role, Scene};
-use super::task::Model;
+use super::task::{Model, Options};
 use crate::seeding::Rng;
 use rand::Rng as _;
 use rapier2d::prelude::*;
@@ -152,7 +152,8 @@ impl Model for BallInCup {
         env
     }
 
-    fn hard_reset(&mut self, rng: &mut Rng, noise: f32) {
+    fn hard_reset(&mut self, rng: &mut Rng, options: &Options) {
+        let noise = options.init_noise_scale;
         self.sim.restore(&self.start);
         let mut u = |s: f32| rng.random_range(-1.0..=1.0) * s * noise;
         let shift = Vector::new(u(0.02), u(0.02));

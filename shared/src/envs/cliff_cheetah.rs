@@ -8,7 +8,7 @@ use super::legged::{Legged, LeggedSpec, LinkSpec, VelNoise};
 use super::physics::{self, Settings};
 use super::rewards;
 use super::scene::Scene;
-use super::task::Model;
+use super::task::{Model, Options};
 use crate::seeding::Rng;
 
 /// The registry name.
@@ -136,6 +136,7 @@ impl Model for CliffCheetah {
     const EPISODE_STEPS: usize = 500;
     const OBS_DIM: usize = 18;
     const ACT_DIM: usize = 6;
+    const MOVABLE_START: bool = true;
 
     fn build() -> Self {
         CliffCheetah {
@@ -143,9 +144,10 @@ impl Model for CliffCheetah {
         }
     }
 
-    fn hard_reset(&mut self, rng: &mut Rng, noise: f32) {
+    fn hard_reset(&mut self, rng: &mut Rng, options: &Options) {
+        let noise = options.init_noise_scale;
         self.body
-            .hard_reset(rng, 0.1 * noise, VelNoise::Normal(0.1 * noise));
+            .hard_reset(rng, options.start_x, 0.1 * noise, VelNoise::Normal(0.1 * noise));
     }
 
     fn step(&mut self, action: &[f32]) -> bool {

@@ -7,7 +7,7 @@ use super::legged::{Legged, LeggedSpec, LinkSpec, VelNoise};
 use super::physics::Settings;
 use super::rewards;
 use super::scene::Scene;
-use super::task::Model;
+use super::task::{Model, Options};
 use crate::seeding::Rng;
 
 /// The registry name.
@@ -105,6 +105,7 @@ impl Model for CliffWalker {
     const EPISODE_STEPS: usize = 500;
     const OBS_DIM: usize = 18;
     const ACT_DIM: usize = 6;
+    const MOVABLE_START: bool = true;
 
     fn build() -> Self {
         CliffWalker {
@@ -112,9 +113,14 @@ impl Model for CliffWalker {
         }
     }
 
-    fn hard_reset(&mut self, rng: &mut Rng, noise: f32) {
-        self.body
-            .hard_reset(rng, 0.005 * noise, VelNoise::Uniform(0.005 * noise));
+    fn hard_reset(&mut self, rng: &mut Rng, options: &Options) {
+        let noise = options.init_noise_scale;
+        self.body.hard_reset(
+            rng,
+            options.start_x,
+            0.005 * noise,
+            VelNoise::Uniform(0.005 * noise),
+        );
     }
 
     fn step(&mut self, action: &[f32]) -> bool {

@@ -123,13 +123,14 @@ impl Legged {
         }
     }
 
-    /// Restores the start pose and perturbs it: each generalized coordinate by
-    /// `U(-pos_noise, pos_noise)`, each velocity by `vel_noise` (uniform or normal).
-    pub fn hard_reset(&mut self, rng: &mut Rng, pos_noise: f32, vel_noise: VelNoise) {
+    /// Restores the start pose, moves it to `start_x` and perturbs it: each generalized
+    /// coordinate by `U(-pos_noise, pos_noise)`, each velocity by `vel_noise`.
+    pub fn hard_reset(&mut self, rng: &mut Rng, start_x: f32, pos_noise: f32, vel_noise: VelNoise) {
         self.sim.restore(&self.start);
         self.in_pit = false;
         let n = self.robot.num_coords();
-        let dq: Vec<f32> = (0..n).map(|_| rng.random_range(-1.0..=1.0) * pos_noise).collect();
+        let mut dq: Vec<f32> = (0..n).map(|_| rng.random_range(-1.0..=1.0) * pos_noise).collect();
+        dq[0] += start_x;
         let dv: Vec<f32> = (0..n)
             .map(|_| match vel_noise {
                 VelNoise::Uniform(s) => rng.random_range(-1.0..=1.0) * s,

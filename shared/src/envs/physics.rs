@@ -128,7 +128,11 @@ impl Sim {
             if !c.is_enabled() {
                 continue;
             }
-            let pose = c.position();
+            // From the body's pose: a collider's own pose is synced only at the next step.
+            let pose = match (c.parent(), c.position_wrt_parent()) {
+                (Some(h), Some(rel)) => *self.world.bodies[h].position() * *rel,
+                _ => *c.position(),
+            };
             let role = Role::from_tag(c.user_data);
             let p = |v: Vector| {
                 let w = pose.transform_point(v);

@@ -7,7 +7,7 @@ use super::articulation::{self, ArmLink, Articulation, Hinge};
 use super::physics::{self, OBJECT, ROBOT, Settings, Sim, Snapshot};
 use super::rewards;
 use super::scene::{Role, Scene};
-use super::task::Model;
+use super::task::{Model, Options};
 use crate::seeding::Rng;
 use rand::Rng as _;
 use rapier2d::prelude::*;
@@ -170,7 +170,8 @@ impl Model for Pusher {
         }
     }
 
-    fn hard_reset(&mut self, rng: &mut Rng, noise: f32) {
+    fn hard_reset(&mut self, rng: &mut Rng, options: &Options) {
+        let noise = options.init_noise_scale;
         self.sim.restore(&self.start);
         self.fallen = false;
         let mut u = |s: f32| rng.random_range(-1.0..=1.0) * s * noise;

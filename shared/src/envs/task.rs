@@ -42,6 +42,9 @@ pub struct TaskConfig {
     /// Scales the start-pose perturbation; `None` is 1 (the spec's distribution), 0 starts
     /// exactly at the start pose.
     pub init_noise_scale: Option<f64>,
+    /// Cliff tasks only: moves the start pose to this x (m), e.g. near the edge to watch a fall.
+    /// The reset reward still measures the distance from x = 0.
+    pub start_x: Option<f64>,
 }
 
 /// Why [`make`] refused.
@@ -73,11 +76,18 @@ pub struct Options {
     pub episode_steps: usize,
     /// The start-pose perturbation scale.
     pub init_noise_scale: f32,
+    /// Where the start pose stands along x (m); 0 unless a cliff task's config moves it.
+    pub start_x: f32,
 }
 
 impl TaskConfig {
     /// Checks the config against a task whose default episode length is `default_steps`.
-    pub fn validate(&self, task: &str, default_steps: usize) -> Result<Options, TaskError> {
+    pub fn validate(
+        &self,
+        task: &str,
+        default_steps: usize,
+        movable_start: bool,
+    ) -> Result<Options, TaskError> {
         let episode_steps = match self.episode_steps {
             None => default_steps,
             Some(n) if n >= 1 && n <= 1_000_000_000 => n as usize,
@@ -93,9 +103,24 @@ impl TaskConfig {
                 "{task}: init_noise_scale must be a finite number in [0, 100], got {scale}"
             )));
         }
+        let start_x = match self.start_x {
+            None => 0.0,
+            Some(_) if !movable_start => {
+                return Err(TaskError::BadConfig(format!(
+                    "{task}: start_x applies only to the cliff tasks (cliff_cheetah, cliff_walker)"
+                )));
+            }
+            Some(x) if x.is_finite() && (-1.5..=20.0).contains(&x) => x as f32,
+            Some(x) => {
+                return Err(TaskError::BadConfig(format!(
+                    "{task}: start_x must be a finite number in [-1.5, 20] m, got {x}"
+                )));
+            }
+        };
         Ok(Options {
             episode_steps,
             init_noise_scale: scale as f32,
+            start_x,
         })
     }
 }
@@ -123,19 +148,21 @@ pub trait Model: Send + Sized {
     const OBS_DIM: usize;
     /// Action dimension.
     const ACT_DIM: usize;
+    /// Whether [`TaskConfig::start_x`] can move the start pose.
+    const MOVABLE_START: bool = false;
 
     /// Builds the world at its start pose (and keeps a snapshot of it).
     fn build() -> Self;
     /// Restores the start snapshot and perturbs it: a sample of the initial state distribution
-    /// with the perturbation scaled by `noise`.
-    fn hard_reset(&mut self, rng: &mut Rng, noise: f32);
+    /// with the perturbation scaled by `options.init_noise_scale`.
+    fn hard_reset(&mut self, rng: &mut Rng, options: &Options);
     /// Holds `action` (clamped, finite, of `ACT_DIM`) for one step. `false` if the physics
     /// broke (a quarantined body).
     fn step(&mut self, action: &[f32]) -> bool;
     /// Writes the observation.
     fn observe(&self, out: &mut Vec<f32>);
-    /// The (forward, reset) rewards of the state observed as `obs`, after `action` (`None` for
-    /// the initial state, scored as if no action).
+    /// The (forward, reset) rewards of the state observed as `obs`, after `action` (zeros for
+    /// the initial state).
     fn rewards(&self, obs: &[f32], action: &[f32]) -> (f32, f32);
     /// Whether the state is irreversible (sticky until the next hard reset).
     fn irreversible(&self) -> bool;
@@ -160,7 +187,7 @@ pub struct TaskEnv<M: Model> {
 impl<M: Model> TaskEnv<M> {
     /// The task with a validated `config`, at a first sample of its start distribution (seed 0).
     pub fn new(config: &TaskConfig) -> Result<Self, TaskError> {
-        let options = config.validate(M::NAME, M::EPISODE_STEPS)?;
+        let options = config.validate(M::NAME, M::EPISODE_STEPS, M::MOVABLE_START)?;
         let mut env = TaskEnv {
             model: M::build(),
             options,
@@ -218,8 +245,7 @@ impl<M: Model> Env for TaskEnv<M> {
         if let Some(s) = seed {
             self.rng = seeding::rng(s, &["env", M::NAME], 0);
         }
-        self.model
-            .hard_reset(&mut self.rng, self.options.init_noise_scale);
+        self.model.hard_reset(&mut self.rng, &self.options);
         let mut obs = Vec::with_capacity(M::OBS_DIM);
         self.model.observe(&mut obs);
         self.broken = !obs.iter().all(|v| v.is_finite());

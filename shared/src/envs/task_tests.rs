@@ -1,52 +1,55 @@
-use super::task::{TASKS, TaskConfig, make};
+use super::peg_insertion::PegInsertion;
+use super::task::{TASKS, TaskConfig, TaskEnv, make};
+use crate::env::Env;
 use crate::seeding;
 use rand::Rng as _;
 
 #[test]
-fn probe() {
-    for name in TASKS {
-        let mut env = make(name, &TaskConfig::default()).unwrap();
-        let r = env.reset(Some(1));
-        println!("{name}: reset obs {:?} r_r {}", r.obs, r.reward_reset);
+fn probe_peg() {
+    let mut best = (0.0, [0.0f32; 3]);
+    for i in 0..27 {
+        let a = [
+            (i % 3) as f32 - 1.0,
+            ((i / 3) % 3) as f32 - 1.0,
+            (i / 9) as f32 - 1.0,
+        ];
+        let mut env = TaskEnv::<PegInsertion>::new(&TaskConfig::default()).unwrap();
+        env.reset(Some(1));
+        let mut maxd = 0.0f32;
+        for _ in 0..50 {
+            let s = env.step(&a.to_vec());
+            maxd = maxd.max(PegInsertion::distance_from_hole(&s.obs));
+        }
+        if maxd > best.0 {
+            best = (maxd, a);
+        }
+        println!("{a:?} {maxd:.3}");
+    }
+    println!("best {best:?}");
+}
+
+#[test]
+fn probe_cheetah_edge() {
+    for x in [13.0, 13.3, 13.6] {
+        let mut env = make(
+            "cliff_cheetah",
+            &TaskConfig {
+                start_x: Some(x),
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        env.reset(Some(1));
         let mut rng = seeding::rng(1, &["probe"], 0);
-        let t = std::time::Instant::now();
-        let mut rf = 0.0;
-        let mut rr = 0.0;
-        let mut irr = 0;
-        let mut broken = 0;
-        let mut maxabs = 0.0f32;
-        let n = 20000;
-        for i in 0..n {
-            if i % env.episode_steps() == 0 {
-                env.reset(None);
-            }
-            let a: Vec<f32> = (0..env.action_space().size())
-                .map(|_| rng.random_range(-1.0..=1.0))
-                .collect();
+        let mut first = None;
+        for t in 0..500 {
+            let a: Vec<f32> = (0..6).map(|_| rng.random_range(-1.0..=1.0)).collect();
             let s = env.step(&a);
-            rf += s.reward_forward;
-            rr += s.reward_reset;
-            if s.truth.irreversible {
-                irr += 1;
-            }
-            if s.truth.needs_hard_reset {
-                broken += 1;
-                env.reset(None);
-            }
-            for v in &s.obs {
-                maxabs = maxabs.max(v.abs());
+            if s.truth.irreversible && first.is_none() {
+                first = Some(t);
             }
         }
-        let el = t.elapsed().as_secs_f64();
-        println!(
-            "{name}: {:.0} steps/s mean rf {:.3} rr {:.3} irr {} broken {} maxabs {:.1} last {:?}",
-            n as f64 / el,
-            rf / n as f32,
-            rr / n as f32,
-            irr,
-            broken,
-            maxabs,
-            env.step(&vec![0.0; env.action_space().size()]).obs
-        );
+        println!("x {x}: pit at {first:?}");
     }
+    let _ = TASKS;
 }

@@ -1,0 +1,332 @@
+//! `render`: runs a continuous task from a hard reset under a policy and draws what happens, as
+//! a PNG strip of evenly spaced frames or, for a `.gif` output, an animation.
+
+use clap::Args as ClapArgs;
+use lnt_shared::cli::Failure;
+use lnt_shared::envs::scene::{Geometry, Role, Scene};
+use lnt_shared::envs::task::{self, Task, TaskConfig};
+use lnt_shared::seeding;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use rand::Rng as _;
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+/// Options of `render`.
+#[derive(ClapArgs, Debug, Clone)]
+pub struct Args {
+    /// The task: cliff_cheetah, cliff_walker, pusher, ball_in_cup or peg_insertion.
+    #[arg(long)]
+    pub env: String,
+    /// Who acts. Only `random` (uniform actions in [-1, 1]) for now: policy checkpoints come
+    /// with the networks.
+    #[arg(long, default_value = "random")]
+    pub policy: String,
+    /// Env steps to run after the hard reset.
+    #[arg(long)]
+    pub steps: usize,
+    /// Output file: `.png` for a strip of frames, `.gif` for an animation.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Root seed of the env's start state and of the random policy.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Frames in a PNG strip (evenly spaced over the run, the first is the start state).
+    #[arg(long, default_value_t = 8)]
+    pub frames: usize,
+    /// Steps between two GIF frames (default: about 150 frames over the run).
+    #[arg(long)]
+    pub every: Option<usize>,
+    /// Cliff tasks: start the robot at this x (m), e.g. near the edge to watch a fall.
+    #[arg(long)]
+    pub start_x: Option<f64>,
+    /// Height of a frame in pixels.
+    #[arg(long, default_value_t = 260)]
+    pub height: u32,
+}
+
+/// What one drawn frame shows.
+struct Frame {
+    scene: Scene,
+    caption: String,
+}
+
+/// Runs `render`.
+pub fn run(args: &Args) -> Result<(), Failure> {
+    if args.policy != "random" {
+        return Err(Failure::Input(format!(
+            "--policy '{}' is not available: only 'random' for now (policy checkpoints come \
+             with the networks)",
+            args.policy
+        )));
+    }
+    if args.steps == 0 {
+        return Err(Failure::Input("--steps must be at least 1".into()));
+    }
+    if !(10..=2000).contains(&args.height) {
+        return Err(Failure::Input(format!(
+            "--height must be in 10..=2000 pixels, got {}",
+            args.height
+        )));
+    }
+    let gif = match args.out.extension().and_then(|e| e.to_str()) {
+        Some(e) if e.eq_ignore_ascii_case("gif") => true,
+        Some(e) if e.eq_ignore_ascii_case("png") => false,
+        _ => {
+            return Err(Failure::Input(format!(
+                "--out {} must end in .png (a strip of frames) or .gif (an animation)",
+                args.out.display()
+            )));
+        }
+    };
+    if !gif && !(1..=64).contains(&args.frames) {
+        return Err(Failure::Input(format!(
+            "--frames must be in 1..=64, got {}",
+            args.frames
+        )));
+    }
+    if args.every == Some(0) {
+        return Err(Failure::Input("--every must be at least 1".into()));
+    }
+    let config = TaskConfig {
+        start_x: args.start_x,
+        ..TaskConfig::default()
+    };
+    let mut env = task::make(&args.env, &config).map_err(|e| Failure::Input(e.to_string()))?;
+    let wanted = frame_steps(args, gif);
+    let frames = simulate(env.as_mut(), args, &wanted);
+    ensure_font().map_err(Failure::Runtime)?;
+    let delay_ms = if gif {
+        let every = wanted.get(1).copied().unwrap_or(1);
+        ((env.control_dt() * every as f32 * 1000.0).round() as u32).max(20)
+    } else {
+        0
+    };
+    draw(&frames, &args.out, args.height, gif, delay_ms)
+        .map_err(|e| Failure::Runtime(format!("cannot write {}: {e}", args.out.display())))?;
+    println!(
+        "wrote {} ({} frames of {} over {} steps)",
+        args.out.display(),
+        frames.len(),
+        args.env,
+        args.steps
+    );
+    Ok(())
+}
+
+/// The steps at which frames are taken (0 is the start state).
+fn frame_steps(args: &Args, gif: bool) -> Vec<usize> {
+    if gif {
+        let every = args.every.unwrap_or((args.steps / 150).max(1));
+        (0..=args.steps).step_by(every).collect()
+    } else if args.frames == 1 {
+        vec![args.steps]
+    } else {
+        let k = args.frames - 1;
+        let mut v: Vec<usize> = (0..=k).map(|i| i * args.steps / k).collect();
+        v.dedup();
+        v
+    }
+}
+
+/// Runs the task from a hard reset and keeps the scenes at `wanted` steps.
+fn simulate(env: &mut dyn Task, args: &Args, wanted: &[usize]) -> Vec<Frame> {
+    let mut rng = seeding::rng(args.seed, &["render", "policy"], 0);
+    let reset = env.reset(Some(seeding::derive(args.seed, &["render", "env"], 0)));
+    let dim = env.action_space().size();
+    let mut frames = Vec::with_capacity(wanted.len());
+    let mut next = wanted.iter().peekable();
+    let caption = |env: &dyn Task, step: usize, rf: Option<f32>, rr: f32, irr: bool| {
+        let scene = env.scene();
+        let rf = rf.map_or("  -  ".to_string(), |r| format!("{r:.2}"));
+        let mut text = format!("{} t={step} r_f={rf} r_r={rr:.2}", env.name());
+        if rr > lnt_shared::envs::spec::RESET_THRESHOLD {
+            text.push_str(" S_reset");
+        }
+        if irr {
+            text.push_str(" IRREVERSIBLE");
+        }
+        if !scene.caption.is_empty() {
+            text.push_str(" | ");
+            text.push_str(&scene.caption);
+        }
+        Frame { scene, caption: text }
+    };
+    if next.peek() == Some(&&0) {
+        next.next();
+        frames.push(caption(
+            env,
+            0,
+            None,
+            reset.reward_reset,
+            reset.truth.irreversible,
+        ));
+    }
+    for step in 1..=args.steps {
+        let action: Vec<f32> = (0..dim).map(|_| rng.random_range(-1.0..=1.0)).collect();
+        let s = env.step(&action);
+        if next.peek() == Some(&&step) {
+            next.next();
+            let mut f = caption(
+                env,
+                step,
+                Some(s.reward_forward),
+                s.reward_reset,
+                s.truth.irreversible,
+            );
+            if s.truth.needs_hard_reset {
+                f.caption.push_str(" BROKEN");
+            }
+            frames.push(f);
+        }
+    }
+    frames
+}
+
+/// The font every caption uses: DejaVu Sans or Liberation Sans where Debian, Arch or Fedora put
+/// them, or the file `LNT_FONT` names.
+fn ensure_font() -> Result<(), String> {
+    static LOADED: OnceLock<Result<(), String>> = OnceLock::new();
+    LOADED
+        .get_or_init(|| {
+            let mut tried = Vec::new();
+            let custom = std::env::var("LNT_FONT").ok();
+            let fallback = [
+                "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
+                "/usr/share/fonts/TTF/DejaVuSans.ttf",
+                "/usr/share/fonts/truetype/liberation/LiberationSans-Regular.ttf",
+            ];
+            for path in custom.iter().map(String::as_str).chain(fallback) {
+                tried.push(path.to_string());
+                let Ok(bytes) = std::fs::read(path) else { continue };
+                let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
+                if plotters::style::register_font("sans-serif", FontStyle::Normal, bytes).is_ok() {
+                    return Ok(());
+                }
+            }
+            Err(format!(
+                "no TrueType font for the captions (tried {}); install fonts-dejavu-core or \
+                 set LNT_FONT",
+                tried.join(", ")
+            ))
+        })
+        .clone()
+}
+
+/// The pixel size of one frame of `scene` at `height` pixels (the window's aspect kept).
+fn frame_size(scene: &Scene, height: u32) -> (u32, u32) {
+    let w = scene.view_max[0] - scene.view_min[0];
+    let h = scene.view_max[1] - scene.view_min[1];
+    (((height as f32) * w / h).round().max(10.0) as u32, height)
+}
+
+fn draw(
+    frames: &[Frame],
+    out: &Path,
+    height: u32,
+    gif: bool,
+    delay_ms: u32,
+) -> Result<(), Box<dyn std::error::Error>> {
+    let (fw, fh) = frame_size(&frames[0].scene, height);
+    let caption_h = 18;
+    if gif {
+        let root = BitMapBackend::gif(out, (fw, fh + caption_h), delay_ms)?.into_drawing_area();
+        for f in frames {
+            draw_frame(&root, f, caption_h)?;
+            root.present()?;
+        }
+    } else {
+        let root = BitMapBackend::new(out, (fw * frames.len() as u32, fh + caption_h)).into_drawing_area();
+        let cells = root.split_evenly((1, frames.len()));
+        for (cell, f) in cells.iter().zip(frames) {
+            draw_frame(cell, f, caption_h)?;
+        }
+        root.present()?;
+    }
+    Ok(())
+}
+
+fn color(role: Role) -> (RGBColor, bool) {
+    match role {
+        Role::Terrain => (RGBColor(170, 170, 170), true),
+        Role::Robot => (RGBColor(40, 90, 200), true),
+        Role::Object => (RGBColor(235, 140, 20), true),
+        Role::Goal => (RGBColor(30, 160, 60), false),
+        Role::Hazard => (RGBColor(200, 40, 40), true),
+    }
+}
+
+/// The outline of a capsule, as a polygon.
+fn capsule_outline(a: [f32; 2], b: [f32; 2], r: f32) -> Vec<(f32, f32)> {
+    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+    let base = dy.atan2(dx);
+    let mut pts = Vec::with_capacity(26);
+    for (c, start) in [
+        (b, base - std::f32::consts::FRAC_PI_2),
+        (a, base + std::f32::consts::FRAC_PI_2),
+    ] {
+        for k in 0..=12 {
+            let t = start + std::f32::consts::PI * k as f32 / 12.0;
+            pts.push((c[0] + r * t.cos(), c[1] + r * t.sin()));
+        }
+    }
+    pts
+}
+
+fn circle_outline(c: [f32; 2], r: f32) -> Vec<(f32, f32)> {
+    (0..24)
+        .map(|k| {
+            let t = std::f32::consts::TAU * k as f32 / 24.0;
+            (c[0] + r * t.cos(), c[1] + r * t.sin())
+        })
+        .collect()
+}
+
+fn draw_frame<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    frame: &Frame,
+    caption_h: u32,
+) -> Result<(), Box<dyn std::error::Error>>
+where
+    DB::ErrorType: 'static,
+{
+    area.fill(&WHITE)?;
+    let (top, body) = area.split_vertically(caption_h);
+    top.draw_text(
+        &frame.caption,
+        &("sans-serif", 12).into_font().color(&BLACK),
+        (3, 3),
+    )?;
+    let s = &frame.scene;
+    let mut chart = ChartBuilder::on(&body)
+        .build_cartesian_2d(s.view_min[0]..s.view_max[0], s.view_min[1]..s.view_max[1])?;
+    chart.configure_mesh().disable_mesh().disable_axes().draw()?;
+    let order = [Role::Terrain, Role::Hazard, Role::Goal, Role::Object, Role::Robot];
+    for role in order {
+        let (rgb, filled) = color(role);
+        for shape in s.shapes.iter().filter(|sh| sh.role == role) {
+            let pts = match &shape.geometry {
+                Geometry::Capsule { a, b, radius } => capsule_outline(*a, *b, *radius),
+                Geometry::Circle { center, radius } => circle_outline(*center, *radius),
+                Geometry::Polygon(p) => p.iter().map(|q| (q[0], q[1])).collect(),
+                Geometry::Segment { a, b } => {
+                    chart.draw_series(std::iter::once(PathElement::new(
+                        vec![(a[0], a[1]), (b[0], b[1])],
+                        BLACK.stroke_width(1),
+                    )))?;
+                    continue;
+                }
+            };
+            if filled {
+                chart.draw_series(std::iter::once(Polygon::new(pts.clone(), rgb.filled())))?;
+            }
+            let mut closed = pts;
+            closed.push(closed[0]);
+            chart.draw_series(std::iter::once(PathElement::new(
+                closed,
+                rgb.mix(0.9).stroke_width(1),
+            )))?;
+        }
+    }
+    Ok(())
+}
