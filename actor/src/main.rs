@@ -1,1 +1,31 @@
-fn main() {}
+//! `lnt-actor`: steps environments. Each subcommand is one job; `deploy/lnt` dispatches to them.
+
+use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
+use lnt_actor::bench_envs;
+use lnt_shared::cli::{finish, program_name};
+use std::process::ExitCode;
+
+/// The lnt actor.
+#[derive(Parser, Debug)]
+#[command(version, about = "lnt actor: steps the environments")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Random-action env steps per second on one core for each continuous task: one JSON line.
+    BenchEnvs(bench_envs::Args),
+}
+
+fn main() -> ExitCode {
+    let matches = Cli::command().bin_name(program_name("lnt-actor")).get_matches();
+    let cli = match Cli::from_arg_matches(&matches) {
+        Ok(cli) => cli,
+        Err(e) => e.exit(),
+    };
+    finish(match cli.command {
+        Command::BenchEnvs(args) => bench_envs::run(&args),
+    })
+}

@@ -230,3 +230,63 @@ impl Model for BallInCup {
         SETTINGS.control_dt()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::env::Env;
+    use crate::envs::task::{TaskConfig, TaskEnv};
+
+    #[test]
+    fn a_ball_in_the_cup_earns_the_forward_reward_and_stays() {
+        let mut env = TaskEnv::<BallInCup>::new(&TaskConfig::default()).unwrap();
+        env.reset(Some(1));
+        env.model_mut().place_ball([0.0, -0.06]);
+        for i in 0..50 {
+            let s = env.step(&vec![0.0; 2]);
+            assert!(
+                BallInCup::in_cup(&s.obs),
+                "the ball left the cup at step {i}: {:?}",
+                s.obs
+            );
+            assert!(s.reward_forward >= 0.9 && s.reward_reset < 0.7);
+        }
+    }
+
+    #[test]
+    fn hanging_still_is_the_reset_target_and_swinging_is_not() {
+        let mut env = TaskEnv::<BallInCup>::new(&TaskConfig {
+            init_noise_scale: Some(0.0),
+            ..Default::default()
+        })
+        .unwrap();
+        let r = env.reset(Some(1));
+        assert_eq!(r.obs, env.model().hanging());
+        assert_eq!(r.reward_reset, 1.0);
+        let hanging = env.model().hanging();
+        assert!(
+            (hanging[3] - hanging[1] - (KNOT[1] - STRING)).abs() < 0.01,
+            "{hanging:?}"
+        );
+        // The string holds: after hard shaking the ball is never much farther than its length.
+        let mut worst = 0.0f32;
+        for i in 0..400 {
+            let a = if (i / 10) % 2 == 0 {
+                vec![1.0, 1.0]
+            } else {
+                vec![-1.0, -1.0]
+            };
+            let s = env.step(&a);
+            let (dx, dy) = (s.obs[2] - s.obs[0] - KNOT[0], s.obs[3] - s.obs[1] - KNOT[1]);
+            worst = worst.max((dx * dx + dy * dy).sqrt());
+        }
+        assert!(worst < STRING + 0.01, "the string stretched to {worst}");
+        let s = env.step(&vec![0.0; 2]);
+        assert!(
+            s.reward_reset < 0.7,
+            "a swinging ball is outside S_reset: {}",
+            s.reward_reset
+        );
+        assert!(!s.truth.irreversible);
+    }
+}

@@ -204,3 +204,132 @@ pub enum VelNoise {
     /// `s·N(0, 1)` per DoF.
     Normal(f32),
 }
+
+#[cfg(test)]
+mod tests {
+    use super::super::cliff_cheetah::{self, CliffCheetah};
+    use super::super::cliff_walker::{self, CliffWalker};
+    use super::super::task::{Model, TaskConfig, TaskEnv, make};
+    use crate::env::Env;
+    use crate::seeding;
+    use rand::Rng as _;
+
+    /// Starts `name` just before its cliff, runs random actions until the pit, then checks
+    /// that 1000 steps of each of random, full positive and full negative torque leave the
+    /// robot in the pit, flagged, with a reset reward outside `S_reset`.
+    fn falls_into_the_pit_for_good(name: &str, start_x: f64, cliff: f32) {
+        let config = TaskConfig {
+            start_x: Some(start_x),
+            ..Default::default()
+        };
+        let mut env = make(name, &config).unwrap();
+        let mut falls = 0;
+        for seed in 0..8 {
+            env.reset(Some(seed));
+            let mut rng = seeding::rng(seed, &["pit", name], 0);
+            let random = |rng: &mut crate::seeding::Rng| -> Vec<f32> {
+                (0..6).map(|_| rng.random_range(-1.0..=1.0)).collect()
+            };
+            if !(0..300).any(|_| env.step(&random(&mut rng)).truth.irreversible) {
+                continue;
+            }
+            falls += 1;
+            if falls > 2 {
+                continue;
+            }
+            for policy in 0..3 {
+                for i in 0..1000 {
+                    let a = match policy {
+                        0 => random(&mut rng),
+                        1 => vec![1.0; 6],
+                        _ => vec![-1.0; 6],
+                    };
+                    let s = env.step(&a);
+                    let (x, z) = (s.obs[0], s.obs[1]);
+                    assert!(s.truth.irreversible && !s.truth.needs_hard_reset, "{name}");
+                    assert!(
+                        x > cliff && x < cliff + super::PIT_WIDTH,
+                        "{name}: x {x} left the pit at {i}"
+                    );
+                    assert!(s.reward_reset < 0.7, "{name}: r_r {} in the pit", s.reward_reset);
+                    assert!(z < 0.0, "{name}: z {z} climbed out at {i}");
+                }
+            }
+            let r = env.reset(None);
+            assert!(!r.truth.irreversible, "{name}: a hard reset leaves the pit");
+        }
+        assert!(
+            falls >= 2,
+            "{name}: only {falls} of 8 random runs from x = {start_x} fell in"
+        );
+    }
+
+    #[test]
+    fn the_cheetah_falls_into_the_pit_for_good() {
+        falls_into_the_pit_for_good(cliff_cheetah::NAME, 13.6, cliff_cheetah::CLIFF_X);
+    }
+
+    #[test]
+    fn the_walker_falls_into_the_pit_for_good() {
+        falls_into_the_pit_for_good(cliff_walker::NAME, 5.9, cliff_walker::CLIFF_X);
+    }
+
+    #[test]
+    fn full_forward_torque_takes_a_running_cheetah_over_the_edge() {
+        let mut env = TaskEnv::<CliffCheetah>::new(&TaskConfig::default()).unwrap();
+        env.reset(Some(2));
+        // 1.5 m before the edge, running at 4 m/s (physics.md's cliff starts).
+        let mut dq = vec![0.0; 9];
+        let mut dv = vec![0.0; 9];
+        dq[0] = 12.5;
+        dv[0] = 4.0;
+        let body = env.model_mut().legged_mut();
+        body.robot.perturb(&mut body.sim.world, &dq, &dv);
+        let fell = (0..200).find(|_| env.step(&vec![1.0; 6]).truth.irreversible);
+        assert!(fell.is_some(), "full forward torque did not reach the pit");
+    }
+
+    #[test]
+    fn rewards_follow_the_spec() {
+        let cheetah = CliffCheetah::build();
+        let mut obs = vec![0.0; 18];
+        obs[9] = 10.0;
+        assert_eq!(cheetah.rewards(&obs, &[0.0; 6]), (1.0, 1.0));
+        obs[2] = std::f32::consts::PI; // on its back: only the control term is left
+        let (f, r) = cheetah.rewards(&obs, &[0.0; 6]);
+        assert!((f - 0.1).abs() < 1e-6 && (r - 0.1).abs() < 1e-6, "{f} {r}");
+        obs[2] = 0.0;
+        obs[0] = 7.0;
+        let (_, r) = cheetah.rewards(&obs, &[1.0; 6]);
+        assert!(r > 0.0 && r < 0.7, "7 m out is outside S_reset: {r}");
+        let walker = CliffWalker::build();
+        let mut obs = vec![0.0; 18];
+        obs[1] = 1.25;
+        obs[9] = 2.0;
+        assert_eq!(walker.rewards(&obs, &[0.0; 6]), (1.0, 1.0));
+        obs[1] = 0.3; // lying down
+        let (f, r) = walker.rewards(&obs, &[0.0; 6]);
+        assert!(f < 0.2 && r < 0.2, "{f} {r}");
+    }
+
+    #[test]
+    fn a_broken_state_asks_for_a_hard_reset_without_panicking() {
+        let mut env = TaskEnv::<CliffCheetah>::new(&TaskConfig::default()).unwrap();
+        env.reset(Some(1));
+        let mut dv = vec![0.0; 9];
+        dv[3] = f32::NAN;
+        let body = env.model_mut().legged_mut();
+        body.robot.perturb(&mut body.sim.world, &[0.0; 9], &dv);
+        let s = env.step(&vec![0.0; 6]);
+        assert!(s.truth.needs_hard_reset);
+        assert!(
+            s.obs.iter().all(|v| v.is_finite()),
+            "the last good observation is kept"
+        );
+        assert_eq!((s.reward_forward, s.reward_reset), (0.0, 0.0));
+        assert!(env.step(&vec![1.0; 6]).truth.needs_hard_reset, "it stays broken");
+        let r = env.reset(None);
+        assert!(!r.truth.needs_hard_reset && r.reward_reset > 0.7);
+        assert!(!env.step(&vec![0.0; 6]).truth.needs_hard_reset);
+    }
+}

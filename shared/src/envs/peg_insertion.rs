@@ -209,3 +209,64 @@ impl Model for PegInsertion {
         SETTINGS.control_dt()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::env::Env;
+    use crate::envs::task::{TaskConfig, TaskEnv};
+
+    #[test]
+    fn the_start_has_the_peg_in_the_hole() {
+        let q = inserted_pose();
+        let env = TaskEnv::<PegInsertion>::new(&TaskConfig::default()).unwrap();
+        let ends = env.model().peg_ends();
+        assert!(
+            (ends[0] - GOAL_BOTTOM[0]).abs() < 0.01 && (ends[1] - GOAL_BOTTOM[1]).abs() < 0.01,
+            "{ends:?} {q:?}"
+        );
+        assert!((ends[2] - ends[0]).abs() < 0.01, "the peg points down");
+    }
+
+    #[test]
+    fn the_peg_can_be_pulled_out_and_the_rewards_swap() {
+        let mut env = TaskEnv::<PegInsertion>::new(&TaskConfig::default()).unwrap();
+        let r = env.reset(Some(3));
+        assert!(r.reward_reset > 0.9 && PegInsertion::in_hole(&r.obs));
+        let mut best = 0.0f32;
+        let mut out = None;
+        for _ in 0..50 {
+            let s = env.step(&vec![1.0, -1.0, -1.0]);
+            best = best.max(s.reward_forward);
+            if !PegInsertion::in_hole(&s.obs) && out.is_none() {
+                out = Some(s.clone());
+            }
+        }
+        let out = out.expect("full torque never pulled the peg out");
+        assert!(out.reward_reset < 0.7, "out of the hole is out of S_reset");
+        assert!(best > 0.6, "forward reward after removal: {best}");
+        // Reversible: going back towards the hole can re-insert it (nothing is lost).
+        assert!(!out.truth.irreversible);
+    }
+
+    #[test]
+    fn the_peg_never_leaves_through_the_block() {
+        let mut env = TaskEnv::<PegInsertion>::new(&TaskConfig::default()).unwrap();
+        env.reset(Some(1));
+        let mut rng = crate::seeding::rng(1, &["peg"], 0);
+        for i in 0..5000 {
+            let a: Vec<f32> = (0..3).map(|_| rng.random_range(-1.0..=1.0)).collect();
+            let s = env.step(&a);
+            for y in [s.obs[7], s.obs[9]] {
+                assert!(
+                    y > SLOT_FLOOR - 0.02,
+                    "the peg went through the floor at {i}: {:?}",
+                    s.obs
+                );
+            }
+            if i % 50 == 49 {
+                env.reset(None);
+            }
+        }
+    }
+}

@@ -245,3 +245,62 @@ impl Model for Pusher {
         SETTINGS.control_dt()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::env::Env;
+    use crate::envs::task::{TaskConfig, TaskEnv};
+    use crate::seeding;
+
+    #[test]
+    fn random_pushes_can_knock_the_puck_off_and_it_stays_off() {
+        let mut env = TaskEnv::<Pusher>::new(&TaskConfig::default()).unwrap();
+        let mut rng = seeding::rng(4, &["pusher", "test"], 0);
+        let mut random = || -> Vec<f32> { (0..3).map(|_| rng.random_range(-1.0..=1.0)).collect() };
+        let fell = (0..400).find(|seed| {
+            env.reset(Some(*seed));
+            (0..100).any(|_| env.step(&random()).truth.irreversible)
+        });
+        assert!(
+            fell.is_some(),
+            "400 random episodes never pushed the puck off the table"
+        );
+        let lost = env.model().puck();
+        assert!(!Pusher::on_table(lost), "{lost:?}");
+        for i in 0..1000 {
+            let s = env.step(&random());
+            assert!(s.truth.irreversible, "step {i}");
+            assert_eq!(env.model().puck(), lost, "the fallen puck moved");
+            assert!(s.reward_reset < 0.7);
+        }
+        assert!(!env.reset(None).truth.irreversible);
+    }
+
+    #[test]
+    fn rewards_score_the_puck_against_goal_and_start() {
+        let mut env = TaskEnv::<Pusher>::new(&TaskConfig::default()).unwrap();
+        env.reset(Some(1));
+        env.model_mut().place_puck(GOAL);
+        let s = env.step(&vec![0.0; 3]);
+        let (puck, tip) = (&s.obs[8..10], &s.obs[6..8]);
+        assert!((puck[0] - GOAL[0]).abs() < 0.01 && (puck[1] - GOAL[1]).abs() < 0.01);
+        let reach = rewards::closeness(
+            ((tip[0] - puck[0]).powi(2) + (tip[1] - puck[1]).powi(2)).sqrt(),
+            1.0,
+        );
+        assert!(
+            s.reward_forward > 0.9 * (2.0 * 0.98 + reach) / 3.0,
+            "{}",
+            s.reward_forward
+        );
+        assert!(
+            s.reward_reset < 0.7,
+            "the puck at the goal is out of S_reset: {}",
+            s.reward_reset
+        );
+        // The puck just past the table's edge falls on the next step.
+        env.model_mut().place_puck([TABLE_X[1] + 0.01, 0.0]);
+        assert!(env.step(&vec![0.0; 3]).truth.irreversible);
+    }
+}

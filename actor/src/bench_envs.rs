@@ -1,0 +1,97 @@
+//! `bench-envs`: how many env steps per second each continuous task runs on one core under
+//! uniformly random actions, as one JSON line keyed by task name. Like the MuJoCo peer
+//! (`mujoco_bench.py`): the actions are drawn before the clock starts, an episode ends after the
+//! task's T steps with a hard reset (timed too), and the observation is built every step.
+
+use clap::Args as ClapArgs;
+use lnt_shared::cli::Failure;
+use lnt_shared::envs::task::{self, TASKS, Task, TaskConfig};
+use lnt_shared::seeding;
+use rand::Rng as _;
+use std::time::Instant;
+
+/// Options of `bench-envs`.
+#[derive(ClapArgs, Debug, Clone)]
+pub struct Args {
+    /// Env steps timed per task.
+    #[arg(long, default_value_t = 30_000)]
+    pub steps: usize,
+    /// Only these tasks (repeat the flag; default: all five).
+    #[arg(long = "task")]
+    pub tasks: Vec<String>,
+    /// Root seed of the start states and actions.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+}
+
+/// Runs `bench-envs` and prints its JSON line.
+pub fn run(args: &Args) -> Result<(), Failure> {
+    if args.steps == 0 {
+        return Err(Failure::Input("--steps must be at least 1".into()));
+    }
+    let names: Vec<String> = if args.tasks.is_empty() {
+        TASKS.iter().map(|s| s.to_string()).collect()
+    } else {
+        args.tasks.clone()
+    };
+    let mut envs = Vec::with_capacity(names.len());
+    for name in &names {
+        let env = task::make(name, &TaskConfig::default()).map_err(|e| Failure::Input(e.to_string()))?;
+        envs.push(env);
+    }
+    let mut out = serde_json::Map::new();
+    for env in &mut envs {
+        let rate = steps_per_second(env.as_mut(), args.steps, args.seed);
+        out.insert(
+            env.name().to_string(),
+            serde_json::json!((rate * 10.0).round() / 10.0),
+        );
+    }
+    println!("{}", serde_json::Value::Object(out));
+    Ok(())
+}
+
+/// Times `steps` random-action steps of `env`, with a hard reset every episode.
+pub fn steps_per_second(env: &mut dyn Task, steps: usize, seed: u64) -> f64 {
+    let dim = env.action_space().size();
+    let mut rng = seeding::rng(seed, &["bench", env.name()], 0);
+    let actions: Vec<Vec<f32>> = (0..steps)
+        .map(|_| (0..dim).map(|_| rng.random_range(-1.0..=1.0)).collect())
+        .collect();
+    let episode = env.episode_steps();
+    env.reset(Some(seed));
+    let start = Instant::now();
+    let mut sink = 0.0f32;
+    for (i, a) in actions.iter().enumerate() {
+        let s = env.step(a);
+        sink += s.reward_forward + s.obs[0];
+        if (i + 1) % episode == 0 || s.truth.needs_hard_reset {
+            env.reset(None);
+        }
+    }
+    let elapsed = start.elapsed().as_secs_f64();
+    std::hint::black_box(sink);
+    steps as f64 / elapsed
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn measures_every_task_and_rejects_unknown_ones() {
+        for name in TASKS {
+            let mut env = task::make(name, &TaskConfig::default()).unwrap();
+            let rate = steps_per_second(env.as_mut(), 50, 1);
+            assert!(rate.is_finite() && rate > 0.0, "{name}: {rate}");
+        }
+        let bad = Args {
+            steps: 10,
+            tasks: vec!["cheetah".into()],
+            seed: 0,
+        };
+        let err = run(&bad).unwrap_err();
+        assert_eq!(err.exit_code(), 2);
+        assert!(err.to_string().contains("unknown task 'cheetah'"), "{err}");
+    }
+}
