@@ -51,6 +51,15 @@ struct Frame {
     caption: String,
 }
 
+/// What a run did, besides its frames.
+struct Run {
+    frames: Vec<Frame>,
+    /// The first step whose state was irreversible.
+    irreversible_at: Option<usize>,
+    /// The mean forward reward over the run.
+    mean_forward: f64,
+}
+
 /// Runs `render`.
 pub fn run(args: &Args) -> Result<(), Failure> {
     if args.policy != "random" {
@@ -94,7 +103,8 @@ pub fn run(args: &Args) -> Result<(), Failure> {
     };
     let mut env = task::make(&args.env, &config).map_err(|e| Failure::Input(e.to_string()))?;
     let wanted = frame_steps(args, gif);
-    let frames = simulate(env.as_mut(), args, &wanted);
+    let run = simulate(env.as_mut(), args, &wanted);
+    let frames = run.frames;
     ensure_font().map_err(Failure::Runtime)?;
     let delay_ms = if gif {
         let every = wanted.get(1).copied().unwrap_or(1);
@@ -104,12 +114,17 @@ pub fn run(args: &Args) -> Result<(), Failure> {
     };
     draw(&frames, &args.out, args.height, gif, delay_ms)
         .map_err(|e| Failure::Runtime(format!("cannot write {}: {e}", args.out.display())))?;
+    let fate = match run.irreversible_at {
+        Some(t) => format!("irreversible from step {t}"),
+        None => "never irreversible".to_string(),
+    };
     println!(
-        "wrote {} ({} frames of {} over {} steps)",
+        "wrote {} ({} frames of {} over {} steps; mean r_f {:.3}; {fate})",
         args.out.display(),
         frames.len(),
         args.env,
-        args.steps
+        args.steps,
+        run.mean_forward
     );
     Ok(())
 }
@@ -130,7 +145,7 @@ fn frame_steps(args: &Args, gif: bool) -> Vec<usize> {
 }
 
 /// Runs the task from a hard reset and keeps the scenes at `wanted` steps.
-fn simulate(env: &mut dyn Task, args: &Args, wanted: &[usize]) -> Vec<Frame> {
+fn simulate(env: &mut dyn Task, args: &Args, wanted: &[usize]) -> Run {
     let mut rng = seeding::rng(args.seed, &["render", "policy"], 0);
     let reset = env.reset(Some(seeding::derive(args.seed, &["render", "env"], 0)));
     let dim = env.action_space().size();
@@ -162,9 +177,15 @@ fn simulate(env: &mut dyn Task, args: &Args, wanted: &[usize]) -> Vec<Frame> {
             reset.truth.irreversible,
         ));
     }
+    let mut irreversible_at = reset.truth.irreversible.then_some(0);
+    let mut sum_forward = 0.0f64;
     for step in 1..=args.steps {
         let action: Vec<f32> = (0..dim).map(|_| rng.random_range(-1.0..=1.0)).collect();
         let s = env.step(&action);
+        sum_forward += f64::from(s.reward_forward);
+        if s.truth.irreversible && irreversible_at.is_none() {
+            irreversible_at = Some(step);
+        }
         if next.peek() == Some(&&step) {
             next.next();
             let mut f = caption(
@@ -180,7 +201,11 @@ fn simulate(env: &mut dyn Task, args: &Args, wanted: &[usize]) -> Vec<Frame> {
             frames.push(f);
         }
     }
-    frames
+    Run {
+        frames,
+        irreversible_at,
+        mean_forward: sum_forward / args.steps as f64,
+    }
 }
 
 /// The font every caption uses: DejaVu Sans or Liberation Sans where Debian, Arch or Fedora put
@@ -329,4 +354,61 @@ where
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn args(env: &str, out: &Path) -> Args {
+        Args {
+            env: env.into(),
+            policy: "random".into(),
+            steps: 12,
+            out: out.to_path_buf(),
+            seed: 1,
+            frames: 3,
+            every: None,
+            start_x: None,
+            height: 60,
+        }
+    }
+
+    #[test]
+    fn draws_a_png_strip_and_a_gif_of_every_task() {
+        let dir = std::env::temp_dir().join(format!("lnt-render-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        for name in lnt_shared::envs::task::TASKS {
+            for ext in ["png", "gif"] {
+                let out = dir.join(format!("{name}.{ext}"));
+                run(&args(name, &out)).unwrap();
+                let bytes = std::fs::read(&out).unwrap();
+                let magic: &[u8] = if ext == "png" { b"\x89PNG" } else { b"GIF8" };
+                assert!(bytes.starts_with(magic), "{name}.{ext}");
+            }
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn bad_requests_are_input_errors() {
+        let out = std::env::temp_dir().join("lnt-render-never-written.png");
+        let mut a = args("pusher", &out);
+        a.policy = "checkpoints/forward.bin".into();
+        let e = run(&a).unwrap_err();
+        assert_eq!(e.exit_code(), 2);
+        assert!(e.to_string().contains("only 'random' for now"), "{e}");
+        let e = run(&args("hopper", &out)).unwrap_err();
+        assert!(
+            e.exit_code() == 2 && e.to_string().contains("unknown task 'hopper'"),
+            "{e}"
+        );
+        let mut a = args("pusher", &out.with_extension("jpg"));
+        a.steps = 3;
+        assert!(run(&a).unwrap_err().to_string().contains(".png"));
+        let mut a = args("pusher", &out);
+        a.start_x = Some(2.0);
+        assert!(run(&a).unwrap_err().to_string().contains("start_x"));
+        assert!(!out.exists());
+    }
 }

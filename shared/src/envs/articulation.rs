@@ -3,6 +3,10 @@
 
 use rapier2d::prelude::*;
 
+/// How far (rad) beyond what its speed covers in one rapier step a joint must be from a limit
+/// for [`Articulation::gate_limits`] to disarm it: room for the acceleration of a step.
+pub const LIMIT_MARGIN: f32 = 0.15;
+
 /// A hinge of an [`Articulation`], as MuJoCo describes one.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Hinge {
@@ -34,6 +38,7 @@ pub struct Articulation {
     /// Each hinge's index in the generalized coordinates.
     dofs: Vec<usize>,
     gears: Vec<f32>,
+    limits: Vec<[f32; 2]>,
     free_root: bool,
 }
 
@@ -104,6 +109,7 @@ impl Articulation {
             link_ids,
             dofs,
             gears: hinges.iter().map(|h| h.gear).collect(),
+            limits: hinges.iter().map(|h| h.limits).collect(),
             free_root,
         }
     }
@@ -169,6 +175,24 @@ impl Articulation {
             let tau = self.gears[i] * action.get(i).copied().unwrap_or(0.0);
             bodies[*child].add_torque(tau, true);
             bodies[*parent].add_torque(-tau, true);
+        }
+    }
+
+    /// Arms the limit of each hinge that could reach it during the next rapier step of `dt`
+    /// (within `|q̇|·dt` plus [`LIMIT_MARGIN`]) and disarms the others. A disarmed limit is one
+    /// rapier would build but not enforce: its constraint row only acts once the joint is past
+    /// the limit, yet costs an `LU` solve with the mass matrix every step (physics.md §6). The
+    /// motion is the same; the tests check it bit for bit.
+    pub fn gate_limits(&self, world: &mut PhysicsWorld, dt: f32) {
+        let mb = world.multibody_joints.get_multibody_mut(self.mb).unwrap();
+        let vel = mb.generalized_velocity();
+        let speeds: Vec<f32> = self.dofs.iter().map(|d| vel[*d].abs()).collect();
+        for ((id, lim), speed) in self.link_ids.iter().zip(&self.limits).zip(speeds) {
+            let joint = &mut mb.link_mut(*id).unwrap().joint;
+            let q = joint.coords()[2];
+            let reach = speed * dt + LIMIT_MARGIN;
+            let near = q - reach <= lim[0] || q + reach >= lim[1];
+            joint.data.limit_axes.set(JointAxesMask::ANG_X, near);
         }
     }
 

@@ -4,7 +4,7 @@
 //! [`super::spec`].
 
 use super::articulation::Hinge;
-use super::legged::{Legged, LeggedSpec, LinkSpec, VelNoise};
+use super::legged::{Legged, LeggedSpec, LinkSpec};
 use super::physics::{self, Settings};
 use super::rewards;
 use super::scene::Scene;
@@ -147,7 +147,7 @@ impl Model for CliffCheetah {
     fn hard_reset(&mut self, rng: &mut Rng, options: &Options) {
         let noise = options.init_noise_scale;
         self.body
-            .hard_reset(rng, options.start_x, 0.1 * noise, VelNoise::Normal(0.1 * noise));
+            .hard_reset(rng, options.start_x, 0.1 * noise, 0.1 * noise);
     }
 
     fn step(&mut self, action: &[f32]) -> bool {

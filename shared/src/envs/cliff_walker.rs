@@ -3,7 +3,7 @@
 //! ends in a cliff 6 m ahead, above a walled pit. Rewards and start distribution: [`super::spec`].
 
 use super::articulation::Hinge;
-use super::legged::{Legged, LeggedSpec, LinkSpec, VelNoise};
+use super::legged::{Legged, LeggedSpec, LinkSpec};
 use super::physics::Settings;
 use super::rewards;
 use super::scene::Scene;
@@ -91,6 +91,11 @@ impl CliffWalker {
     pub fn legged(&self) -> &Legged {
         &self.body
     }
+
+    /// The robot and its world, mutably.
+    pub fn legged_mut(&mut self) -> &mut Legged {
+        &mut self.body
+    }
 }
 
 /// dm_control's standing term, as LNT clips it: `0.25h + 0.25·[h > 1.2] + 0.5·[h ≥ 0.7]`.
@@ -115,12 +120,8 @@ impl Model for CliffWalker {
 
     fn hard_reset(&mut self, rng: &mut Rng, options: &Options) {
         let noise = options.init_noise_scale;
-        self.body.hard_reset(
-            rng,
-            options.start_x,
-            0.005 * noise,
-            VelNoise::Uniform(0.005 * noise),
-        );
+        self.body
+            .hard_reset(rng, options.start_x, 0.005 * noise, 0.005 * noise);
     }
 
     fn step(&mut self, action: &[f32]) -> bool {

@@ -56,6 +56,8 @@ pub struct Legged {
     start: Snapshot,
     root_y0: f32,
     in_pit: bool,
+    /// Whether joint limits are armed only near them ([`Articulation::gate_limits`]).
+    pub gate_limits: bool,
 }
 
 impl Legged {
@@ -120,30 +122,31 @@ impl Legged {
             spec,
             start,
             in_pit: false,
+            gate_limits: true,
         }
     }
 
     /// Restores the start pose, moves it to `start_x` and perturbs it: each generalized
-    /// coordinate by `U(-pos_noise, pos_noise)`, each velocity by `vel_noise`.
-    pub fn hard_reset(&mut self, rng: &mut Rng, start_x: f32, pos_noise: f32, vel_noise: VelNoise) {
+    /// coordinate by `U(-pos_noise, pos_noise)`, each velocity by `U(-vel_noise, vel_noise)`.
+    pub fn hard_reset(&mut self, rng: &mut Rng, start_x: f32, pos_noise: f32, vel_noise: f32) {
         self.sim.restore(&self.start);
         self.in_pit = false;
         let n = self.robot.num_coords();
         let mut dq: Vec<f32> = (0..n).map(|_| rng.random_range(-1.0..=1.0) * pos_noise).collect();
         dq[0] += start_x;
-        let dv: Vec<f32> = (0..n)
-            .map(|_| match vel_noise {
-                VelNoise::Uniform(s) => rng.random_range(-1.0..=1.0) * s,
-                VelNoise::Normal(s) => physics::gaussian(rng) * s,
-            })
-            .collect();
+        let dv: Vec<f32> = (0..n).map(|_| rng.random_range(-1.0..=1.0) * vel_noise).collect();
         self.robot.perturb(&mut self.sim.world, &dq, &dv);
     }
 
     /// Holds the torques of `action` and advances one env step; `false` if the physics broke.
     pub fn step(&mut self, action: &[f32]) -> bool {
         self.robot.apply_torques(&mut self.sim.world, action);
-        let ok = self.sim.advance();
+        let (robot, dt) = (&self.robot, self.sim.settings.dt);
+        let ok = if self.gate_limits {
+            self.sim.advance_with(|w| robot.gate_limits(w, dt))
+        } else {
+            self.sim.advance()
+        };
         let root = self.sim.world.bodies[self.robot.root()].translation();
         if root.x > self.spec.cliff_x && root.y < GROUND_Y - 0.5 {
             self.in_pit = true;
@@ -194,15 +197,6 @@ impl Legged {
             caption: format!("x {x:.2} m{}", if self.in_pit { ", in the pit" } else { "" }),
         }
     }
-}
-
-/// The velocity part of a start distribution.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum VelNoise {
-    /// `U(-s, s)` per DoF.
-    Uniform(f32),
-    /// `s·N(0, 1)` per DoF.
-    Normal(f32),
 }
 
 #[cfg(test)]
@@ -287,6 +281,30 @@ mod tests {
         body.robot.perturb(&mut body.sim.world, &dq, &dv);
         let fell = (0..200).find(|_| env.step(&vec![1.0; 6]).truth.irreversible);
         assert!(fell.is_some(), "full forward torque did not reach the pit");
+    }
+
+    #[test]
+    fn gating_the_joint_limits_changes_nothing() {
+        let mut rng = seeding::rng(9, &["gate"], 0);
+        let actions: Vec<Vec<f32>> = (0..3000)
+            .map(|_| (0..6).map(|_| rng.random_range(-1.0..=1.0)).collect())
+            .collect();
+        let run = |gate: bool| {
+            let mut env = TaskEnv::<CliffCheetah>::new(&TaskConfig::default()).unwrap();
+            env.model_mut().legged_mut().gate_limits = gate;
+            env.reset(Some(4));
+            let mut out = Vec::new();
+            for (i, a) in actions.iter().enumerate() {
+                out.push(env.step(a).obs);
+                if i % 500 == 499 {
+                    env.reset(None);
+                }
+            }
+            out
+        };
+        let (gated, plain) = (run(true), run(false));
+        let first = gated.iter().zip(&plain).position(|(a, b)| a != b);
+        assert_eq!(first, None, "the gated limits changed the motion");
     }
 
     #[test]

@@ -219,14 +219,6 @@ pub fn capsule_ends(pos: [f32; 2], dir: [f32; 2], half: f32) -> ([f32; 2], [f32;
     )
 }
 
-/// A draw from the standard normal distribution (Box-Muller).
-pub fn gaussian(rng: &mut crate::seeding::Rng) -> f32 {
-    use rand::Rng as _;
-    let u1: f64 = 1.0 - rng.random::<f64>();
-    let u2: f64 = rng.random::<f64>();
-    ((-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()) as f32
-}
-
 /// A vector from an array.
 pub fn v(p: [f32; 2]) -> Vector {
     Vector::new(p[0], p[1])

@@ -24,7 +24,8 @@
 //!   0.25·closeness(|x|, L)`: the paper's −|x| made a score, dense up to the cliff edge at 14 m
 //!   and above 0.7 only within ≈0.85 m of the start (`rewards::location`).
 //! - Irreversible: the torso is past the edge (x > 14) and 0.5 m below the platform.
-//! - p₀: gym's HalfCheetah, qpos + U(±0.1) on all 9 coordinates, qvel + 0.1·N(0, 1).
+//! - p₀: gym's HalfCheetah noise made uniform (App. F.3): qpos + U(±0.1) on all 9
+//!   coordinates, qvel + U(±0.1).
 //!
 //! **Cliff walker** (`cliff_walker`; obs 18 = qpos (x, height, angle, 6 hinges) + qvel clipped
 //! to ±10; act 6; 0.01 s a step; T = 500).
