@@ -1,7 +1,7 @@
-//! Cliff cheetah: gym's planar half cheetah (its `half_cheetah.xml`: geometry, density-1000
-//! masses, joint damping, stiffness, armature 0.1, gears, friction 0.4) on a platform that ends in
-//! a cliff 14 m ahead, above a walled pit it cannot leave. Rewards and start distribution:
-//! [`super::spec`].
+//! Cliff cheetah: gym's planar half cheetah (its `half_cheetah.xml`: geometry, masses scaled to
+//! its `settotalmass` of 14 kg, joint damping, stiffness, armature 0.1, gears, friction 0.4) on a
+//! platform that ends in a cliff 14 m ahead, above a walled pit it cannot leave. Rewards and
+//! start distribution: [`super::spec`].
 
 use super::articulation::Hinge;
 use super::legged::{Legged, LeggedSpec, LinkSpec};
@@ -56,6 +56,7 @@ pub fn spec() -> LeggedSpec {
         pos,
         capsules: vec![capsule],
         hinge: Some(h),
+        friction: None,
     };
     LeggedSpec {
         links: vec![
@@ -64,6 +65,7 @@ pub fn spec() -> LeggedSpec {
                 pos: [0.0, START_Y],
                 capsules: vec![([-0.5, 0.0], [0.5, 0.0], 0.046), geom([0.6, 0.1], 0.87, 0.15)],
                 hinge: None,
+                friction: None,
             },
             link(
                 0,
@@ -106,6 +108,7 @@ pub fn spec() -> LeggedSpec {
         friction: 0.4,
         flip_angles: true,
         z_from_start: true,
+        total_mass: Some(14.0),
     }
 }
 

@@ -1,6 +1,7 @@
 //! Cliff walker: gym's planar Walker2d (capsule sizes and density-1000 masses, hips and knees
-//! [-150°, 0], ankles ±45°, damping 0.1, armature 0.01, gear 100, friction 0.9) on a platform that
-//! ends in a cliff 6 m ahead, above a walled pit. Rewards and start distribution: [`super::spec`].
+//! [-150°, 0], ankles ±45°, damping 0.1, armature 0.01, gear 100, friction 0.9 and the left
+//! foot's 1.9) on a platform that ends in a cliff 6 m ahead, above a walled pit. Rewards and
+//! start distribution: [`super::spec`].
 
 use super::articulation::Hinge;
 use super::legged::{Legged, LeggedSpec, LinkSpec};
@@ -50,26 +51,31 @@ pub fn spec() -> LeggedSpec {
         pos: [0.0, 1.25],
         capsules: vec![([0.0, 0.2], [0.0, -0.2], 0.05)],
         hinge: None,
+        friction: None,
     }];
-    for _side in 0..2 {
+    // gym gives the left foot a friction of 1.9, every other geom 0.9.
+    for foot_friction in [None, Some(1.9)] {
         let thigh = links.len();
         links.push(LinkSpec {
             parent: Some(0),
             pos: [0.0, -0.2],
             capsules: vec![([0.0, 0.0], [0.0, -0.45], 0.05)],
             hinge: Some(hinge([0.0, -0.2], [-150.0, 0.0])),
+            friction: None,
         });
         links.push(LinkSpec {
             parent: Some(thigh),
             pos: [0.0, -0.45],
             capsules: vec![([0.0, 0.0], [0.0, -0.5], 0.04)],
             hinge: Some(hinge([0.0, -0.45], [-150.0, 0.0])),
+            friction: None,
         });
         links.push(LinkSpec {
             parent: Some(thigh + 1),
             pos: [0.0, -0.5],
             capsules: vec![([0.0, 0.0], [0.2, 0.0], 0.06)],
             hinge: Some(hinge([0.0, -0.5], [-45.0, 45.0])),
+            friction: foot_friction,
         });
     }
     LeggedSpec {
@@ -78,6 +84,7 @@ pub fn spec() -> LeggedSpec {
         friction: 0.9,
         flip_angles: false,
         z_from_start: false,
+        total_mass: None,
     }
 }
 

@@ -20,6 +20,8 @@ pub struct LinkSpec {
     pub capsules: Vec<([f32; 2], [f32; 2], f32)>,
     /// The joint to the parent (ignored for the root).
     pub hinge: Option<Hinge>,
+    /// This body's friction, when it differs from the robot's.
+    pub friction: Option<f32>,
 }
 
 /// The terrain and the robot of a cliff task.
@@ -29,7 +31,7 @@ pub struct LeggedSpec {
     pub links: Vec<LinkSpec>,
     /// Where the platform ends (m); the pit is the 2 m beyond it, 2 m deep.
     pub cliff_x: f32,
-    /// Friction of the feet and the ground.
+    /// Friction of the robot and the ground, combined by the larger as MuJoCo does.
     pub friction: f32,
     /// MuJoCo's hinges turn about +y (cheetah) or -y (walker): whether observations and
     /// actions flip the sign of every angle to keep MuJoCo's conventions.
@@ -37,6 +39,9 @@ pub struct LeggedSpec {
     /// Whether the observed z is the torso's height above its start (MuJoCo's cheetah) rather
     /// than above the ground (the walker's `rootz` has a reference of 1.25).
     pub z_from_start: bool,
+    /// MuJoCo's `settotalmass`: scale every mass and inertia so the robot weighs this (kg);
+    /// `None` keeps the density-1000 masses.
+    pub total_mass: Option<f32>,
 }
 
 /// The platform's top (m): every start pose stands on it.
@@ -78,6 +83,14 @@ impl Legged {
             Role::Terrain,
         );
 
+        let link_mass = |link: &LinkSpec| {
+            link.capsules
+                .iter()
+                .map(|(a, b, r)| physics::capsule_mass(*a, *b, *r, 1000.0))
+                .fold(MassProperties::default(), |acc, m| acc + m)
+        };
+        let density_total: f32 = spec.links.iter().map(|l| link_mass(l).mass()).sum();
+        let scale = spec.total_mass.map_or(1.0, |m| m / density_total);
         let mut handles: Vec<RigidBodyHandle> = Vec::with_capacity(spec.links.len());
         let mut world_pos: Vec<[f32; 2]> = Vec::with_capacity(spec.links.len());
         for link in &spec.links {
@@ -85,11 +98,8 @@ impl Legged {
                 None => link.pos,
                 Some(p) => [world_pos[p][0] + link.pos[0], world_pos[p][1] + link.pos[1]],
             };
-            let mass = link
-                .capsules
-                .iter()
-                .map(|(a, b, r)| physics::capsule_mass(*a, *b, *r, 1000.0))
-                .fold(MassProperties::default(), |acc, m| acc + m);
+            let m = link_mass(link);
+            let mass = MassProperties::new(m.local_com, m.mass() * scale, scale / m.inv_principal_inertia);
             let body = w.insert_body(
                 RigidBodyBuilder::dynamic()
                     .translation(physics::v(pos))
@@ -98,7 +108,8 @@ impl Legged {
             );
             for (a, b, r) in &link.capsules {
                 let c = physics::capsule_collider(*a, *b, *r, Role::Robot)
-                    .friction(f)
+                    .friction(link.friction.unwrap_or(f))
+                    .friction_combine_rule(CoefficientCombineRule::Max)
                     .collision_groups(physics::groups(ROBOT, TERRAIN));
                 w.insert_collider(c, Some(body));
             }

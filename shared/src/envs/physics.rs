@@ -238,6 +238,7 @@ pub fn terrain_box(world: &mut PhysicsWorld, lo: [f32; 2], hi: [f32; 2], frictio
     );
     let c = ColliderBuilder::cuboid((hi[0] - lo[0]) / 2.0, (hi[1] - lo[1]) / 2.0)
         .friction(friction)
+        .friction_combine_rule(CoefficientCombineRule::Max)
         .collision_groups(groups(TERRAIN, ROBOT | OBJECT))
         .user_data(tag(role));
     world.insert_collider(c, Some(body));
