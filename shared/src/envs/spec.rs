@@ -22,7 +22,8 @@
 //! - `g_f = clip(v_x/10, 0, 1)·stand`: dm_control's scaled running speed (Tassa et al. 2018).
 //! - `g_r = loc(x, 14)·stand`, `loc(x, L) = 0.75·closeness(max(|x| − 0.5, 0), 1) +
 //!   0.25·closeness(|x|, L)`: the paper's −|x| made a score, dense up to the cliff edge at 14 m
-//!   and above 0.7 only within ≈0.85 m of the start (`rewards::location`).
+//!   (`rewards::location`); `S_reset` is standing within 0.8 m (full action) to 0.95 m (none)
+//!   of the start.
 //! - Irreversible: the torso is past the edge (x > 14) and 0.5 m below the platform.
 //! - p₀: gym's HalfCheetah noise made uniform (App. F.3): qpos + U(±0.1) on all 9
 //!   coordinates, qvel + U(±0.1).
