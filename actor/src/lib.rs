@@ -5,8 +5,10 @@
 //! - [`adder`]: ticks of the controller → batches of transitions for the learner.
 //! - [`snapshot_client`]: the latest parameter snapshot of the learner.
 //! - [`operator_client`]: hard resets through the operator.
+//! - [`bench_envs`]: random-action env steps per second of each continuous task.
 
 pub mod adder;
+pub mod bench_envs;
 pub mod operator_client;
 pub mod snapshot_client;
 

@@ -1,21 +1,31 @@
-//! `lnt-actor`: steps environments under the Leave No Trace controller.
+//! `lnt-actor`: steps environments. Each subcommand is one job; `deploy/lnt` dispatches to them.
 
-use clap::{CommandFactory, FromArgMatches, Parser};
-use lnt_shared::cli::program_name;
+use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
+use lnt_actor::bench_envs;
+use lnt_shared::cli::{finish, program_name};
+use std::process::ExitCode;
 
 /// The lnt actor.
 #[derive(Parser, Debug)]
-#[command(
-    version,
-    about = "lnt actor: steps environments under the Leave No Trace controller"
-)]
-struct Cli {}
+#[command(version, about = "lnt actor: steps the environments")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
 
-fn main() {
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Random-action env steps per second on one core for each continuous task: one JSON line.
+    BenchEnvs(bench_envs::Args),
+}
+
+fn main() -> ExitCode {
     let matches = Cli::command().bin_name(program_name("lnt-actor")).get_matches();
-    if let Err(e) = Cli::from_arg_matches(&matches) {
-        e.exit();
-    }
-    eprintln!("lnt-actor has no jobs yet: the actor process arrives with the IPC work (issue 5)");
-    std::process::exit(2);
+    let cli = match Cli::from_arg_matches(&matches) {
+        Ok(cli) => cli,
+        Err(e) => e.exit(),
+    };
+    finish(match cli.command {
+        Command::BenchEnvs(args) => bench_envs::run(&args),
+    })
 }

@@ -1,3 +1,7 @@
 //! `lnt-evaluator`: the evaluator role. It runs a copy of the forward policy by the paper's
 //! protocol (a fixed number of steps from the initial state distribution, average reward per step),
-//! in the learner as a thread or standalone from a checkpoint.
+//! in the learner as a thread or standalone from a checkpoint, and shows it.
+//!
+//! - [`render`]: draws a run of a continuous task as a PNG strip of frames or an animated GIF.
+
+pub mod render;

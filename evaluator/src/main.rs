@@ -1,25 +1,35 @@
-//! `lnt-evaluator`: runs the forward policy by the paper's evaluation protocol.
+//! `lnt-evaluator`: evaluates and shows policies. Each subcommand is one job; `deploy/lnt`
+//! dispatches to them.
 
-use clap::{CommandFactory, FromArgMatches, Parser};
-use lnt_shared::cli::program_name;
+use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
+use lnt_evaluator::render;
+use lnt_shared::cli::{finish, program_name};
+use std::process::ExitCode;
 
 /// The lnt evaluator.
 #[derive(Parser, Debug)]
-#[command(
-    version,
-    about = "lnt evaluator: runs the forward policy by the paper's protocol"
-)]
-struct Cli {}
+#[command(version, about = "lnt evaluator: runs and shows policies")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
 
-fn main() {
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Draw frames of a continuous task under a policy: a PNG strip, or an animated GIF for a
+    /// `.gif` output.
+    Render(render::Args),
+}
+
+fn main() -> ExitCode {
     let matches = Cli::command()
         .bin_name(program_name("lnt-evaluator"))
         .get_matches();
-    if let Err(e) = Cli::from_arg_matches(&matches) {
-        e.exit();
-    }
-    eprintln!(
-        "lnt-evaluator has no jobs yet: the evaluator arrives with the networks and the IPC work (issues 3 and 5)"
-    );
-    std::process::exit(2);
+    let cli = match Cli::from_arg_matches(&matches) {
+        Ok(cli) => cli,
+        Err(e) => e.exit(),
+    };
+    finish(match cli.command {
+        Command::Render(args) => render::run(&args),
+    })
 }
