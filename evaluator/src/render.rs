@@ -10,7 +10,6 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use rand::Rng as _;
 use std::path::{Path, PathBuf};
-use std::sync::OnceLock;
 
 /// Options of `render`.
 #[derive(ClapArgs, Debug, Clone)]
@@ -105,7 +104,7 @@ pub fn run(args: &Args) -> Result<(), Failure> {
     let wanted = frame_steps(args, gif);
     let run = simulate(env.as_mut(), args, &wanted);
     let frames = run.frames;
-    ensure_font().map_err(Failure::Runtime)?;
+    lnt_shared::plotting::ensure_font().map_err(Failure::Runtime)?;
     let delay_ms = if gif {
         let every = wanted.get(1).copied().unwrap_or(1);
         ((env.control_dt() * every as f32 * 1000.0).round() as u32).max(20)
@@ -208,35 +207,6 @@ fn simulate(env: &mut dyn Task, args: &Args, wanted: &[usize]) -> Run {
     }
 }
 
-/// The font every caption uses: DejaVu Sans or Liberation Sans where Debian, Arch or Fedora put
-/// them, or the file `LNT_FONT` names.
-fn ensure_font() -> Result<(), String> {
-    static LOADED: OnceLock<Result<(), String>> = OnceLock::new();
-    LOADED
-        .get_or_init(|| {
-            let mut tried = Vec::new();
-            let custom = std::env::var("LNT_FONT").ok();
-            let fallback = [
-                "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
-                "/usr/share/fonts/TTF/DejaVuSans.ttf",
-                "/usr/share/fonts/truetype/liberation/LiberationSans-Regular.ttf",
-            ];
-            for path in custom.iter().map(String::as_str).chain(fallback) {
-                tried.push(path.to_string());
-                let Ok(bytes) = std::fs::read(path) else { continue };
-                let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
-                if plotters::style::register_font("sans-serif", FontStyle::Normal, bytes).is_ok() {
-                    return Ok(());
-                }
-            }
-            Err(format!(
-                "no TrueType font for the captions (tried {}); install fonts-dejavu-core or \
-                 set LNT_FONT",
-                tried.join(", ")
-            ))
-        })
-        .clone()
-}
 
 /// The pixel size of one frame of `scene` at `height` pixels (the window's aspect kept).
 fn frame_size(scene: &Scene, height: u32) -> (u32, u32) {
@@ -319,7 +289,7 @@ where
     let (top, body) = area.split_vertically(caption_h);
     top.draw_text(
         &frame.caption,
-        &("sans-serif", 12).into_font().color(&BLACK),
+        &(lnt_shared::plotting::FONT, 12).into_font().color(&BLACK),
         (3, 3),
     )?;
     let s = &frame.scene;

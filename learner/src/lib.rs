@@ -5,10 +5,8 @@
 //! - [`gridworld_study`]: the paper's §5 experiments, run in-process over seeds and `Q_min`.
 //! - [`metrics`]: `metrics.csv` and TensorBoard event files of a training run.
 //! - [`operator`]: answers the actors' hard-reset requests (the simulator, or a person).
-//! - [`plotting`]: the font set-up every plot shares.
 
 pub mod gridworld_study;
 pub mod metrics;
 pub mod operator;
-pub mod plotting;
 pub mod tabular;

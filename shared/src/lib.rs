@@ -6,6 +6,7 @@
 //!   machine, its configuration, abort rules and counters.
 //! - [`envs`]: the environments themselves.
 //! - [`ipc`]: the messages and iceoryx2 services that connect the processes.
+//! - [`plotting`]: the font every picture uses.
 //! - [`seeding`]: every random stream derived from one root seed.
 
 pub mod cli;
@@ -13,4 +14,5 @@ pub mod env;
 pub mod envs;
 pub mod ipc;
 pub mod lnt;
+pub mod plotting;
 pub mod seeding;

@@ -2,7 +2,7 @@
 //! (hard resets and steps to solve against `Q_min`, one line per abort rule, as Fig. 3 and 11).
 
 use super::summary::{Entry, Summary};
-use crate::plotting::{FONT, ensure_font};
+use lnt_shared::plotting::{FONT, ensure_font};
 use lnt_shared::envs::grid_layout::{Cell, GridLayout};
 use lnt_shared::lnt::AbortRule;
 use plotters::prelude::*;

@@ -1,4 +1,5 @@
-//! Shared set-up of the plots the learner draws with plotters: a TrueType font loaded once.
+//! The set-up every picture shares (the learner's plots, the evaluator's renders): a TrueType
+//! font registered with plotters once per process.
 //!
 //! plotters draws text with `ab_glyph` from a font we register; we look for one on the system
 //! (`LNT_FONT`, then DejaVu Sans or Liberation Sans at their usual Debian, Arch and Fedora
