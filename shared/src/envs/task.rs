@@ -90,7 +90,7 @@ impl TaskConfig {
     ) -> Result<Options, TaskError> {
         let episode_steps = match self.episode_steps {
             None => default_steps,
-            Some(n) if n >= 1 && n <= 1_000_000_000 => n as usize,
+            Some(n) if (1..=1_000_000_000).contains(&n) => n as usize,
             Some(n) => {
                 return Err(TaskError::BadConfig(format!(
                     "{task}: episode_steps must be a positive number of steps, got {n}"
