@@ -2,9 +2,15 @@
 //! hands out their parameters.
 //!
 //! - [`tabular`]: ensembles of Q-tables, the agents of the gridworld study.
+//! - [`ddpg`]: DDPG with an ensemble of critics on faer: the agents of the continuous tasks.
+//! - [`replay`]: the replay buffer both agents learn from.
+//! - [`bench_nn`]: the network benchmark (`lnt bench nn`).
 //! - [`gridworld_study`]: the paper's §5 experiments, run in-process over seeds and `Q_min`.
 //! - [`plotting`]: the font set-up every plot shares.
 
+pub mod bench_nn;
+pub mod ddpg;
 pub mod gridworld_study;
 pub mod plotting;
+pub mod replay;
 pub mod tabular;

@@ -5,10 +5,12 @@
 //! - [`lnt`]: the Leave No Trace controller (Algorithm 1 of the paper) as a step-at-a-time state
 //!   machine, its configuration, abort rules and counters.
 //! - [`envs`]: the environments themselves.
+//! - [`nn`]: network inference (the parameter arena, batch-1 policy and Q-ensemble, noise).
 //! - [`seeding`]: every random stream derived from one root seed.
 
 pub mod cli;
 pub mod env;
 pub mod envs;
 pub mod lnt;
+pub mod nn;
 pub mod seeding;

@@ -1,0 +1,1 @@
+//! The network benchmark behind `lnt bench nn` (being written).

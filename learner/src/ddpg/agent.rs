@@ -1,0 +1,372 @@
+//! One DDPG agent: an actor and `K` critics in flat arenas (parameters, gradients, Adam moments,
+//! targets; [`lnt_shared::nn::layout`]), and its update step.
+//!
+//! One update, with `B` samples per minibatch:
+//! 1. In parallel: the actor's forward pass on the actor's minibatch (for step 2), and, per
+//!    critic, the TD targets `y = clip(r + γ·bootstrap·Q'_k(s', π'(s')))` from the target actor
+//!    and the critic's own target, the loss `mean_b (Q_k(s, a) − y)²`, its backward pass, Adam
+//!    and the Polyak update, all on that critic's slices of the arenas (one member fits in L2).
+//! 2. The actor's objective `mean_b combine_k Q_k(s, π(s))` over the updated critics (mean, min
+//!    or one critic), its gradient back to the action per critic in parallel, summed in critic
+//!    order, then the actor's backward pass, Adam and Polyak update.
+//!
+//! Every matmul is sequential; the parallelism is over critics (rayon, in the current pool). The
+//! arithmetic does not depend on the number of threads, so a seed fixes every parameter bit.
+
+use super::actor::{self, ActorWork};
+use super::adam::{Adam, MemberState};
+use super::batch::Minibatch;
+use super::config::{ActorObjective, DdpgConfig};
+use super::critic::{self, CriticWork};
+use lnt_shared::nn::infer::{PolicyNet, Scratch, actor_action};
+use lnt_shared::nn::layout::{AgentLayout, MemberLayout, NetDims};
+use lnt_shared::seeding;
+use rand::Rng as _;
+use rayon::prelude::*;
+
+/// What one update measured.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct UpdateStats {
+    /// The critics' TD loss, averaged over critics.
+    pub critic_loss: f32,
+    /// The actor's objective (the combined `Q(s, π(s))`, averaged over the batch).
+    pub actor_objective: f32,
+}
+
+/// Per-critic buffers: activations, TD targets, and (with per-critic minibatches) its own
+/// target-actor pass.
+#[derive(Clone, Debug)]
+struct CriticSlot {
+    work: CriticWork,
+    y: Vec<f32>,
+    dq: Vec<f32>,
+    loss: f32,
+    target_actor: Option<ActorWork>,
+}
+
+/// One DDPG agent with `K` critics.
+#[derive(Clone, Debug)]
+pub struct Ddpg {
+    config: DdpgConfig,
+    layout: AgentLayout,
+    params: Vec<f32>,
+    grads: Vec<f32>,
+    m: Vec<f32>,
+    v: Vec<f32>,
+    target: Vec<f32>,
+    updates: u64,
+    actor_work: ActorWork,
+    target_actor_work: ActorWork,
+    slots: Vec<CriticSlot>,
+    q_all: Vec<f32>,
+    da: Vec<f32>,
+    scratch: Scratch,
+}
+
+/// Fills a member's parameters: hidden layers `U(±1/√fan_in)` (weights and biases, as PyTorch's
+/// `Linear`), the output layer `U(±3·10⁻³)` (Lillicrap et al.). Padding stays 0.
+fn init_member(layout: &MemberLayout, p: &mut [f32], rng: &mut seeding::Rng) {
+    for (i, l) in layout.layers.iter().enumerate() {
+        let bound = if i == 2 {
+            3e-3
+        } else {
+            1.0 / (l.inputs as f32).sqrt()
+        };
+        for r in [l.weight_range(), l.bias_range()] {
+            for x in &mut p[r] {
+                *x = rng.random_range(-bound..bound);
+            }
+        }
+    }
+}
+
+impl Ddpg {
+    /// A fresh agent for observations of `obs_dim` and actions of `act_dim`. Member `i` (0 is the
+    /// actor, `1 + k` critic `k`) is initialised from the stream `["ddpg", "init"], i` of `seed`.
+    pub fn new(config: &DdpgConfig, obs_dim: usize, act_dim: usize, seed: u64) -> Result<Self, String> {
+        config.validate()?;
+        if obs_dim == 0 || act_dim == 0 {
+            return Err(format!(
+                "observation and action sizes must be at least 1, got {obs_dim} and {act_dim}"
+            ));
+        }
+        let dims = NetDims {
+            obs: obs_dim,
+            act: act_dim,
+            hidden1: config.hidden1,
+            hidden2: config.hidden2,
+        };
+        let layout = AgentLayout::new(dims, config.critics);
+        let mut params = vec![0.0f32; layout.len()];
+        let (actor_p, critics_p) = params.split_at_mut(layout.actor.len);
+        init_member(
+            &layout.actor,
+            actor_p,
+            &mut seeding::rng(seed, &["ddpg", "init"], 0),
+        );
+        for (k, c) in critics_p.chunks_exact_mut(layout.critic.len).enumerate() {
+            init_member(
+                &layout.critic,
+                c,
+                &mut seeding::rng(seed, &["ddpg", "init"], 1 + k as u64),
+            );
+        }
+        let b = config.batch_size;
+        let slot = CriticSlot {
+            work: CriticWork::new(&layout.critic, b),
+            y: vec![0.0; b],
+            dq: vec![0.0; b],
+            loss: 0.0,
+            target_actor: config
+                .per_critic_batches
+                .then(|| ActorWork::new(&layout.actor, b)),
+        };
+        Ok(Ddpg {
+            config: config.clone(),
+            grads: vec![0.0; layout.len()],
+            m: vec![0.0; layout.len()],
+            v: vec![0.0; layout.len()],
+            target: params.clone(),
+            params,
+            updates: 0,
+            actor_work: ActorWork::new(&layout.actor, b),
+            target_actor_work: ActorWork::new(&layout.actor, b),
+            slots: vec![slot; config.critics],
+            q_all: vec![0.0; config.critics * b],
+            da: vec![0.0; act_dim * b],
+            scratch: Scratch::new(dims),
+            layout,
+        })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &DdpgConfig {
+        &self.config
+    }
+
+    /// The arena layout.
+    pub fn layout(&self) -> &AgentLayout {
+        &self.layout
+    }
+
+    /// The parameter arena `[actor | critic 0 | …]`.
+    pub fn params(&self) -> &[f32] {
+        &self.params
+    }
+
+    /// The target networks' arena.
+    pub fn target_params(&self) -> &[f32] {
+        &self.target
+    }
+
+    /// The gradients of the last update: each critic's TD loss at its parameters before the
+    /// update, and the actor's objective at its parameters before the update.
+    pub fn grads(&self) -> &[f32] {
+        &self.grads
+    }
+
+    /// Updates done so far.
+    pub fn updates(&self) -> u64 {
+        self.updates
+    }
+
+    /// A copy of the policy, for acting.
+    pub fn policy(&self) -> PolicyNet {
+        PolicyNet::new(&self.layout, &self.params)
+    }
+
+    /// The deterministic action for `obs`, written into `out`.
+    pub fn act(&mut self, obs: &[f32], out: &mut [f32]) {
+        let p = self.layout.actor_params(&self.params);
+        actor_action(&self.layout.actor, p, obs, out, &mut self.scratch);
+    }
+
+    /// One update from `batches`: one minibatch, or `K` with per-critic minibatches (critic `k`
+    /// learns from `batches[k]`, the actor from `batches[0]`). Runs in the current rayon pool.
+    pub fn update(&mut self, batches: &[Minibatch]) -> UpdateStats {
+        let cfg = &self.config;
+        let want = cfg.minibatches();
+        assert_eq!(batches.len(), want, "an update takes {want} minibatches");
+        let d = self.layout.dims;
+        for mb in batches {
+            assert!(mb.size == cfg.batch_size && mb.obs_dim == d.obs && mb.act_dim == d.act);
+        }
+        self.updates += 1;
+        let t = self.updates;
+        let b = cfg.batch_size;
+        let (td_lo, td_hi) = if cfg.clip_td_targets {
+            cfg.td_range()
+        } else {
+            (f32::NEG_INFINITY, f32::INFINITY)
+        };
+        let gamma = cfg.gamma;
+        let critic_adam = Adam {
+            lr: cfg.critic_lr,
+            beta1: cfg.adam_beta1,
+            beta2: cfg.adam_beta2,
+            eps: cfg.adam_eps,
+        };
+        let actor_adam = Adam {
+            lr: cfg.actor_lr,
+            ..critic_adam
+        };
+        let tau = cfg.tau;
+        let layout = self.layout;
+        let (al, cl) = (layout.actor.len, layout.critic.len);
+        let (actor_p, critics_p) = self.params.split_at_mut(al);
+        let (actor_g, critics_g) = self.grads.split_at_mut(al);
+        let (actor_m, critics_m) = self.m.split_at_mut(al);
+        let (actor_v, critics_v) = self.v.split_at_mut(al);
+        let (actor_t, critics_t) = self.target.split_at_mut(al);
+        let actor_batch = &batches[0];
+
+        // Step 1: the actor's forward pass, alongside the critics' TD updates.
+        let actor_work = &mut self.actor_work;
+        let target_actor_work = &mut self.target_actor_work;
+        let slots = &mut self.slots;
+        let actor_p_ro: &[f32] = actor_p;
+        let actor_t_ro: &[f32] = actor_t;
+        rayon::join(
+            || actor::forward(&layout.actor, actor_p_ro, &actor_batch.obs, b, actor_work),
+            || {
+                if batches.len() == 1 {
+                    actor::forward(
+                        &layout.actor,
+                        actor_t_ro,
+                        &actor_batch.next_obs,
+                        b,
+                        target_actor_work,
+                    );
+                }
+                let shared_next_action: &[f32] = &target_actor_work.action;
+                critics_p
+                    .par_chunks_mut(cl)
+                    .zip(critics_g.par_chunks_mut(cl))
+                    .zip(critics_m.par_chunks_mut(cl))
+                    .zip(critics_v.par_chunks_mut(cl))
+                    .zip(critics_t.par_chunks_mut(cl))
+                    .zip(slots.par_iter_mut())
+                    .enumerate()
+                    .for_each(|(k, (((((p, g), m), v), tgt), slot))| {
+                        let mb = &batches[k.min(batches.len() - 1)];
+                        let next_action: &[f32] = match slot.target_actor.as_mut() {
+                            Some(w) => {
+                                actor::forward(&layout.actor, actor_t_ro, &mb.next_obs, b, w);
+                                &w.action
+                            }
+                            None => shared_next_action,
+                        };
+                        critic::forward(&layout.critic, tgt, &mb.next_obs, next_action, b, &mut slot.work);
+                        for i in 0..b {
+                            let y = mb.reward[i] + gamma * mb.bootstrap[i] * slot.work.q[i];
+                            slot.y[i] = y.clamp(td_lo, td_hi);
+                        }
+                        critic::forward(&layout.critic, p, &mb.obs, &mb.action, b, &mut slot.work);
+                        let mut loss = 0.0f32;
+                        for i in 0..b {
+                            let e = slot.work.q[i] - slot.y[i];
+                            loss += e * e;
+                            slot.dq[i] = 2.0 * e / b as f32;
+                        }
+                        critic::backward(&layout.critic, p, &mb.obs, &slot.dq, &mut slot.work, g);
+                        critic_adam.step(
+                            t,
+                            tau,
+                            MemberState {
+                                params: p,
+                                grads: g,
+                                m,
+                                v,
+                                target: tgt,
+                            },
+                        );
+                        slot.loss = loss / b as f32;
+                    });
+            },
+        );
+        let critic_loss: f32 = self.slots.iter().map(|s| s.loss).sum();
+
+        // Step 2: the actor against the updated critics.
+        let k_n = cfg.critics;
+        let objective = cfg.actor_objective;
+        let active = |k: usize| !matches!(objective, ActorObjective::Single(i) if i != k);
+        let action: &[f32] = &self.actor_work.action;
+        let critics_ro: &[f32] = critics_p;
+        self.slots
+            .par_iter_mut()
+            .zip(self.q_all.par_chunks_mut(b))
+            .enumerate()
+            .filter(|(k, _)| active(*k))
+            .for_each(|(k, (slot, q))| {
+                let p = &critics_ro[k * cl..(k + 1) * cl];
+                critic::forward(&layout.critic, p, &actor_batch.obs, action, b, &mut slot.work);
+                q.copy_from_slice(&slot.work.q[..b]);
+            });
+        // dq_k[i] = ∂(−objective)/∂Q_k(s_i, π(s_i)).
+        let mut objective_sum = 0.0f32;
+        for i in 0..b {
+            let q_i = |k: usize| self.q_all[k * b + i];
+            // The critic the gradient flows through (all of them for the mean).
+            let (chosen, weight) = match objective {
+                ActorObjective::Mean => (None, -1.0 / (b * k_n) as f32),
+                ActorObjective::Min => {
+                    let lo = (0..k_n).fold(0, |best, k| if q_i(k) < q_i(best) { k } else { best });
+                    (Some(lo), -1.0 / b as f32)
+                }
+                ActorObjective::Single(j) => (Some(j), -1.0 / b as f32),
+            };
+            objective_sum += match chosen {
+                Some(j) => q_i(j),
+                None => (0..k_n).map(q_i).sum::<f32>() / k_n as f32,
+            };
+            for (k, slot) in self.slots.iter_mut().enumerate() {
+                slot.dq[i] = if chosen.is_none_or(|j| j == k) {
+                    weight
+                } else {
+                    0.0
+                };
+            }
+        }
+        self.slots
+            .par_iter_mut()
+            .enumerate()
+            .filter(|(k, _)| active(*k))
+            .for_each(|(k, slot)| {
+                let p = &critics_ro[k * cl..(k + 1) * cl];
+                critic::backward_to_action(&layout.critic, p, &slot.dq, &mut slot.work);
+            });
+        let da = &mut self.da[..d.act * b];
+        da.fill(0.0);
+        for (k, slot) in self.slots.iter().enumerate() {
+            if active(k) {
+                for (s, x) in da.iter_mut().zip(&slot.work.da) {
+                    *s += x;
+                }
+            }
+        }
+        actor::backward(
+            &layout.actor,
+            actor_p,
+            &actor_batch.obs,
+            da,
+            b,
+            &mut self.actor_work,
+            actor_g,
+        );
+        actor_adam.step(
+            t,
+            tau,
+            MemberState {
+                params: actor_p,
+                grads: actor_g,
+                m: actor_m,
+                v: actor_v,
+                target: actor_t,
+            },
+        );
+        UpdateStats {
+            critic_loss: critic_loss / k_n as f32,
+            actor_objective: objective_sum / b as f32,
+        }
+    }
+}

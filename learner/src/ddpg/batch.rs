@@ -1,0 +1,57 @@
+//! A minibatch of transitions, feature-major (one contiguous column per sample), as the networks
+//! read it.
+
+/// `size` transitions for one agent: its own reward and its own discount mask.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Minibatch {
+    /// Samples in the batch.
+    pub size: usize,
+    /// Observation size.
+    pub obs_dim: usize,
+    /// Action size.
+    pub act_dim: usize,
+    /// `obs_dim × size`: the states.
+    pub obs: Vec<f32>,
+    /// `act_dim × size`: the executed actions.
+    pub action: Vec<f32>,
+    /// The agent's reward of each transition.
+    pub reward: Vec<f32>,
+    /// `obs_dim × size`: the states reached.
+    pub next_obs: Vec<f32>,
+    /// 0 where the agent does not bootstrap past the transition (a terminal), else 1.
+    pub bootstrap: Vec<f32>,
+}
+
+impl Minibatch {
+    /// A zeroed batch of `size` samples.
+    pub fn new(size: usize, obs_dim: usize, act_dim: usize) -> Self {
+        Minibatch {
+            size,
+            obs_dim,
+            act_dim,
+            obs: vec![0.0; obs_dim * size],
+            action: vec![0.0; act_dim * size],
+            reward: vec![0.0; size],
+            next_obs: vec![0.0; obs_dim * size],
+            bootstrap: vec![1.0; size],
+        }
+    }
+
+    /// Writes sample `i`.
+    pub fn set(
+        &mut self,
+        i: usize,
+        obs: &[f32],
+        action: &[f32],
+        reward: f32,
+        next_obs: &[f32],
+        bootstrap: bool,
+    ) {
+        let (o, a) = (self.obs_dim, self.act_dim);
+        self.obs[i * o..(i + 1) * o].copy_from_slice(obs);
+        self.action[i * a..(i + 1) * a].copy_from_slice(action);
+        self.next_obs[i * o..(i + 1) * o].copy_from_slice(next_obs);
+        self.reward[i] = reward;
+        self.bootstrap[i] = if bootstrap { 1.0 } else { 0.0 };
+    }
+}

@@ -1,0 +1,208 @@
+//! The knobs of one DDPG agent with `K` critics, defaulting to the paper's network sizes and the
+//! KIM reimplementation's hyperparameters (`shared/notes/lnt-reference.md` §4–5).
+
+use lnt_shared::nn::noise::NoiseKind;
+use serde::{Deserialize, Serialize};
+
+/// How the actor's objective combines the `K` critics.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ActorObjective {
+    /// Maximise the ensemble mean of `Q_k(s, π(s))`.
+    Mean,
+    /// Maximise the ensemble minimum (the gradient flows through the lowest critic per sample).
+    Min,
+    /// Maximise one critic's value, this one.
+    Single(usize),
+}
+
+/// One agent's configuration. Every field has a KIM (or paper) default, see [`Default`].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct DdpgConfig {
+    /// `K`, critics in the ensemble (paper: 20).
+    pub critics: usize,
+    /// First hidden layer width of actor and critics (paper: 400).
+    pub hidden1: usize,
+    /// Second hidden layer width (paper: 300).
+    pub hidden2: usize,
+    /// Discount γ (paper and KIM: 0.99).
+    pub gamma: f32,
+    /// Actor learning rate, Adam (KIM: 1e-4).
+    pub actor_lr: f32,
+    /// Critic learning rate, Adam (KIM: 1e-3).
+    pub critic_lr: f32,
+    /// Adam β1 (0.9).
+    pub adam_beta1: f32,
+    /// Adam β2 (0.999).
+    pub adam_beta2: f32,
+    /// Adam ε (1e-8).
+    pub adam_eps: f32,
+    /// Minibatch size (KIM: 64 for the forward agent, 256 for the reset agent).
+    pub batch_size: usize,
+    /// Polyak rate τ of the target networks, per update (KIM: 0.001).
+    pub tau: f32,
+    /// Env steps taken with random actions before the first update (KIM: 1000).
+    pub warmup_steps: usize,
+    /// Replay capacity in transitions (KIM: 500k).
+    pub replay_capacity: usize,
+    /// How the actor's objective combines the critics (default: the mean).
+    pub actor_objective: ActorObjective,
+    /// Each critic draws its own minibatch (an implicit bootstrap, as in KIM); the actor then
+    /// learns on the first critic's minibatch. Off by default: one minibatch is shared.
+    pub per_critic_batches: bool,
+    /// The range `[r_min, r_max]` of the agent's reward; TD targets are clipped to
+    /// `[r_min/(1−γ), r_max/(1−γ)]` (both rewards of every env lie in [0, 1]).
+    pub reward_range: (f32, f32),
+    /// Whether TD targets are clipped to that range (KIM: yes).
+    pub clip_td_targets: bool,
+    /// The exploration noise (KIM: Ornstein–Uhlenbeck, θ 0.15, σ 0.2).
+    pub noise: NoiseKind,
+}
+
+impl Default for DdpgConfig {
+    fn default() -> Self {
+        DdpgConfig {
+            critics: 20,
+            hidden1: 400,
+            hidden2: 300,
+            gamma: 0.99,
+            actor_lr: 1e-4,
+            critic_lr: 1e-3,
+            adam_beta1: 0.9,
+            adam_beta2: 0.999,
+            adam_eps: 1e-8,
+            batch_size: 64,
+            tau: 0.001,
+            warmup_steps: 1000,
+            replay_capacity: 500_000,
+            actor_objective: ActorObjective::Mean,
+            per_critic_batches: false,
+            reward_range: (0.0, 1.0),
+            clip_td_targets: true,
+            noise: NoiseKind::kim(),
+        }
+    }
+}
+
+impl DdpgConfig {
+    /// KIM's reset agent: the defaults with minibatches of 256.
+    pub fn kim_reset() -> Self {
+        DdpgConfig {
+            batch_size: 256,
+            ..DdpgConfig::default()
+        }
+    }
+
+    /// The TD-target range `[r_min/(1−γ), r_max/(1−γ)]`.
+    pub fn td_range(&self) -> (f32, f32) {
+        let scale = 1.0 / (1.0 - self.gamma);
+        (self.reward_range.0 * scale, self.reward_range.1 * scale)
+    }
+
+    /// How many minibatches one update takes: `K` with per-critic batches, else 1.
+    pub fn minibatches(&self) -> usize {
+        if self.per_critic_batches { self.critics } else { 1 }
+    }
+
+    /// Checks every field, naming the first one that cannot work.
+    pub fn validate(&self) -> Result<(), String> {
+        let positive = |name: &str, v: f32| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(format!("{name} must be a positive number, got {v}"))
+            }
+        };
+        if self.critics == 0 {
+            return Err("critics (K) must be at least 1".into());
+        }
+        if self.hidden1 == 0 || self.hidden2 == 0 {
+            return Err(format!(
+                "hidden layer widths must be at least 1, got {} and {}",
+                self.hidden1, self.hidden2
+            ));
+        }
+        if !(self.gamma >= 0.0 && self.gamma < 1.0) {
+            return Err(format!("gamma must lie in [0, 1), got {}", self.gamma));
+        }
+        positive("actor_lr", self.actor_lr)?;
+        positive("critic_lr", self.critic_lr)?;
+        positive("adam_eps", self.adam_eps)?;
+        for (name, b) in [("adam_beta1", self.adam_beta1), ("adam_beta2", self.adam_beta2)] {
+            if !(0.0..1.0).contains(&b) {
+                return Err(format!("{name} must lie in [0, 1), got {b}"));
+            }
+        }
+        if self.batch_size == 0 {
+            return Err("batch_size must be at least 1".into());
+        }
+        if !(self.tau > 0.0 && self.tau <= 1.0) {
+            return Err(format!("tau must lie in (0, 1], got {}", self.tau));
+        }
+        if self.replay_capacity == 0 {
+            return Err("replay_capacity must be at least 1".into());
+        }
+        if let ActorObjective::Single(i) = self.actor_objective
+            && i >= self.critics
+        {
+            return Err(format!(
+                "actor_objective single({i}) names a critic beyond the {} there are",
+                self.critics
+            ));
+        }
+        let (lo, hi) = self.reward_range;
+        if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
+            return Err(format!(
+                "reward_range must be finite with min <= max, got ({lo}, {hi})"
+            ));
+        }
+        self.noise.validate()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_kim_and_valid() {
+        let c = DdpgConfig::default();
+        assert!(c.validate().is_ok());
+        assert_eq!(
+            (c.critics, c.hidden1, c.hidden2, c.batch_size),
+            (20, 400, 300, 64)
+        );
+        assert_eq!(DdpgConfig::kim_reset().batch_size, 256);
+        let (lo, hi) = c.td_range();
+        assert!(lo == 0.0 && (hi - 100.0).abs() < 1e-3);
+        assert_eq!(c.minibatches(), 1);
+    }
+
+    #[test]
+    fn bad_values_are_named() {
+        let bad = |f: fn(&mut DdpgConfig)| {
+            let mut c = DdpgConfig::default();
+            f(&mut c);
+            c.validate().unwrap_err()
+        };
+        assert!(bad(|c| c.gamma = 1.0).contains("gamma"));
+        assert!(bad(|c| c.critics = 0).contains("critics"));
+        assert!(bad(|c| c.actor_lr = -1.0).contains("actor_lr"));
+        assert!(bad(|c| c.tau = 0.0).contains("tau"));
+        assert!(bad(|c| c.actor_objective = ActorObjective::Single(20)).contains("single(20)"));
+        assert!(bad(|c| c.reward_range = (1.0, 0.0)).contains("reward_range"));
+    }
+
+    #[test]
+    fn it_reads_from_toml_with_defaults_for_missing_fields() {
+        let c: DdpgConfig = toml::from_str("critics = 5\nactor_objective = \"min\"\n").unwrap();
+        assert_eq!(c.critics, 5);
+        assert_eq!(c.actor_objective, ActorObjective::Min);
+        assert_eq!(c.batch_size, 64);
+        let e = toml::from_str::<DdpgConfig>("critcs = 5\n")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("critcs"), "{e}");
+    }
+}

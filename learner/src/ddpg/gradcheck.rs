@@ -1,0 +1,303 @@
+//! Finite-difference gradient checks against an f64 reference with the exact tanh: one layer on
+//! its own, then the whole critic loss and the whole actor objective as the update computes them
+//! (for every actor objective, shared and per-critic minibatches, small and paper sizes).
+//! The f32 gradients must agree to a relative error below 1e-3 per tensor.
+
+use super::dense::{bias_tanh, gemm, tanh_backward, view, view_mut, weight_grads};
+use super::{ActorObjective, Ddpg, DdpgConfig, Minibatch};
+use lnt_shared::nn::layout::{Dense, MemberLayout};
+use lnt_shared::seeding;
+use rand::Rng as _;
+
+fn layer(l: &Dense, p: &[f64], x: &[f64], tanh: bool) -> Vec<f64> {
+    (0..l.outputs)
+        .map(|i| {
+            let z = p[l.bias + i]
+                + (0..l.inputs)
+                    .map(|j| p[l.weight + i + j * l.outputs] * x[j])
+                    .sum::<f64>();
+            if tanh { z.tanh() } else { z }
+        })
+        .collect()
+}
+
+fn actor_ref(m: &MemberLayout, p: &[f64], obs: &[f64]) -> Vec<f64> {
+    let h1 = layer(&m.layers[0], p, obs, true);
+    layer(&m.layers[2], p, &layer(&m.layers[1], p, &h1, true), true)
+}
+
+fn critic_ref(m: &MemberLayout, p: &[f64], obs: &[f64], act: &[f64]) -> f64 {
+    let mut x2 = layer(&m.layers[0], p, obs, true);
+    x2.extend_from_slice(act);
+    layer(&m.layers[2], p, &layer(&m.layers[1], p, &x2, true), false)[0]
+}
+
+fn to64(x: &[f32]) -> Vec<f64> {
+    x.iter().map(|v| f64::from(*v)).collect()
+}
+
+fn col(x: &[f32], i: usize, n: usize) -> Vec<f64> {
+    to64(&x[i * n..(i + 1) * n])
+}
+
+/// Central differences of `f` at `p` for `coords`.
+fn fd(f: &dyn Fn(&[f64]) -> f64, p: &[f64], coords: &[usize]) -> Vec<f64> {
+    let mut q = p.to_vec();
+    coords
+        .iter()
+        .map(|&i| {
+            let h = 1e-5 * (1.0 + p[i].abs());
+            q[i] = p[i] + h;
+            let up = f(&q);
+            q[i] = p[i] - h;
+            let down = f(&q);
+            q[i] = p[i];
+            (up - down) / (2.0 * h)
+        })
+        .collect()
+}
+
+/// Checks `analytic` (f32) against `reference` at `coords`: relative error below 1e-3 in norm,
+/// and elementwise against the tensor's scale.
+fn agree(name: &str, analytic: &[f32], coords: &[usize], reference: &[f64]) {
+    let (mut diff, mut norm, mut max) = (0.0f64, 0.0f64, 0.0f64);
+    for (&i, r) in coords.iter().zip(reference) {
+        diff += (f64::from(analytic[i]) - r).powi(2);
+        norm += r * r;
+        max = max.max(r.abs());
+    }
+    let rel = (diff / norm).sqrt();
+    assert!(norm > 0.0, "{name}: the reference gradient is zero");
+    assert!(rel < 1e-3, "{name}: relative error {rel}");
+    for (&i, r) in coords.iter().zip(reference) {
+        let e = (f64::from(analytic[i]) - r).abs() / (r.abs() + 0.01 * max);
+        assert!(e < 1e-3, "{name}[{i}]: {} vs {r}", analytic[i]);
+    }
+}
+
+/// Every coordinate of each tensor of `m` (offset by `at`), or `per_tensor` sampled ones.
+fn tensors(
+    m: &MemberLayout,
+    at: usize,
+    per_tensor: Option<usize>,
+    rng: &mut seeding::Rng,
+) -> Vec<(String, Vec<usize>)> {
+    let mut out = Vec::new();
+    for (li, l) in m.layers.iter().enumerate() {
+        for (what, r) in [("W", l.weight_range()), ("b", l.bias_range())] {
+            let coords: Vec<usize> = match per_tensor {
+                Some(n) if r.len() > n => (0..n).map(|_| at + rng.random_range(r.clone())).collect(),
+                _ => r.map(|i| at + i).collect(),
+            };
+            out.push((format!("{what}{}", li + 1), coords));
+        }
+    }
+    out
+}
+
+#[test]
+fn one_tanh_layer_gives_its_weight_bias_and_input_gradients() {
+    let (inputs, outputs, b) = (7, 5, 4);
+    let l = Dense {
+        inputs,
+        outputs,
+        weight: 0,
+        bias: 48,
+    };
+    let mut rng = seeding::rng(1, &["gradcheck", "layer"], 0);
+    let mut p = vec![0.0f32; 64];
+    for i in (0..35).chain(48..53) {
+        p[i] = rng.random_range(-0.8..0.8);
+    }
+    let x: Vec<f32> = (0..inputs * b).map(|_| rng.random_range(-1.5..1.5)).collect();
+    let c: Vec<f32> = (0..outputs * b).map(|_| rng.random_range(-1.0..1.0)).collect();
+    // L = Σ c ⊙ tanh(W·x + b).
+    let mut y = vec![0.0f32; outputs * b];
+    gemm(
+        view_mut(&mut y, outputs, b, outputs),
+        view(&p, outputs, inputs, outputs),
+        view(&x, inputs, b, inputs),
+        false,
+    );
+    bias_tanh(&mut y, outputs, b, &p[48..53]);
+    let mut dz = c.clone();
+    tanh_backward(&mut dz, outputs, &y, outputs, outputs, b);
+    let mut g = vec![0.0f32; 64];
+    let (gw, gb) = g.split_at_mut(48);
+    weight_grads(&mut gw[..35], &mut gb[..5], &dz, view(&x, inputs, b, inputs));
+    let mut dx = vec![0.0f32; inputs * b];
+    gemm(
+        view_mut(&mut dx, inputs, b, inputs),
+        view(&p, outputs, inputs, outputs).transpose(),
+        view(&dz, outputs, b, outputs),
+        false,
+    );
+
+    let loss = |p: &[f64], x: &[f64]| -> f64 {
+        (0..b)
+            .map(|s| {
+                let ys = layer(&l, p, &x[s * inputs..(s + 1) * inputs], true);
+                ys.iter()
+                    .zip(&c[s * outputs..])
+                    .map(|(y, c)| y * f64::from(*c))
+                    .sum::<f64>()
+            })
+            .sum()
+    };
+    let (p64, x64) = (to64(&p), to64(&x));
+    let coords: Vec<usize> = (0..35).collect();
+    agree("W", &g, &coords, &fd(&|q| loss(q, &x64), &p64, &coords));
+    let coords: Vec<usize> = (48..53).collect();
+    agree("b", &g, &coords, &fd(&|q| loss(q, &x64), &p64, &coords));
+    let coords: Vec<usize> = (0..inputs * b).collect();
+    agree("x", &dx, &coords, &fd(&|q| loss(&p64, q), &x64, &coords));
+}
+
+/// A batch with rewards in [0, 1] and a few terminals.
+fn batch(size: usize, obs: usize, act: usize, rng: &mut seeding::Rng) -> Minibatch {
+    let mut mb = Minibatch::new(size, obs, act);
+    for i in 0..size {
+        let o: Vec<f32> = (0..obs).map(|_| rng.random_range(-2.0..2.0)).collect();
+        let a: Vec<f32> = (0..act).map(|_| rng.random_range(-1.0..1.0)).collect();
+        let n: Vec<f32> = (0..obs).map(|_| rng.random_range(-2.0..2.0)).collect();
+        mb.set(i, &o, &a, rng.random_range(0.0..1.0), &n, i % 5 != 0);
+    }
+    mb
+}
+
+/// Runs a few updates, then one more, and checks its gradients: each critic's TD loss (targets
+/// from the target networks, held fixed) at the critics before the update, and the actor's
+/// objective at the actor before the update against the critics after it.
+fn check_update(cfg: &DdpgConfig, obs: usize, act: usize, per_tensor: Option<usize>) {
+    let mut rng = seeding::rng(7, &["gradcheck", "update"], 0);
+    let mut agent = Ddpg::new(cfg, obs, act, 11).unwrap();
+    let n = cfg.minibatches();
+    let mut batches: Vec<Minibatch> = (0..n)
+        .map(|_| batch(cfg.batch_size, obs, act, &mut rng))
+        .collect();
+    for _ in 0..3 {
+        agent.update(&batches);
+    }
+    // A fresh minibatch for the checked update.
+    batches = (0..n)
+        .map(|_| batch(cfg.batch_size, obs, act, &mut rng))
+        .collect();
+    let before = agent.clone();
+    agent.update(&batches);
+    let layout = *agent.layout();
+    let (m_a, m_c) = (layout.actor, layout.critic);
+    let (p0, t0, p1) = (
+        to64(before.params()),
+        to64(before.target_params()),
+        to64(agent.params()),
+    );
+    let g = agent.grads();
+    let b = cfg.batch_size;
+    let (lo, hi) = cfg.td_range();
+
+    for k in 0..cfg.critics {
+        let mb = &batches[k.min(n - 1)];
+        let at = layout.critic_offset(k);
+        let y: Vec<f64> = (0..b)
+            .map(|i| {
+                let s2 = col(&mb.next_obs, i, obs);
+                let a2 = actor_ref(&m_a, &t0[..m_a.len], &s2);
+                let q2 = critic_ref(&m_c, &t0[at..at + m_c.len], &s2, &a2);
+                (f64::from(mb.reward[i]) + f64::from(cfg.gamma) * f64::from(mb.bootstrap[i]) * q2)
+                    .clamp(f64::from(lo), f64::from(hi))
+            })
+            .collect();
+        let loss = |q: &[f64]| {
+            (0..b)
+                .map(|i| {
+                    (critic_ref(
+                        &m_c,
+                        &q[at..at + m_c.len],
+                        &col(&mb.obs, i, obs),
+                        &col(&mb.action, i, act),
+                    ) - y[i])
+                        .powi(2)
+                })
+                .sum::<f64>()
+                / b as f64
+        };
+        for (name, coords) in tensors(&m_c, at, per_tensor, &mut rng) {
+            agree(
+                &format!("critic {k} {name}"),
+                g,
+                &coords,
+                &fd(&loss, &p0, &coords),
+            );
+        }
+    }
+
+    let mb = &batches[0];
+    let objective = |q: &[f64]| {
+        let mut total = 0.0;
+        for i in 0..b {
+            let s = col(&mb.obs, i, obs);
+            let a = actor_ref(&m_a, &q[..m_a.len], &s);
+            let values: Vec<f64> = (0..cfg.critics)
+                .map(|k| {
+                    let at = layout.critic_offset(k);
+                    critic_ref(&m_c, &p1[at..at + m_c.len], &s, &a)
+                })
+                .collect();
+            total += match cfg.actor_objective {
+                ActorObjective::Mean => values.iter().sum::<f64>() / values.len() as f64,
+                ActorObjective::Min => values.iter().copied().fold(f64::INFINITY, f64::min),
+                ActorObjective::Single(j) => values[j],
+            };
+        }
+        -total / b as f64
+    };
+    for (name, coords) in tensors(&m_a, 0, per_tensor, &mut rng) {
+        agree(
+            &format!("actor {name}"),
+            g,
+            &coords,
+            &fd(&objective, &p0, &coords),
+        );
+    }
+}
+
+fn small(objective: ActorObjective, per_critic_batches: bool) -> DdpgConfig {
+    DdpgConfig {
+        critics: 3,
+        hidden1: 24,
+        hidden2: 16,
+        batch_size: 8,
+        actor_lr: 1e-2,
+        critic_lr: 1e-2,
+        tau: 0.3,
+        actor_objective: objective,
+        per_critic_batches,
+        ..DdpgConfig::default()
+    }
+}
+
+#[test]
+fn critic_and_actor_gradients_with_the_mean_objective() {
+    check_update(&small(ActorObjective::Mean, false), 5, 3, None);
+}
+
+#[test]
+fn critic_and_actor_gradients_with_the_min_and_single_objectives() {
+    check_update(&small(ActorObjective::Min, false), 4, 2, None);
+    check_update(&small(ActorObjective::Single(1), false), 4, 2, None);
+}
+
+#[test]
+fn critic_and_actor_gradients_with_per_critic_minibatches() {
+    check_update(&small(ActorObjective::Mean, true), 5, 3, None);
+}
+
+#[test]
+fn paper_size_gradients_on_sampled_coordinates() {
+    let cfg = DdpgConfig {
+        critics: 2,
+        batch_size: 16,
+        ..DdpgConfig::default()
+    };
+    check_update(&cfg, 20, 6, Some(12));
+}

@@ -1,0 +1,25 @@
+//! DDPG (Lillicrap et al. 2015) with an ensemble of `K` critics, trained on faer.
+//!
+//! - [`config`]: the hyperparameters, with the paper's sizes and KIM's values as defaults.
+//! - [`agent`]: one agent's arenas and its update step (critics in parallel, then the actor).
+//! - [`critic`], [`actor`]: batched forward and backward passes of one network.
+//! - [`dense`]: feature-major layers on faer.
+//! - [`adam`]: Adam fused with the Polyak update of the targets.
+//! - [`batch`]: the minibatch the networks read.
+//! - [`solo`]: a plain single-agent DDPG loop on an env (no Leave No Trace).
+
+pub mod actor;
+pub mod adam;
+pub mod agent;
+pub mod batch;
+pub mod config;
+pub mod critic;
+pub mod dense;
+pub mod solo;
+
+#[cfg(test)]
+mod gradcheck;
+
+pub use agent::{Ddpg, UpdateStats};
+pub use batch::Minibatch;
+pub use config::{ActorObjective, DdpgConfig};
