@@ -1,7 +1,7 @@
 //! `lnt-learner`: trains the agents. Each subcommand is one job; `deploy/lnt` dispatches to them.
 
 use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
-use lnt_learner::gridworld_study;
+use lnt_learner::{bench_nn, gridworld_study};
 use lnt_shared::cli::{finish, program_name};
 use std::process::ExitCode;
 
@@ -17,6 +17,8 @@ struct Cli {
 enum Command {
     /// The paper's gridworld study (§5, Fig. 1-3, App. C): tabular LNT over seeds and Q_min values.
     Gridworld(gridworld_study::Args),
+    /// Network benchmark: DDPG updates/s against the GEMM peak, the abort check, the actor (JSON).
+    BenchNn(bench_nn::Args),
 }
 
 fn main() -> ExitCode {
@@ -27,5 +29,6 @@ fn main() -> ExitCode {
     };
     finish(match cli.command {
         Command::Gridworld(args) => gridworld_study::run(&args),
+        Command::BenchNn(args) => bench_nn::run(&args),
     })
 }

@@ -1,6 +1,9 @@
 //! A minibatch of transitions, feature-major (one contiguous column per sample), as the networks
 //! read it.
 
+use lnt_shared::seeding::Rng;
+use rand::Rng as _;
+
 /// `size` transitions for one agent: its own reward and its own discount mask.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Minibatch {
@@ -53,5 +56,18 @@ impl Minibatch {
         self.next_obs[i * o..(i + 1) * o].copy_from_slice(next_obs);
         self.reward[i] = reward;
         self.bootstrap[i] = if bootstrap { 1.0 } else { 0.0 };
+    }
+
+    /// `size` random transitions (for tests and benchmarks): states in `[-2, 2]`, actions in
+    /// `[-1, 1]`, rewards in `[0, 1]`, every fifth one a terminal.
+    pub fn random(size: usize, obs_dim: usize, act_dim: usize, rng: &mut Rng) -> Self {
+        let mut mb = Minibatch::new(size, obs_dim, act_dim);
+        let mut draw = |n: usize, r: f32| -> Vec<f32> { (0..n).map(|_| rng.random_range(-r..r)).collect() };
+        for i in 0..size {
+            let (o, a, n) = (draw(obs_dim, 2.0), draw(act_dim, 1.0), draw(obs_dim, 2.0));
+            let reward = 0.5 + 0.5 * draw(1, 1.0)[0];
+            mb.set(i, &o, &a, reward, &n, i % 5 != 0);
+        }
+        mb
     }
 }

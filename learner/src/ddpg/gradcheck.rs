@@ -153,18 +153,6 @@ fn one_tanh_layer_gives_its_weight_bias_and_input_gradients() {
     agree("x", &dx, &coords, &fd(&|q| loss(&p64, q), &x64, &coords));
 }
 
-/// A batch with rewards in [0, 1] and a few terminals.
-fn batch(size: usize, obs: usize, act: usize, rng: &mut seeding::Rng) -> Minibatch {
-    let mut mb = Minibatch::new(size, obs, act);
-    for i in 0..size {
-        let o: Vec<f32> = (0..obs).map(|_| rng.random_range(-2.0..2.0)).collect();
-        let a: Vec<f32> = (0..act).map(|_| rng.random_range(-1.0..1.0)).collect();
-        let n: Vec<f32> = (0..obs).map(|_| rng.random_range(-2.0..2.0)).collect();
-        mb.set(i, &o, &a, rng.random_range(0.0..1.0), &n, i % 5 != 0);
-    }
-    mb
-}
-
 /// Runs a few updates, then one more, and checks its gradients: each critic's TD loss (targets
 /// from the target networks, held fixed) at the critics before the update, and the actor's
 /// objective at the actor before the update against the critics after it.
@@ -173,14 +161,14 @@ fn check_update(cfg: &DdpgConfig, obs: usize, act: usize, per_tensor: Option<usi
     let mut agent = Ddpg::new(cfg, obs, act, 11).unwrap();
     let n = cfg.minibatches();
     let mut batches: Vec<Minibatch> = (0..n)
-        .map(|_| batch(cfg.batch_size, obs, act, &mut rng))
+        .map(|_| Minibatch::random(cfg.batch_size, obs, act, &mut rng))
         .collect();
     for _ in 0..3 {
         agent.update(&batches);
     }
     // A fresh minibatch for the checked update.
     batches = (0..n)
-        .map(|_| batch(cfg.batch_size, obs, act, &mut rng))
+        .map(|_| Minibatch::random(cfg.batch_size, obs, act, &mut rng))
         .collect();
     let before = agent.clone();
     agent.update(&batches);

@@ -1,9 +1,10 @@
 //! The reset ensemble's `Q(s, a)` at batch 1, for the abort check before every forward action.
 //!
-//! The check is bound by memory bandwidth (20 paper-size critics are 9.7 MB of f32 weights), so
-//! [`QEnsemble`] keeps a bfloat16 copy of the weight matrices (biases and the output layer stay
-//! f32) and halves the bytes read. Each member's value comes with a margin on `|Q_bf16 − Q_f32|`
-//! ([`super::margin`]).
+//! The check is bound by memory traffic: 20 paper-size critics are 9.7 MB of f32 weights, far
+//! more than a core's L2 cache. [`QEnsemble`] keeps an int8 copy of the weight matrices, one
+//! scale per row (biases and the output layer stay f32): 2.6 MB, and with the critics split
+//! over two threads each half stays in its core's L2. Each member's value comes with a margin
+//! on `|Q_int8 − Q_f32|` ([`super::margin`]).
 //!
 //! [`QEnsemble::q_values_for_abort`] uses it to give **the f32 network's abort decision**: when
 //! the fast folded value is farther from `Q_min` than the largest member margin (plus the fold's
@@ -11,11 +12,12 @@
 //! recomputes every member in f32.
 
 use super::infer::{Scratch, critic_value};
-use super::kernels::{Bf16, dot, gemv_acc};
+use super::kernels::{dot, gemv};
 use super::layout::{ALIGN, AgentLayout, MemberLayout, NetDims};
 use super::margin::{CriticMargin, F32_UNIT};
 use super::tanh::tanh_in_place;
 use crate::lnt::AbortRule;
+use rayon::prelude::*;
 
 fn pad(n: usize) -> usize {
     n.div_ceil(ALIGN) * ALIGN
@@ -28,130 +30,247 @@ pub struct AbortCheck {
     pub folded: f32,
     /// `!(folded >= Q_min)`: the action is refused. Always the f32 network's decision.
     pub abort: bool,
-    /// The bf16 values were too close to `Q_min` (or not finite), so the f32 values were computed
-    /// and written out instead.
+    /// The int8 values were too close to `Q_min` (or not finite), so the f32 values were
+    /// computed and written out instead.
     pub recomputed: bool,
 }
 
-/// `K` critics for batch-1 `Q(s, a)`: the f32 parameters and a bf16 copy of their weights.
+/// Where each small f32 vector of a critic lives in its block of `small`.
+#[derive(Clone, Copy, Debug)]
+struct Offsets {
+    scale1: usize,
+    bias1: usize,
+    scale2: usize,
+    bias2: usize,
+    w3: usize,
+    b3: usize,
+    len: usize,
+}
+
+impl Offsets {
+    fn new(h1p: usize, h2p: usize) -> Self {
+        let (scale1, bias1, scale2) = (0, h1p, 2 * h1p);
+        let (bias2, w3, b3) = (scale2 + h2p, scale2 + 2 * h2p, scale2 + 3 * h2p);
+        Offsets {
+            scale1,
+            bias1,
+            scale2,
+            bias2,
+            w3,
+            b3,
+            len: b3 + ALIGN,
+        }
+    }
+}
+
+/// Quantises the column-major `m × n` matrix `w` row by row into `q` (column stride `m_pad`,
+/// input `j` at column `col(j)`), writing each row's scale `max_j |W_ij| / 127` into `scale`.
+fn quantize(
+    w: &[f32],
+    m: usize,
+    n: usize,
+    m_pad: usize,
+    col: impl Fn(usize) -> usize,
+    q: &mut [i8],
+    scale: &mut [f32],
+) {
+    for i in 0..m {
+        let max = (0..n).map(|j| w[i + j * m].abs()).fold(0.0f32, f32::max);
+        let s = max / 127.0;
+        scale[i] = s;
+        for j in 0..n {
+            let v = if s > 0.0 { (w[i + j * m] / s).round() } else { 0.0 };
+            q[i + col(j) * m_pad] = v.clamp(-127.0, 127.0) as i8;
+        }
+    }
+}
+
+/// The int8 copy of every critic, read-only once built.
 #[derive(Clone, Debug)]
-pub struct QEnsemble {
+struct Quantized {
     dims: NetDims,
-    critics: usize,
-    layout: MemberLayout,
-    exact: Vec<f32>,
     h1p: usize,
     h2p: usize,
-    weights: Vec<Bf16>,
+    weights: Vec<i8>,
     weights_len: usize,
     small: Vec<f32>,
-    small_len: usize,
+    at: Offsets,
     margins: Vec<CriticMargin>,
+}
+
+/// One critic's buffers and results.
+#[derive(Clone, Debug)]
+struct Slot {
     x2: Vec<f32>,
     h2: Vec<f32>,
     scratch: Scratch,
+    q: f32,
+    margin: f64,
 }
 
-impl QEnsemble {
-    /// The critics of the agent arena `arena` (laid out by `layout`), with their bf16 copy.
-    pub fn new(layout: &AgentLayout, arena: &[f32]) -> Self {
+impl Quantized {
+    fn new(layout: &AgentLayout, arena: &[f32]) -> Self {
         let d = layout.dims;
         let (h1p, h2p) = (pad(d.hidden1), pad(d.hidden2));
         let weights_len = h1p * d.obs + h2p * (h1p + d.act);
-        let small_len = h1p + 2 * h2p + ALIGN;
-        let mut weights = vec![Bf16::default(); weights_len * layout.critics];
-        let mut small = vec![0.0f32; small_len * layout.critics];
+        let at = Offsets::new(h1p, h2p);
+        let mut weights = vec![0i8; weights_len * layout.critics];
+        let mut small = vec![0.0f32; at.len * layout.critics];
         let mut margins = Vec::with_capacity(layout.critics);
         for k in 0..layout.critics {
             let p = layout.critic_params(arena, k);
             let [l1, l2, l3] = &layout.critic.layers;
-            let (w1, w2) = weights[k * weights_len..(k + 1) * weights_len].split_at_mut(h1p * d.obs);
-            let s = &mut small[k * small_len..(k + 1) * small_len];
-            for j in 0..d.obs {
-                for i in 0..d.hidden1 {
-                    w1[i + j * h1p] = Bf16::from_f32(p[l1.weight + i + j * d.hidden1]);
-                }
-            }
-            for j in 0..d.hidden1 + d.act {
-                // Layer-2 inputs in the bf16 copy: the padded h1, then the action.
-                let col = if j < d.hidden1 { j } else { h1p + j - d.hidden1 };
-                for i in 0..d.hidden2 {
-                    w2[i + col * h2p] = Bf16::from_f32(p[l2.weight + i + j * d.hidden2]);
-                }
-            }
-            s[..d.hidden1].copy_from_slice(&p[l1.bias_range()]);
-            s[h1p..h1p + d.hidden2].copy_from_slice(&p[l2.bias_range()]);
-            s[h1p + h2p..h1p + h2p + d.hidden2].copy_from_slice(&p[l3.weight_range()]);
-            s[h1p + 2 * h2p] = p[l3.bias];
-            margins.push(CriticMargin::new(&layout.critic, p));
+            let (q1, q2) = weights[k * weights_len..(k + 1) * weights_len].split_at_mut(h1p * d.obs);
+            let s = &mut small[k * at.len..(k + 1) * at.len];
+            let (s1, rest) = s[at.scale1..].split_at_mut(h1p);
+            quantize(&p[l1.weight_range()], d.hidden1, d.obs, h1p, |j| j, q1, s1);
+            // Layer-2 inputs in the int8 copy: the padded h1, then the action.
+            let col = |j: usize| if j < d.hidden1 { j } else { h1p + j - d.hidden1 };
+            let s2 = &mut rest[at.scale2 - h1p..at.scale2 - h1p + h2p];
+            quantize(
+                &p[l2.weight_range()],
+                d.hidden2,
+                d.hidden1 + d.act,
+                h2p,
+                col,
+                q2,
+                s2,
+            );
+            s[at.bias1..at.bias1 + d.hidden1].copy_from_slice(&p[l1.bias_range()]);
+            s[at.bias2..at.bias2 + d.hidden2].copy_from_slice(&p[l2.bias_range()]);
+            s[at.w3..at.w3 + d.hidden2].copy_from_slice(&p[l3.weight_range()]);
+            s[at.b3] = p[l3.bias];
+            let (scale1, scale2) = (
+                &s[at.scale1..at.scale1 + d.hidden1],
+                &s[at.scale2..at.scale2 + d.hidden2],
+            );
+            margins.push(CriticMargin::new(&layout.critic, p, scale1, scale2));
         }
-        let start = layout.critic_offset(0);
-        QEnsemble {
+        Quantized {
             dims: d,
-            critics: layout.critics,
-            layout: layout.critic,
-            exact: arena[start..start + layout.critics * layout.critic.len].to_vec(),
             h1p,
             h2p,
             weights,
             weights_len,
             small,
-            small_len,
+            at,
             margins,
-            x2: vec![0.0; h1p + d.act],
-            h2: vec![0.0; h2p],
-            scratch: Scratch::new(d),
         }
+    }
+
+    /// Critic `k`'s int8 value and margin at `(obs, action)`, into `slot`.
+    fn evaluate(&self, k: usize, obs: &[f32], action: &[f32], obs_norm2: f64, slot: &mut Slot) {
+        let (h1p, h2p, at) = (self.h1p, self.h2p, self.at);
+        let w = &self.weights[k * self.weights_len..(k + 1) * self.weights_len];
+        let (q1, q2) = w.split_at(h1p * self.dims.obs);
+        let s = &self.small[k * at.len..(k + 1) * at.len];
+        let layer = |y: &mut [f32], q: &[i8], x: &[f32], scale: usize, bias: usize| {
+            y.fill(0.0);
+            gemv(y, q, x);
+            for ((y, sc), b) in y.iter_mut().zip(&s[scale..]).zip(&s[bias..]) {
+                *y = y.mul_add(*sc, *b);
+            }
+            tanh_in_place(y);
+        };
+        let (x_h1, x_act) = slot.x2.split_at_mut(h1p);
+        layer(x_h1, q1, obs, at.scale1, at.bias1);
+        x_act.copy_from_slice(action);
+        layer(&mut slot.h2, q2, &slot.x2, at.scale2, at.bias2);
+        let w3 = &s[at.w3..at.w3 + h2p];
+        slot.q = dot(w3, &slot.h2) + s[at.b3];
+        let x2_norm2 = f64::from(dot(&slot.x2, &slot.x2));
+        slot.margin = self.margins[k].margin(w3, &slot.h2, obs_norm2, x2_norm2);
+    }
+}
+
+/// Runs `f` on every critic's slot, spread over the current rayon pool when `parallel`.
+fn for_each_slot(slots: &mut [Slot], parallel: bool, f: impl Fn(usize, &mut Slot) + Sync + Send) {
+    if parallel {
+        slots.par_iter_mut().enumerate().for_each(|(k, s)| f(k, s));
+    } else {
+        slots.iter_mut().enumerate().for_each(|(k, s)| f(k, s));
+    }
+}
+
+/// `K` critics for batch-1 `Q(s, a)`: the f32 parameters and an int8 copy of their weights.
+#[derive(Clone, Debug)]
+pub struct QEnsemble {
+    layout: MemberLayout,
+    exact: Vec<f32>,
+    quantized: Quantized,
+    slots: Vec<Slot>,
+    parallel: bool,
+}
+
+impl QEnsemble {
+    /// The critics of the agent arena `arena` (laid out by `layout`), with their int8 copy.
+    /// Evaluates the critics one after the other; see [`QEnsemble::set_parallel`].
+    pub fn new(layout: &AgentLayout, arena: &[f32]) -> Self {
+        let quantized = Quantized::new(layout, arena);
+        let slot = Slot {
+            x2: vec![0.0; quantized.h1p + layout.dims.act],
+            h2: vec![0.0; quantized.h2p],
+            scratch: Scratch::new(layout.dims),
+            q: 0.0,
+            margin: 0.0,
+        };
+        let start = layout.critic_offset(0);
+        QEnsemble {
+            layout: layout.critic,
+            exact: arena[start..start + layout.critics * layout.critic.len].to_vec(),
+            quantized,
+            slots: vec![slot; layout.critics],
+            parallel: false,
+        }
+    }
+
+    /// Whether to spread the critics over the current rayon pool (each thread's share of the
+    /// weights then stays in its core's cache). The values are the same either way.
+    pub fn set_parallel(&mut self, parallel: bool) {
+        self.parallel = parallel;
     }
 
     /// `K`, the number of critics.
     pub fn len(&self) -> usize {
-        self.critics
+        self.slots.len()
     }
 
     /// Whether there are no critics.
     pub fn is_empty(&self) -> bool {
-        self.critics == 0
+        self.slots.is_empty()
     }
 
     /// Every critic's f32 `Q(obs, action)`, written into `out` (cleared first).
     pub fn q_values_exact(&mut self, obs: &[f32], action: &[f32], out: &mut Vec<f32>) {
+        let (layout, exact) = (self.layout, &self.exact);
+        let run = |k: usize, s: &mut Slot| {
+            s.q = critic_value(
+                &layout,
+                &exact[k * layout.len..(k + 1) * layout.len],
+                obs,
+                action,
+                &mut s.scratch,
+            );
+        };
+        for_each_slot(&mut self.slots, self.parallel, run);
         out.clear();
-        for k in 0..self.critics {
-            let p = &self.exact[k * self.layout.len..(k + 1) * self.layout.len];
-            out.push(critic_value(&self.layout, p, obs, action, &mut self.scratch));
-        }
+        out.extend(self.slots.iter().map(|s| s.q));
     }
 
-    /// Every critic's `Q(obs, action)` from the bf16 weights, written into `out` (cleared first).
-    /// Returns the largest member's margin on `|Q_bf16 − Q_f32|`.
+    /// Every critic's `Q(obs, action)` from the int8 weights, written into `out` (cleared
+    /// first). Returns the largest member's margin on `|Q_int8 − Q_f32|`.
     pub fn q_values_fast(&mut self, obs: &[f32], action: &[f32], out: &mut Vec<f32>) -> f32 {
+        let obs_norm2 = f64::from(dot(obs, obs));
+        let quantized = &self.quantized;
+        let run = |k: usize, s: &mut Slot| quantized.evaluate(k, obs, action, obs_norm2, s);
+        for_each_slot(&mut self.slots, self.parallel, run);
         out.clear();
-        let inf_norm2 = |x: &[f32]| x.iter().fold(1.0f64, |m, v| m.max(f64::from(v.abs()))).powi(2);
-        let (s2, x2) = (inf_norm2(obs), inf_norm2(action));
-        let (h1p, h2p, obs_n) = (self.h1p, self.h2p, self.dims.obs);
-        let mut margin = 0.0f64;
-        for k in 0..self.critics {
-            let w = &self.weights[k * self.weights_len..(k + 1) * self.weights_len];
-            let (w1, w2) = w.split_at(h1p * obs_n);
-            let s = &self.small[k * self.small_len..(k + 1) * self.small_len];
-            let (x_h1, x_act) = self.x2.split_at_mut(h1p);
-            x_h1.copy_from_slice(&s[..h1p]);
-            gemv_acc(x_h1, w1, obs);
-            tanh_in_place(x_h1);
-            x_act.copy_from_slice(action);
-            self.h2.copy_from_slice(&s[h1p..h1p + h2p]);
-            gemv_acc(&mut self.h2, w2, &self.x2);
-            tanh_in_place(&mut self.h2);
-            let w3 = &s[h1p + h2p..h1p + 2 * h2p];
-            out.push(dot(w3, &self.h2) + s[h1p + 2 * h2p]);
-            margin = margin.max(self.margins[k].margin(w3, &self.h2, s2, x2));
-        }
-        margin as f32
+        out.extend(self.slots.iter().map(|s| s.q));
+        self.slots.iter().map(|s| s.margin).fold(0.0, f64::max) as f32
     }
 
     /// The reset ensemble's values for the controller's abort check: `rule.fold(out) < q_min`
-    /// (NaN counting as below) is exactly the decision of the f32 network. `out` holds the bf16
+    /// (NaN counting as below) is exactly the decision of the f32 network. `out` holds the int8
     /// values when they decide it, the f32 values otherwise.
     pub fn q_values_for_abort(
         &mut self,
@@ -173,7 +292,7 @@ impl QEnsemble {
         if folded.is_finite() && bound.is_finite() {
             let q_abs = out.iter().fold(0.0f64, |m, v| m.max(f64::from(v.abs())));
             // The fold's own rounding differs between the two paths too.
-            let margin = bound * 1.001 + 2.2 * self.critics as f64 * F32_UNIT * (q_abs + bound);
+            let margin = bound * 1.001 + 2.2 * self.slots.len() as f64 * F32_UNIT * (q_abs + bound);
             let gap = f64::from(folded) - f64::from(q_min);
             if gap.abs() > margin {
                 return AbortCheck {
@@ -219,7 +338,7 @@ mod tests {
     }
 
     #[test]
-    fn bf16_values_stay_within_the_bound_and_decisions_equal_f32() {
+    fn int8_values_stay_within_the_margin_and_decisions_equal_f32() {
         let dims = NetDims::paper(20, 6);
         let layout = AgentLayout::new(dims, 5);
         let mut rng = seeding::rng(3, &["test", "inputs"], 0);
@@ -229,12 +348,19 @@ mod tests {
         for (seed, scale) in [(1, 1.0), (2, 4.0), (3, 12.0)] {
             let p = random_arena(&layout, scale, seed);
             let mut ens = QEnsemble::new(&layout, &p);
+            let mut par = QEnsemble::new(&layout, &p);
+            par.set_parallel(true);
             let mut per_scale = 0.0f64;
             for _ in 0..200 {
                 let obs: Vec<f32> = (0..dims.obs).map(|_| rng.random_range(-3.0..3.0)).collect();
                 let act: Vec<f32> = (0..dims.act).map(|_| rng.random_range(-1.0..1.0)).collect();
                 let bound = ens.q_values_fast(&obs, &act, &mut fast);
                 ens.q_values_exact(&obs, &act, &mut exact);
+                let mut again = Vec::new();
+                assert_eq!(par.q_values_fast(&obs, &act, &mut again), bound);
+                assert_eq!(again, fast);
+                par.q_values_exact(&obs, &act, &mut again);
+                assert_eq!(again, exact);
                 for (f, e) in fast.iter().zip(&exact) {
                     let err = f64::from((f - e).abs());
                     assert!(err <= f64::from(bound), "|{f} - {e}| > {bound}");
@@ -254,14 +380,14 @@ mod tests {
                     }
                 }
             }
-            println!("scale {scale}: largest |Q_bf16 - Q_f32| / margin {per_scale}");
+            println!("scale {scale}: largest |Q_int8 - Q_f32| / margin {per_scale}");
         }
         // The margin must not be vacuous either.
         assert!(
             worst_ratio > 0.02,
             "the largest error is only {worst_ratio} of the margin"
         );
-        println!("largest |Q_bf16 - Q_f32| / margin: {worst_ratio}");
+        println!("largest |Q_int8 - Q_f32| / margin: {worst_ratio}");
     }
 
     #[test]

@@ -1,7 +1,9 @@
-//! Batch-1 building blocks: `y += W·x` for a column-major `W` stored as f32 or bf16, and a dot
-//! product. Written so that the compiler vectorises them (AVX2 + FMA under the workspace's
-//! `x86-64-v3` target); the weight type is a parameter, so the f32 and bf16 paths are the same
-//! code and round the same way.
+//! Batch-1 building blocks: `y += W·x` for a column-major `W` stored as f32 or int8, and a dot
+//! product. Written so that the compiler vectorises them: AVX2 + FMA under the workspace's
+//! `x86-64-v3` target, and [`gemv`] also compiles them for AVX-512 and picks that at run time
+//! where the CPU has it. Every element goes through the same fused multiply-adds either way, so
+//! both give the same bits; the weight type is a parameter, so the f32 and int8 paths are the
+//! same code.
 
 /// A weight as stored: converted to f32 before it is used.
 pub trait Weight: Copy + Send + Sync {
@@ -16,28 +18,40 @@ impl Weight for f32 {
     }
 }
 
-/// A bfloat16 number: the upper 16 bits of an f32.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-#[repr(transparent)]
-pub struct Bf16(pub u16);
-
-impl Bf16 {
-    /// `x` rounded to the nearest bf16 (ties to even). NaN stays NaN.
-    pub fn from_f32(x: f32) -> Self {
-        let bits = x.to_bits();
-        if x.is_nan() {
-            return Bf16(((bits >> 16) as u16) | 0x0040);
-        }
-        let round = 0x7FFF + ((bits >> 16) & 1);
-        Bf16((bits.wrapping_add(round) >> 16) as u16)
+impl Weight for i8 {
+    #[inline(always)]
+    fn value(self) -> f32 {
+        f32::from(self)
     }
 }
 
-impl Weight for Bf16 {
-    #[inline(always)]
-    fn value(self) -> f32 {
-        f32::from_bits(u32::from(self.0) << 16)
+/// `y += W·x` like [`gemv_acc`], with AVX-512 where the CPU has it.
+#[inline]
+pub fn gemv<W: Weight>(y: &mut [f32], w: &[W], x: &[f32]) {
+    #[cfg(target_arch = "x86_64")]
+    if has_avx512() {
+        // SAFETY: the CPU supports the features the wrapper is compiled for.
+        return unsafe { gemv_avx512(y, w, x) };
     }
+    gemv_acc(y, w, x)
+}
+
+/// Whether [`gemv`] takes its AVX-512 path on this CPU.
+pub fn has_avx512() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx512f") && std::arch::is_x86_feature_detected!("avx512bw")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512bw,avx512vl,avx512dq")]
+unsafe fn gemv_avx512<W: Weight>(y: &mut [f32], w: &[W], x: &[f32]) {
+    gemv_acc(y, w, x)
 }
 
 /// `y += W·x`, where `W` is `y.len() × x.len()`, column-major (column stride `y.len()`).
@@ -115,20 +129,23 @@ mod tests {
     }
 
     #[test]
-    fn bf16_rounds_to_nearest_even() {
-        for x in [0.0f32, 1.0, -2.5, 2f32.powi(-100), 2f32.powi(100), f32::INFINITY] {
-            assert_eq!(Bf16::from_f32(x).value(), x);
-        }
-        // Ties: 1 + 3/256 lies halfway between 1 + 1/128 and 1 + 2/128 (even wins); 1 + 1/256
-        // halfway between 1 and 1 + 1/128.
-        assert_eq!(Bf16::from_f32(1.0 + 3.0 / 256.0).value(), 1.0 + 2.0 / 128.0);
-        assert_eq!(Bf16::from_f32(1.0 + 1.0 / 256.0).value(), 1.0);
-        for i in 0..10_000 {
-            let x = (i as f32 * 0.731).sin() * 10f32.powi(i % 7 - 3);
-            let r = Bf16::from_f32(x).value();
-            assert!((r - x).abs() <= x.abs() / 256.0, "{x} -> {r}");
-        }
-        assert!(Bf16::from_f32(f32::NAN).value().is_nan());
+    fn the_dispatched_gemv_gives_the_same_bits_for_f32_and_int8() {
+        let (m, n) = (304, 406);
+        let wf: Vec<f32> = (0..m * n)
+            .map(|i| ((i * 7919) % 255) as f32 / 127.0 - 1.0)
+            .collect();
+        let wi: Vec<i8> = (0..m * n).map(|i| ((i * 7919) % 255) as i8).collect();
+        let x: Vec<f32> = (0..n).map(|j| (j as f32 * 0.37).sin()).collect();
+        let (mut y1, mut y2) = (vec![0.5f32; m], vec![0.5f32; m]);
+        gemv(&mut y1, &wf, &x);
+        gemv_acc(&mut y2, &wf, &x);
+        assert_eq!(y1, y2);
+        let (mut y1, mut y2) = (vec![0.0f32; m], vec![0.0f32; m]);
+        gemv(&mut y1, &wi, &x);
+        gemv_acc(&mut y2, &wi, &x);
+        assert_eq!(y1, y2);
+        let want: f64 = (0..n).map(|j| f64::from(wi[j * m]) * f64::from(x[j])).sum();
+        assert!((f64::from(y1[0]) - want).abs() < 1e-3);
     }
 
     #[test]

@@ -3,11 +3,11 @@
 //! - [`layout`]: the flat, member-major parameter arena of an agent (one actor and `K` critics)
 //!   and its fingerprint.
 //! - [`tanh`]: the fast rational tanh of every hidden layer, with its error bound.
-//! - [`kernels`]: batch-1 `y += W·x` over f32 or bf16 weights, and a dot product.
+//! - [`kernels`]: batch-1 `y += W·x` over f32 or int8 weights, and a dot product.
 //! - [`infer`]: the policy's action and one critic's `Q(s, a)` at batch 1.
-//! - [`ensemble`]: the reset ensemble's `Q(s, a)` for the abort check, from a bf16 copy of the
+//! - [`ensemble`]: the reset ensemble's `Q(s, a)` for the abort check, from an int8 copy of the
 //!   weights, keeping the abort decision equal to the f32 one.
-//! - [`margin`]: how far a bf16 `Q(s, a)` can be from the f32 one.
+//! - [`margin`]: how far an int8 `Q(s, a)` can be from the f32 one.
 //! - [`noise`]: exploration noise (Ornstein–Uhlenbeck and Gaussian).
 //!
 //! Training (batched forward and backward passes, Adam, targets) lives in the learner.
