@@ -110,6 +110,8 @@ where
 mod tests {
     use super::*;
     use lnt_shared::envs::point_mass::{PointMass, SPEED};
+    use lnt_shared::lnt::AbortRule;
+    use lnt_shared::nn::QEnsemble;
 
     /// The best policy of the point mass: full speed straight at the goal (per axis), then stay.
     fn optimal_return(env: &mut PointMass, episodes: usize, seed: u64) -> f32 {
@@ -147,6 +149,34 @@ mod tests {
         let first = run.episode_returns[0];
         println!("return: learned {learned}, optimal {best}, first episode {first}");
         assert!(learned >= 0.97 * best, "learned {learned}, optimal {best}");
+        int8_margin_holds_on_trained_critics(&run.agent);
+    }
+
+    /// The int8 ensemble of a trained agent stays within its margin of the f32 one, and the
+    /// abort decisions agree, around the values the critics actually take.
+    fn int8_margin_holds_on_trained_critics(agent: &Ddpg) {
+        let mut ens = QEnsemble::new(agent.layout(), agent.params());
+        let mut rng = seeding::rng(1, &["test", "margin"], 0);
+        let (mut fast, mut exact, mut worst) = (Vec::new(), Vec::new(), 0.0f32);
+        for _ in 0..2000 {
+            let obs: Vec<f32> = (0..2).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let act: Vec<f32> = (0..2).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let margin = ens.q_values_fast(&obs, &act, &mut fast);
+            ens.q_values_exact(&obs, &act, &mut exact);
+            for (f, e) in fast.iter().zip(&exact) {
+                assert!((f - e).abs() <= margin, "|{f} - {e}| > {margin}");
+                worst = worst.max((f - e).abs() / margin);
+            }
+            let truth = AbortRule::Min.fold(&exact);
+            for q_min in [truth - margin, truth - 1e-4, truth, truth + 1e-4, truth + margin] {
+                let check = ens.q_values_for_abort(&obs, &act, AbortRule::Min, q_min, &mut fast);
+                assert_eq!(check.abort, !(truth >= q_min));
+            }
+        }
+        println!(
+            "trained critics: largest |Q_int8 - Q_f32| / margin {worst}, Q about {}",
+            exact[0]
+        );
     }
 
     #[test]

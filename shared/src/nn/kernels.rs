@@ -67,8 +67,9 @@ pub fn gemv_acc<W: Weight>(y: &mut [f32], w: &[W], x: &[f32]) {
         let (c2, c3) = rest.split_at(m);
         let (x0, x1, x2, x3) = (xj[0], xj[1], xj[2], xj[3]);
         for ((((yi, a), b), c), d) in y.iter_mut().zip(c0).zip(c1).zip(c2).zip(c3) {
-            let s = a.value().mul_add(x0, b.value() * x1) + c.value().mul_add(x2, d.value() * x3);
-            *yi += s;
+            let acc = a.value().mul_add(x0, *yi);
+            let acc = b.value().mul_add(x1, acc);
+            *yi = d.value().mul_add(x3, c.value().mul_add(x2, acc));
         }
     }
     for (c, xj) in cols.remainder().chunks_exact(m).zip(xs.remainder()) {
