@@ -1,5 +1,8 @@
 //! Adam (Kingma & Ba 2015, in PyTorch's form) fused with the Polyak update of the target copy:
-//! one pass over a member's parameters, gradients, moments and target.
+//! one pass over a member's parameters, gradients, moments and target (16 wide where the CPU has
+//! AVX-512).
+
+use lnt_shared::nn::kernels::wide;
 
 /// Adam's hyperparameters for one step.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -40,19 +43,21 @@ impl Adam {
         let step = self.lr / (1.0 - self.beta1.powi(t));
         let inv_bias2 = 1.0 / (1.0 - self.beta2.powi(t)).sqrt();
         let (b1, b2, eps) = (self.beta1, self.beta2, self.eps);
-        let it = s
-            .params
-            .iter_mut()
-            .zip(s.grads)
-            .zip(s.m.iter_mut())
-            .zip(s.v.iter_mut())
-            .zip(s.target.iter_mut());
-        for ((((p, g), m), v), tp) in it {
-            *m = b1 * *m + (1.0 - b1) * g;
-            *v = b2 * *v + (1.0 - b2) * g * g;
-            *p -= step * *m / (v.sqrt() * inv_bias2 + eps);
-            *tp += tau * (*p - *tp);
-        }
+        wide(|| {
+            let it = s
+                .params
+                .iter_mut()
+                .zip(s.grads)
+                .zip(s.m.iter_mut())
+                .zip(s.v.iter_mut())
+                .zip(s.target.iter_mut());
+            for ((((p, g), m), v), tp) in it {
+                *m = b1 * *m + (1.0 - b1) * g;
+                *v = b2 * *v + (1.0 - b2) * g * g;
+                *p -= step * *m / (v.sqrt() * inv_bias2 + eps);
+                *tp += tau * (*p - *tp);
+            }
+        })
     }
 }
 

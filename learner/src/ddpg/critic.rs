@@ -7,7 +7,7 @@
 //! rows for the actor.
 
 use super::dense::{bias_tanh, gemm, input_grad, layer_grads, tanh_backward, view, view_mut};
-use lnt_shared::nn::kernels::dot;
+use lnt_shared::nn::kernels::{dot, wide};
 use lnt_shared::nn::layout::MemberLayout;
 
 /// Preallocated activations and gradients of one critic for batches of up to `capacity`.
@@ -80,22 +80,24 @@ pub fn forward(layout: &MemberLayout, p: &[f32], obs: &[f32], action: &[f32], b:
 fn head_backward(layout: &MemberLayout, p: &[f32], dq: &[f32], w: &mut CriticWork, g: Option<&mut [f32]>) {
     let [_, l2, l3] = &layout.layers;
     let h2 = l2.outputs;
-    let w3 = &p[l3.weight_range()];
-    for ((dz, y), dq) in w.dz2.chunks_exact_mut(h2).zip(w.h2.chunks_exact(h2)).zip(dq) {
-        for ((d, v), y) in dz.iter_mut().zip(w3).zip(y) {
-            *d = v * dq * (1.0 - y * y);
-        }
-    }
-    if let Some(g) = g {
-        let gw3 = &mut g[l3.weight_range()];
-        gw3.fill(0.0);
-        for (y, dq) in w.h2.chunks_exact(h2).zip(dq) {
-            for (gw, y) in gw3.iter_mut().zip(y) {
-                *gw = dq.mul_add(*y, *gw);
+    wide(|| {
+        let w3 = &p[l3.weight_range()];
+        for ((dz, y), dq) in w.dz2.chunks_exact_mut(h2).zip(w.h2.chunks_exact(h2)).zip(dq) {
+            for ((d, v), y) in dz.iter_mut().zip(w3).zip(y) {
+                *d = v * dq * (1.0 - y * y);
             }
         }
-        g[l3.bias] = dq.iter().sum();
-    }
+        if let Some(g) = g {
+            let gw3 = &mut g[l3.weight_range()];
+            gw3.fill(0.0);
+            for (y, dq) in w.h2.chunks_exact(h2).zip(dq) {
+                for (gw, y) in gw3.iter_mut().zip(y) {
+                    *gw = dq.mul_add(*y, *gw);
+                }
+            }
+            g[l3.bias] = dq.iter().sum();
+        }
+    })
 }
 
 /// Backward pass to the weights, after [`forward`] on the same `obs`: writes `∂L/∂θ` into `g`

@@ -2,10 +2,12 @@
 //! `n × B` column-major matrix, one contiguous column per sample (possibly with a larger column
 //! stride, for the rows of a bigger buffer). Weights are `out × in` column-major slices of an
 //! arena. Every matmul runs sequentially (`Par::Seq`): parallelism is over ensemble members.
+//! Element-wise loops run 16 wide where the CPU has AVX-512 ([`wide`]).
 
 use faer::linalg::matmul::matmul;
 use faer::{Accum, MatMut, MatRef, Par};
 use lnt_shared::nn::Dense;
+use lnt_shared::nn::kernels::wide;
 use lnt_shared::nn::tanh::tanh;
 
 /// An `m × n` column-major view of `data` with column stride `stride`.
@@ -28,12 +30,14 @@ pub fn gemm(dst: MatMut<'_, f32>, lhs: MatRef<'_, f32>, rhs: MatRef<'_, f32>, ac
 
 /// Adds `bias` to the first `bias.len()` rows of every column and applies tanh, in place.
 pub fn bias_tanh(data: &mut [f32], stride: usize, cols: usize, bias: &[f32]) {
-    for c in 0..cols {
-        let col = &mut data[c * stride..c * stride + bias.len()];
-        for (x, b) in col.iter_mut().zip(bias) {
-            *x = tanh(*x + *b);
+    wide(|| {
+        for c in 0..cols {
+            let col = &mut data[c * stride..c * stride + bias.len()];
+            for (x, b) in col.iter_mut().zip(bias) {
+                *x = tanh(*x + *b);
+            }
         }
-    }
+    })
 }
 
 /// Multiplies the first `rows` rows of every column of `grad` by `1 − y²`, where `y` is the
@@ -46,24 +50,28 @@ pub fn tanh_backward(
     rows: usize,
     cols: usize,
 ) {
-    for c in 0..cols {
-        let g = &mut grad[c * grad_stride..c * grad_stride + rows];
-        let y = &y[c * y_stride..c * y_stride + rows];
-        for (g, y) in g.iter_mut().zip(y) {
-            *g *= 1.0 - y * y;
+    wide(|| {
+        for c in 0..cols {
+            let g = &mut grad[c * grad_stride..c * grad_stride + rows];
+            let y = &y[c * y_stride..c * y_stride + rows];
+            for (g, y) in g.iter_mut().zip(y) {
+                *g *= 1.0 - y * y;
+            }
         }
-    }
+    })
 }
 
 /// `db = Σ_columns dz` over the first `db.len()` rows.
 pub fn bias_grad(db: &mut [f32], dz: &[f32], stride: usize, cols: usize) {
     db.fill(0.0);
     let n = db.len();
-    for c in 0..cols {
-        for (d, z) in db.iter_mut().zip(&dz[c * stride..c * stride + n]) {
-            *d += z;
+    wide(|| {
+        for c in 0..cols {
+            for (d, z) in db.iter_mut().zip(&dz[c * stride..c * stride + n]) {
+                *d += z;
+            }
         }
-    }
+    })
 }
 
 /// One layer's weight and bias gradients: `dW = dZ · Xᵀ`, `db = Σ_columns dZ`. `dz` is

@@ -12,7 +12,7 @@
 //! recomputes every member in f32.
 
 use super::infer::{Scratch, critic_value};
-use super::kernels::{dot, gemv};
+use super::kernels::{dot, gemv, wide};
 use super::layout::{ALIGN, AgentLayout, MemberLayout, NetDims};
 use super::margin::{CriticMargin, F32_UNIT};
 use super::tanh::tanh_in_place;
@@ -167,10 +167,12 @@ impl Quantized {
         let layer = |y: &mut [f32], q: &[i8], x: &[f32], scale: usize, bias: usize| {
             y.fill(0.0);
             gemv(y, q, x);
-            for ((y, sc), b) in y.iter_mut().zip(&s[scale..]).zip(&s[bias..]) {
-                *y = y.mul_add(*sc, *b);
-            }
-            tanh_in_place(y);
+            wide(|| {
+                for ((y, sc), b) in y.iter_mut().zip(&s[scale..]).zip(&s[bias..]) {
+                    *y = y.mul_add(*sc, *b);
+                }
+                tanh_in_place(y);
+            });
         };
         let (x_h1, x_act) = slot.x2.split_at_mut(h1p);
         layer(x_h1, q1, obs, at.scale1, at.bias1);

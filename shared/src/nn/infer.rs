@@ -1,7 +1,7 @@
 //! Batch-1 inference in f32: the policy's action and one critic's `Q(s, a)`, read straight from a
 //! member's slice of an agent arena ([`super::layout`]).
 
-use super::kernels::{dot, gemv};
+use super::kernels::{dot, gemv, wide};
 use super::layout::{AgentLayout, Dense, MemberLayout, NetDims};
 use super::tanh::tanh_in_place;
 
@@ -28,7 +28,7 @@ impl Scratch {
 fn dense_tanh(layer: &Dense, params: &[f32], x: &[f32], y: &mut [f32]) {
     y.copy_from_slice(&params[layer.bias_range()]);
     gemv(y, &params[layer.weight_range()], x);
-    tanh_in_place(y);
+    wide(|| tanh_in_place(y));
 }
 
 /// The actor's action for `obs`, written into `out` (`act` values in `[-1, 1]`). `params` is the

@@ -54,6 +54,25 @@ unsafe fn gemv_avx512<W: Weight>(y: &mut [f32], w: &[W], x: &[f32]) {
     gemv_acc(y, w, x)
 }
 
+/// Runs `f`, inlined into a function compiled for AVX-512 where the CPU has it, so that its
+/// loops vectorise 16 wide. For element-wise loops only: each element sees the same operations
+/// either way, so the results are the same bits.
+#[inline(always)]
+pub fn wide<R>(f: impl FnOnce() -> R) -> R {
+    #[cfg(target_arch = "x86_64")]
+    if has_avx512() {
+        // SAFETY: the CPU supports the features the wrapper is compiled for.
+        return unsafe { wide_avx512(f) };
+    }
+    f()
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512bw,avx512vl,avx512dq")]
+unsafe fn wide_avx512<R>(f: impl FnOnce() -> R) -> R {
+    f()
+}
+
 /// `y += W·x`, where `W` is `y.len() × x.len()`, column-major (column stride `y.len()`).
 #[inline]
 pub fn gemv_acc<W: Weight>(y: &mut [f32], w: &[W], x: &[f32]) {
@@ -147,6 +166,15 @@ mod tests {
         assert_eq!(y1, y2);
         let want: f64 = (0..n).map(|j| f64::from(wi[j * m]) * f64::from(x[j])).sum();
         assert!((f64::from(y1[0]) - want).abs() < 1e-3);
+    }
+
+    #[test]
+    fn wide_loops_give_the_same_bits() {
+        let xs: Vec<f32> = (0..1001).map(|i| (i as f32 * 0.0137 - 6.0) * 1.3).collect();
+        let (mut a, mut b) = (xs.clone(), xs);
+        wide(|| crate::nn::tanh::tanh_in_place(&mut a));
+        crate::nn::tanh::tanh_in_place(&mut b);
+        assert_eq!(a, b);
     }
 
     #[test]
