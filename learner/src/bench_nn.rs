@@ -93,7 +93,7 @@ pub fn run(args: &Args) -> Result<(), Failure> {
             return Err(Failure::Input(format!("{name} must be at least 1")));
         }
     }
-    if args.obs == 0 || args.act == 0 || args.rounds == 0 || !(args.seconds > 0.0) {
+    if args.obs == 0 || args.act == 0 || args.rounds == 0 || args.seconds.is_nan() || args.seconds <= 0.0 {
         return Err(Failure::Input(
             "--obs, --act, --rounds and --seconds must be positive".into(),
         ));
