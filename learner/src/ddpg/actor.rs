@@ -75,8 +75,11 @@ pub fn backward(
     layer_grads(l3, g, &w.dz3, view(&w.h2, h2, b, h2));
     input_grad(&mut w.dz2, &p[l3.weight_range()], act, h2, &w.dz3, b);
     tanh_backward(&mut w.dz2, h2, &w.h2, h2, h2, b);
-    layer_grads(l2, g, &w.dz2, view(&w.h1, h1, b, h1));
-    input_grad(&mut w.dz1, &p[l2.weight_range()], h2, h1, &w.dz2, b);
+    // The two largest products of the pass are independent: run them side by side.
+    rayon::join(
+        || layer_grads(l2, g, &w.dz2, view(&w.h1, h1, b, h1)),
+        || input_grad(&mut w.dz1, &p[l2.weight_range()], h2, h1, &w.dz2, b),
+    );
     tanh_backward(&mut w.dz1, h1, &w.h1, h1, h1, b);
     layer_grads(l1, g, &w.dz1, view(obs, l1.inputs, b, l1.inputs));
 }

@@ -292,6 +292,14 @@ impl Ddpg {
         let active = |k: usize| !matches!(objective, ActorObjective::Single(i) if i != k);
         let action: &[f32] = &self.actor_work.action;
         let critics_ro: &[f32] = critics_p;
+        // dq_k[i] = ∂(−objective)/∂Q_k(s_i, π(s_i)). With the mean or one critic it is the same
+        // constant for every sample, so each critic's backward pass to the action follows its
+        // forward pass at once, its weights still in cache; the min needs every value first.
+        let fused_weight = match objective {
+            ActorObjective::Mean => Some(-1.0 / (b * k_n) as f32),
+            ActorObjective::Single(_) => Some(-1.0 / b as f32),
+            ActorObjective::Min => None,
+        };
         self.slots
             .par_iter_mut()
             .zip(self.q_all.par_chunks_mut(b))
@@ -301,40 +309,32 @@ impl Ddpg {
                 let p = &critics_ro[k * cl..(k + 1) * cl];
                 critic::forward(&layout.critic, p, &actor_batch.obs, action, b, &mut slot.work);
                 q.copy_from_slice(&slot.work.q[..b]);
+                if let Some(w) = fused_weight {
+                    slot.dq.fill(w);
+                    critic::backward_to_action(&layout.critic, p, &slot.dq, &mut slot.work);
+                }
             });
-        // dq_k[i] = ∂(−objective)/∂Q_k(s_i, π(s_i)).
         let mut objective_sum = 0.0f32;
         for i in 0..b {
             let q_i = |k: usize| self.q_all[k * b + i];
-            // The critic the gradient flows through (all of them for the mean).
-            let (chosen, weight) = match objective {
-                ActorObjective::Mean => (None, -1.0 / (b * k_n) as f32),
+            objective_sum += match objective {
+                ActorObjective::Mean => (0..k_n).map(q_i).sum::<f32>() / k_n as f32,
+                ActorObjective::Single(j) => q_i(j),
                 ActorObjective::Min => {
                     let lo = (0..k_n).fold(0, |best, k| if q_i(k) < q_i(best) { k } else { best });
-                    (Some(lo), -1.0 / b as f32)
+                    for (k, slot) in self.slots.iter_mut().enumerate() {
+                        slot.dq[i] = if k == lo { -1.0 / b as f32 } else { 0.0 };
+                    }
+                    q_i(lo)
                 }
-                ActorObjective::Single(j) => (Some(j), -1.0 / b as f32),
             };
-            objective_sum += match chosen {
-                Some(j) => q_i(j),
-                None => (0..k_n).map(q_i).sum::<f32>() / k_n as f32,
-            };
-            for (k, slot) in self.slots.iter_mut().enumerate() {
-                slot.dq[i] = if chosen.is_none_or(|j| j == k) {
-                    weight
-                } else {
-                    0.0
-                };
-            }
         }
-        self.slots
-            .par_iter_mut()
-            .enumerate()
-            .filter(|(k, _)| active(*k))
-            .for_each(|(k, slot)| {
+        if fused_weight.is_none() {
+            self.slots.par_iter_mut().enumerate().for_each(|(k, slot)| {
                 let p = &critics_ro[k * cl..(k + 1) * cl];
                 critic::backward_to_action(&layout.critic, p, &slot.dq, &mut slot.work);
             });
+        }
         let da = &mut self.da[..d.act * b];
         da.fill(0.0);
         for (k, slot) in self.slots.iter().enumerate() {
