@@ -160,7 +160,12 @@ pub fn run(args: &Args) -> Result<(), Failure> {
         samples[3].push(time_per_call(s / 2.0, || {
             let (o, act) = &inputs[next % inputs.len()];
             next += 1;
-            let check = pool.install(|| ensemble.q_values_for_abort(o, act, AbortRule::Min, -1e3, &mut q));
+            let mut run = || ensemble.q_values_for_abort(o, act, AbortRule::Min, -1e3, &mut q);
+            let check = if args.threads > 1 {
+                pool.install(run)
+            } else {
+                run()
+            };
             recomputed += u64::from(check.recomputed);
         }));
         samples[4].push(time_per_call(s / 2.0, || {
