@@ -3,8 +3,10 @@
 //! The check is bound by memory traffic: 20 paper-size critics are 9.7 MB of f32 weights, far
 //! more than a core's L2 cache. [`QEnsemble`] keeps an int8 copy of the weight matrices, one
 //! scale per row (biases and the output layer stay f32): 2.6 MB, and with the critics split
-//! over two threads each half stays in its core's L2. Each member's value comes with a margin
-//! on `|Q_int8 − Q_f32|` ([`super::margin`]).
+//! over two threads each half stays in its core's L2. The second layer, 94% of the work, also
+//! rounds its input to int8 and runs in exact integer arithmetic ([`super::int8`], AVX-512 VNNI
+//! where the CPU has it). Each member's value comes with a margin on `|Q_int8 − Q_f32|`
+//! ([`super::margin`]).
 //!
 //! [`QEnsemble::q_values_for_abort`] uses it to give **the f32 network's abort decision**: when
 //! the fast folded value is farther from `Q_min` than the largest member margin (plus the fold's
@@ -12,6 +14,7 @@
 //! recomputes every member in f32.
 
 use super::infer::{Scratch, critic_value};
+use super::int8::{QuadMatrix, quantize_vector};
 use super::kernels::{dot, gemv, wide};
 use super::layout::{ALIGN, AgentLayout, MemberLayout, NetDims};
 use super::margin::{CriticMargin, F32_UNIT};
@@ -91,8 +94,9 @@ struct Quantized {
     dims: NetDims,
     h1p: usize,
     h2p: usize,
-    weights: Vec<i8>,
-    weights_len: usize,
+    /// Every critic's layer-1 weights, `h1p × obs` column-major.
+    layer1: Vec<i8>,
+    layer2: Vec<QuadMatrix>,
     small: Vec<f32>,
     at: Offsets,
     margins: Vec<CriticMargin>,
@@ -102,6 +106,8 @@ struct Quantized {
 #[derive(Clone, Debug)]
 struct Slot {
     x2: Vec<f32>,
+    x2q: Vec<i8>,
+    acc: Vec<i32>,
     h2: Vec<f32>,
     scratch: Scratch,
     q: f32,
@@ -112,76 +118,91 @@ impl Quantized {
     fn new(layout: &AgentLayout, arena: &[f32]) -> Self {
         let d = layout.dims;
         let (h1p, h2p) = (pad(d.hidden1), pad(d.hidden2));
-        let weights_len = h1p * d.obs + h2p * (h1p + d.act);
         let at = Offsets::new(h1p, h2p);
-        let mut weights = vec![0i8; weights_len * layout.critics];
+        let mut layer1 = vec![0i8; h1p * d.obs * layout.critics];
+        let mut layer2 = Vec::with_capacity(layout.critics);
         let mut small = vec![0.0f32; at.len * layout.critics];
         let mut margins = Vec::with_capacity(layout.critics);
         for k in 0..layout.critics {
             let p = layout.critic_params(arena, k);
             let [l1, l2, l3] = &layout.critic.layers;
-            let (q1, q2) = weights[k * weights_len..(k + 1) * weights_len].split_at_mut(h1p * d.obs);
+            let q1 = &mut layer1[k * h1p * d.obs..(k + 1) * h1p * d.obs];
             let s = &mut small[k * at.len..(k + 1) * at.len];
-            let (s1, rest) = s[at.scale1..].split_at_mut(h1p);
-            quantize(&p[l1.weight_range()], d.hidden1, d.obs, h1p, |j| j, q1, s1);
+            quantize(
+                &p[l1.weight_range()],
+                d.hidden1,
+                d.obs,
+                h1p,
+                |j| j,
+                q1,
+                &mut s[at.scale1..at.bias1],
+            );
             // Layer-2 inputs in the int8 copy: the padded h1, then the action.
             let col = |j: usize| if j < d.hidden1 { j } else { h1p + j - d.hidden1 };
-            let s2 = &mut rest[at.scale2 - h1p..at.scale2 - h1p + h2p];
-            quantize(
-                &p[l2.weight_range()],
-                d.hidden2,
-                d.hidden1 + d.act,
-                h2p,
-                col,
-                q2,
-                s2,
-            );
+            let (q2, scale2) =
+                QuadMatrix::quantize(&p[l2.weight_range()], d.hidden2, l2.inputs, h1p + d.act, col);
+            s[at.scale2..at.scale2 + h2p].copy_from_slice(&scale2);
             s[at.bias1..at.bias1 + d.hidden1].copy_from_slice(&p[l1.bias_range()]);
             s[at.bias2..at.bias2 + d.hidden2].copy_from_slice(&p[l2.bias_range()]);
             s[at.w3..at.w3 + d.hidden2].copy_from_slice(&p[l3.weight_range()]);
             s[at.b3] = p[l3.bias];
-            let (scale1, scale2) = (
-                &s[at.scale1..at.scale1 + d.hidden1],
-                &s[at.scale2..at.scale2 + d.hidden2],
-            );
-            margins.push(CriticMargin::new(&layout.critic, p, scale1, scale2));
+            let scale1 = &s[at.scale1..at.scale1 + d.hidden1];
+            margins.push(CriticMargin::new(&layout.critic, p, scale1, &scale2[..d.hidden2]));
+            layer2.push(q2);
         }
         Quantized {
             dims: d,
             h1p,
             h2p,
-            weights,
-            weights_len,
+            layer1,
+            layer2,
             small,
             at,
             margins,
         }
     }
 
+    fn slot(&self) -> Slot {
+        Slot {
+            x2: vec![0.0; self.h1p + self.dims.act],
+            x2q: vec![0; self.layer2[0].inputs()],
+            acc: vec![0; self.h2p],
+            h2: vec![0.0; self.h2p],
+            scratch: Scratch::new(self.dims),
+            q: 0.0,
+            margin: 0.0,
+        }
+    }
+
     /// Critic `k`'s int8 value and margin at `(obs, action)`, into `slot`.
     fn evaluate(&self, k: usize, obs: &[f32], action: &[f32], obs_norm2: f64, slot: &mut Slot) {
         let (h1p, h2p, at) = (self.h1p, self.h2p, self.at);
-        let w = &self.weights[k * self.weights_len..(k + 1) * self.weights_len];
-        let (q1, q2) = w.split_at(h1p * self.dims.obs);
+        let q1 = &self.layer1[k * h1p * self.dims.obs..(k + 1) * h1p * self.dims.obs];
         let s = &self.small[k * at.len..(k + 1) * at.len];
-        let layer = |y: &mut [f32], q: &[i8], x: &[f32], scale: usize, bias: usize| {
-            y.fill(0.0);
-            gemv(y, q, x);
+        // y = tanh(scale ⊙ y + bias).
+        let finish = |y: &mut [f32], scale: &[f32], bias: &[f32]| {
             wide(|| {
-                for ((y, sc), b) in y.iter_mut().zip(&s[scale..]).zip(&s[bias..]) {
+                for ((y, sc), b) in y.iter_mut().zip(scale).zip(bias) {
                     *y = y.mul_add(*sc, *b);
                 }
                 tanh_in_place(y);
-            });
+            })
         };
         let (x_h1, x_act) = slot.x2.split_at_mut(h1p);
-        layer(x_h1, q1, obs, at.scale1, at.bias1);
+        x_h1.fill(0.0);
+        gemv(x_h1, q1, obs);
+        finish(x_h1, &s[at.scale1..], &s[at.bias1..]);
         x_act.copy_from_slice(action);
-        layer(&mut slot.h2, q2, &slot.x2, at.scale2, at.bias2);
+        let x2_scale = quantize_vector(&slot.x2, &mut slot.x2q);
+        self.layer2[k].mul(&slot.x2q, &mut slot.acc);
+        for (h, a) in slot.h2.iter_mut().zip(&slot.acc) {
+            *h = *a as f32 * x2_scale;
+        }
+        finish(&mut slot.h2, &s[at.scale2..], &s[at.bias2..]);
         let w3 = &s[at.w3..at.w3 + h2p];
         slot.q = dot(w3, &slot.h2) + s[at.b3];
         let x2_norm2 = f64::from(dot(&slot.x2, &slot.x2));
-        slot.margin = self.margins[k].margin(w3, &slot.h2, obs_norm2, x2_norm2);
+        slot.margin = self.margins[k].margin(w3, &slot.h2, obs_norm2, x2_norm2, x2_scale);
     }
 }
 
@@ -209,13 +230,7 @@ impl QEnsemble {
     /// Evaluates the critics one after the other; see [`QEnsemble::set_parallel`].
     pub fn new(layout: &AgentLayout, arena: &[f32]) -> Self {
         let quantized = Quantized::new(layout, arena);
-        let slot = Slot {
-            x2: vec![0.0; quantized.h1p + layout.dims.act],
-            h2: vec![0.0; quantized.h2p],
-            scratch: Scratch::new(layout.dims),
-            q: 0.0,
-            margin: 0.0,
-        };
+        let slot = quantized.slot();
         let start = layout.critic_offset(0);
         QEnsemble {
             layout: layout.critic,
@@ -268,7 +283,9 @@ impl QEnsemble {
         for_each_slot(&mut self.slots, self.parallel, run);
         out.clear();
         out.extend(self.slots.iter().map(|s| s.q));
-        self.slots.iter().map(|s| s.margin).fold(0.0, f64::max) as f32
+        // A NaN margin (a non-finite input) must survive the fold: it sends the check to f32.
+        let nan_max = |m: f64, x: f64| if m.is_nan() || x.is_nan() { f64::NAN } else { m.max(x) };
+        self.slots.iter().map(|s| s.margin).fold(0.0, nan_max) as f32
     }
 
     /// The reset ensemble's values for the controller's abort check: `rule.fold(out) < q_min`

@@ -2,27 +2,29 @@
 //! [`super::ensemble`] keeps around `Q_min`.
 //!
 //! Row `i` of a weight matrix is stored as `s_i·q_ij` with `s_i = max_j |W_ij| / 127` and `q_ij`
-//! an int8, so each weight moves by `E_ij` with `|E_ij| ≤ s_i/2`. A worst-case bound (all
+//! an int8, so each weight moves by `E_ij` with `|E_ij| ≤ s_i/2`; the input of layer 2 is
+//! rounded the same way, to `x̂2 = c·q` with `c = max |x2| / 127`, moving by `δ_j`, `|δ_j| ≤ c/2`. A worst-case bound (all
 //! rounding errors aligned) is thousands of times the errors seen, too loose to decide anything.
 //! We use the probabilistic model of rounding-error analysis instead (Higham & Mary 2019): the
 //! `E_ij` are independent with mean zero. To first order
 //!
 //! ```text
-//! ΔQ = Σ_ij v_i·E2_ij·x2_j + Σ_jl g_j·E1_jl·s_l,
+//! ΔQ = Σ_ij v_i·E2_ij·x2_j + Σ_j δ_j·(W2ᵀ·v)_j + Σ_jl g_j·E1_jl·s_l,
 //! v = w3 ⊙ (1 − h2²),   g = (1 − h1²) ⊙ W2[:, ..h1]ᵀ·v,
 //! ```
 //!
 //! and Hoeffding's inequality bounds it, with probability at least `1 − 2·exp(−λ²/2)` (λ =
-//! [`LAMBDA`] = 8: 2.5e-14 a call), by `(λ/2)·√(Σ_ij (v_i·s2_i·x2_j)² + Σ_jl (g_j·s1_j·s_l)²)`.
-//! With `|g|₂ ≤ σ·|v|₂`, `σ` the largest singular value of the h1 block of `W2`:
+//! [`LAMBDA`] = 8: 2.5e-14 a call), by
+//! `(λ/2)·√(Σ_ij (v_i·s2_i·x2_j)² + c²·|W2ᵀ·v|² + Σ_jl (g_j·s1_j·s_l)²)`. With `|W2ᵀ·v|₂ ≤ σ2·|v|₂`
+//! and `|g|₂ ≤ σ1·|v|₂`, `σ2` and `σ1` the largest singular values of `W2` and of its h1 block:
 //!
 //! ```text
-//! margin = 1.1·1.01·(λ/2)·√(|x2|²·Σ_i v_i²·s2_i² + |s|²·max_j s1_j²·σ²·|v|²)
+//! margin = 1.1·1.01·(λ/2)·√(|x2|²·Σ_i v_i²·s2_i² + (c²·σ2² + |s|²·max_j s1_j²·σ1²)·|v|²)
 //!          + 2T·(Σ_j G_j + Σ_i |w3_i|) + 2λ·√(h2+1)·2⁻²⁴·(Σ_i |w3_i| + |b3|)
 //! ```
 //!
-//! `v` and `x2` come from the int8 pass itself; `σ` from 40 power iterations, taken ×1.2 (power
-//! iteration approaches it from below). `T` is the rational tanh's [`MAX_ABS_ERROR`] and
+//! `v`, `x2` and `c` come from the int8 pass itself; `σ1` and `σ2` from 40 power iterations,
+//! taken ×1.2 (power iteration approaches them from below). `T` is the rational tanh's [`MAX_ABS_ERROR`] and
 //! `G_j = Σ_i |w3_i|·|W2_ij|` (the exact tanh is 1-Lipschitz), the factor 1.01 covers the f32
 //! rounding inside the layers, 1.1 the second-order terms, the last term the f32 rounding of the
 //! output dot product. The tests check `|Q_int8 − Q_f32| ≤ margin` on fresh and large-weight
@@ -42,8 +44,10 @@ pub const F32_UNIT: f64 = 1.0 / 16_777_216.0;
 pub struct CriticMargin {
     /// `s2_i²` for every row `i` of layer 2.
     scale2_sq: Vec<f32>,
-    /// `max_j s1_j² · (1.2·σ)²`.
+    /// `max_j s1_j² · (1.2·σ1)²`.
     layer1: f64,
+    /// `(1.2·σ2)²`.
+    input2: f64,
     /// The input-independent terms.
     fixed: f64,
 }
@@ -89,21 +93,25 @@ impl CriticMargin {
         CriticMargin {
             scale2_sq: scale2.iter().map(|s| s * s).collect(),
             layer1: s1_max2 * spectral_norm2(&w2[..h1 * h2], h2, h1),
+            input2: spectral_norm2(w2, h2, l2.inputs),
             fixed: 2.0 * f64::from(MAX_ABS_ERROR) * (g_sum + w3_abs)
                 + out_rounding * (w3_abs + f64::from(params[l3.bias].abs())),
         }
     }
 
     /// The margin at an input with `|s|² = obs_norm2`, given the int8 pass's layer-2 input `x2`
-    /// (`|x2|² = x2_norm2`), the output weights `w3` and the second hidden layer `h2`.
-    pub fn margin(&self, w3: &[f32], h2: &[f32], obs_norm2: f64, x2_norm2: f64) -> f64 {
+    /// (`|x2|² = x2_norm2`, rounded with step `x2_scale`), the output weights `w3` and the second
+    /// hidden layer `h2`.
+    pub fn margin(&self, w3: &[f32], h2: &[f32], obs_norm2: f64, x2_norm2: f64, x2_scale: f32) -> f64 {
         let (mut rows, mut v2) = (0.0f32, 0.0f32);
         for ((w, h), s2) in w3.iter().zip(h2).zip(&self.scale2_sq) {
             let v = w * (1.0 - h * h);
             rows += v * v * s2;
             v2 += v * v;
         }
-        let spread = x2_norm2 * f64::from(rows) + obs_norm2 * self.layer1 * f64::from(v2);
+        let c2 = f64::from(x2_scale).powi(2);
+        let spread =
+            x2_norm2 * f64::from(rows) + (c2 * self.input2 + obs_norm2 * self.layer1) * f64::from(v2);
         1.1 * 1.01 * 0.5 * LAMBDA * spread.sqrt() + self.fixed
     }
 }

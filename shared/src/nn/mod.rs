@@ -7,6 +7,7 @@
 //! - [`infer`]: the policy's action and one critic's `Q(s, a)` at batch 1.
 //! - [`ensemble`]: the reset ensemble's `Q(s, a)` for the abort check, from an int8 copy of the
 //!   weights, keeping the abort decision equal to the f32 one.
+//! - [`int8`]: exact int8 matrix-vector products (AVX-512 VNNI where the CPU has it).
 //! - [`margin`]: how far an int8 `Q(s, a)` can be from the f32 one.
 //! - [`noise`]: exploration noise (Ornstein–Uhlenbeck and Gaussian).
 //!
@@ -14,6 +15,7 @@
 
 pub mod ensemble;
 pub mod infer;
+pub mod int8;
 pub mod kernels;
 pub mod layout;
 pub mod margin;
