@@ -207,7 +207,6 @@ fn simulate(env: &mut dyn Task, args: &Args, wanted: &[usize]) -> Run {
     }
 }
 
-
 /// The pixel size of one frame of `scene` at `height` pixels (the window's aspect kept).
 fn frame_size(scene: &Scene, height: u32) -> (u32, u32) {
     let w = scene.view_max[0] - scene.view_min[0];

@@ -2,11 +2,17 @@
 //! hands out their parameters.
 //!
 //! - [`tabular`]: ensembles of Q-tables, the agents of the gridworld study.
+//! - [`ddpg`]: DDPG with an ensemble of critics on faer: the agents of the continuous tasks.
+//! - [`replay`]: the replay buffer both agents learn from.
+//! - [`bench_nn`]: the network benchmark (`lnt bench nn`).
 //! - [`gridworld_study`]: the paper's §5 experiments, run in-process over seeds and `Q_min`.
 //! - [`metrics`]: `metrics.csv` and TensorBoard event files of a training run.
 //! - [`operator`]: answers the actors' hard-reset requests (the simulator, or a person).
 
+pub mod bench_nn;
+pub mod ddpg;
 pub mod gridworld_study;
 pub mod metrics;
 pub mod operator;
+pub mod replay;
 pub mod tabular;

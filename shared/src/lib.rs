@@ -5,6 +5,7 @@
 //! - [`lnt`]: the Leave No Trace controller (Algorithm 1 of the paper) as a step-at-a-time state
 //!   machine, its configuration, abort rules and counters.
 //! - [`envs`]: the environments themselves.
+//! - [`nn`]: network inference (the parameter arena, batch-1 policy and Q-ensemble, noise).
 //! - [`ipc`]: the messages and iceoryx2 services that connect the processes.
 //! - [`plotting`]: the font every picture uses.
 //! - [`seeding`]: every random stream derived from one root seed.
@@ -14,5 +15,6 @@ pub mod env;
 pub mod envs;
 pub mod ipc;
 pub mod lnt;
+pub mod nn;
 pub mod plotting;
 pub mod seeding;

@@ -6,6 +6,7 @@
 //!   [`cliff_cheetah`], [`cliff_walker`], [`pusher`], [`ball_in_cup`], [`peg_insertion`]. Their
 //!   rewards, reset regions, episode lengths and start distributions are in [`spec`]; what they
 //!   share is in [`physics`], [`articulation`], [`legged`], [`rewards`] and [`scene`].
+//! - [`point_mass`]: a 2-D point mass that must reach a goal (the DDPG learner's test task).
 
 pub mod grid_layout;
 pub mod gridworld;
@@ -17,6 +18,7 @@ pub mod cliff_walker;
 pub mod legged;
 pub mod peg_insertion;
 pub mod physics;
+pub mod point_mass;
 pub mod pusher;
 pub mod rewards;
 pub mod scene;
