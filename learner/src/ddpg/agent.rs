@@ -16,8 +16,8 @@
 use super::actor::{self, ActorWork};
 use super::adam::{Adam, MemberState};
 use super::batch::Minibatch;
-use super::config::{ActorObjective, DdpgConfig};
 use super::critic::{self, CriticWork};
+use lnt_shared::nn::ddpg_config::{ActorObjective, DdpgConfig};
 use lnt_shared::nn::infer::{PolicyNet, Scratch, actor_action};
 use lnt_shared::nn::layout::{AgentLayout, MemberLayout, NetDims};
 use lnt_shared::seeding;

@@ -1,6 +1,5 @@
 //! DDPG (Lillicrap et al. 2015) with an ensemble of `K` critics, trained on faer.
 //!
-//! - [`config`]: the hyperparameters, with the paper's sizes and KIM's values as defaults.
 //! - [`agent`]: one agent's arenas and its update step (critics in parallel, then the actor).
 //! - [`critic`], [`actor`]: batched forward and backward passes of one network.
 //! - [`dense`]: feature-major layers on faer.
@@ -12,7 +11,6 @@ pub mod actor;
 pub mod adam;
 pub mod agent;
 pub mod batch;
-pub mod config;
 pub mod critic;
 pub mod dense;
 pub mod solo;
@@ -22,4 +20,4 @@ mod gradcheck;
 
 pub use agent::{Ddpg, UpdateStats};
 pub use batch::Minibatch;
-pub use config::{ActorObjective, DdpgConfig};
+pub use lnt_shared::nn::ddpg_config::{ActorObjective, DdpgConfig};

@@ -10,9 +10,12 @@
 //! - [`int8`]: exact int8 matrix-vector products (AVX-512 VNNI where the CPU has it).
 //! - [`margin`]: how far an int8 `Q(s, a)` can be from the f32 one.
 //! - [`noise`]: exploration noise (Ornstein–Uhlenbeck and Gaussian).
+//! - [`ddpg_config`]: the hyperparameters of a DDPG agent, which actors and the learner share (the
+//!   network sizes, the exploration noise) and the learner alone uses (learning rates, batches).
 //!
 //! Training (batched forward and backward passes, Adam, targets) lives in the learner.
 
+pub mod ddpg_config;
 pub mod ensemble;
 pub mod infer;
 pub mod int8;

@@ -1,7 +1,7 @@
 //! The knobs of one DDPG agent with `K` critics, defaulting to the paper's network sizes and the
 //! KIM reimplementation's hyperparameters (`shared/notes/lnt-reference.md` §4–5).
 
-use lnt_shared::nn::noise::NoiseKind;
+use super::noise::NoiseKind;
 use serde::{Deserialize, Serialize};
 
 /// How the actor's objective combines the `K` critics.
