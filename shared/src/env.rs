@@ -119,6 +119,25 @@ pub trait Env {
     fn step(&mut self, action: &Self::Action) -> Step<Self::Obs>;
 }
 
+/// A boxed env is an env (so the controller can drive a task chosen by name at run time).
+impl<E: Env + ?Sized> Env for Box<E> {
+    type Obs = E::Obs;
+    type Action = E::Action;
+
+    fn observation_space(&self) -> &Space {
+        (**self).observation_space()
+    }
+    fn action_space(&self) -> &Space {
+        (**self).action_space()
+    }
+    fn reset(&mut self, seed: Option<u64>) -> Reset<Self::Obs> {
+        (**self).reset(seed)
+    }
+    fn step(&mut self, action: &Self::Action) -> Step<Self::Obs> {
+        (**self).step(action)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -9,6 +9,7 @@
 //! - [`ipc`]: the messages and iceoryx2 services that connect the processes.
 //! - [`plotting`]: the font every picture uses.
 //! - [`seeding`]: every random stream derived from one root seed.
+//! - [`train_config`]: the resolved configuration of a training run, which all its processes read.
 
 pub mod cli;
 pub mod env;
@@ -18,3 +19,4 @@ pub mod lnt;
 pub mod nn;
 pub mod plotting;
 pub mod seeding;
+pub mod train_config;

@@ -317,24 +317,3 @@ impl<M: Model> Task for TaskEnv<M> {
         self.model.scene()
     }
 }
-
-impl Env for Box<dyn Task> {
-    type Obs = Vec<f32>;
-    type Action = Vec<f32>;
-
-    fn observation_space(&self) -> &Space {
-        (**self).observation_space()
-    }
-
-    fn action_space(&self) -> &Space {
-        (**self).action_space()
-    }
-
-    fn reset(&mut self, seed: Option<u64>) -> Reset<Vec<f32>> {
-        (**self).reset(seed)
-    }
-
-    fn step(&mut self, action: &Vec<f32>) -> Step<Vec<f32>> {
-        (**self).step(action)
-    }
-}

@@ -9,6 +9,7 @@
 //!   weights, keeping the abort decision equal to the f32 one.
 //! - [`int8`]: exact int8 matrix-vector products (AVX-512 VNNI where the CPU has it).
 //! - [`margin`]: how far an int8 `Q(s, a)` can be from the f32 one.
+//! - [`snapshot`]: the parameters the learner publishes (the forward policy, the reset agent).
 //! - [`noise`]: exploration noise (Ornstein–Uhlenbeck and Gaussian).
 //! - [`ddpg_config`]: the hyperparameters of a DDPG agent, which actors and the learner share (the
 //!   network sizes, the exploration noise) and the learner alone uses (learning rates, batches).
@@ -23,6 +24,7 @@ pub mod kernels;
 pub mod layout;
 pub mod margin;
 pub mod noise;
+pub mod snapshot;
 pub mod tanh;
 
 pub use ensemble::{AbortCheck, QEnsemble};

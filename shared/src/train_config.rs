@@ -1,0 +1,359 @@
+//! The resolved configuration of a training run, in one place: the learner writes it to
+//! `RUN_DIR/config.toml`, every actor and the evaluator read it from there, so all processes of a
+//! run agree on the task, the controller, the networks and the seeds.
+
+use crate::envs::spec::RESET_THRESHOLD;
+use crate::envs::task::{self, TaskConfig};
+use crate::lnt::{AbortRule, LntConfig, Mode};
+use crate::nn::ddpg_config::DdpgConfig;
+use crate::nn::noise::NoiseKind;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// A named set of defaults.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Preset {
+    /// Minutes on two cores: 5 reset critics, 2 forward critics, half an update per env step.
+    Quick,
+    /// The paper's settings (App. F.3): 20 critics per agent, one update per env step.
+    Paper,
+}
+
+impl std::str::FromStr for Preset {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "quick" => Ok(Preset::Quick),
+            "paper" => Ok(Preset::Paper),
+            _ => Err(format!("unknown preset '{s}' (expected quick or paper)")),
+        }
+    }
+}
+
+/// Which agents learn from each env step.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Cadence {
+    /// Both agents, whichever policy acted.
+    Both,
+    /// Only the agent of the phase that acted (as the paper's code did).
+    Active,
+}
+
+/// What the run is: the task, the protocol, the budget, the processes.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunSection {
+    /// The run's name: it names its shared-memory services (`lnt/<name>/...`).
+    pub name: String,
+    /// The task (`shared::envs::task::TASKS`).
+    pub env: String,
+    /// The defaults this run started from.
+    pub preset: Preset,
+    /// The root of every random stream.
+    pub seed: u64,
+    /// Actor processes (or in-process actors with `inline`).
+    pub actors: usize,
+    /// Env steps of all actors together (forward and reset) after which the run ends.
+    pub steps: u64,
+    /// The actors run inside the learner process, deterministically.
+    pub inline: bool,
+    /// A person performs hard resets and confirms each on the learner's terminal.
+    pub manual_resets: bool,
+}
+
+/// How the learner trains and reports.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LearnerSection {
+    /// Which agents learn from each env step.
+    pub cadence: Cadence,
+    /// Updates of each learning agent per env step (the update-to-data ratio). Actors are held
+    /// back when they run more than `step_slack` steps ahead of it.
+    pub updates_per_step: f64,
+    /// Env steps the actors may run ahead of the updates (and before the first update).
+    pub step_slack: u64,
+    /// A parameter snapshot is published every this many updates of the reset agent (or the
+    /// forward agent, in the modes without one).
+    pub snapshot_every: u64,
+    /// The forward policy is evaluated every this many env steps (and at the end).
+    pub eval_every: u64,
+    /// Env steps of one evaluation (the paper's protocol: a fixed number of steps from the
+    /// initial state distribution, a hard reset every episode length, average reward per step).
+    pub eval_steps: u64,
+    /// Seconds between checkpoints (one is also written at the end).
+    pub checkpoint_every_s: u64,
+    /// Seconds between rows of `metrics.csv`.
+    pub report_every_s: f64,
+}
+
+/// The whole resolved configuration.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrainConfig {
+    /// The run.
+    pub run: RunSection,
+    /// The task's options.
+    pub task: TaskConfig,
+    /// The Leave No Trace controller.
+    pub lnt: LntConfig,
+    /// The forward agent.
+    pub forward: DdpgConfig,
+    /// The reset agent (its critics are the ensemble that approves forward actions).
+    pub reset: DdpgConfig,
+    /// The learner.
+    pub learner: LearnerSection,
+}
+
+/// What a user may set on top of a preset (`None` keeps the preset's value).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Overrides {
+    /// The task.
+    pub env: Option<String>,
+    /// The protocol.
+    pub mode: Option<Mode>,
+    /// Actor processes.
+    pub actors: Option<usize>,
+    /// The env-step budget.
+    pub steps: Option<u64>,
+    /// The root seed.
+    pub seed: Option<u64>,
+    /// `Q_min`.
+    pub q_min: Option<f32>,
+    /// Critics of the reset ensemble.
+    pub ensemble: Option<usize>,
+    /// The abort rule.
+    pub abort_rule: Option<AbortRule>,
+    /// N, the reset attempts before a hard reset.
+    pub reset_attempts: Option<u32>,
+    /// In-process actors.
+    pub inline: bool,
+    /// Hard resets by a person.
+    pub manual_resets: bool,
+}
+
+/// The default task of `deploy/lnt train`.
+pub const DEFAULT_ENV: &str = "pusher";
+
+impl TrainConfig {
+    /// The configuration of `preset` with `overrides`, for a run named `name`; checked.
+    pub fn resolve(preset: Preset, overrides: &Overrides, name: &str) -> Result<Self, String> {
+        let env = overrides.env.clone().unwrap_or_else(|| DEFAULT_ENV.to_string());
+        let probe = task::make(&env, &TaskConfig::default()).map_err(|e| e.to_string())?;
+        let episode = probe.episode_steps() as u32;
+        let (quick, noise) = (preset == Preset::Quick, NoiseKind::kim());
+        let forward = DdpgConfig {
+            critics: if quick { 2 } else { 20 },
+            noise,
+            ..DdpgConfig::default()
+        };
+        let reset = DdpgConfig {
+            critics: overrides.ensemble.unwrap_or(if quick { 5 } else { 20 }),
+            noise,
+            ..DdpgConfig::default()
+        };
+        let steps = overrides.steps.unwrap_or(if quick { 30_000 } else { 1_000_000 });
+        let config = TrainConfig {
+            run: RunSection {
+                name: name.to_string(),
+                env,
+                preset,
+                seed: overrides.seed.unwrap_or(0),
+                actors: overrides.actors.unwrap_or(1),
+                steps,
+                inline: overrides.inline,
+                manual_resets: overrides.manual_resets,
+            },
+            task: TaskConfig::default(),
+            lnt: LntConfig {
+                mode: overrides.mode.unwrap_or(Mode::Lnt),
+                forward_steps: episode,
+                reset_steps: episode,
+                abort_rule: overrides.abort_rule.unwrap_or(AbortRule::Min),
+                q_min: overrides.q_min.unwrap_or(10.0),
+                reset_reward_min: RESET_THRESHOLD,
+                reset_attempts: overrides.reset_attempts.unwrap_or(1),
+                abort_log_capacity: 0,
+                ..LntConfig::default()
+            },
+            forward,
+            reset,
+            learner: LearnerSection {
+                cadence: Cadence::Both,
+                updates_per_step: if quick { 0.5 } else { 1.0 },
+                step_slack: 2_000,
+                snapshot_every: if quick { 50 } else { 100 },
+                eval_every: (steps / 20).max(1_000),
+                eval_steps: 1_000.max(u64::from(episode)),
+                checkpoint_every_s: 300,
+                report_every_s: 2.0,
+            },
+        };
+        config.validate()?;
+        Ok(config)
+    }
+
+    /// Checks everything, naming the first field that cannot work.
+    pub fn validate(&self) -> Result<(), String> {
+        let r = &self.run;
+        crate::ipc::RunName::new(&r.name).map_err(|e| e.0)?;
+        let env = task::make(&r.env, &self.task).map_err(|e| e.to_string())?;
+        if r.actors == 0 || r.actors > 64 {
+            return Err(format!("actors must be between 1 and 64, got {}", r.actors));
+        }
+        if r.steps == 0 {
+            return Err("steps (the env-step budget) must be at least 1".into());
+        }
+        if r.inline && r.manual_resets {
+            return Err("manual resets need actor processes: drop --inline or --manual-resets".into());
+        }
+        self.lnt.validate().map_err(|e| e.0)?;
+        if self.lnt.mode == Mode::Lnt && self.lnt.reset_steps as usize > env.episode_steps() * 10 {
+            return Err(format!(
+                "reset_steps {} is far above the task's episode length",
+                self.lnt.reset_steps
+            ));
+        }
+        self.forward
+            .validate()
+            .map_err(|e| format!("forward agent: {e}"))?;
+        self.reset.validate().map_err(|e| format!("reset agent: {e}"))?;
+        let l = &self.learner;
+        if !(l.updates_per_step.is_finite() && l.updates_per_step > 0.0 && l.updates_per_step <= 64.0) {
+            return Err(format!(
+                "updates_per_step must lie in (0, 64], got {}",
+                l.updates_per_step
+            ));
+        }
+        if l.snapshot_every == 0 || l.eval_every == 0 || l.eval_steps == 0 {
+            return Err("snapshot_every, eval_every and eval_steps must be at least 1".into());
+        }
+        if !(l.report_every_s.is_finite() && l.report_every_s > 0.0) {
+            return Err(format!(
+                "report_every_s must be a positive number, got {}",
+                l.report_every_s
+            ));
+        }
+        Ok(())
+    }
+
+    /// Reads and checks `RUN_DIR/config.toml`.
+    pub fn load(run_dir: &Path) -> Result<Self, String> {
+        let path = run_dir.join("config.toml");
+        let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let config: TrainConfig = toml::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+        config
+            .validate()
+            .map_err(|e| format!("{}: {e}", path.display()))?;
+        Ok(config)
+    }
+
+    /// The configuration as TOML.
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).expect("a train config serializes")
+    }
+
+    /// The limits every process of the run builds its services with.
+    pub fn limits(&self) -> crate::ipc::services::Limits {
+        crate::ipc::services::Limits {
+            max_actors: self.run.actors + 2,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn presets_resolve_to_valid_configs_that_survive_a_round_trip() {
+        for preset in [Preset::Quick, Preset::Paper] {
+            let c = TrainConfig::resolve(preset, &Overrides::default(), "t").unwrap();
+            assert_eq!(c.run.env, DEFAULT_ENV);
+            assert_eq!(c.lnt.forward_steps, 100, "the pusher's episode length");
+            assert_eq!(c.lnt.reset_reward_min, 0.7);
+            let back: TrainConfig = toml::from_str(&c.to_toml()).unwrap();
+            assert_eq!(back, c);
+        }
+        let paper = TrainConfig::resolve(Preset::Paper, &Overrides::default(), "t").unwrap();
+        assert_eq!(
+            (paper.reset.critics, paper.lnt.q_min, paper.lnt.abort_rule),
+            (20, 10.0, AbortRule::Min)
+        );
+    }
+
+    #[test]
+    fn overrides_apply_and_bad_values_are_named() {
+        let o = Overrides {
+            env: Some("cliff_cheetah".into()),
+            ensemble: Some(7),
+            q_min: Some(20.0),
+            steps: Some(5_000),
+            ..Overrides::default()
+        };
+        let c = TrainConfig::resolve(Preset::Quick, &o, "t").unwrap();
+        assert_eq!(
+            (c.reset.critics, c.lnt.q_min, c.run.steps, c.lnt.forward_steps),
+            (7, 20.0, 5_000, 500)
+        );
+        let bad = |o: Overrides, needle: &str| {
+            let e = TrainConfig::resolve(Preset::Quick, &o, "t").unwrap_err();
+            assert!(e.contains(needle), "{e}");
+        };
+        bad(
+            Overrides {
+                env: Some("hopper".into()),
+                ..Overrides::default()
+            },
+            "unknown task 'hopper'",
+        );
+        bad(
+            Overrides {
+                steps: Some(0),
+                ..Overrides::default()
+            },
+            "steps",
+        );
+        bad(
+            Overrides {
+                actors: Some(0),
+                ..Overrides::default()
+            },
+            "actors",
+        );
+        bad(
+            Overrides {
+                ensemble: Some(0),
+                ..Overrides::default()
+            },
+            "reset agent: critics",
+        );
+        bad(
+            Overrides {
+                q_min: Some(f32::NAN),
+                ..Overrides::default()
+            },
+            "q_min",
+        );
+        bad(
+            Overrides {
+                inline: true,
+                manual_resets: true,
+                ..Overrides::default()
+            },
+            "manual resets",
+        );
+        assert!(TrainConfig::resolve(Preset::Quick, &Overrides::default(), "Bad Name").is_err());
+    }
+
+    #[test]
+    fn unknown_fields_in_a_config_file_are_refused() {
+        let c = TrainConfig::resolve(Preset::Quick, &Overrides::default(), "t").unwrap();
+        let text = c
+            .to_toml()
+            .replace("[learner]", "[learner]\nupdate_per_step = 2.0");
+        let e = toml::from_str::<TrainConfig>(&text).unwrap_err().to_string();
+        assert!(e.contains("update_per_step"), "{e}");
+    }
+}
