@@ -1,7 +1,7 @@
 //! `lnt-actor`: steps environments. Each subcommand is one job; `deploy/lnt` dispatches to them.
 
 use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
-use lnt_actor::bench_envs;
+use lnt_actor::{bench_envs, process};
 use lnt_shared::cli::{finish, program_name};
 use std::process::ExitCode;
 
@@ -15,6 +15,8 @@ struct Cli {
 
 #[derive(Subcommand, Debug)]
 enum Command {
+    /// One actor process of a training run (started by `deploy/lnt train`).
+    Run(process::Args),
     /// Random-action env steps per second on one core for each continuous task: one JSON line.
     BenchEnvs(bench_envs::Args),
 }
@@ -26,6 +28,7 @@ fn main() -> ExitCode {
         Err(e) => e.exit(),
     };
     finish(match cli.command {
+        Command::Run(args) => process::run(&args),
         Command::BenchEnvs(args) => bench_envs::run(&args),
     })
 }

@@ -74,19 +74,20 @@ impl<S: Service> OperatorClient<S> {
     }
 }
 
-/// An env whose resets first go through the operator. If asking fails, the reset still happens
-/// (the state must stay valid) and the failure waits in [`OperatedEnv::take_failure`] for the
-/// actor's loop, which then stops.
+/// An env whose resets first go through the operator (when there is one; without, the simulator
+/// resets itself unasked, as in an in-process run). If asking fails, the reset still happens (the
+/// state must stay valid) and the failure waits in [`OperatedEnv::take_failure`] for the actor's
+/// loop, which then stops.
 pub struct OperatedEnv<E, S: Service> {
     inner: E,
-    operator: OperatorClient<S>,
+    operator: Option<OperatorClient<S>>,
     placed: bool,
     failure: Option<IpcError>,
 }
 
 impl<E, S: Service> OperatedEnv<E, S> {
-    /// Wraps `inner`.
-    pub fn new(inner: E, operator: OperatorClient<S>) -> Self {
+    /// Wraps `inner`; `None` lets the simulator reset itself.
+    pub fn new(inner: E, operator: Option<OperatorClient<S>>) -> Self {
         OperatedEnv {
             inner,
             operator,
@@ -126,7 +127,8 @@ impl<E: Env, S: Service> Env for OperatedEnv<E, S> {
         };
         self.placed = true;
         if self.failure.is_none()
-            && let Err(e) = self.operator.request(why)
+            && let Some(operator) = &mut self.operator
+            && let Err(e) = operator.request(why)
         {
             self.failure = Some(e);
         }

@@ -124,7 +124,10 @@ fn hard_resets_wait_for_the_operator_and_fail_without_one() {
     let node = Rc::new(NodeBuilder::new().create::<local_threadsafe::Service>().unwrap());
     let factory = services::hard_reset(&node, &run, LIMITS).unwrap();
     let client = OperatorClient::new(node.clone(), &factory, 0).unwrap();
-    let mut env = OperatedEnv::new(Gridworld::new(GridLayout::builtin("absorbing").unwrap()), client);
+    let mut env = OperatedEnv::new(
+        Gridworld::new(GridLayout::builtin("absorbing").unwrap()),
+        Some(client),
+    );
     env.reset(Some(1));
     env.step(&1);
     assert_eq!(env.reset(None).obs, env.inner().layout().start);
@@ -138,7 +141,7 @@ fn hard_resets_wait_for_the_operator_and_fail_without_one() {
     let client_factory = services::hard_reset(&node, &run, LIMITS).unwrap();
     let mut alone = OperatedEnv::new(
         Gridworld::new(GridLayout::builtin("absorbing").unwrap()),
-        OperatorClient::new(node.clone(), &client_factory, 0).unwrap(),
+        Some(OperatorClient::new(node.clone(), &client_factory, 0).unwrap()),
     );
     alone.reset(None);
     let e = alone.take_failure().expect("no operator");

@@ -2,6 +2,8 @@
 //! protocol (a fixed number of steps from the initial state distribution, average reward per step),
 //! in the learner as a thread or standalone from a checkpoint, and shows it.
 //!
+//! - [`protocol`]: the paper's evaluation of a forward policy.
 //! - [`render`]: draws a run of a continuous task as a PNG strip of frames or an animated GIF.
 
+pub mod protocol;
 pub mod render;

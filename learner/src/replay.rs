@@ -14,6 +14,7 @@
 //! and a bincode 2 payload, so a truncated, corrupt or foreign file is refused with a clear error.
 
 use crate::ddpg::Minibatch;
+use lnt_shared::ipc::messages::{TransitionRecord, flags};
 use lnt_shared::lnt::{Phase, Transition};
 use lnt_shared::seeding::Rng;
 use rand::Rng as _;
@@ -218,6 +219,29 @@ impl Replay {
     /// Stores an abort record: the forward action `action` refused in `obs`.
     pub fn push_abort(&mut self, obs: &[f32], action: &[f32], version: u64) {
         self.push(obs, action, None, (0.0, 0.0), ABORT | TERMINATED, version);
+    }
+
+    /// Stores a record as an actor sent it: an executed transition, or an abort record.
+    pub fn push_record(&mut self, r: &TransitionRecord) {
+        let (o, a) = (self.c.obs_dim, self.c.act_dim);
+        if r.has(flags::ABORT) {
+            self.push_abort(&r.obs[..o], &r.action[..a], r.policy_version);
+            return;
+        }
+        let bit = |wire: u32, ours: u8| if r.has(wire) { ours } else { 0 };
+        let f = bit(flags::TERMINATED, TERMINATED)
+            | bit(flags::TRUNCATED, TRUNCATED)
+            | bit(flags::IN_RESET_REGION, IN_RESET_REGION)
+            | bit(flags::RESET_PHASE, RESET_ACTED);
+        let rewards = (r.reward_forward, r.reward_reset);
+        self.push(
+            &r.obs[..o],
+            &r.action[..a],
+            Some(&r.next_obs[..o]),
+            rewards,
+            f,
+            r.policy_version,
+        );
     }
 
     /// Entry `i` (0 is the oldest held).

@@ -18,6 +18,6 @@ pub mod solo;
 #[cfg(test)]
 mod gradcheck;
 
-pub use agent::{Ddpg, UpdateStats};
+pub use agent::{AgentState, Ddpg, UpdateStats};
 pub use batch::Minibatch;
 pub use lnt_shared::nn::ddpg_config::{ActorObjective, DdpgConfig};

@@ -8,6 +8,9 @@
 pub mod messages;
 pub mod services;
 
+use iceoryx2::node::{Node, NodeBuilder, NodeState, NodeView};
+use iceoryx2::prelude::{CallbackProgression, Config, NodeName};
+use iceoryx2::service::Service;
 use std::fmt;
 
 /// Makes iceoryx2 log only errors (it warns, harmlessly, that no config file was loaded), unless
@@ -53,6 +56,43 @@ impl RunName {
     pub fn as_str(&self) -> &str {
         &self.0
     }
+}
+
+/// The node of one process of a run, named `lnt/<run>/<role>` so that others can tell whether
+/// it is alive.
+pub fn node<S: Service>(run: &RunName, role: &str) -> Result<Node<S>, IpcError> {
+    let name = format!("lnt/{}/{role}", run.as_str());
+    let node_name = NodeName::new(&name).map_err(|e| IpcError(format!("node name '{name}': {e:?}")))?;
+    NodeBuilder::new()
+        .name(&node_name)
+        .create::<S>()
+        .map_err(|e| IpcError(format!("cannot create the iceoryx2 node '{name}': {e:?}")))
+}
+
+/// Whether a live process holds the node `lnt/<run>/<role>`. Nodes of processes that died are
+/// cleaned up on the way (their shared memory is released).
+pub fn is_alive<S: Service>(run: &RunName, role: &str) -> bool {
+    let wanted = format!("lnt/{}/{role}", run.as_str());
+    let mut alive = false;
+    let _ = Node::<S>::list(Config::global_config(), |state| {
+        match state {
+            NodeState::Alive(view) => {
+                if view
+                    .details()
+                    .as_ref()
+                    .is_some_and(|d| d.name().as_str() == wanted)
+                {
+                    alive = true;
+                }
+            }
+            NodeState::Dead(view) => {
+                let _ = view.try_remove_stale_resources();
+            }
+            _ => {}
+        }
+        CallbackProgression::Continue
+    });
+    alive
 }
 
 #[cfg(test)]

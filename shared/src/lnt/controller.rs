@@ -191,6 +191,10 @@ impl<E: Env> Controller<E> {
     pub fn env(&self) -> &E {
         &self.env
     }
+    /// The env, for what the controller does not manage (an operator's failure, a picture).
+    pub fn env_mut(&mut self) -> &mut E {
+        &mut self.env
+    }
     /// The phase of the next decision.
     pub fn phase(&self) -> Phase {
         self.phase

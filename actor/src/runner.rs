@@ -1,0 +1,209 @@
+//! One actor: its task under the Leave No Trace controller, driven by the learner's latest
+//! snapshot, sending every transition. The same [`Actor`] runs in an actor process and, stepped
+//! by the learner, in an in-process run.
+//!
+//! Each [`Actor::step`] reads the run control and the newest snapshot (both cheap when nothing
+//! is new), then makes one decision of the controller if the learner allows it: actors may not
+//! run more than the learner's allowance ahead, which holds the ratio of updates to data.
+
+use crate::adder::Adder;
+use crate::operator_client::{OperatedEnv, OperatorClient};
+use crate::policies::SnapshotPolicies;
+use crate::snapshot_client::SnapshotClient;
+use iceoryx2::node::Node;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::service::Service;
+use lnt_shared::envs::task::{self, Task};
+use lnt_shared::ipc::messages::{RunControl, TransitionRecord};
+use lnt_shared::ipc::{RunName, is_alive, services};
+use lnt_shared::lnt::{Controller, Counters};
+use lnt_shared::nn::noise::ExplorationNoise;
+use lnt_shared::nn::snapshot::SnapshotLayout;
+use lnt_shared::seeding;
+use lnt_shared::train_config::TrainConfig;
+use std::rc::Rc;
+use std::time::{Duration, Instant};
+
+/// What one [`Actor::step`] did.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Progress {
+    /// One decision of the controller.
+    Stepped,
+    /// Nothing: no snapshot yet, paused, or at the learner's allowance.
+    Waiting,
+    /// The learner said stop.
+    Stopped,
+}
+
+/// How long an actor waits without a word from the learner before it checks that it lives.
+const LEARNER_SILENCE: Duration = Duration::from_secs(10);
+
+/// One actor of a run.
+pub struct Actor<S: Service> {
+    rank: u32,
+    run: RunName,
+    layout: SnapshotLayout,
+    controller: Controller<OperatedEnv<Box<dyn Task>, S>>,
+    policies: Option<SnapshotPolicies>,
+    noise: Option<(ExplorationNoise, ExplorationNoise)>,
+    snapshots: SnapshotClient<S>,
+    adder: Adder<S>,
+    control: Subscriber<S, RunControl, ()>,
+    latest: RunControl,
+    heard: Instant,
+    config: TrainConfig,
+}
+
+impl<S: Service> Actor<S> {
+    /// Actor `rank` of the run `config` describes. With `operator`, its hard resets go through
+    /// the run's operator; without, the simulator resets itself (in-process runs).
+    pub fn new(node: &Rc<Node<S>>, config: &TrainConfig, rank: u32, operator: bool) -> Result<Self, String> {
+        let run = RunName::new(&config.run.name).map_err(|e| e.0)?;
+        let limits = config.limits();
+        let env = task::make(&config.run.env, &config.task).map_err(|e| e.to_string())?;
+        let (obs, act) = (env.observation_space().size(), env.action_space().size());
+        let layout = SnapshotLayout::new(obs, act, &config.forward, &config.reset);
+        let client = if operator {
+            let factory = services::hard_reset(node, &run, limits).map_err(|e| e.0)?;
+            Some(OperatorClient::new(node.clone(), &factory, rank).map_err(|e| e.0)?)
+        } else {
+            None
+        };
+        let transitions = services::transitions(node, &run, limits).map_err(|e| e.0)?;
+        let adder = Adder::new(&transitions, rank, obs, act).map_err(|e| e.0)?;
+        let snapshot = services::snapshot(node, &run, limits).map_err(|e| e.0)?;
+        let snapshots = SnapshotClient::new(&snapshot, layout.hash(), layout.floats()).map_err(|e| e.0)?;
+        let control = services::control(node, &run, limits)
+            .map_err(|e| e.0)?
+            .subscriber_builder()
+            .create()
+            .map_err(|e| format!("cannot subscribe to the run control: {e:?}"))?;
+        let root = config.run.seed;
+        let rank64 = u64::from(rank);
+        let noise = |what: &str, kind| {
+            ExplorationNoise::new(kind, act, seeding::rng(root, &["actor", "noise", what], rank64))
+        };
+        let noise = Some((
+            noise("forward", config.forward.noise),
+            noise("reset", config.reset.noise),
+        ));
+        let env = OperatedEnv::new(env, client);
+        let env_seed = seeding::derive(root, &["actor", "env"], rank64);
+        let controller = Controller::new(config.lnt.clone(), env, env_seed).map_err(|e| e.0)?;
+        Ok(Actor {
+            rank,
+            run,
+            layout,
+            controller,
+            policies: None,
+            noise,
+            snapshots,
+            adder,
+            control,
+            latest: RunControl {
+                state: RunControl::PAUSE,
+                reserved: 0,
+                step_allowance: 0,
+                generation: 0,
+            },
+            heard: Instant::now(),
+            config: config.clone(),
+        })
+    }
+
+    /// The actor's rank.
+    pub fn rank(&self) -> u32 {
+        self.rank
+    }
+
+    /// Its controller's counters.
+    pub fn counters(&self) -> &Counters {
+        self.controller.counters()
+    }
+
+    /// Decisions taken so far: env steps and early aborts. The learner's allowance counts these,
+    /// so an actor whose every action is aborted still uses up its budget.
+    pub fn work(&self) -> u64 {
+        let c = self.controller.counters();
+        c.env_steps() + c.early_aborts
+    }
+
+    /// Time spent in IPC so far.
+    pub fn ipc_time(&self) -> Duration {
+        self.adder.ipc_time()
+    }
+
+    /// The abort checks so far and how many needed the f32 networks.
+    pub fn abort_checks(&self) -> (u64, u64) {
+        self.policies.as_ref().map_or((0, 0), SnapshotPolicies::checks)
+    }
+
+    fn poll(&mut self) -> Result<(), String> {
+        let t = Instant::now();
+        while let Some(c) = self
+            .control
+            .receive()
+            .map_err(|e| format!("run control: {e:?}"))?
+        {
+            self.latest = *c;
+            self.heard = Instant::now();
+        }
+        if self.snapshots.poll().map_err(|e| e.0)? {
+            let version = self.snapshots.header().map_or(0, |h| h.version);
+            match &mut self.policies {
+                Some(p) => p.load(self.snapshots.params(), version),
+                None => {
+                    let noise = self.noise.take().expect("noise is set until the first snapshot");
+                    let (rule, q_min) = (self.config.lnt.abort_rule, self.config.lnt.q_min);
+                    let p = SnapshotPolicies::new(
+                        self.layout,
+                        self.snapshots.params(),
+                        version,
+                        noise,
+                        rule,
+                        q_min,
+                    );
+                    self.policies = Some(p);
+                }
+            }
+        }
+        self.adder.add_ipc_time(t.elapsed());
+        Ok(())
+    }
+
+    /// Reads control and snapshots, then makes one decision if allowed.
+    pub fn step(&mut self) -> Result<Progress, String> {
+        self.poll()?;
+        if self.latest.state == RunControl::STOP {
+            return Ok(Progress::Stopped);
+        }
+        let allowed = self.latest.state == RunControl::RUN && self.work() < self.latest.step_allowance;
+        let Some(policies) = self.policies.as_mut().filter(|_| allowed) else {
+            if self.heard.elapsed() > LEARNER_SILENCE {
+                if !is_alive::<S>(&self.run, "learner") {
+                    return Err("the learner is gone".into());
+                }
+                self.heard = Instant::now();
+            }
+            return Ok(Progress::Waiting);
+        };
+        let tick = self.controller.step(policies);
+        if let Some(record) = TransitionRecord::of_tick(&tick, policies.version()) {
+            self.adder
+                .add(record, self.controller.counters())
+                .map_err(|e| e.0)?;
+        }
+        if tick.forward_end.is_some() || tick.reset_end.is_some() || tick.hard_reset.is_some() {
+            policies.reset_noise();
+        }
+        if let Some(e) = self.controller.env_mut().take_failure() {
+            return Err(e.0);
+        }
+        Ok(Progress::Stepped)
+    }
+
+    /// Sends what is still batched, with the final counters.
+    pub fn finish(&mut self) -> Result<(), String> {
+        self.adder.flush(self.controller.counters()).map_err(|e| e.0)
+    }
+}

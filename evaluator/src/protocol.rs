@@ -1,0 +1,138 @@
+//! The paper's evaluation protocol (§6): a copy of the forward policy, run deterministically (no
+//! exploration noise) for a fixed number of steps from the initial state distribution, with a
+//! hard reset every episode length; the result is the average forward reward per step. The
+//! evaluation env never touches training: it is its own instance with its own seed.
+
+use lnt_shared::envs::task::{self, Task, TaskConfig};
+use lnt_shared::nn::PolicyNet;
+use lnt_shared::nn::layout::AgentLayout;
+use serde::{Deserialize, Serialize};
+
+/// What one evaluation measured.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Evaluation {
+    /// Average forward reward per step: the paper's number.
+    pub reward_per_step: f64,
+    /// Steps run.
+    pub steps: u64,
+    /// Episodes begun (hard resets of the evaluation env, the first included).
+    pub episodes: u64,
+    /// Steps spent in irreversible states (ground truth).
+    pub irreversible_steps: u64,
+}
+
+/// Evaluates the policy `actor` (the actor parameters of an agent of layout `layout`) on `env`
+/// for `steps` steps, its episodes `episode_steps` long, from a start seeded by `seed`.
+pub fn evaluate(
+    env: &mut dyn Task,
+    layout: &AgentLayout,
+    actor: &[f32],
+    steps: u64,
+    episode_steps: usize,
+    seed: u64,
+) -> Evaluation {
+    let mut policy = PolicyNet::new(layout, actor);
+    let mut action = vec![0.0; layout.dims.act];
+    let mut obs = env.reset(Some(seed)).obs;
+    let (mut t, mut episodes, mut sum, mut irreversible) = (0usize, 1u64, 0.0f64, 0u64);
+    for _ in 0..steps {
+        if t == episode_steps {
+            obs = env.reset(None).obs;
+            t = 0;
+            episodes += 1;
+        }
+        policy.act(&obs, &mut action);
+        let step = env.step(&action);
+        sum += f64::from(step.reward_forward);
+        irreversible += u64::from(step.truth.irreversible);
+        obs = step.obs;
+        t += 1;
+        if step.truth.needs_hard_reset {
+            t = episode_steps;
+        }
+    }
+    Evaluation {
+        reward_per_step: sum / steps.max(1) as f64,
+        steps,
+        episodes,
+        irreversible_steps: irreversible,
+    }
+}
+
+/// An evaluator of one task: its own env, reused across evaluations.
+pub struct Evaluator {
+    env: Box<dyn Task>,
+    layout: AgentLayout,
+    steps: u64,
+    seed: u64,
+}
+
+impl Evaluator {
+    /// An evaluator of `task` for policies of `layout`, `steps` steps each, always from the
+    /// start states that `seed` draws (so evaluations of different policies compare).
+    pub fn new(
+        task: &str,
+        config: &TaskConfig,
+        layout: AgentLayout,
+        steps: u64,
+        seed: u64,
+    ) -> Result<Self, String> {
+        let env = task::make(task, config).map_err(|e| e.to_string())?;
+        Ok(Evaluator {
+            env,
+            layout,
+            steps,
+            seed,
+        })
+    }
+
+    /// Evaluates the actor parameters `actor`.
+    pub fn evaluate(&mut self, actor: &[f32]) -> Evaluation {
+        let episode = self.env.episode_steps();
+        evaluate(
+            self.env.as_mut(),
+            &self.layout,
+            actor,
+            self.steps,
+            episode,
+            self.seed,
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use lnt_shared::nn::ddpg_config::DdpgConfig;
+    use lnt_shared::nn::layout::NetDims;
+
+    #[test]
+    fn evaluation_is_deterministic_and_resets_every_episode() {
+        let c = DdpgConfig {
+            hidden1: 16,
+            hidden2: 8,
+            critics: 1,
+            ..DdpgConfig::default()
+        };
+        let layout = AgentLayout::new(
+            NetDims {
+                obs: 12,
+                act: 3,
+                hidden1: c.hidden1,
+                hidden2: c.hidden2,
+            },
+            1,
+        );
+        let actor: Vec<f32> = (0..layout.actor.len)
+            .map(|i| ((i * 7919) % 200) as f32 / 1000.0 - 0.1)
+            .collect();
+        let mut a = Evaluator::new("pusher", &TaskConfig::default(), layout, 250, 3).unwrap();
+        let first = a.evaluate(&actor);
+        assert_eq!(first.episodes, 3, "100-step episodes: 0, 100, 200");
+        assert!((0.0..=1.0).contains(&first.reward_per_step));
+        assert_eq!(a.evaluate(&actor), first, "the same start states every time");
+        let other: Vec<f32> = actor.iter().map(|v| -v).collect();
+        assert_ne!(a.evaluate(&other).reward_per_step, first.reward_per_step);
+        assert!(Evaluator::new("hopper", &TaskConfig::default(), layout, 10, 0).is_err());
+    }
+}
