@@ -1,5 +1,6 @@
 //! `lnt-shared`: the contracts every lnt process agrees on.
 //!
+//! - [`checkpoint`]: checkpoints written atomically, and the policy read back from one.
 //! - [`cli`]: how every binary reports a failure and exits.
 //! - [`env`]: the Gymnasium-shaped environment trait, with both rewards and ground truth.
 //! - [`lnt`]: the Leave No Trace controller (Algorithm 1 of the paper) as a step-at-a-time state
@@ -11,6 +12,7 @@
 //! - [`seeding`]: every random stream derived from one root seed.
 //! - [`train_config`]: the resolved configuration of a training run, which all its processes read.
 
+pub mod checkpoint;
 pub mod cli;
 pub mod env;
 pub mod envs;
