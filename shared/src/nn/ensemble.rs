@@ -284,7 +284,13 @@ impl QEnsemble {
         out.clear();
         out.extend(self.slots.iter().map(|s| s.q));
         // A NaN margin (a non-finite input) must survive the fold: it sends the check to f32.
-        let nan_max = |m: f64, x: f64| if m.is_nan() || x.is_nan() { f64::NAN } else { m.max(x) };
+        let nan_max = |m: f64, x: f64| {
+            if m.is_nan() || x.is_nan() {
+                f64::NAN
+            } else {
+                m.max(x)
+            }
+        };
         self.slots.iter().map(|s| s.margin).fold(0.0, nan_max) as f32
     }
 
