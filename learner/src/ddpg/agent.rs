@@ -10,8 +10,10 @@
 //!    or one critic), its gradient back to the action per critic in parallel, summed in critic
 //!    order, then the actor's backward pass, Adam and Polyak update.
 //!
-//! Every matmul is sequential; the parallelism is over critics (rayon, in the current pool). The
-//! arithmetic does not depend on the number of threads, so a seed fixes every parameter bit.
+//! Every matmul is sequential; the parallelism is over critics (rayon, in the current pool), plus
+//! the two largest products of the actor's backward pass side by side. The arithmetic does not
+//! depend on the number of threads, so on one machine a seed fixes every parameter bit (faer picks
+//! its GEMM kernels by CPU, so another CPU may round differently).
 
 use super::actor::{self, ActorWork};
 use super::adam::{Adam, MemberState};
