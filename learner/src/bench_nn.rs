@@ -1,7 +1,10 @@
 //! The network benchmark behind `lnt bench nn`: one agent's DDPG update (actor + `K` critics),
 //! the two-thread GEMM peak it is measured against, and the batch-1 paths an actor calls every
 //! step: the abort check (int8 ensemble folded by min, over `--threads` and on one thread; the
-//! f32 ensemble on one thread) and the policy's action. Every measurement runs once per round, in turn (A, B, C, …, A, B, C, …), and the
+//! f32 ensemble on one thread) and the policy's action. The abort checks use a `Q_min` far below
+//! every value, so they measure the int8 path that decides clear cases (`abort_checks_recomputed`
+//! counts the calls that fell back to f32: 0 here); fresh critics stand in for trained ones, which
+//! read the same bytes. Every measurement runs once per round, in turn (A, B, C, …, A, B, C, …), and the
 //! medians over rounds are printed as one JSON line.
 
 use crate::ddpg::{Ddpg, DdpgConfig, Minibatch};
