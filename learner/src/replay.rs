@@ -8,7 +8,8 @@
 //! Each agent samples uniformly over the entries it may learn from, with its own reward and its
 //! own bootstrap mask: the forward agent does not bootstrap past `terminated` or an abort; the
 //! reset task goes on past a forward terminal (the controller starts a reset from there), so the
-//! reset agent always bootstraps. Truncations never stop bootstrapping.
+//! reset agent always bootstraps. Truncations never stop bootstrapping. Entries with a
+//! non-finite value (a broken simulation) are refused.
 //!
 //! Files: `save`/`load` write a header (magic, format version, payload length, FNV-1a checksum)
 //! and a bincode 2 payload, so a truncated, corrupt or foreign file is refused with a clear error.
@@ -160,6 +161,8 @@ impl Replay {
         (self.c.obs_dim, self.c.act_dim)
     }
 
+    /// Stores one entry, refusing wrong sizes and non-finite values (a broken simulation must
+    /// not reach the networks) with the buffer unchanged.
     fn push(
         &mut self,
         obs: &[f32],
@@ -168,24 +171,33 @@ impl Replay {
         rewards: (f32, f32),
         flags: u8,
         version: u64,
-    ) {
+    ) -> Result<(), ReplayError> {
         let c = &mut self.c;
-        assert!(
-            obs.len() == c.obs_dim && action.len() == c.act_dim,
-            "entry sizes differ from the buffer's"
-        );
+        let (o, a) = (c.obs_dim, c.act_dim);
+        let next_len = next_obs.map_or(o, <[f32]>::len);
+        if obs.len() != o || action.len() != a || next_len != o {
+            return Err(ReplayError(format!(
+                "entry sizes (obs {}, action {}, next obs {next_len}) differ from the buffer's (obs {o}, action {a})",
+                obs.len(),
+                action.len()
+            )));
+        }
+        let values = obs
+            .iter()
+            .chain(action)
+            .chain(next_obs.unwrap_or(&[]))
+            .chain([&rewards.0, &rewards.1]);
+        if values.clone().any(|v| !v.is_finite()) {
+            return Err(ReplayError("refused an entry with a non-finite value".into()));
+        }
         let i = c.next;
         if c.len == c.capacity && c.flags[i] & ABORT != 0 {
             self.aborts -= 1;
         }
-        let (o, a) = (c.obs_dim, c.act_dim);
         c.obs[i * o..(i + 1) * o].copy_from_slice(obs);
         c.action[i * a..(i + 1) * a].copy_from_slice(action);
         match next_obs {
-            Some(n) => {
-                assert_eq!(n.len(), o, "next_obs size differs from the buffer's");
-                c.next_obs[i * o..(i + 1) * o].copy_from_slice(n);
-            }
+            Some(n) => c.next_obs[i * o..(i + 1) * o].copy_from_slice(n),
             None => c.next_obs[i * o..(i + 1) * o].fill(0.0),
         }
         (c.reward_forward[i], c.reward_reset[i]) = rewards;
@@ -197,27 +209,26 @@ impl Replay {
         c.next = (i + 1) % c.capacity;
         c.len = (c.len + 1).min(c.capacity);
         c.added += 1;
+        Ok(())
     }
 
     /// Stores an executed transition, chosen by policy version `version`.
-    pub fn push_transition(&mut self, t: &Transition<Vec<f32>, Vec<f32>>, version: u64) {
+    pub fn push_transition(
+        &mut self,
+        t: &Transition<Vec<f32>, Vec<f32>>,
+        version: u64,
+    ) -> Result<(), ReplayError> {
         let flags = (if t.terminated { TERMINATED } else { 0 })
             | (if t.truncated { TRUNCATED } else { 0 })
             | (if t.in_reset_region { IN_RESET_REGION } else { 0 })
             | (if t.phase == Phase::Reset { RESET_ACTED } else { 0 });
-        self.push(
-            &t.obs,
-            &t.action,
-            Some(&t.next_obs),
-            (t.reward_forward, t.reward_reset),
-            flags,
-            version,
-        );
+        let rewards = (t.reward_forward, t.reward_reset);
+        self.push(&t.obs, &t.action, Some(&t.next_obs), rewards, flags, version)
     }
 
     /// Stores an abort record: the forward action `action` refused in `obs`.
-    pub fn push_abort(&mut self, obs: &[f32], action: &[f32], version: u64) {
-        self.push(obs, action, None, (0.0, 0.0), ABORT | TERMINATED, version);
+    pub fn push_abort(&mut self, obs: &[f32], action: &[f32], version: u64) -> Result<(), ReplayError> {
+        self.push(obs, action, None, (0.0, 0.0), ABORT | TERMINATED, version)
     }
 
     /// Entry `i` (0 is the oldest held).

@@ -24,7 +24,7 @@ fn temp(name: &str) -> std::path::PathBuf {
 #[test]
 fn the_ring_keeps_the_newest_entries_with_their_flags() {
     let mut r = Replay::new(2, 1, 3).unwrap();
-    r.push_abort(&[9.0, 9.0], &[9.0], 7);
+    r.push_abort(&[9.0, 9.0], &[9.0], 7).unwrap();
     assert_eq!(r.aborts(), 1);
     for m in 1..=4 {
         r.push_transition(
@@ -34,7 +34,8 @@ fn the_ring_keeps_the_newest_entries_with_their_flags() {
                 m == 4,
             ),
             m,
-        );
+        )
+        .unwrap();
     }
     assert_eq!((r.len(), r.added(), r.aborts()), (3, 5, 0));
     let oldest = r.get(0);
@@ -53,8 +54,9 @@ fn the_ring_keeps_the_newest_entries_with_their_flags() {
 fn each_agent_samples_its_own_entries_rewards_and_masks() {
     let mut r = Replay::new(2, 1, 100).unwrap();
     for m in 0..10 {
-        r.push_transition(&transition(Phase::Forward, m as f32, m == 5), 0);
-        r.push_abort(&[99.0, 0.0], &[0.5], 0);
+        r.push_transition(&transition(Phase::Forward, m as f32, m == 5), 0)
+            .unwrap();
+        r.push_abort(&[99.0, 0.0], &[0.5], 0).unwrap();
     }
     let mut rng = seeding::rng(1, &["test"], 0);
     let mut b = Minibatch::new(256, 2, 1);
@@ -85,9 +87,10 @@ fn each_agent_samples_its_own_entries_rewards_and_masks() {
 fn sampling_is_uniform_and_refuses_an_empty_choice() {
     let mut r = Replay::new(2, 1, 8).unwrap();
     for m in 0..4 {
-        r.push_transition(&transition(Phase::Forward, m as f32, false), 0);
+        r.push_transition(&transition(Phase::Forward, m as f32, false), 0)
+            .unwrap();
     }
-    r.push_abort(&[99.0, 0.0], &[0.5], 0);
+    r.push_abort(&[99.0, 0.0], &[0.5], 0).unwrap();
     let mut rng = seeding::rng(2, &["test"], 0);
     let mut b = Minibatch::new(1000, 2, 1);
     let mut counts = [0usize; 4];
@@ -101,7 +104,7 @@ fn sampling_is_uniform_and_refuses_an_empty_choice() {
         assert!((c as f64 / 10_000.0 - 1.0).abs() < 0.04, "{counts:?}");
     }
     let mut only_aborts = Replay::new(2, 1, 4).unwrap();
-    only_aborts.push_abort(&[1.0, 1.0], &[0.0], 0);
+    only_aborts.push_abort(&[1.0, 1.0], &[0.0], 0).unwrap();
     let e = only_aborts
         .sample_into(Phase::Reset, &mut b, &mut rng)
         .unwrap_err();
@@ -118,9 +121,10 @@ fn save_and_load_round_trip_wrapped_and_unwrapped() {
         let mut r = Replay::new(2, 1, 5).unwrap();
         for m in 0..pushes {
             if m % 4 == 3 {
-                r.push_abort(&[m as f32, 1.0], &[0.1], m);
+                r.push_abort(&[m as f32, 1.0], &[0.1], m).unwrap();
             } else {
-                r.push_transition(&transition(Phase::Reset, m as f32, m % 3 == 0), m);
+                r.push_transition(&transition(Phase::Reset, m as f32, m % 3 == 0), m)
+                    .unwrap();
             }
         }
         let path = temp(&format!("roundtrip-{pushes}"));
@@ -134,7 +138,8 @@ fn save_and_load_round_trip_wrapped_and_unwrapped() {
 #[test]
 fn bad_files_are_refused_with_a_clear_error() {
     let mut r = Replay::new(2, 1, 4).unwrap();
-    r.push_transition(&transition(Phase::Forward, 1.0, false), 0);
+    r.push_transition(&transition(Phase::Forward, 1.0, false), 0)
+        .unwrap();
     let path = temp("bad");
     r.save(&path).unwrap();
     let good = std::fs::read(&path).unwrap();
@@ -157,4 +162,16 @@ fn bad_files_are_refused_with_a_clear_error() {
     std::fs::remove_file(&path).unwrap();
     let e = Replay::load(&temp("missing"), 2, 1).unwrap_err().0;
     assert!(e.contains("cannot read"), "{e}");
+}
+
+#[test]
+fn non_finite_or_misshapen_entries_are_refused() {
+    let mut r = Replay::new(2, 1, 4).unwrap();
+    let mut t = transition(Phase::Forward, 1.0, false);
+    t.next_obs[1] = f32::NAN;
+    assert!(r.push_transition(&t, 0).unwrap_err().0.contains("non-finite"));
+    t.next_obs = vec![0.0];
+    assert!(r.push_transition(&t, 0).unwrap_err().0.contains("differ"));
+    assert!(r.push_abort(&[f32::INFINITY, 0.0], &[0.0], 0).is_err());
+    assert_eq!((r.len(), r.added(), r.aborts()), (0, 0, 0));
 }

@@ -61,7 +61,9 @@ where
             in_reset_region: false,
             truth: step.truth,
         };
-        replay.push_transition(&transition, agent.updates());
+        replay
+            .push_transition(&transition, agent.updates())
+            .map_err(|e| e.0)?;
         obs = transition.next_obs;
         if t + 1 >= config.warmup_steps && replay.len() >= config.batch_size {
             for b in &mut batches {
