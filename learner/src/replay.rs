@@ -232,12 +232,12 @@ impl Replay {
         self.push(obs, action, None, (0.0, 0.0), ABORT | TERMINATED, version)
     }
 
-    /// Stores a record as an actor sent it: an executed transition, or an abort record.
-    pub fn push_record(&mut self, r: &TransitionRecord) {
+    /// Stores a record as an actor sent it: an executed transition, or an abort record. A record
+    /// with a non-finite value is refused, the buffer unchanged.
+    pub fn push_record(&mut self, r: &TransitionRecord) -> Result<(), ReplayError> {
         let (o, a) = (self.c.obs_dim, self.c.act_dim);
         if r.has(flags::ABORT) {
-            self.push_abort(&r.obs[..o], &r.action[..a], r.policy_version);
-            return;
+            return self.push_abort(&r.obs[..o], &r.action[..a], r.policy_version);
         }
         let bit = |wire: u32, ours: u8| if r.has(wire) { ours } else { 0 };
         let f = bit(flags::TERMINATED, TERMINATED)
@@ -252,7 +252,7 @@ impl Replay {
             rewards,
             f,
             r.policy_version,
-        );
+        )
     }
 
     /// Entry `i` (0 is the oldest held).
