@@ -80,6 +80,11 @@ impl<S: Service> Adder<S> {
         Ok(())
     }
 
+    /// Records batched but not sent yet.
+    pub fn pending(&self) -> usize {
+        self.batch.len as usize
+    }
+
     /// Time spent in IPC calls so far (sending here, and whatever the caller adds).
     pub fn ipc_time(&self) -> Duration {
         self.ipc

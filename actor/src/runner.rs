@@ -102,9 +102,7 @@ impl<S: Service> Actor<S> {
             control,
             latest: RunControl {
                 state: RunControl::PAUSE,
-                reserved: 0,
-                step_allowance: 0,
-                generation: 0,
+                ..RunControl::default()
             },
             heard: Instant::now(),
             config: config.clone(),
@@ -148,7 +146,10 @@ impl<S: Service> Actor<S> {
             self.latest = *c;
             self.heard = Instant::now();
         }
-        if self.snapshots.poll().map_err(|e| e.0)? {
+        let fresh = self.snapshots.poll().map_err(|e| e.0)?;
+        // Only the reads count as IPC; building the networks from a snapshot is the actor's work.
+        self.adder.add_ipc_time(t.elapsed());
+        if fresh {
             let version = self.snapshots.header().map_or(0, |h| h.version);
             match &mut self.policies {
                 Some(p) => p.load(self.snapshots.params(), version),
@@ -167,7 +168,6 @@ impl<S: Service> Actor<S> {
                 }
             }
         }
-        self.adder.add_ipc_time(t.elapsed());
         Ok(())
     }
 
@@ -177,8 +177,14 @@ impl<S: Service> Actor<S> {
         if self.latest.state == RunControl::STOP {
             return Ok(Progress::Stopped);
         }
-        let allowed = self.latest.state == RunControl::RUN && self.work() < self.latest.step_allowance;
+        let allowed = self
+            .latest
+            .allows(self.controller.counters().env_steps(), self.work());
         let Some(policies) = self.policies.as_mut().filter(|_| allowed) else {
+            // The learner may be waiting for exactly these records to pay for its next updates.
+            if self.adder.pending() > 0 {
+                self.adder.flush(self.controller.counters()).map_err(|e| e.0)?;
+            }
             if self.heard.elapsed() > LEARNER_SILENCE {
                 if !is_alive::<S>(&self.run, "learner") {
                     return Err("the learner is gone".into());

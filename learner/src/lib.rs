@@ -1,6 +1,7 @@
 //! `lnt-learner`: the learner role. It trains the forward and reset agents from experience and
 //! hands out their parameters.
 //!
+//! - [`train`]: a Leave No Trace training run on a continuous task (`lnt train`).
 //! - [`tabular`]: ensembles of Q-tables, the agents of the gridworld study.
 //! - [`ddpg`]: DDPG with an ensemble of critics on faer: the agents of the continuous tasks.
 //! - [`replay`]: the replay buffer both agents learn from.
@@ -16,3 +17,4 @@ pub mod metrics;
 pub mod operator;
 pub mod replay;
 pub mod tabular;
+pub mod train;

@@ -1,7 +1,7 @@
 //! `lnt-learner`: trains the agents. Each subcommand is one job; `deploy/lnt` dispatches to them.
 
 use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
-use lnt_learner::{bench_nn, gridworld_study};
+use lnt_learner::{bench_nn, gridworld_study, train};
 use lnt_shared::cli::{finish, program_name};
 use std::process::ExitCode;
 
@@ -15,6 +15,10 @@ struct Cli {
 
 #[derive(Subcommand, Debug)]
 enum Command {
+    /// Train forward and reset agents with Leave No Trace on a continuous task.
+    Train(train::Args),
+    /// Remove what dead processes of a run left in shared memory.
+    Cleanup(train::CleanupArgs),
     /// The paper's gridworld study (§5, Fig. 1-3, App. C): tabular LNT over seeds and Q_min values.
     Gridworld(gridworld_study::Args),
     /// Network benchmark: DDPG updates/s against the GEMM peak, the abort check, the actor (JSON).
@@ -28,6 +32,8 @@ fn main() -> ExitCode {
         Err(e) => e.exit(),
     };
     finish(match cli.command {
+        Command::Train(args) => train::run(&args),
+        Command::Cleanup(args) => train::cleanup(&args),
         Command::Gridworld(args) => gridworld_study::run(&args),
         Command::BenchNn(args) => bench_nn::run(&args),
     })

@@ -154,6 +154,7 @@ impl TrainConfig {
             ..DdpgConfig::default()
         };
         let steps = overrides.steps.unwrap_or(if quick { 30_000 } else { 1_000_000 });
+        let reset_warmup = reset.warmup_steps as u64;
         let config = TrainConfig {
             run: RunSection {
                 name: name.to_string(),
@@ -175,6 +176,7 @@ impl TrainConfig {
                 reset_reward_min: RESET_THRESHOLD,
                 reset_attempts: overrides.reset_attempts.unwrap_or(1),
                 abort_log_capacity: 0,
+                abort_grace_steps: reset_warmup,
                 ..LntConfig::default()
             },
             forward,
@@ -252,6 +254,41 @@ impl TrainConfig {
     /// The configuration as TOML.
     pub fn to_toml(&self) -> String {
         toml::to_string(self).expect("a train config serializes")
+    }
+
+    /// Applies `key=value` settings (`lnt.q_min=20`, `reset.tau=0.005`, `learner.cadence="active"`):
+    /// the value is TOML (a bare word is taken as a string), the key a path into the sections of
+    /// this configuration. The result is checked; an unknown key or a wrong type is named.
+    pub fn with_settings(&self, settings: &[String]) -> Result<Self, String> {
+        let mut value = toml::Value::try_from(self).map_err(|e| e.to_string())?;
+        for s in settings {
+            let (key, raw) = s
+                .split_once('=')
+                .ok_or_else(|| format!("--set '{s}' is not KEY=VALUE"))?;
+            let parsed: toml::Value = toml::from_str::<toml::Table>(&format!("v = {raw}"))
+                .map(|mut t| t.remove("v").expect("the key just written"))
+                .unwrap_or_else(|_| toml::Value::String(raw.to_string()));
+            let mut at = &mut value;
+            let parts: Vec<&str> = key.trim().split('.').collect();
+            for (i, part) in parts.iter().enumerate() {
+                let table = at
+                    .as_table_mut()
+                    .ok_or_else(|| format!("--set {key}: '{part}' is not inside a section"))?;
+                if i + 1 == parts.len() {
+                    // An unknown key is refused when the sections are read back.
+                    table.insert((*part).to_string(), parsed.clone());
+                    break;
+                }
+                at = table
+                    .get_mut(*part)
+                    .ok_or_else(|| format!("--set {key}: no section '{part}'"))?;
+            }
+        }
+        let config: TrainConfig = value
+            .try_into()
+            .map_err(|e: toml::de::Error| format!("--set: {}", e.message()))?;
+        config.validate()?;
+        Ok(config)
     }
 
     /// The limits every process of the run builds its services with.
@@ -345,6 +382,32 @@ mod tests {
             "manual resets",
         );
         assert!(TrainConfig::resolve(Preset::Quick, &Overrides::default(), "Bad Name").is_err());
+    }
+
+    #[test]
+    fn settings_reach_any_field_and_are_checked() {
+        let c = TrainConfig::resolve(Preset::Quick, &Overrides::default(), "t").unwrap();
+        let set = |v: &[&str]| c.with_settings(&v.iter().map(|s| s.to_string()).collect::<Vec<_>>());
+        let d = set(&[
+            "reset.tau=0.005",
+            "lnt.q_min=20",
+            "learner.cadence=active",
+            "task.episode_steps=50",
+        ])
+        .unwrap();
+        assert_eq!(
+            (d.reset.tau, d.lnt.q_min, d.task.episode_steps),
+            (0.005, 20.0, Some(50))
+        );
+        assert_eq!(d.learner.cadence, Cadence::Active);
+        assert!(set(&["reset.taw=0.1"]).unwrap_err().contains("taw"));
+        assert!(set(&["nope.tau=0.1"]).unwrap_err().contains("nope"));
+        assert!(set(&["reset.tau"]).unwrap_err().contains("KEY=VALUE"));
+        assert!(
+            set(&["reset.tau=2.0"]).unwrap_err().contains("tau"),
+            "checked after setting"
+        );
+        assert!(set(&["reset.critics=many"]).is_err(), "a wrong type");
     }
 
     #[test]

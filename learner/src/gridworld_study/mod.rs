@@ -182,6 +182,7 @@ pub fn study_config(args: &Args) -> Result<StudyConfig, Failure> {
         hard_reset_rule: args.hard_reset_rule,
         abort_record: args.abort_record,
         abort_log_capacity: 0,
+        abort_grace_steps: 0,
     };
     lnt.validate().map_err(|e| input(e.0))?;
     Ok(StudyConfig {
@@ -207,30 +208,6 @@ pub fn study_config(args: &Args) -> Result<StudyConfig, Failure> {
     })
 }
 
-/// `YYYYmmdd-HHMMSS` in UTC, for default run directory names.
-fn utc_stamp() -> String {
-    let secs = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |d| d.as_secs());
-    let (days, rem) = ((secs / 86_400) as i64, secs % 86_400);
-    // Civil date from days since 1970-01-01 (Howard Hinnant's algorithm).
-    let z = days + 719_468;
-    let era = z.div_euclid(146_097);
-    let doe = z - era * 146_097;
-    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
-    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
-    let mp = (5 * doy + 2) / 153;
-    let day = doy - (153 * mp + 2) / 5 + 1;
-    let month = if mp < 10 { mp + 3 } else { mp - 9 };
-    let year = yoe + era * 400 + i64::from(month <= 2);
-    format!(
-        "{year:04}{month:02}{day:02}-{:02}{:02}{:02}",
-        rem / 3600,
-        rem / 60 % 60,
-        rem % 60
-    )
-}
-
 fn layout_stem(arg: &str) -> String {
     Path::new(arg)
         .file_stem()
@@ -243,7 +220,7 @@ fn prepare_run_dir(args: &Args) -> Result<PathBuf, Failure> {
         PathBuf::from(format!(
             "runs/gridworld-{}-{}",
             layout_stem(&args.layout),
-            utc_stamp()
+            lnt_shared::cli::utc_stamp()
         ))
     });
     if dir.join("summary.json").exists() && !args.overwrite {

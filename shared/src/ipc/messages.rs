@@ -231,20 +231,33 @@ pub struct SnapshotHeader {
 /// What the learner tells every actor: run, pause or stop, and how far they may go.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ZeroCopySend)]
-#[type_name("lnt::RunControl_v1")]
+#[type_name("lnt::RunControl_v2")]
 pub struct RunControl {
     /// [`RunControl::RUN`], [`RunControl::PAUSE`] or [`RunControl::STOP`].
     pub state: u32,
     /// Padding.
     pub reserved: u32,
-    /// Each actor may take env steps up to this total (a rate limit that holds the ratio of
-    /// updates to data; `u64::MAX` for none).
+    /// Each actor may take decisions (env steps and early aborts) up to this total: a rate limit
+    /// that holds the ratio of updates to data.
     pub step_allowance: u64,
+    /// Each actor's share of the run's env-step budget.
+    pub env_step_cap: u64,
     /// Increases with every change.
     pub generation: u64,
 }
 
 impl RunControl {
+    /// Decisions per env step of the budget that an actor may take at most: aborts take no env
+    /// step, so an actor whose every action is refused still ends.
+    pub const MAX_DECISIONS_PER_STEP: u64 = 20;
+
+    /// Whether an actor with these counts may take one more decision.
+    pub fn allows(&self, env_steps: u64, decisions: u64) -> bool {
+        self.state == RunControl::RUN
+            && decisions < self.step_allowance
+            && env_steps < self.env_step_cap
+            && decisions < self.env_step_cap.saturating_mul(Self::MAX_DECISIONS_PER_STEP)
+    }
     /// Step the environments.
     pub const RUN: u32 = 0;
     /// Hold, keeping the state.

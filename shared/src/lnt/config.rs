@@ -172,6 +172,7 @@ pub enum AbortRecord {
 
 /// The knobs of Algorithm 1.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct LntConfig {
     /// The protocol.
     pub mode: Mode,
@@ -193,6 +194,12 @@ pub struct LntConfig {
     pub abort_record: AbortRecord,
     /// How many abort states the controller keeps (the count goes on past it).
     pub abort_log_capacity: usize,
+    /// Env steps of this controller before the abort check starts. Freshly initialized critics
+    /// value every action near 0, below any useful `Q_min`: checked from the first step, every
+    /// forward action would be refused and the reset agent would never see a transition to learn
+    /// from. A grace of the reset agent's warm-up lets it learn first (0: check from the start).
+    #[serde(default)]
+    pub abort_grace_steps: u64,
 }
 
 impl Default for LntConfig {
@@ -210,6 +217,7 @@ impl Default for LntConfig {
             hard_reset_rule: HardResetRule::Interleaved,
             abort_record: AbortRecord::ZeroTerminal,
             abort_log_capacity: 100_000,
+            abort_grace_steps: 0,
         }
     }
 }

@@ -226,7 +226,10 @@ impl<E: Env> Controller<E> {
     ) -> Tick<E::Obs, E::Action> {
         self.counters.forward_decisions += 1;
         let action = policies.forward_action(&self.obs);
-        if self.config.mode == Mode::Lnt && self.config.abort_rule != AbortRule::None {
+        let checking = self.config.mode == Mode::Lnt
+            && self.config.abort_rule != AbortRule::None
+            && self.counters.env_steps() >= self.config.abort_grace_steps;
+        if checking {
             self.q_buf.clear();
             policies.reset_q_values(&self.obs, &action, &mut self.q_buf);
             let (approved, q) = self.config.abort_rule.approves(&self.q_buf, self.config.q_min);

@@ -172,6 +172,28 @@ fn nan_q_values_abort_and_rule_none_never_asks() {
 }
 
 #[test]
+fn no_abort_check_during_the_grace_steps() {
+    fn low(_: usize, _: usize) -> Vec<f32> {
+        vec![0.0]
+    }
+    let mut c = controller(
+        "S...G",
+        LntConfig {
+            abort_grace_steps: 2,
+            ..config(10, 5)
+        },
+    );
+    let mut p = Script::new(&[E, E, E], &[], low);
+    assert!(matches!(c.step(&mut p).event, Event::Executed(_)));
+    assert!(matches!(c.step(&mut p).event, Event::Executed(_)));
+    assert!(
+        matches!(c.step(&mut p).event, Event::Aborted(_)),
+        "checked from the third step on"
+    );
+    assert_eq!(p.q_queries, 1);
+}
+
+#[test]
 fn abort_record_nothing_is_reported() {
     fn low(_: usize, _: usize) -> Vec<f32> {
         vec![0.0]

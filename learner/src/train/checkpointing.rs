@@ -1,0 +1,87 @@
+//! Writing a training run's checkpoint (the format and the reading are in
+//! `lnt_shared::checkpoint`): the parameter snapshot the evaluator reads, both agents with their
+//! targets and optimizer moments, the replay, and the counters.
+
+use super::core::Learner;
+use crate::ddpg::AgentState;
+use crate::replay::Replay;
+use iceoryx2::service::Service;
+use lnt_shared::checkpoint::{Checkpoint, CheckpointWriter, Manifest, SNAPSHOT_FILE, f32_bytes};
+use std::path::Path;
+
+/// The agents' files.
+const FORWARD_FILE: &str = "forward.bin";
+const RESET_FILE: &str = "reset.bin";
+const REPLAY_FILE: &str = "replay.bin";
+
+fn encode(state: &AgentState) -> Result<Vec<u8>, String> {
+    bincode::serde::encode_to_vec(state, bincode::config::standard()).map_err(|e| e.to_string())
+}
+
+/// Writes `run_dir/checkpoint` atomically.
+pub fn write<S: Service>(
+    run_dir: &Path,
+    learner: &Learner<S>,
+    eval_history: &[(u64, f64)],
+    wall_s: f64,
+) -> Result<(), String> {
+    let dir = run_dir.join("checkpoint");
+    let err = |e: std::io::Error| format!("cannot write the checkpoint in '{}': {e}", dir.display());
+    let layout = *learner.layout();
+    let (forward, reset) = learner.agents();
+    let mut snapshot = vec![0.0; layout.floats()];
+    layout.write(forward.params(), reset.params(), &mut snapshot);
+    let mut w = CheckpointWriter::begin(&dir).map_err(err)?;
+    w.add_bytes(SNAPSHOT_FILE, &f32_bytes(&snapshot)).map_err(err)?;
+    w.add_bytes(FORWARD_FILE, &encode(&forward.state())?)
+        .map_err(err)?;
+    w.add_bytes(RESET_FILE, &encode(&reset.state())?).map_err(err)?;
+    learner.replay().save(&w.path(REPLAY_FILE)).map_err(|e| e.0)?;
+    w.add_written(REPLAY_FILE).map_err(err)?;
+    let (fu, ru) = learner.updates();
+    w.commit(Manifest {
+        format: 0,
+        config: learner.config().clone(),
+        env_steps: learner.counters().env_steps(),
+        forward_updates: fu,
+        reset_updates: ru,
+        snapshot_version: learner.snapshot().1,
+        layout_hash: layout.hash(),
+        counters: learner.counters(),
+        eval_history: eval_history.to_vec(),
+        wall_s,
+        files: Vec::new(),
+    })
+    .map_err(err)
+}
+
+/// Restores both agents and the replay of `checkpoint` into `learner` (whose configuration must
+/// describe the same networks).
+pub fn restore<S: Service>(checkpoint: &Checkpoint, learner: &mut Learner<S>) -> Result<(), String> {
+    if checkpoint.manifest.layout_hash != learner.layout().hash() {
+        return Err(format!(
+            "checkpoint '{}' holds networks of another layout than this run's configuration",
+            checkpoint.dir.display()
+        ));
+    }
+    let decode = |name: &str| -> Result<AgentState, String> {
+        let bytes = checkpoint.read(name)?;
+        bincode::serde::decode_from_slice(&bytes, bincode::config::standard())
+            .map(|(s, _)| s)
+            .map_err(|e| {
+                format!(
+                    "checkpoint '{}': {name} does not decode: {e}",
+                    checkpoint.dir.display()
+                )
+            })
+    };
+    let (f, r) = (decode(FORWARD_FILE)?, decode(RESET_FILE)?);
+    let path = checkpoint.verified_path(REPLAY_FILE)?;
+    let (obs, act) = learner.replay().dims();
+    let replay = Replay::load(&path, obs, act).map_err(|e| e.0)?;
+    let (forward, reset) = learner.agents_mut();
+    forward.restore(f)?;
+    reset.restore(r)?;
+    *learner.replay_mut() = replay;
+    Ok(())
+}

@@ -1,0 +1,503 @@
+//! The learner of a training run: the shared replay, both DDPG agents, and the ports to the
+//! actors. [`Learner::poll`] is one iteration: answer hard-reset requests, take the transitions
+//! that arrived, do the updates they paid for, publish a snapshot when due, and tell the actors
+//! how far they may go. The same learner runs in its process and, with the actors stepped
+//! beside it, in an in-process run.
+//!
+//! Updates are paid for by data: every transition credits `updates_per_step` updates to each
+//! agent that learns from it (both agents with `cadence = both`; only the acting phase's agent
+//! with `active`); none before the replay holds `warmup_steps` entries. Actors may run at most
+//! `step_slack` decisions ahead of the updates owed, which holds the update-to-data ratio however
+//! fast the envs are.
+
+use crate::ddpg::{Ddpg, Minibatch, UpdateStats};
+use crate::operator::{Operator, OperatorMode};
+use crate::replay::Replay;
+use iceoryx2::node::Node;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::port::update_connections::UpdateConnections;
+use iceoryx2::service::Service;
+use lnt_shared::envs::task;
+use lnt_shared::ipc::messages::{RunControl, SnapshotHeader, TransitionBatch};
+use lnt_shared::ipc::{RunName, services};
+use lnt_shared::lnt::{Counters, Mode, Phase};
+use lnt_shared::nn::QEnsemble;
+use lnt_shared::nn::snapshot::SnapshotLayout;
+use lnt_shared::seeding::{self, Rng};
+use lnt_shared::train_config::{Cadence, TrainConfig};
+
+/// What the learner knows of one actor.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct ActorView {
+    /// Its counters in its latest batch.
+    pub counters: Counters,
+    /// The sequence number of its latest batch.
+    pub last_seq: Option<u64>,
+    /// Batches lost between the ones received (a lagging learner drops the oldest).
+    pub dropped: u64,
+    /// Seconds it spent in IPC, of `busy_s`.
+    pub ipc_s: f64,
+    /// Seconds it has run.
+    pub busy_s: f64,
+}
+
+impl ActorView {
+    /// Decisions it has taken: env steps and early aborts (what its allowance counts).
+    pub fn work(&self) -> u64 {
+        self.counters.env_steps() + self.counters.early_aborts
+    }
+}
+
+/// One agent with its minibatches and the updates it is owed.
+struct Trainee {
+    agent: Ddpg,
+    batches: Vec<Minibatch>,
+    owed: f64,
+    learns: bool,
+    last: Option<UpdateStats>,
+}
+
+impl Trainee {
+    fn new(agent: Ddpg, obs: usize, act: usize, learns: bool) -> Self {
+        let c = agent.config();
+        let batches = (0..c.minibatches())
+            .map(|_| Minibatch::new(c.batch_size, obs, act))
+            .collect();
+        Trainee {
+            agent,
+            batches,
+            owed: 0.0,
+            learns,
+            last: None,
+        }
+    }
+
+    fn ready(&self, replay: &Replay, phase: Phase) -> bool {
+        let eligible = match phase {
+            Phase::Forward => replay.len(),
+            Phase::Reset => replay.len() - replay.aborts(),
+        };
+        let c = self.agent.config();
+        self.learns && eligible >= c.warmup_steps.max(c.batch_size)
+    }
+}
+
+/// The learner's side of a run.
+pub struct Learner<S: Service> {
+    config: TrainConfig,
+    layout: SnapshotLayout,
+    replay: Replay,
+    forward: Trainee,
+    reset: Trainee,
+    rng: Rng,
+    transitions: Subscriber<S, TransitionBatch, ()>,
+    snapshot: Publisher<S, [f32], SnapshotHeader>,
+    control: Publisher<S, RunControl, ()>,
+    operator: Option<Operator<S>>,
+    actors: Vec<ActorView>,
+    snapshot_buf: Vec<f32>,
+    version: u64,
+    since_snapshot: u64,
+    generation: u64,
+    last_allowance: u64,
+    stopping: bool,
+    records: u64,
+    refused: u64,
+    lag_sum: f64,
+    lag_n: u64,
+}
+
+/// Updates one poll may do before it looks at the actors again.
+const UPDATES_PER_POLL: usize = 4;
+
+impl<S: Service> Learner<S> {
+    /// The learner of the run `config` describes; it publishes the first snapshot (the fresh
+    /// networks) at once. With `operator`, it serves the run's hard resets.
+    pub fn new(node: &Node<S>, config: &TrainConfig, operator: Option<OperatorMode>) -> Result<Self, String> {
+        let run = RunName::new(&config.run.name).map_err(|e| e.0)?;
+        let limits = config.limits();
+        let probe = task::make(&config.run.env, &config.task).map_err(|e| e.to_string())?;
+        let (obs, act) = (probe.observation_space().size(), probe.action_space().size());
+        let layout = SnapshotLayout::new(obs, act, &config.forward, &config.reset);
+        let root = config.run.seed;
+        let forward = Ddpg::new(
+            &config.forward,
+            obs,
+            act,
+            seeding::derive(root, &["learner", "forward"], 0),
+        )?;
+        let reset = Ddpg::new(
+            &config.reset,
+            obs,
+            act,
+            seeding::derive(root, &["learner", "reset"], 0),
+        )?;
+        let capacity = config.forward.replay_capacity.max(config.reset.replay_capacity);
+        let replay = Replay::new(obs, act, capacity).map_err(|e| e.0)?;
+        let lnt = config.lnt.mode == Mode::Lnt;
+        let operator = match operator {
+            Some(mode) => {
+                let factory = services::hard_reset(node, &run, limits).map_err(|e| e.0)?;
+                Some(Operator::new(&factory, mode).map_err(|e| e.0)?)
+            }
+            None => None,
+        };
+        let transitions = services::transitions(node, &run, limits)
+            .map_err(|e| e.0)?
+            .subscriber_builder()
+            .create()
+            .map_err(|e| format!("cannot subscribe to transitions: {e:?}"))?;
+        let snapshot = services::snapshot(node, &run, limits)
+            .map_err(|e| e.0)?
+            .publisher_builder()
+            .initial_max_slice_len(layout.floats())
+            .max_loaned_samples(1)
+            .create()
+            .map_err(|e| format!("cannot publish snapshots: {e:?}"))?;
+        let control = services::control(node, &run, limits)
+            .map_err(|e| e.0)?
+            .publisher_builder()
+            .create()
+            .map_err(|e| format!("cannot publish the run control: {e:?}"))?;
+        let mut learner = Learner {
+            config: config.clone(),
+            layout,
+            replay,
+            forward: Trainee::new(forward, obs, act, true),
+            reset: Trainee::new(reset, obs, act, lnt),
+            rng: seeding::rng(root, &["learner", "sample"], 0),
+            transitions,
+            snapshot,
+            control,
+            operator,
+            actors: vec![ActorView::default(); config.run.actors],
+            snapshot_buf: vec![0.0; layout.floats()],
+            version: 0,
+            since_snapshot: 0,
+            generation: 0,
+            last_allowance: u64::MAX,
+            stopping: false,
+            records: 0,
+            refused: 0,
+            lag_sum: 0.0,
+            lag_n: 0,
+        };
+        learner.publish_snapshot()?;
+        learner.publish_control()?;
+        Ok(learner)
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &TrainConfig {
+        &self.config
+    }
+
+    /// The snapshot layout.
+    pub fn layout(&self) -> &SnapshotLayout {
+        &self.layout
+    }
+
+    /// What the learner knows of each actor.
+    pub fn actors(&self) -> &[ActorView] {
+        &self.actors
+    }
+
+    /// The actors' counters, summed.
+    pub fn counters(&self) -> Counters {
+        let mut c = Counters::default();
+        for a in &self.actors {
+            c.add(&a.counters);
+        }
+        c
+    }
+
+    /// Decisions of all actors (env steps and early aborts).
+    pub fn work(&self) -> u64 {
+        self.actors.iter().map(ActorView::work).sum()
+    }
+
+    /// Updates done by the forward and the reset agent.
+    pub fn updates(&self) -> (u64, u64) {
+        (self.forward.agent.updates(), self.reset.agent.updates())
+    }
+
+    /// The latest published snapshot and its version.
+    pub fn snapshot(&self) -> (&[f32], u64) {
+        (&self.snapshot_buf, self.version)
+    }
+
+    /// Records taken into the replay, and records refused (a non-finite value).
+    pub fn records(&self) -> (u64, u64) {
+        (self.records, self.refused)
+    }
+
+    /// The replay buffer.
+    pub fn replay(&self) -> &Replay {
+        &self.replay
+    }
+
+    /// The two agents.
+    pub fn agents(&self) -> (&Ddpg, &Ddpg) {
+        (&self.forward.agent, &self.reset.agent)
+    }
+
+    /// The two agents, for restoring a checkpoint.
+    pub fn agents_mut(&mut self) -> (&mut Ddpg, &mut Ddpg) {
+        (&mut self.forward.agent, &mut self.reset.agent)
+    }
+
+    /// The replay, for restoring a checkpoint.
+    pub fn replay_mut(&mut self) -> &mut Replay {
+        &mut self.replay
+    }
+
+    /// The mean snapshot versions between the policy that chose a transition and the newest,
+    /// since the last call.
+    pub fn take_policy_lag(&mut self) -> f64 {
+        let lag = if self.lag_n == 0 {
+            0.0
+        } else {
+            self.lag_sum / self.lag_n as f64
+        };
+        (self.lag_sum, self.lag_n) = (0.0, 0);
+        lag
+    }
+
+    /// The latest losses of the forward and reset agents.
+    pub fn last_stats(&self) -> (Option<UpdateStats>, Option<UpdateStats>) {
+        (self.forward.last, self.reset.last)
+    }
+
+    /// Whether every actor has used up its share of the budget: its env steps, or (an actor whose
+    /// actions are all refused) its most decisions.
+    pub fn budget_spent(&self) -> bool {
+        let share = self.share();
+        let most = share.saturating_mul(RunControl::MAX_DECISIONS_PER_STEP);
+        self.actors
+            .iter()
+            .all(|a| a.counters.env_steps() >= share || a.work() >= most)
+    }
+
+    /// Each actor's share of the env-step budget.
+    fn share(&self) -> u64 {
+        self.config.run.steps.div_ceil(self.actors.len() as u64)
+    }
+
+    /// One iteration. Returns whether it did anything (took data or updated).
+    pub fn poll(&mut self) -> Result<bool, String> {
+        if let Some(op) = &mut self.operator {
+            op.serve().map_err(|e| e.0)?;
+        }
+        let took = self.take_transitions()?;
+        let mut updated = 0;
+        while updated < UPDATES_PER_POLL {
+            let f = self.forward.owed >= 1.0 && self.forward.ready(&self.replay, Phase::Forward);
+            let r = self.reset.owed >= 1.0 && self.reset.ready(&self.replay, Phase::Reset);
+            if !f && !r {
+                break;
+            }
+            if f {
+                self.update(Phase::Forward)?;
+            }
+            if r {
+                self.update(Phase::Reset)?;
+            }
+            updated += 1;
+        }
+        self.publish_control()?;
+        Ok(took || updated > 0)
+    }
+
+    fn take_transitions(&mut self) -> Result<bool, String> {
+        let mut took = false;
+        let utd = self.config.learner.updates_per_step;
+        let both = self.config.learner.cadence == Cadence::Both;
+        while let Some(batch) = self
+            .transitions
+            .receive()
+            .map_err(|e| format!("transitions: {e:?}"))?
+        {
+            took = true;
+            let Some(view) = self.actors.get_mut(batch.actor as usize) else {
+                return Err(format!(
+                    "a transition batch from actor {}, the run has {}",
+                    batch.actor,
+                    self.actors.len()
+                ));
+            };
+            if let Some(last) = view.last_seq
+                && batch.seq > last + 1
+            {
+                view.dropped += batch.seq - last - 1;
+            }
+            view.last_seq = Some(batch.seq);
+            view.counters = Counters::from(&batch.counters);
+            (view.ipc_s, view.busy_s) = (batch.ipc_seconds, batch.busy_seconds);
+            for record in &batch.records[..batch.len as usize] {
+                if self.replay.push_record(record).is_err() {
+                    self.refused += 1;
+                    continue;
+                }
+                self.records += 1;
+                self.lag_sum += self.version.saturating_sub(record.policy_version) as f64;
+                self.lag_n += 1;
+                let phase = record.phase();
+                for (agent, p) in [
+                    (&mut self.forward, Phase::Forward),
+                    (&mut self.reset, Phase::Reset),
+                ] {
+                    if agent.learns && (both || phase == p) && agent.ready(&self.replay, p) {
+                        agent.owed += utd;
+                    }
+                }
+            }
+        }
+        Ok(took)
+    }
+
+    fn update(&mut self, phase: Phase) -> Result<(), String> {
+        let trainee = match phase {
+            Phase::Forward => &mut self.forward,
+            Phase::Reset => &mut self.reset,
+        };
+        for b in &mut trainee.batches {
+            self.replay
+                .sample_into(phase, b, &mut self.rng)
+                .map_err(|e| e.0)?;
+        }
+        trainee.last = Some(trainee.agent.update(&trainee.batches));
+        trainee.owed -= 1.0;
+        let primary = if self.reset.learns {
+            Phase::Reset
+        } else {
+            Phase::Forward
+        };
+        if phase == primary {
+            self.since_snapshot += 1;
+            if self.since_snapshot >= self.config.learner.snapshot_every {
+                self.publish_snapshot()?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Publishes the current networks as the next snapshot version.
+    pub fn publish_snapshot(&mut self) -> Result<(), String> {
+        self.layout.write(
+            self.forward.agent.params(),
+            self.reset.agent.params(),
+            &mut self.snapshot_buf,
+        );
+        self.version += 1;
+        self.since_snapshot = 0;
+        let mut sample = self
+            .snapshot
+            .loan_slice_uninit(self.snapshot_buf.len())
+            .map_err(|e| format!("cannot loan a snapshot: {e:?}"))?;
+        *sample.user_header_mut() = SnapshotHeader {
+            version: self.version,
+            learner_updates: self.forward.agent.updates() + self.reset.agent.updates(),
+            env_steps: self.counters().env_steps(),
+            layout_hash: self.layout.hash(),
+            floats: self.snapshot_buf.len() as u64,
+        };
+        sample
+            .write_from_slice(&self.snapshot_buf)
+            .send()
+            .map_err(|e| format!("cannot send a snapshot: {e:?}"))?;
+        Ok(())
+    }
+
+    /// The decisions each actor may have taken: the work whose updates are paid, plus the slack,
+    /// within its share of the budget.
+    fn allowance(&self) -> u64 {
+        let primary = if self.reset.learns {
+            &self.reset
+        } else {
+            &self.forward
+        };
+        let utd = self.config.learner.updates_per_step;
+        let owed_work = (primary.owed.max(0.0) / utd) as u64;
+        let total = (self.work() + self.config.learner.step_slack).saturating_sub(owed_work);
+        total.div_ceil(self.actors.len() as u64)
+    }
+
+    fn publish_control(&mut self) -> Result<(), String> {
+        let allowance = self.allowance();
+        if allowance == self.last_allowance && !self.stopping {
+            // A late or restarted reader gets the latest snapshot and control once the publisher
+            // looks for new connections.
+            self.snapshot
+                .update_connections()
+                .map_err(|e| format!("snapshot connections: {e:?}"))?;
+            self.control
+                .update_connections()
+                .map_err(|e| format!("control connections: {e:?}"))?;
+            return Ok(());
+        }
+        self.last_allowance = allowance;
+        self.send_control(
+            if self.stopping {
+                RunControl::STOP
+            } else {
+                RunControl::RUN
+            },
+            allowance,
+        )
+    }
+
+    fn send_control(&mut self, state: u32, step_allowance: u64) -> Result<(), String> {
+        self.generation += 1;
+        let c = RunControl {
+            state,
+            reserved: 0,
+            step_allowance,
+            env_step_cap: self.share(),
+            generation: self.generation,
+        };
+        self.control
+            .send_copy(c)
+            .map_err(|e| format!("cannot send the run control: {e:?}"))?;
+        Ok(())
+    }
+
+    /// Repeats the current control (a heartbeat that tells waiting actors the learner lives).
+    pub fn heartbeat(&mut self) -> Result<(), String> {
+        let state = if self.stopping {
+            RunControl::STOP
+        } else {
+            RunControl::RUN
+        };
+        self.send_control(state, self.last_allowance)
+    }
+
+    /// Tells every actor to stop.
+    pub fn stop(&mut self) -> Result<(), String> {
+        self.stopping = true;
+        self.send_control(RunControl::STOP, self.last_allowance)
+    }
+
+    /// The mean spread (standard deviation over the ensemble) of the reset critics' Q on up to
+    /// `n` recent entries of the replay.
+    pub fn reset_q_spread(&self, n: usize) -> Option<f64> {
+        let len = self.replay.len();
+        if len == 0 || !self.reset.learns {
+            return None;
+        }
+        let mut ensemble = QEnsemble::new(&self.layout.reset, self.reset.agent.params());
+        let (mut sum, mut count, mut q) = (0.0, 0, Vec::new());
+        for i in len.saturating_sub(n)..len {
+            let e = self.replay.get(i);
+            if e.abort {
+                continue;
+            }
+            ensemble.q_values_exact(e.obs, e.action, &mut q);
+            let mean = q.iter().map(|&v| f64::from(v)).sum::<f64>() / q.len() as f64;
+            let var = q.iter().map(|&v| (f64::from(v) - mean).powi(2)).sum::<f64>() / q.len() as f64;
+            sum += var.sqrt();
+            count += 1;
+        }
+        (count > 0).then(|| sum / f64::from(count))
+    }
+}

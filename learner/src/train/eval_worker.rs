@@ -1,0 +1,74 @@
+//! The evaluator thread: evaluates copies of the forward policy by the paper's protocol while
+//! training goes on. Requests carry the env-step count they were taken at, so the history does
+//! not depend on how fast the thread runs.
+
+use lnt_evaluator::protocol::{Evaluation, Evaluator};
+use lnt_shared::envs::task::TaskConfig;
+use lnt_shared::nn::layout::AgentLayout;
+use std::sync::mpsc::{Receiver, Sender, channel};
+use std::thread::JoinHandle;
+
+/// The thread and its two channels.
+pub struct EvalWorker {
+    requests: Option<Sender<(u64, Vec<f32>)>>,
+    results: Receiver<(u64, Evaluation)>,
+    thread: Option<JoinHandle<()>>,
+    pending: usize,
+}
+
+impl EvalWorker {
+    /// Starts the thread for policies of `layout` on `task`.
+    pub fn start(
+        task: &str,
+        config: &TaskConfig,
+        layout: AgentLayout,
+        steps: u64,
+        seed: u64,
+    ) -> Result<Self, String> {
+        let mut evaluator = Evaluator::new(task, config, layout, steps, seed)?;
+        let (req_tx, req_rx) = channel::<(u64, Vec<f32>)>();
+        let (res_tx, res_rx) = channel();
+        let thread = std::thread::Builder::new()
+            .name("lnt-evaluator".into())
+            .spawn(move || {
+                for (at, actor) in req_rx {
+                    if res_tx.send((at, evaluator.evaluate(&actor))).is_err() {
+                        break;
+                    }
+                }
+            })
+            .map_err(|e| format!("cannot start the evaluator thread: {e}"))?;
+        Ok(EvalWorker {
+            requests: Some(req_tx),
+            results: res_rx,
+            thread: Some(thread),
+            pending: 0,
+        })
+    }
+
+    /// Asks for an evaluation of `actor` (the forward actor's parameters) at env step `at`.
+    pub fn request(&mut self, at: u64, actor: Vec<f32>) {
+        if let Some(tx) = &self.requests
+            && tx.send((at, actor)).is_ok()
+        {
+            self.pending += 1;
+        }
+    }
+
+    /// The evaluations finished since the last call, in the order requested.
+    pub fn finished(&mut self) -> Vec<(u64, Evaluation)> {
+        let done: Vec<_> = self.results.try_iter().collect();
+        self.pending -= done.len();
+        done
+    }
+
+    /// Waits for every requested evaluation and stops the thread.
+    pub fn drain(mut self) -> Vec<(u64, Evaluation)> {
+        self.requests = None;
+        let done: Vec<_> = self.results.iter().collect();
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+        done
+    }
+}

@@ -1,0 +1,189 @@
+//! The end of a training run: `summary.json` and the paper-style figures (evaluation reward and
+//! cumulative hard resets against env steps).
+
+use lnt_shared::lnt::Mode;
+use lnt_shared::plotting::{FONT, ensure_font};
+use plotters::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// One point of the run's history, taken at every evaluation.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct HistoryPoint {
+    /// Env steps of all actors.
+    pub env_steps: u64,
+    /// Hard resets so far.
+    pub hard_resets: u64,
+    /// The status-quo counterfactual so far.
+    pub status_quo_hard_resets: u64,
+    /// Early aborts so far.
+    pub early_aborts: u64,
+}
+
+/// `summary.json` of a training run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TrainSummary {
+    /// The task.
+    pub env: String,
+    /// The protocol.
+    pub mode: Mode,
+    /// The root seed.
+    pub seed: u64,
+    /// Actors.
+    pub actors: usize,
+    /// Whether the actors ran in the learner's process.
+    pub inline: bool,
+    /// Env steps of all actors, forward and reset.
+    pub total_env_steps: u64,
+    /// By forward policies.
+    pub forward_steps: u64,
+    /// By reset policies.
+    pub reset_steps: u64,
+    /// Hard resets.
+    pub hard_resets: u64,
+    /// Early aborts.
+    pub early_aborts: u64,
+    /// Hard resets the episodic learner would have needed for the same forward experience.
+    pub status_quo_hard_resets: u64,
+    /// Entries into irreversible states (ground truth).
+    pub irreversible_entries: u64,
+    /// Reset attempts that reached `S_reset`.
+    pub reset_success_rate: f64,
+    /// The last evaluation's average reward per step.
+    pub final_eval_reward: Option<f64>,
+    /// The best evaluation's.
+    pub best_eval_reward: Option<f64>,
+    /// Every evaluation: `[env steps, average reward per step]`.
+    pub eval_history: Vec<(u64, f64)>,
+    /// Hard resets, the counterfactual and aborts at every evaluation.
+    pub hard_reset_history: Vec<HistoryPoint>,
+    /// Updates of both agents.
+    pub learner_updates: u64,
+    /// Transitions refused for a non-finite value.
+    pub refused_transitions: u64,
+    /// Transition batches lost between actors and learner.
+    pub dropped_batches: u64,
+    /// Wall-clock seconds.
+    pub wall_s: f64,
+    /// Env steps per second.
+    pub env_steps_per_s: f64,
+    /// Updates per second.
+    pub updates_per_s: f64,
+    /// Share of the actors' time spent in IPC.
+    pub actor_ipc_fraction: f64,
+    /// Whether the run was interrupted before its budget.
+    pub interrupted: bool,
+}
+
+impl TrainSummary {
+    /// The summary without its timings, for comparing runs that should be identical.
+    pub fn without_timings(&self) -> TrainSummary {
+        TrainSummary {
+            wall_s: 0.0,
+            env_steps_per_s: 0.0,
+            updates_per_s: 0.0,
+            actor_ipc_fraction: 0.0,
+            ..self.clone()
+        }
+    }
+}
+
+fn err(e: impl std::fmt::Display) -> String {
+    e.to_string()
+}
+
+/// Draws `eval_reward.png` and `hard_resets.png` into `dir`.
+pub fn plots(dir: &Path, s: &TrainSummary) -> Result<(), String> {
+    ensure_font()?;
+    let title = format!("{} · {} · seed {}", s.env, s.mode, s.seed);
+    let xmax = (s.total_env_steps.max(1)) as f64;
+    {
+        let path = dir.join("eval_reward.png");
+        let root = BitMapBackend::new(&path, (800, 480)).into_drawing_area();
+        root.fill(&WHITE).map_err(err)?;
+        let ymax = s.eval_history.iter().map(|p| p.1).fold(0.0, f64::max).max(0.05) * 1.15;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(
+                format!("Evaluation: average reward per step ({title})"),
+                (FONT, 18),
+            )
+            .margin(14)
+            .x_label_area_size(40)
+            .y_label_area_size(60)
+            .build_cartesian_2d(0.0..xmax, 0.0..ymax)
+            .map_err(err)?;
+        chart
+            .configure_mesh()
+            .x_desc("env steps")
+            .y_desc("reward per step")
+            .label_style((FONT, 13))
+            .draw()
+            .map_err(err)?;
+        let pts: Vec<(f64, f64)> = s.eval_history.iter().map(|&(x, y)| (x as f64, y)).collect();
+        let blue = RGBColor(31, 119, 180);
+        chart
+            .draw_series(LineSeries::new(pts.clone(), blue.stroke_width(2)))
+            .map_err(err)?;
+        chart
+            .draw_series(pts.iter().map(|&p| Circle::new(p, 3, blue.filled())))
+            .map_err(err)?;
+        root.present().map_err(err)?;
+    }
+    let path = dir.join("hard_resets.png");
+    let root = BitMapBackend::new(&path, (800, 480)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let h = &s.hard_reset_history;
+    let ymax = h
+        .iter()
+        .map(|p| p.hard_resets.max(p.status_quo_hard_resets))
+        .max()
+        .unwrap_or(1)
+        .max(1) as f64
+        * 1.1;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(format!("Cumulative hard resets ({title})"), (FONT, 18))
+        .margin(14)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0.0..xmax, 0.0..ymax)
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .x_desc("env steps")
+        .y_desc("hard resets")
+        .label_style((FONT, 13))
+        .draw()
+        .map_err(err)?;
+    let series = [
+        (
+            "hard resets",
+            RGBColor(214, 39, 40),
+            h.iter()
+                .map(|p| (p.env_steps as f64, p.hard_resets as f64))
+                .collect::<Vec<_>>(),
+        ),
+        (
+            "status quo would need",
+            RGBColor(90, 90, 90),
+            h.iter()
+                .map(|p| (p.env_steps as f64, p.status_quo_hard_resets as f64))
+                .collect(),
+        ),
+    ];
+    for (label, color, pts) in series {
+        chart
+            .draw_series(LineSeries::new(pts, color.stroke_width(2)))
+            .map_err(err)?
+            .label(label)
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperLeft)
+        .label_font((FONT, 14))
+        .border_style(BLACK)
+        .background_style(WHITE.mix(0.8))
+        .draw()
+        .map_err(err)?;
+    root.present().map_err(err)
+}

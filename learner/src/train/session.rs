@@ -1,0 +1,247 @@
+//! What a training run does around the learner, the same in its process and in-process:
+//! evaluations at fixed env-step points, `metrics.csv` and TensorBoard rows, periodic
+//! checkpoints, the progress display, and at the end `summary.json` and the figures.
+
+use super::checkpointing;
+use super::core::Learner;
+use super::eval_worker::EvalWorker;
+use super::report::{self, HistoryPoint, TrainSummary};
+use crate::metrics::{MetricsRow, MetricsSink};
+use iceoryx2::service::Service;
+use indicatif::{ProgressBar, ProgressStyle};
+use lnt_shared::seeding;
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+/// Seconds between heartbeats to the actors.
+const HEARTBEAT: Duration = Duration::from_secs(1);
+/// Seconds between two plain progress lines when standard error is not a terminal.
+const PLAIN_LINE_EVERY: Duration = Duration::from_secs(15);
+
+/// The run's bookkeeping.
+pub struct Session {
+    run_dir: PathBuf,
+    started: Instant,
+    metrics: MetricsSink,
+    evals: Option<EvalWorker>,
+    eval_history: Vec<(u64, f64)>,
+    history: Vec<HistoryPoint>,
+    next_eval: u64,
+    last_report: (Instant, u64, u64),
+    last_line: Instant,
+    last_heartbeat: Instant,
+    last_checkpoint: Instant,
+    progress: Option<ProgressBar>,
+}
+
+impl Session {
+    /// Opens the run's files in `run_dir` and starts the evaluator thread.
+    pub fn start<S: Service>(run_dir: &Path, learner: &Learner<S>) -> Result<Self, String> {
+        let c = learner.config();
+        let metrics = MetricsSink::open(run_dir)
+            .map_err(|e| format!("cannot open the metrics in '{}': {e}", run_dir.display()))?;
+        let eval_seed = seeding::derive(c.run.seed, &["evaluator"], 0);
+        let evals = EvalWorker::start(
+            &c.run.env,
+            &c.task,
+            learner.layout().forward,
+            c.learner.eval_steps,
+            eval_seed,
+        )?;
+        let progress = std::io::stderr().is_terminal().then(|| {
+            let bar = ProgressBar::new(c.run.steps);
+            let style = ProgressStyle::with_template(
+                "{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} env steps {msg}",
+            )
+            .expect("a valid template");
+            bar.set_style(style);
+            bar
+        });
+        let now = Instant::now();
+        Ok(Session {
+            run_dir: run_dir.to_path_buf(),
+            started: now,
+            metrics,
+            evals: Some(evals),
+            eval_history: Vec::new(),
+            history: Vec::new(),
+            next_eval: c.learner.eval_every,
+            last_report: (now, 0, 0),
+            last_line: now,
+            last_heartbeat: now,
+            last_checkpoint: now,
+            progress,
+        })
+    }
+
+    /// Seconds since the run started.
+    pub fn wall_s(&self) -> f64 {
+        self.started.elapsed().as_secs_f64()
+    }
+
+    fn request_eval<S: Service>(&mut self, learner: &Learner<S>) {
+        let n = learner.counters();
+        self.history.push(HistoryPoint {
+            env_steps: n.env_steps(),
+            hard_resets: n.hard_resets,
+            status_quo_hard_resets: n.status_quo_hard_resets,
+            early_aborts: n.early_aborts,
+        });
+        let (forward, _) = learner.agents();
+        let actor = learner.layout().forward.actor_params(forward.params()).to_vec();
+        if let Some(w) = &mut self.evals {
+            w.request(n.env_steps(), actor);
+        }
+    }
+
+    fn collect(&mut self) -> Option<f64> {
+        let done = self.evals.as_mut().map(EvalWorker::finished).unwrap_or_default();
+        self.eval_history
+            .extend(done.iter().map(|(at, e)| (*at, e.reward_per_step)));
+        done.last().map(|(_, e)| e.reward_per_step)
+    }
+
+    /// Everything due after one poll of the learner: evaluations, reports, heartbeats, checkpoints.
+    pub fn tick<S: Service>(&mut self, learner: &mut Learner<S>) -> Result<(), String> {
+        let steps = learner.counters().env_steps();
+        while steps >= self.next_eval {
+            self.request_eval(learner);
+            self.next_eval += learner.config().learner.eval_every;
+        }
+        let fresh = self.collect();
+        let now = Instant::now();
+        if now.duration_since(self.last_heartbeat) >= HEARTBEAT {
+            self.last_heartbeat = now;
+            learner.heartbeat()?;
+        }
+        let every = Duration::from_secs_f64(learner.config().learner.report_every_s);
+        if fresh.is_some() || now.duration_since(self.last_report.0) >= every {
+            self.report(learner, fresh)?;
+        }
+        if now.duration_since(self.last_checkpoint).as_secs() >= learner.config().learner.checkpoint_every_s {
+            self.last_checkpoint = now;
+            checkpointing::write(&self.run_dir, learner, &self.eval_history, self.wall_s())?;
+        }
+        Ok(())
+    }
+
+    fn report<S: Service>(&mut self, learner: &mut Learner<S>, eval: Option<f64>) -> Result<(), String> {
+        let now = Instant::now();
+        let n = learner.counters();
+        let (fu, ru) = learner.updates();
+        let (t0, s0, u0) = self.last_report;
+        let dt = now.duration_since(t0).as_secs_f64().max(1e-9);
+        let row = MetricsRow {
+            wall_s: self.wall_s(),
+            env_steps: n.env_steps(),
+            forward_steps: n.forward_steps,
+            reset_steps: n.reset_steps,
+            learner_updates: fu + ru,
+            hard_resets: n.hard_resets,
+            early_aborts: n.early_aborts,
+            status_quo_hard_resets: n.status_quo_hard_resets,
+            irreversible_entries: n.irreversible_entries,
+            eval_reward: eval,
+            reset_success_rate: n.reset_success_rate(),
+            forward_episode_length: n.mean_forward_episode_length(),
+            reset_q_spread: learner.reset_q_spread(32),
+            env_steps_per_s: (n.env_steps().saturating_sub(s0)) as f64 / dt,
+            updates_per_s: (fu + ru).saturating_sub(u0) as f64 / dt,
+            policy_lag: learner.take_policy_lag(),
+        };
+        self.metrics
+            .write(&row)
+            .map_err(|e| format!("cannot write metrics: {e}"))?;
+        self.last_report = (now, n.env_steps(), fu + ru);
+        let last_eval = self.eval_history.last().map(|e| e.1);
+        let msg = format!(
+            "| eval {} | hard resets {} (status quo {}) | aborts {} | {:.0} steps/s {:.0} upd/s",
+            last_eval.map_or_else(|| "-".into(), |r| format!("{r:.3}")),
+            n.hard_resets,
+            n.status_quo_hard_resets,
+            n.early_aborts,
+            row.env_steps_per_s,
+            row.updates_per_s
+        );
+        match &self.progress {
+            Some(bar) => {
+                bar.set_position(learner.work());
+                bar.set_message(msg);
+            }
+            None if now.duration_since(self.last_line) >= PLAIN_LINE_EVERY => {
+                self.last_line = now;
+                eprintln!(
+                    "[{:>6.0} s] {}/{} env steps {msg}",
+                    self.wall_s(),
+                    n.env_steps(),
+                    learner.config().run.steps
+                );
+            }
+            None => {}
+        }
+        Ok(())
+    }
+
+    /// The end: a last evaluation, a checkpoint, `summary.json`, the figures.
+    pub fn finish<S: Service>(
+        mut self,
+        learner: &mut Learner<S>,
+        interrupted: bool,
+    ) -> Result<TrainSummary, String> {
+        let steps = learner.counters().env_steps();
+        if self.history.last().is_none_or(|h| h.env_steps != steps) {
+            self.request_eval(learner);
+        }
+        let done = self.evals.take().map(EvalWorker::drain).unwrap_or_default();
+        self.eval_history
+            .extend(done.iter().map(|(at, e)| (*at, e.reward_per_step)));
+        let wall_s = self.wall_s();
+        checkpointing::write(&self.run_dir, learner, &self.eval_history, wall_s)?;
+        self.report(learner, self.eval_history.last().map(|e| e.1))?;
+        if let Some(bar) = &self.progress {
+            bar.finish_and_clear();
+        }
+        let n = learner.counters();
+        let (fu, ru) = learner.updates();
+        let c = learner.config();
+        let (ipc, busy) = learner
+            .actors()
+            .iter()
+            .fold((0.0, 0.0), |(i, b), a| (i + a.ipc_s, b + a.busy_s));
+        let summary = TrainSummary {
+            env: c.run.env.clone(),
+            mode: c.lnt.mode,
+            seed: c.run.seed,
+            actors: c.run.actors,
+            inline: c.run.inline,
+            total_env_steps: n.env_steps(),
+            forward_steps: n.forward_steps,
+            reset_steps: n.reset_steps,
+            hard_resets: n.hard_resets,
+            early_aborts: n.early_aborts,
+            status_quo_hard_resets: n.status_quo_hard_resets,
+            irreversible_entries: n.irreversible_entries,
+            reset_success_rate: n.reset_success_rate(),
+            final_eval_reward: self.eval_history.last().map(|e| e.1),
+            best_eval_reward: self.eval_history.iter().map(|e| e.1).reduce(f64::max),
+            eval_history: self.eval_history.clone(),
+            hard_reset_history: self.history.clone(),
+            learner_updates: fu + ru,
+            refused_transitions: learner.records().1,
+            dropped_batches: learner.actors().iter().map(|a| a.dropped).sum(),
+            wall_s,
+            env_steps_per_s: n.env_steps() as f64 / wall_s.max(1e-9),
+            updates_per_s: (fu + ru) as f64 / wall_s.max(1e-9),
+            actor_ipc_fraction: if busy > 0.0 { ipc / busy } else { 0.0 },
+            interrupted,
+        };
+        let json = serde_json::to_string_pretty(&summary).expect("a summary serializes");
+        let path = self.run_dir.join("summary.json");
+        std::fs::write(&path, json).map_err(|e| format!("cannot write '{}': {e}", path.display()))?;
+        if let Err(e) = report::plots(&self.run_dir, &summary) {
+            eprintln!("warning: the figures were not drawn: {e}");
+        }
+        Ok(summary)
+    }
+}
