@@ -20,10 +20,11 @@ pub struct Adder<S: Service> {
 }
 
 impl<S: Service> Adder<S> {
-    /// An adder for actor `rank` of a task with the given dimensions.
+    /// An adder for process `incarnation` of actor `rank`, of a task with the given dimensions.
     pub fn new(
         factory: &PortFactory<S, TransitionBatch, ()>,
         rank: u32,
+        incarnation: u32,
         obs_dim: usize,
         act_dim: usize,
     ) -> Result<Self, IpcError> {
@@ -38,7 +39,9 @@ impl<S: Service> Adder<S> {
             .map_err(|e| IpcError(format!("cannot create the transitions publisher: {e:?}")))?;
         let batch = Box::new(TransitionBatch {
             actor: rank,
+            incarnation,
             len: 0,
+            reserved: 0,
             seq: 0,
             obs_dim: obs_dim as u32,
             act_dim: act_dim as u32,

@@ -41,7 +41,8 @@ pub fn run(args: &Args) -> Result<(), Failure> {
     let node = Rc::new(
         node::<ipc::Service>(&run, &format!("actor-{}", args.rank)).map_err(|e| Failure::Runtime(e.0))?,
     );
-    let mut actor = Actor::new(&node, &config, args.rank, true).map_err(Failure::Runtime)?;
+    let mut actor =
+        Actor::new(&node, &config, args.rank, std::process::id(), true).map_err(Failure::Runtime)?;
     let mut since_check = 0;
     let outcome = loop {
         since_check += 1;

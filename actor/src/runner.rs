@@ -55,9 +55,16 @@ pub struct Actor<S: Service> {
 }
 
 impl<S: Service> Actor<S> {
-    /// Actor `rank` of the run `config` describes. With `operator`, its hard resets go through
-    /// the run's operator; without, the simulator resets itself (in-process runs).
-    pub fn new(node: &Rc<Node<S>>, config: &TrainConfig, rank: u32, operator: bool) -> Result<Self, String> {
+    /// Actor `rank` of the run `config` describes, in its process `incarnation` (a restarted
+    /// actor is a new one). With `operator`, its hard resets go through the run's operator;
+    /// without, the simulator resets itself (in-process runs).
+    pub fn new(
+        node: &Rc<Node<S>>,
+        config: &TrainConfig,
+        rank: u32,
+        incarnation: u32,
+        operator: bool,
+    ) -> Result<Self, String> {
         let run = RunName::new(&config.run.name).map_err(|e| e.0)?;
         let limits = config.limits();
         let env = task::make(&config.run.env, &config.task).map_err(|e| e.to_string())?;
@@ -70,7 +77,7 @@ impl<S: Service> Actor<S> {
             None
         };
         let transitions = services::transitions(node, &run, limits).map_err(|e| e.0)?;
-        let adder = Adder::new(&transitions, rank, obs, act).map_err(|e| e.0)?;
+        let adder = Adder::new(&transitions, rank, incarnation, obs, act).map_err(|e| e.0)?;
         let snapshot = services::snapshot(node, &run, limits).map_err(|e| e.0)?;
         let snapshots = SnapshotClient::new(&snapshot, layout.hash(), layout.floats()).map_err(|e| e.0)?;
         let control = services::control(node, &run, limits)
@@ -177,9 +184,8 @@ impl<S: Service> Actor<S> {
         if self.latest.state == RunControl::STOP {
             return Ok(Progress::Stopped);
         }
-        let allowed = self
-            .latest
-            .allows(self.controller.counters().env_steps(), self.work());
+        let env_steps = self.controller.counters().env_steps();
+        let allowed = self.latest.allows(self.rank as usize, env_steps, self.work());
         let Some(policies) = self.policies.as_mut().filter(|_| allowed) else {
             // The learner may be waiting for exactly these records to pay for its next updates.
             if self.adder.pending() > 0 {

@@ -21,7 +21,7 @@ fn the_adder_sends_full_batches_and_flushes_the_rest() {
     let run = RunName::new("a-adder").unwrap();
     let factory = services::transitions(&node, &run, LIMITS).unwrap();
     let learner = factory.subscriber_builder().create().unwrap();
-    let mut adder = Adder::new(&factory, 1, 4, 2).unwrap();
+    let mut adder = Adder::new(&factory, 1, 7, 4, 2).unwrap();
     let counters = Counters {
         forward_steps: 70,
         ..Counters::default()
@@ -45,7 +45,7 @@ fn the_adder_sends_full_batches_and_flushes_the_rest() {
     assert_eq!(rest.records[5].reward_forward, (BATCH_LEN + 5) as f32);
     assert_eq!(rest.counters.values[0], 70);
     assert!(
-        Adder::new(&factory, 1, 64, 2).is_err(),
+        Adder::new(&factory, 1, 7, 64, 2).is_err(),
         "too large an observation is refused"
     );
 }

@@ -201,8 +201,9 @@ impl TrainConfig {
         let r = &self.run;
         crate::ipc::RunName::new(&r.name).map_err(|e| e.0)?;
         let env = task::make(&r.env, &self.task).map_err(|e| e.to_string())?;
-        if r.actors == 0 || r.actors > 64 {
-            return Err(format!("actors must be between 1 and 64, got {}", r.actors));
+        if r.actors == 0 || r.actors > crate::ipc::messages::MAX_ACTORS {
+            let most = crate::ipc::messages::MAX_ACTORS;
+            return Err(format!("actors must be between 1 and {most}, got {}", r.actors));
         }
         if r.steps == 0 {
             return Err("steps (the env-step budget) must be at least 1".into());

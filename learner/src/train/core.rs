@@ -27,25 +27,65 @@ use lnt_shared::nn::snapshot::SnapshotLayout;
 use lnt_shared::seeding::{self, Rng};
 use lnt_shared::train_config::{Cadence, TrainConfig};
 
-/// What the learner knows of one actor.
+/// What the learner knows of one actor rank, over all the processes it has had.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct ActorView {
-    /// Its counters in its latest batch.
+    /// The counters of its current process, from its latest batch.
     pub counters: Counters,
+    /// The counters of its earlier processes (it was restarted), summed.
+    pub retired: Counters,
+    /// Which process of the rank sent the latest batch.
+    pub incarnation: Option<u32>,
     /// The sequence number of its latest batch.
     pub last_seq: Option<u64>,
     /// Batches lost between the ones received (a lagging learner drops the oldest).
     pub dropped: u64,
-    /// Seconds it spent in IPC, of `busy_s`.
+    /// Processes of the rank seen.
+    pub processes: u32,
+    /// Seconds its current process spent in IPC, of `busy_s`.
     pub ipc_s: f64,
-    /// Seconds it has run.
+    /// Seconds its current process has run.
     pub busy_s: f64,
 }
 
 impl ActorView {
-    /// Decisions it has taken: env steps and early aborts (what its allowance counts).
+    /// Its counters over all its processes.
+    pub fn total(&self) -> Counters {
+        let mut c = self.retired;
+        c.add(&self.counters);
+        c
+    }
+
+    /// Decisions of its current process: env steps and early aborts (what its allowance counts).
     pub fn work(&self) -> u64 {
         self.counters.env_steps() + self.counters.early_aborts
+    }
+
+    /// Whether it has used up its share of the budget: `share` env steps, or (an actor whose
+    /// actions are all refused) the most decisions they allow.
+    pub fn finished(&self, share: u64) -> bool {
+        let t = self.total();
+        t.env_steps() >= share
+            || t.env_steps() + t.early_aborts >= share.saturating_mul(RunControl::MAX_DECISIONS_PER_STEP)
+    }
+
+    fn take(&mut self, batch: &TransitionBatch) {
+        if self.incarnation != Some(batch.incarnation) {
+            if self.incarnation.is_some() {
+                self.retired.add(&self.counters);
+            }
+            self.incarnation = Some(batch.incarnation);
+            self.processes += 1;
+            self.last_seq = None;
+        }
+        if let Some(last) = self.last_seq
+            && batch.seq > last + 1
+        {
+            self.dropped += batch.seq - last - 1;
+        }
+        self.last_seq = Some(batch.seq);
+        self.counters = Counters::from(&batch.counters);
+        (self.ipc_s, self.busy_s) = (batch.ipc_seconds, batch.busy_seconds);
     }
 }
 
@@ -100,7 +140,7 @@ pub struct Learner<S: Service> {
     version: u64,
     since_snapshot: u64,
     generation: u64,
-    last_allowance: u64,
+    last_control: RunControl,
     stopping: bool,
     records: u64,
     refused: u64,
@@ -176,7 +216,10 @@ impl<S: Service> Learner<S> {
             version: 0,
             since_snapshot: 0,
             generation: 0,
-            last_allowance: u64::MAX,
+            last_control: RunControl {
+                generation: u64::MAX,
+                ..RunControl::default()
+            },
             stopping: false,
             records: 0,
             refused: 0,
@@ -203,18 +246,19 @@ impl<S: Service> Learner<S> {
         &self.actors
     }
 
-    /// The actors' counters, summed.
+    /// The actors' counters over all their processes, summed.
     pub fn counters(&self) -> Counters {
         let mut c = Counters::default();
         for a in &self.actors {
-            c.add(&a.counters);
+            c.add(&a.total());
         }
         c
     }
 
-    /// Decisions of all actors (env steps and early aborts).
+    /// Decisions of all actors over all their processes (env steps and early aborts).
     pub fn work(&self) -> u64 {
-        self.actors.iter().map(ActorView::work).sum()
+        let c = self.counters();
+        c.env_steps() + c.early_aborts
     }
 
     /// Updates done by the forward and the reset agent.
@@ -269,14 +313,10 @@ impl<S: Service> Learner<S> {
         (self.forward.last, self.reset.last)
     }
 
-    /// Whether every actor has used up its share of the budget: its env steps, or (an actor whose
-    /// actions are all refused) its most decisions.
+    /// Whether every actor has used up its share of the budget.
     pub fn budget_spent(&self) -> bool {
         let share = self.share();
-        let most = share.saturating_mul(RunControl::MAX_DECISIONS_PER_STEP);
-        self.actors
-            .iter()
-            .all(|a| a.counters.env_steps() >= share || a.work() >= most)
+        self.actors.iter().all(|a| a.finished(share))
     }
 
     /// Each actor's share of the env-step budget.
@@ -326,14 +366,7 @@ impl<S: Service> Learner<S> {
                     self.actors.len()
                 ));
             };
-            if let Some(last) = view.last_seq
-                && batch.seq > last + 1
-            {
-                view.dropped += batch.seq - last - 1;
-            }
-            view.last_seq = Some(batch.seq);
-            view.counters = Counters::from(&batch.counters);
-            (view.ipc_s, view.busy_s) = (batch.ipc_seconds, batch.busy_seconds);
+            view.take(&batch);
             for record in &batch.records[..batch.len as usize] {
                 if self.replay.push_record(record).is_err() {
                     self.refused += 1;
@@ -409,9 +442,10 @@ impl<S: Service> Learner<S> {
         Ok(())
     }
 
-    /// The decisions each actor may have taken: the work whose updates are paid, plus the slack,
-    /// within its share of the budget.
-    fn allowance(&self) -> u64 {
+    /// The control for every rank: an actor may run `step_slack` decisions (shared among the
+    /// unfinished ranks) beyond the work whose updates are paid, and its process may take its
+    /// rank's share of the budget less what earlier processes of the rank took.
+    fn control_now(&self) -> RunControl {
         let primary = if self.reset.learns {
             &self.reset
         } else {
@@ -419,13 +453,33 @@ impl<S: Service> Learner<S> {
         };
         let utd = self.config.learner.updates_per_step;
         let owed_work = (primary.owed.max(0.0) / utd) as u64;
-        let total = (self.work() + self.config.learner.step_slack).saturating_sub(owed_work);
-        total.div_ceil(self.actors.len() as u64)
+        let share = self.share();
+        let active = self.actors.iter().filter(|a| !a.finished(share)).count().max(1) as u64;
+        let headroom = self.config.learner.step_slack.saturating_sub(owed_work) / active;
+        let mut c = RunControl {
+            state: if self.stopping {
+                RunControl::STOP
+            } else {
+                RunControl::RUN
+            },
+            ..RunControl::default()
+        };
+        for (rank, a) in self.actors.iter().enumerate() {
+            c.allowance[rank] = a.work() + headroom;
+            c.env_step_cap[rank] = share.saturating_sub(a.retired.env_steps());
+        }
+        c
     }
 
     fn publish_control(&mut self) -> Result<(), String> {
-        let allowance = self.allowance();
-        if allowance == self.last_allowance && !self.stopping {
+        let c = self.control_now();
+        let same = (c.state, c.allowance, c.env_step_cap)
+            == (
+                self.last_control.state,
+                self.last_control.allowance,
+                self.last_control.env_step_cap,
+            );
+        if same {
             // A late or restarted reader gets the latest snapshot and control once the publisher
             // looks for new connections.
             self.snapshot
@@ -436,46 +490,28 @@ impl<S: Service> Learner<S> {
                 .map_err(|e| format!("control connections: {e:?}"))?;
             return Ok(());
         }
-        self.last_allowance = allowance;
-        self.send_control(
-            if self.stopping {
-                RunControl::STOP
-            } else {
-                RunControl::RUN
-            },
-            allowance,
-        )
+        self.send_control(c)
     }
 
-    fn send_control(&mut self, state: u32, step_allowance: u64) -> Result<(), String> {
+    fn send_control(&mut self, mut c: RunControl) -> Result<(), String> {
         self.generation += 1;
-        let c = RunControl {
-            state,
-            reserved: 0,
-            step_allowance,
-            env_step_cap: self.share(),
-            generation: self.generation,
-        };
+        c.generation = self.generation;
         self.control
             .send_copy(c)
             .map_err(|e| format!("cannot send the run control: {e:?}"))?;
+        self.last_control = c;
         Ok(())
     }
 
     /// Repeats the current control (a heartbeat that tells waiting actors the learner lives).
     pub fn heartbeat(&mut self) -> Result<(), String> {
-        let state = if self.stopping {
-            RunControl::STOP
-        } else {
-            RunControl::RUN
-        };
-        self.send_control(state, self.last_allowance)
+        self.send_control(self.control_now())
     }
 
     /// Tells every actor to stop.
     pub fn stop(&mut self) -> Result<(), String> {
         self.stopping = true;
-        self.send_control(RunControl::STOP, self.last_allowance)
+        self.send_control(self.control_now())
     }
 
     /// The mean spread (standard deviation over the ensemble) of the reset critics' Q on up to

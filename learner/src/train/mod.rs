@@ -254,7 +254,7 @@ fn run_inline(config: &TrainConfig, dir: &Path) -> Result<TrainSummary, Failure>
     let node = Rc::new(node::<local::Service>(&run, "learner").map_err(|e| runtime(e.0))?);
     let mut learner = Learner::new(&*node, config, None).map_err(runtime)?;
     let mut actors = (0..config.run.actors as u32)
-        .map(|rank| Actor::new(&node, config, rank, false))
+        .map(|rank| Actor::new(&node, config, rank, 0, false))
         .collect::<Result<Vec<_>, _>>()
         .map_err(runtime)?;
     let mut session = Session::start(dir, &learner).map_err(runtime)?;

@@ -188,12 +188,17 @@ impl From<&CountersWire> for Counters {
 /// Up to [`BATCH_LEN`] transitions of one actor, with its running totals at the last of them.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, ZeroCopySend)]
-#[type_name("lnt::TransitionBatch_v1")]
+#[type_name("lnt::TransitionBatch_v2")]
 pub struct TransitionBatch {
     /// The sending actor's rank.
     pub actor: u32,
+    /// Which process of the rank sent it (a restarted actor is a new incarnation, its counters
+    /// start again from zero).
+    pub incarnation: u32,
     /// How many of `records` are filled.
     pub len: u32,
+    /// Padding.
+    pub reserved: u32,
     /// The actor's batch sequence number (gaps reveal dropped batches).
     pub seq: u64,
     /// The observation dimension of the task.
@@ -228,42 +233,61 @@ pub struct SnapshotHeader {
     pub floats: u64,
 }
 
-/// What the learner tells every actor: run, pause or stop, and how far they may go.
+/// The most actors a run may have (the run control carries one entry per rank).
+pub const MAX_ACTORS: usize = 64;
+
+/// What the learner tells every actor: run, pause or stop, and how far each may go.
 #[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ZeroCopySend)]
-#[type_name("lnt::RunControl_v2")]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ZeroCopySend)]
+#[type_name("lnt::RunControl_v3")]
 pub struct RunControl {
     /// [`RunControl::RUN`], [`RunControl::PAUSE`] or [`RunControl::STOP`].
     pub state: u32,
     /// Padding.
     pub reserved: u32,
-    /// Each actor may take decisions (env steps and early aborts) up to this total: a rate limit
-    /// that holds the ratio of updates to data.
-    pub step_allowance: u64,
-    /// Each actor's share of the run's env-step budget.
-    pub env_step_cap: u64,
-    /// Increases with every change.
+    /// Increases with every message.
     pub generation: u64,
+    /// Per rank: the decisions (env steps and early aborts) its current process may have taken, a
+    /// rate limit that holds the ratio of updates to data.
+    pub allowance: [u64; MAX_ACTORS],
+    /// Per rank: the env steps its current process may take (its share of the budget, less what
+    /// earlier processes of the rank took).
+    pub env_step_cap: [u64; MAX_ACTORS],
+}
+
+impl Default for RunControl {
+    fn default() -> Self {
+        RunControl {
+            state: RunControl::PAUSE,
+            reserved: 0,
+            generation: 0,
+            allowance: [0; MAX_ACTORS],
+            env_step_cap: [0; MAX_ACTORS],
+        }
+    }
 }
 
 impl RunControl {
-    /// Decisions per env step of the budget that an actor may take at most: aborts take no env
-    /// step, so an actor whose every action is refused still ends.
-    pub const MAX_DECISIONS_PER_STEP: u64 = 20;
-
-    /// Whether an actor with these counts may take one more decision.
-    pub fn allows(&self, env_steps: u64, decisions: u64) -> bool {
-        self.state == RunControl::RUN
-            && decisions < self.step_allowance
-            && env_steps < self.env_step_cap
-            && decisions < self.env_step_cap.saturating_mul(Self::MAX_DECISIONS_PER_STEP)
-    }
     /// Step the environments.
     pub const RUN: u32 = 0;
     /// Hold, keeping the state.
     pub const PAUSE: u32 = 1;
     /// Finish: flush, say goodbye, exit.
     pub const STOP: u32 = 2;
+    /// Decisions per env step of the budget that an actor may take at most: aborts take no env
+    /// step, so an actor whose every action is refused still ends.
+    pub const MAX_DECISIONS_PER_STEP: u64 = 20;
+
+    /// Whether the actor of `rank` with these counts may take one more decision.
+    pub fn allows(&self, rank: usize, env_steps: u64, decisions: u64) -> bool {
+        let (Some(&allowance), Some(&cap)) = (self.allowance.get(rank), self.env_step_cap.get(rank)) else {
+            return false;
+        };
+        self.state == RunControl::RUN
+            && decisions < allowance
+            && env_steps < cap
+            && decisions < cap.saturating_mul(Self::MAX_DECISIONS_PER_STEP)
+    }
 }
 
 /// An actor asks the operator for a hard reset of its env.

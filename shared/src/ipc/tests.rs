@@ -37,7 +37,9 @@ fn transition_batches_arrive_whole() {
     let publisher = service.publisher_builder().create().unwrap();
     let mut batch = TransitionBatch {
         actor: 3,
+        incarnation: 1,
         len: 2,
+        reserved: 0,
         seq: 9,
         obs_dim: 2,
         act_dim: 1,
