@@ -172,7 +172,7 @@ mod tests {
             let truth = AbortRule::Min.fold(&exact);
             for q_min in [truth - margin, truth - 1e-4, truth, truth + 1e-4, truth + margin] {
                 let check = ens.q_values_for_abort(&obs, &act, AbortRule::Min, q_min, &mut fast);
-                assert_eq!(check.abort, !(truth >= q_min));
+                assert_eq!(check.abort, !AbortRule::Min.approves(&exact, q_min).0);
             }
         }
         println!(

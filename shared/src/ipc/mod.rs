@@ -76,14 +76,13 @@ pub fn is_alive<S: Service>(run: &RunName, role: &str) -> bool {
     let mut alive = false;
     let _ = Node::<S>::list(Config::global_config(), |state| {
         match state {
-            NodeState::Alive(view) => {
+            NodeState::Alive(view)
                 if view
                     .details()
                     .as_ref()
-                    .is_some_and(|d| d.name().as_str() == wanted)
-                {
-                    alive = true;
-                }
+                    .is_some_and(|d| d.name().as_str() == wanted) =>
+            {
+                alive = true;
             }
             NodeState::Dead(view) => {
                 let _ = view.try_remove_stale_resources();

@@ -328,10 +328,10 @@ impl QEnsemble {
             }
         }
         self.q_values_exact(obs, action, out);
-        let folded = rule.fold(out);
+        let (approved, folded) = rule.approves(out, q_min);
         AbortCheck {
             folded,
-            abort: !(folded >= q_min),
+            abort: !approved,
             recomputed: true,
         }
     }
@@ -397,8 +397,12 @@ mod tests {
                     for off in [-2.0, -1.0, -0.5, -1e-3, 0.0, 1e-3, 0.5, 1.0, 2.0] {
                         let q_min = truth + off * bound;
                         let check = ens.q_values_for_abort(&obs, &act, rule, q_min, &mut fast);
-                        assert_eq!(check.abort, !(truth >= q_min), "{rule} at {q_min}: {check:?}");
-                        assert_eq!(check.abort, !(rule.fold(&fast) >= q_min));
+                        assert_eq!(
+                            check.abort,
+                            !rule.approves(&exact, q_min).0,
+                            "{rule} at {q_min}: {check:?}"
+                        );
+                        assert_eq!(check.abort, !rule.approves(&fast, q_min).0);
                         if off.abs() >= 2.0 {
                             assert!(!check.recomputed, "a clear case was recomputed: {check:?}");
                         }
