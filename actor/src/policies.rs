@@ -1,6 +1,12 @@
 //! The policies an actor runs, built from the learner's latest snapshot: the forward policy and
 //! the reset policy (each with its exploration noise) and the reset agent's Q-ensemble, which
 //! approves every forward action.
+//!
+//! The abort check is armed once a snapshot's ensemble deems the initial state safe: its folded
+//! `Q(s₀, π_reset(s₀)) ≥ Q_min` (the paper's safety argument starts from a safe `s₀`, App. A).
+//! Freshly initialized critics value everything near 0; checked before, they would refuse every
+//! forward action, the reset agent would get no transition to learn from, and the forward agent
+//! would learn only that every action at the start ends the try.
 
 use lnt_shared::lnt::{AbortRule, Policies};
 use lnt_shared::nn::noise::ExplorationNoise;
@@ -20,21 +26,23 @@ pub struct SnapshotPolicies {
     version: u64,
     checks: u64,
     recomputed: u64,
+    start: Vec<f32>,
+    armed_at: Option<u64>,
 }
 
 impl SnapshotPolicies {
     /// The policies of `snapshot` (version `version`), exploring with the given noise processes;
-    /// abort checks fold by `rule` against `q_min`.
+    /// abort checks fold by `rule` against `q_min` once armed at the initial observation `start`.
     pub fn new(
         layout: SnapshotLayout,
         snapshot: &[f32],
         version: u64,
         noise: (ExplorationNoise, ExplorationNoise),
-        rule: AbortRule,
-        q_min: f32,
+        (rule, q_min): (AbortRule, f32),
+        start: Vec<f32>,
     ) -> Self {
         let reset_arena = layout.reset_arena(snapshot);
-        SnapshotPolicies {
+        let mut p = SnapshotPolicies {
             forward: PolicyNet::new(&layout.forward, layout.forward_actor(snapshot)),
             reset: PolicyNet::new(&layout.reset, reset_arena),
             ensemble: QEnsemble::new(&layout.reset, reset_arena),
@@ -46,7 +54,30 @@ impl SnapshotPolicies {
             version,
             checks: 0,
             recomputed: 0,
+            start,
+            armed_at: None,
+        };
+        p.try_to_arm();
+        p
+    }
+
+    /// Arms the abort check if this snapshot's ensemble deems the initial state safe.
+    fn try_to_arm(&mut self) {
+        if self.armed_at.is_some() || self.rule == AbortRule::None {
+            return;
         }
+        let mut a = vec![0.0; self.layout.reset.dims.act];
+        self.reset.act(&self.start, &mut a);
+        let mut q = Vec::new();
+        self.ensemble.q_values_exact(&self.start, &a, &mut q);
+        if self.rule.approves(&q, self.q_min).0 {
+            self.armed_at = Some(self.version);
+        }
+    }
+
+    /// The snapshot version that armed the abort check, if one has.
+    pub fn armed_at(&self) -> Option<u64> {
+        self.armed_at
     }
 
     /// Takes the networks of a newer snapshot; the noise processes go on.
@@ -56,6 +87,7 @@ impl SnapshotPolicies {
         self.reset = PolicyNet::new(&l.reset, l.reset_arena(snapshot));
         self.ensemble = QEnsemble::new(&l.reset, l.reset_arena(snapshot));
         self.version = version;
+        self.try_to_arm();
     }
 
     /// The snapshot version the policies come from.
@@ -88,6 +120,10 @@ impl Policies<Vec<f32>, Vec<f32>> for SnapshotPolicies {
         self.reset.act(obs, &mut a);
         self.reset_noise.perturb(&mut a);
         a
+    }
+
+    fn aborts_armed(&mut self) -> bool {
+        self.armed_at.is_some()
     }
 
     fn reset_q_values(&mut self, obs: &Vec<f32>, action: &Vec<f32>, out: &mut Vec<f32>) {

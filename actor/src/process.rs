@@ -41,8 +41,7 @@ pub fn run(args: &Args) -> Result<(), Failure> {
     let node = Rc::new(
         node::<ipc::Service>(&run, &format!("actor-{}", args.rank)).map_err(|e| Failure::Runtime(e.0))?,
     );
-    let mut actor =
-        Actor::new(&node, &config, args.rank, std::process::id(), true).map_err(Failure::Runtime)?;
+    let mut actor = Actor::new(&node, &config, args.rank, std::process::id(), true)?;
     let mut since_check = 0;
     let outcome = loop {
         since_check += 1;
@@ -60,9 +59,10 @@ pub fn run(args: &Args) -> Result<(), Failure> {
                 }
             }
             Ok(Progress::Stopped) => break Ok(()),
-            Err(e) => break Err(Failure::Runtime(format!("actor {}: {e}", args.rank))),
+            Err(Failure::Input(e)) => break Err(Failure::Input(format!("actor {}: {e}", args.rank))),
+            Err(Failure::Runtime(e)) => break Err(Failure::Runtime(format!("actor {}: {e}", args.rank))),
         }
     };
-    let flushed = actor.finish().map_err(Failure::Runtime);
+    let flushed = actor.finish();
     outcome.and(flushed)
 }

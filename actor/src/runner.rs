@@ -13,6 +13,7 @@ use crate::snapshot_client::SnapshotClient;
 use iceoryx2::node::Node;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::service::Service;
+use lnt_shared::cli::Failure;
 use lnt_shared::envs::task::{self, Task};
 use lnt_shared::ipc::messages::{RunControl, TransitionRecord};
 use lnt_shared::ipc::{RunName, is_alive, services};
@@ -52,6 +53,7 @@ pub struct Actor<S: Service> {
     latest: RunControl,
     heard: Instant,
     config: TrainConfig,
+    start: Vec<f32>,
 }
 
 impl<S: Service> Actor<S> {
@@ -64,27 +66,29 @@ impl<S: Service> Actor<S> {
         rank: u32,
         incarnation: u32,
         operator: bool,
-    ) -> Result<Self, String> {
-        let run = RunName::new(&config.run.name).map_err(|e| e.0)?;
+    ) -> Result<Self, Failure> {
+        let run = RunName::new(&config.run.name).map_err(|e| Failure::Input(e.0))?;
         let limits = config.limits();
-        let env = task::make(&config.run.env, &config.task).map_err(|e| e.to_string())?;
+        let env = task::make(&config.run.env, &config.task).map_err(|e| Failure::Input(e.to_string()))?;
         let (obs, act) = (env.observation_space().size(), env.action_space().size());
         let layout = SnapshotLayout::new(obs, act, &config.forward, &config.reset);
         let client = if operator {
-            let factory = services::hard_reset(node, &run, limits).map_err(|e| e.0)?;
-            Some(OperatorClient::new(node.clone(), &factory, rank).map_err(|e| e.0)?)
+            let factory = services::hard_reset(node, &run, limits).map_err(|e| Failure::Runtime(e.0))?;
+            Some(OperatorClient::new(node.clone(), &factory, rank).map_err(|e| Failure::Runtime(e.0))?)
         } else {
             None
         };
-        let transitions = services::transitions(node, &run, limits).map_err(|e| e.0)?;
-        let adder = Adder::new(&transitions, rank, incarnation, obs, act).map_err(|e| e.0)?;
-        let snapshot = services::snapshot(node, &run, limits).map_err(|e| e.0)?;
-        let snapshots = SnapshotClient::new(&snapshot, layout.hash(), layout.floats()).map_err(|e| e.0)?;
+        let transitions = services::transitions(node, &run, limits).map_err(|e| Failure::Runtime(e.0))?;
+        let adder =
+            Adder::new(&transitions, rank, incarnation, obs, act).map_err(|e| Failure::Runtime(e.0))?;
+        let snapshot = services::snapshot(node, &run, limits).map_err(|e| Failure::Runtime(e.0))?;
+        let snapshots = SnapshotClient::new(&snapshot, layout.hash(), layout.floats())
+            .map_err(|e| Failure::Runtime(e.0))?;
         let control = services::control(node, &run, limits)
-            .map_err(|e| e.0)?
+            .map_err(|e| Failure::Runtime(e.0))?
             .subscriber_builder()
             .create()
-            .map_err(|e| format!("cannot subscribe to the run control: {e:?}"))?;
+            .map_err(|e| Failure::Runtime(format!("cannot subscribe to the run control: {e:?}")))?;
         let root = config.run.seed;
         let rank64 = u64::from(rank);
         let noise = |what: &str, kind| {
@@ -96,7 +100,9 @@ impl<S: Service> Actor<S> {
         ));
         let env = OperatedEnv::new(env, client);
         let env_seed = seeding::derive(root, &["actor", "env"], rank64);
-        let controller = Controller::new(config.lnt.clone(), env, env_seed).map_err(|e| e.0)?;
+        let controller =
+            Controller::new(config.lnt.clone(), env, env_seed).map_err(|e| Failure::Input(e.0))?;
+        let start = controller.obs().clone();
         Ok(Actor {
             rank,
             run,
@@ -113,6 +119,7 @@ impl<S: Service> Actor<S> {
             },
             heard: Instant::now(),
             config: config.clone(),
+            start,
         })
     }
 
@@ -143,17 +150,17 @@ impl<S: Service> Actor<S> {
         self.policies.as_ref().map_or((0, 0), SnapshotPolicies::checks)
     }
 
-    fn poll(&mut self) -> Result<(), String> {
+    fn poll(&mut self) -> Result<(), Failure> {
         let t = Instant::now();
         while let Some(c) = self
             .control
             .receive()
-            .map_err(|e| format!("run control: {e:?}"))?
+            .map_err(|e| Failure::Runtime(format!("run control: {e:?}")))?
         {
             self.latest = *c;
             self.heard = Instant::now();
         }
-        let fresh = self.snapshots.poll().map_err(|e| e.0)?;
+        let fresh = self.snapshots.poll()?;
         // Only the reads count as IPC; building the networks from a snapshot is the actor's work.
         self.adder.add_ipc_time(t.elapsed());
         if fresh {
@@ -162,14 +169,15 @@ impl<S: Service> Actor<S> {
                 Some(p) => p.load(self.snapshots.params(), version),
                 None => {
                     let noise = self.noise.take().expect("noise is set until the first snapshot");
-                    let (rule, q_min) = (self.config.lnt.abort_rule, self.config.lnt.q_min);
+                    let check = (self.config.lnt.abort_rule, self.config.lnt.q_min);
+                    let start = self.start.clone();
                     let p = SnapshotPolicies::new(
                         self.layout,
                         self.snapshots.params(),
                         version,
                         noise,
-                        rule,
-                        q_min,
+                        check,
+                        start,
                     );
                     self.policies = Some(p);
                 }
@@ -179,7 +187,7 @@ impl<S: Service> Actor<S> {
     }
 
     /// Reads control and snapshots, then makes one decision if allowed.
-    pub fn step(&mut self) -> Result<Progress, String> {
+    pub fn step(&mut self) -> Result<Progress, Failure> {
         self.poll()?;
         if self.latest.state == RunControl::STOP {
             return Ok(Progress::Stopped);
@@ -189,11 +197,13 @@ impl<S: Service> Actor<S> {
         let Some(policies) = self.policies.as_mut().filter(|_| allowed) else {
             // The learner may be waiting for exactly these records to pay for its next updates.
             if self.adder.pending() > 0 {
-                self.adder.flush(self.controller.counters()).map_err(|e| e.0)?;
+                self.adder
+                    .flush(self.controller.counters())
+                    .map_err(|e| Failure::Runtime(e.0))?;
             }
             if self.heard.elapsed() > LEARNER_SILENCE {
                 if !is_alive::<S>(&self.run, "learner") {
-                    return Err("the learner is gone".into());
+                    return Err(Failure::Runtime("the learner is gone".into()));
                 }
                 self.heard = Instant::now();
             }
@@ -203,19 +213,21 @@ impl<S: Service> Actor<S> {
         if let Some(record) = TransitionRecord::of_tick(&tick, policies.version()) {
             self.adder
                 .add(record, self.controller.counters())
-                .map_err(|e| e.0)?;
+                .map_err(|e| Failure::Runtime(e.0))?;
         }
         if tick.forward_end.is_some() || tick.reset_end.is_some() || tick.hard_reset.is_some() {
             policies.reset_noise();
         }
         if let Some(e) = self.controller.env_mut().take_failure() {
-            return Err(e.0);
+            return Err(Failure::Runtime(e.0));
         }
         Ok(Progress::Stepped)
     }
 
     /// Sends what is still batched, with the final counters.
-    pub fn finish(&mut self) -> Result<(), String> {
-        self.adder.flush(self.controller.counters()).map_err(|e| e.0)
+    pub fn finish(&mut self) -> Result<(), Failure> {
+        self.adder
+            .flush(self.controller.counters())
+            .map_err(|e| Failure::Runtime(e.0))
     }
 }

@@ -4,6 +4,7 @@
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::service::Service;
 use iceoryx2::service::port_factory::publish_subscribe::PortFactory;
+use lnt_shared::cli::Failure;
 use lnt_shared::ipc::IpcError;
 use lnt_shared::ipc::messages::SnapshotHeader;
 
@@ -36,17 +37,19 @@ impl<S: Service> SnapshotClient<S> {
         })
     }
 
-    /// Takes the newest snapshot waiting, if any; returns whether a new one arrived.
-    pub fn poll(&mut self) -> Result<bool, IpcError> {
+    /// Takes the newest snapshot waiting, if any; returns whether a new one arrived. A snapshot
+    /// of another layout is refused with [`Failure::Input`] (the processes were built or
+    /// configured differently); a failure to receive is [`Failure::Runtime`].
+    pub fn poll(&mut self) -> Result<bool, Failure> {
         let mut fresh = false;
         while let Some(sample) = self
             .subscriber
             .receive()
-            .map_err(|e| IpcError(format!("cannot receive a snapshot: {e:?}")))?
+            .map_err(|e| Failure::Runtime(format!("cannot receive a snapshot: {e:?}")))?
         {
             let h = *sample.user_header();
             if h.layout_hash != self.layout_hash || sample.payload().len() != self.floats {
-                return Err(IpcError(format!(
+                return Err(Failure::Input(format!(
                     "snapshot {} has layout {:016x} with {} parameters, this process expects {:016x} with {} (another network size, ensemble or task?)",
                     h.version,
                     h.layout_hash,

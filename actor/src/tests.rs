@@ -80,7 +80,11 @@ fn the_snapshot_client_takes_the_latest_and_refuses_another_layout() {
     );
     publish(2, 0xCD, 4);
     let e = client.poll().unwrap_err();
-    assert!(e.0.contains("layout") && e.0.contains("00000000000000cd"), "{e}");
+    assert_eq!(e.exit_code(), 2, "a snapshot of another layout is bad input");
+    assert!(
+        e.to_string().contains("layout") && e.to_string().contains("00000000000000cd"),
+        "{e}"
+    );
     publish(3, 0xAB, 3);
     assert!(client.poll().is_err(), "a snapshot of another size is refused");
 }

@@ -3,7 +3,9 @@
 //! in the learner as a thread or standalone from a checkpoint, and shows it.
 //!
 //! - [`protocol`]: the paper's evaluation of a forward policy.
+//! - [`standalone`]: `lnt eval`, from a checkpoint or following a live run.
 //! - [`render`]: draws a run of a continuous task as a PNG strip of frames or an animated GIF.
 
 pub mod protocol;
 pub mod render;
+pub mod standalone;

@@ -2,7 +2,7 @@
 //! dispatches to them.
 
 use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
-use lnt_evaluator::render;
+use lnt_evaluator::{render, standalone};
 use lnt_shared::cli::{finish, program_name};
 use std::process::ExitCode;
 
@@ -16,6 +16,9 @@ struct Cli {
 
 #[derive(Subcommand, Debug)]
 enum Command {
+    /// Evaluate a forward policy by the paper's protocol: from a checkpoint, or following a live
+    /// run's snapshots (one JSON line per evaluation).
+    Eval(standalone::Args),
     /// Draw frames of a continuous task under a policy: a PNG strip, or an animated GIF for a
     /// `.gif` output.
     Render(render::Args),
@@ -30,6 +33,7 @@ fn main() -> ExitCode {
         Err(e) => e.exit(),
     };
     finish(match cli.command {
+        Command::Eval(args) => standalone::run(&args),
         Command::Render(args) => render::run(&args),
     })
 }

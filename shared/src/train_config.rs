@@ -154,7 +154,6 @@ impl TrainConfig {
             ..DdpgConfig::default()
         };
         let steps = overrides.steps.unwrap_or(if quick { 30_000 } else { 1_000_000 });
-        let reset_warmup = reset.warmup_steps as u64;
         let config = TrainConfig {
             run: RunSection {
                 name: name.to_string(),
@@ -176,7 +175,7 @@ impl TrainConfig {
                 reset_reward_min: RESET_THRESHOLD,
                 reset_attempts: overrides.reset_attempts.unwrap_or(1),
                 abort_log_capacity: 0,
-                abort_grace_steps: reset_warmup,
+                abort_grace_steps: 0,
                 ..LntConfig::default()
             },
             forward,
@@ -184,7 +183,7 @@ impl TrainConfig {
             learner: LearnerSection {
                 cadence: Cadence::Both,
                 updates_per_step: if quick { 0.5 } else { 1.0 },
-                step_slack: 2_000,
+                step_slack: 1_000,
                 snapshot_every: if quick { 50 } else { 100 },
                 eval_every: (steps / 20).max(1_000),
                 eval_steps: 1_000.max(u64::from(episode)),

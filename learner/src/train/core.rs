@@ -319,6 +319,18 @@ impl<S: Service> Learner<S> {
         self.actors.iter().all(|a| a.finished(share))
     }
 
+    /// Whether every update the data paid for is done (so the number of updates is the data
+    /// times the update-to-data ratio, however fast the actors ran).
+    pub fn caught_up(&self) -> bool {
+        let owes = |t: &Trainee, p: Phase| t.owed >= 1.0 && t.ready(&self.replay, p);
+        !owes(&self.forward, Phase::Forward) && !owes(&self.reset, Phase::Reset)
+    }
+
+    /// Whether the run is over: the budget spent and paid for.
+    pub fn done(&self) -> bool {
+        self.budget_spent() && self.caught_up()
+    }
+
     /// Each actor's share of the env-step budget.
     fn share(&self) -> u64 {
         self.config.run.steps.div_ceil(self.actors.len() as u64)

@@ -218,7 +218,7 @@ fn run_process(config: &TrainConfig, dir: &Path, launch: Option<&Path>) -> Resul
         );
     }
     let mut interrupted = false;
-    while !learner.budget_spent() {
+    while !learner.done() {
         if node.wait(Duration::ZERO).is_err() {
             interrupted = true;
             break;
@@ -255,11 +255,10 @@ fn run_inline(config: &TrainConfig, dir: &Path) -> Result<TrainSummary, Failure>
     let mut learner = Learner::new(&*node, config, None).map_err(runtime)?;
     let mut actors = (0..config.run.actors as u32)
         .map(|rank| Actor::new(&node, config, rank, 0, false))
-        .collect::<Result<Vec<_>, _>>()
-        .map_err(runtime)?;
+        .collect::<Result<Vec<_>, _>>()?;
     let mut session = Session::start(dir, &learner).map_err(runtime)?;
     let (mut interrupted, mut idle) = (false, 0);
-    while !learner.budget_spent() {
+    while !learner.done() {
         if node.wait(Duration::ZERO).is_err() {
             interrupted = true;
             break;
@@ -267,7 +266,7 @@ fn run_inline(config: &TrainConfig, dir: &Path) -> Result<TrainSummary, Failure>
         let mut stepped = 0;
         for actor in &mut actors {
             for _ in 0..INLINE_TURN {
-                match actor.step().map_err(runtime)? {
+                match actor.step()? {
                     Progress::Stepped => stepped += 1,
                     Progress::Waiting | Progress::Stopped => break,
                 }
@@ -285,8 +284,8 @@ fn run_inline(config: &TrainConfig, dir: &Path) -> Result<TrainSummary, Failure>
     }
     learner.stop().map_err(runtime)?;
     for actor in &mut actors {
-        while actor.step().map_err(runtime)? != Progress::Stopped {}
-        actor.finish().map_err(runtime)?;
+        while actor.step()? != Progress::Stopped {}
+        actor.finish()?;
     }
     learner.poll().map_err(runtime)?;
     session.finish(&mut learner, interrupted).map_err(runtime)

@@ -63,6 +63,8 @@ pub struct TrainSummary {
     pub refused_transitions: u64,
     /// Transition batches lost between actors and learner.
     pub dropped_batches: u64,
+    /// Actor processes that sent transitions (more than `actors` when some were restarted).
+    pub actor_processes: u64,
     /// Wall-clock seconds.
     pub wall_s: f64,
     /// Env steps per second.

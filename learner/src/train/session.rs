@@ -105,9 +105,10 @@ impl Session {
     /// Everything due after one poll of the learner: evaluations, reports, heartbeats, checkpoints.
     pub fn tick<S: Service>(&mut self, learner: &mut Learner<S>) -> Result<(), String> {
         let steps = learner.counters().env_steps();
-        while steps >= self.next_eval {
+        if steps >= self.next_eval {
             self.request_eval(learner);
-            self.next_eval += learner.config().learner.eval_every;
+            let every = learner.config().learner.eval_every;
+            self.next_eval = (steps / every + 1) * every;
         }
         let fresh = self.collect();
         let now = Instant::now();
@@ -230,6 +231,7 @@ impl Session {
             learner_updates: fu + ru,
             refused_transitions: learner.records().1,
             dropped_batches: learner.actors().iter().map(|a| a.dropped).sum(),
+            actor_processes: learner.actors().iter().map(|a| u64::from(a.processes)).sum(),
             wall_s,
             env_steps_per_s: n.env_steps() as f64 / wall_s.max(1e-9),
             updates_per_s: (fu + ru) as f64 / wall_s.max(1e-9),

@@ -37,6 +37,13 @@ pub trait Policies<O, A> {
     /// Writes the Q-value of `(obs, action)` of every member of the reset ensemble into `out`
     /// (which the controller clears first).
     fn reset_q_values(&mut self, obs: &O, action: &A, out: &mut Vec<f32>);
+    /// Whether the ensemble's values mean anything yet. Before a learned reset Q-function deems
+    /// even the initial state safe (the premise of the paper's safety argument, App. A), it
+    /// would refuse every action, and the reset agent would never see a transition to learn
+    /// from; the controller checks no action until this says yes.
+    fn aborts_armed(&mut self) -> bool {
+        true
+    }
 }
 
 /// One executed env step, with everything either agent learns from.
@@ -228,7 +235,8 @@ impl<E: Env> Controller<E> {
         let action = policies.forward_action(&self.obs);
         let checking = self.config.mode == Mode::Lnt
             && self.config.abort_rule != AbortRule::None
-            && self.counters.env_steps() >= self.config.abort_grace_steps;
+            && self.counters.env_steps() >= self.config.abort_grace_steps
+            && policies.aborts_armed();
         if checking {
             self.q_buf.clear();
             policies.reset_q_values(&self.obs, &action, &mut self.q_buf);

@@ -1,0 +1,150 @@
+//! `lnt-evaluator eval`: the evaluator as a process of its own. From a checkpoint it evaluates
+//! the saved forward policy once; with `--live` it follows a running learner's snapshots and
+//! evaluates each new one. Either way it prints one JSON line per evaluation.
+
+use crate::protocol::Evaluator;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::ipc;
+use lnt_shared::checkpoint::Checkpoint;
+use lnt_shared::cli::{Failure, say};
+use lnt_shared::envs::task;
+use lnt_shared::ipc::messages::SnapshotHeader;
+use lnt_shared::ipc::{RunName, is_alive, node, quiet_logs, services};
+use lnt_shared::nn::snapshot::SnapshotLayout;
+use lnt_shared::seeding;
+use lnt_shared::train_config::TrainConfig;
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+/// Flags of `deploy/lnt eval`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct Args {
+    /// A checkpoint directory, or a run directory holding one (`RUN_DIR/checkpoint`).
+    #[arg(long, required_unless_present = "live", conflicts_with = "live")]
+    pub checkpoint: Option<PathBuf>,
+    /// Follow the running learner of this run directory and evaluate each new snapshot.
+    #[arg(long, value_name = "RUN_DIR")]
+    pub live: Option<PathBuf>,
+    /// Env steps of one evaluation (the paper's protocol: a hard reset every episode length,
+    /// average forward reward per step) [default: the run's eval_steps].
+    #[arg(long)]
+    pub steps: Option<u64>,
+    /// Seed of the evaluation's start states [default: the run's evaluator stream].
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// With --live: stop after this many evaluations (default: when the learner ends).
+    #[arg(long)]
+    pub evaluations: Option<u64>,
+}
+
+/// `lnt-evaluator eval`.
+pub fn run(args: &Args) -> Result<(), Failure> {
+    if let Some(steps) = args.steps
+        && steps == 0
+    {
+        return Err(Failure::Input("--steps must be at least 1".into()));
+    }
+    match (&args.checkpoint, &args.live) {
+        (Some(path), _) => from_checkpoint(args, path),
+        (None, Some(run_dir)) => live(args, run_dir),
+        (None, None) => Err(Failure::Input("give --checkpoint DIR or --live RUN_DIR".into())),
+    }
+}
+
+fn evaluator(config: &TrainConfig, layout: &SnapshotLayout, args: &Args) -> Result<Evaluator, Failure> {
+    let steps = args.steps.unwrap_or(config.learner.eval_steps);
+    let seed = args
+        .seed
+        .unwrap_or_else(|| seeding::derive(config.run.seed, &["evaluator"], 0));
+    Evaluator::new(&config.run.env, &config.task, layout.forward, steps, seed).map_err(Failure::Input)
+}
+
+fn layout_of(config: &TrainConfig) -> Result<SnapshotLayout, Failure> {
+    let env = task::make(&config.run.env, &config.task).map_err(|e| Failure::Input(e.to_string()))?;
+    let (obs, act) = (env.observation_space().size(), env.action_space().size());
+    Ok(SnapshotLayout::new(obs, act, &config.forward, &config.reset))
+}
+
+fn from_checkpoint(args: &Args, path: &std::path::Path) -> Result<(), Failure> {
+    let checkpoint = Checkpoint::open(path).map_err(Failure::Input)?;
+    let config = &checkpoint.manifest.config;
+    let layout = layout_of(config)?;
+    let snapshot = checkpoint
+        .snapshot(layout.hash(), layout.floats())
+        .map_err(Failure::Input)?;
+    let mut evaluator = evaluator(config, &layout, args)?;
+    let e = evaluator.evaluate(layout.forward_actor(&snapshot));
+    let line = serde_json::json!({
+        "checkpoint": checkpoint.dir.display().to_string(),
+        "env": config.run.env,
+        "trained_env_steps": checkpoint.manifest.env_steps,
+        "snapshot_version": checkpoint.manifest.snapshot_version,
+        "steps": e.steps,
+        "episodes": e.episodes,
+        "reward_per_step": e.reward_per_step,
+        "irreversible_steps": e.irreversible_steps,
+    });
+    say(&format!("{line}\n"));
+    Ok(())
+}
+
+fn live(args: &Args, run_dir: &std::path::Path) -> Result<(), Failure> {
+    quiet_logs();
+    let config = TrainConfig::load(run_dir).map_err(Failure::Input)?;
+    let layout = layout_of(&config)?;
+    let run = RunName::new(&config.run.name).map_err(|e| Failure::Input(e.0))?;
+    let node = node::<ipc::Service>(&run, "evaluator").map_err(|e| Failure::Runtime(e.0))?;
+    let factory = services::snapshot(&node, &run, config.limits()).map_err(|e| Failure::Runtime(e.0))?;
+    let subscriber: Subscriber<ipc::Service, [f32], SnapshotHeader> =
+        factory
+            .subscriber_builder()
+            .create()
+            .map_err(|e| Failure::Runtime(format!("cannot subscribe to snapshots: {e:?}")))?;
+    let mut evaluator = evaluator(&config, &layout, args)?;
+    let (mut done, mut params, mut last_alive_check) = (0u64, vec![0.0f32; layout.floats()], Instant::now());
+    loop {
+        let mut latest = None;
+        while let Some(sample) = subscriber
+            .receive()
+            .map_err(|e| Failure::Runtime(format!("cannot receive a snapshot: {e:?}")))?
+        {
+            let h = *sample.user_header();
+            if h.layout_hash != layout.hash() || sample.payload().len() != layout.floats() {
+                return Err(Failure::Input(format!(
+                    "snapshot {} has layout {:016x} with {} parameters, the run's configuration implies {:016x} with {}",
+                    h.version,
+                    h.layout_hash,
+                    sample.payload().len(),
+                    layout.hash(),
+                    layout.floats()
+                )));
+            }
+            params.copy_from_slice(sample.payload());
+            latest = Some(h);
+        }
+        if let Some(h) = latest {
+            let e = evaluator.evaluate(layout.forward_actor(&params));
+            let line = serde_json::json!({
+                "snapshot_version": h.version,
+                "trained_env_steps": h.env_steps,
+                "learner_updates": h.learner_updates,
+                "steps": e.steps,
+                "reward_per_step": e.reward_per_step,
+            });
+            say(&format!("{line}\n"));
+            done += 1;
+            if args.evaluations.is_some_and(|n| done >= n) {
+                return Ok(());
+            }
+        }
+        if last_alive_check.elapsed() > Duration::from_secs(2) {
+            last_alive_check = Instant::now();
+            if !is_alive::<ipc::Service>(&run, "learner") {
+                return Ok(());
+            }
+        }
+        if node.wait(Duration::from_millis(20)).is_err() {
+            return Ok(());
+        }
+    }
+}

@@ -1,0 +1,320 @@
+//! Training runs end to end: the real learner and actor processes started by `deploy/lnt`,
+//! talking over iceoryx2 shared memory; the in-process mode; the standalone evaluator; bad input.
+
+use lnt_tests::{bin, deploy, run, scratch, stderr, stdout};
+use serde_json::Value;
+use std::collections::BTreeSet;
+use std::path::Path;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+/// Settings that make a short run learn at once and evaluate often.
+const SHORT: &[&str] = &[
+    "--set",
+    "forward.warmup_steps=200",
+    "--set",
+    "reset.warmup_steps=200",
+    "--set",
+    "learner.eval_every=500",
+    "--set",
+    "learner.eval_steps=200",
+];
+
+fn summary(dir: &Path) -> Value {
+    let text = std::fs::read_to_string(dir.join("summary.json")).expect("summary.json");
+    serde_json::from_str(&text).expect("valid JSON")
+}
+
+fn shm_files() -> BTreeSet<String> {
+    std::fs::read_dir("/dev/shm")
+        .map(|d| {
+            d.filter_map(|e| e.ok())
+                .map(|e| e.file_name().to_string_lossy().into_owned())
+                .collect()
+        })
+        .unwrap_or_default()
+}
+
+fn processes_of(dir: &Path) -> Vec<String> {
+    let out = Command::new("pgrep")
+        .args(["-af", &dir.to_string_lossy()])
+        .output()
+        .expect("pgrep runs");
+    String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .filter(|l| l.contains("lnt-actor") || l.contains("lnt-learner"))
+        .map(String::from)
+        .collect()
+}
+
+fn train_args<'a>(dir: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
+    let mut a = vec!["train", "--run-dir", dir, "--overwrite"];
+    a.extend_from_slice(SHORT);
+    a.extend_from_slice(extra);
+    a
+}
+
+#[test]
+fn two_actor_processes_train_evaluate_and_leave_nothing_behind() {
+    let dir = scratch("two-actors");
+    let d = dir.to_str().unwrap();
+    let before = shm_files();
+    let out = deploy(&train_args(d, &["--steps", "1500", "--actors", "2"]));
+    assert!(out.status.success(), "train failed: {}", stderr(&out));
+    let s = summary(&dir);
+    assert_eq!(s["total_env_steps"], 1500, "{s}");
+    assert_eq!(s["actors"], 2);
+    assert_eq!(s["actor_processes"], 2, "both actors sent transitions");
+    assert!(
+        s["learner_updates"].as_u64().unwrap() > 100,
+        "the learner trained: {s}"
+    );
+    let evals = s["eval_history"].as_array().unwrap();
+    assert!(evals.len() >= 3, "the evaluator reported: {s}");
+    assert!(
+        evals
+            .iter()
+            .all(|e| (0.0..=1.0).contains(&e[1].as_f64().unwrap()))
+    );
+    assert_eq!(s["refused_transitions"], 0);
+    for f in [
+        "config.toml",
+        "metrics.csv",
+        "checkpoint/manifest.toml",
+        "eval_reward.png",
+        "hard_resets.png",
+    ] {
+        assert!(dir.join(f).exists(), "{f} was written");
+    }
+    let metrics = std::fs::read_to_string(dir.join("metrics.csv")).unwrap();
+    assert!(metrics.lines().count() >= 2 && metrics.starts_with("wall_s,env_steps"));
+    assert!(std::fs::read_dir(&dir).unwrap().any(|e| {
+        e.unwrap()
+            .file_name()
+            .to_string_lossy()
+            .starts_with("events.out.tfevents")
+    }));
+    assert!(
+        processes_of(&dir).is_empty(),
+        "no process is left: {:?}",
+        processes_of(&dir)
+    );
+    let left: Vec<String> = shm_files()
+        .difference(&before)
+        .filter(|f| !f.ends_with(".global_mgmt"))
+        .cloned()
+        .collect();
+    assert!(left.is_empty(), "shared memory left behind: {left:?}");
+
+    let eval = deploy(&["eval", "--checkpoint", d, "--steps", "300"]);
+    assert!(eval.status.success(), "{}", stderr(&eval));
+    let line: Value = serde_json::from_str(stdout(&eval).trim()).unwrap();
+    assert_eq!(
+        (line["steps"].as_u64(), line["trained_env_steps"].as_u64()),
+        (Some(300), Some(1500))
+    );
+    assert!((0.0..=1.0).contains(&line["reward_per_step"].as_f64().unwrap()));
+}
+
+#[test]
+fn a_killed_actor_is_restarted_and_training_goes_on() {
+    let dir = scratch("restart");
+    let d = dir.to_str().unwrap();
+    bin("lnt-learner");
+    let child = Command::new(lnt_tests::root().join("deploy/lnt"))
+        .args(train_args(d, &["--steps", "4000", "--actors", "1"]))
+        .env("LNT_SKIP_BUILD", "1")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("deploy/lnt starts");
+    let started = Instant::now();
+    let victim = loop {
+        assert!(
+            started.elapsed() < Duration::from_secs(60),
+            "the actor never started"
+        );
+        let rows = std::fs::read_to_string(dir.join("metrics.csv"))
+            .map(|m| m.lines().count())
+            .unwrap_or(0);
+        let actor = processes_of(&dir).into_iter().find(|l| l.contains("lnt-actor"));
+        if let (Some(line), true) = (actor, rows >= 2) {
+            break line.split_whitespace().next().unwrap().to_string();
+        }
+        std::thread::sleep(Duration::from_millis(100));
+    };
+    assert!(
+        Command::new("kill")
+            .args(["-9", &victim])
+            .status()
+            .unwrap()
+            .success()
+    );
+    let out = child.wait_with_output().expect("deploy/lnt ends");
+    assert!(out.status.success(), "the run failed: {}", stderr(&out));
+    assert!(
+        stderr(&out).contains("restarting"),
+        "the supervisor restarted the actor: {}",
+        stderr(&out)
+    );
+    let s = summary(&dir);
+    assert_eq!(
+        s["total_env_steps"], 4000,
+        "the budget was spent after the restart: {s}"
+    );
+    assert_eq!(
+        s["actor_processes"], 2,
+        "a second process took over the rank: {s}"
+    );
+    assert!(processes_of(&dir).is_empty());
+}
+
+fn inline_summary(tag: &str, seed: &str) -> Value {
+    let dir = scratch(tag);
+    let mut args = vec![
+        "train", "--inline", "--steps", "1500", "--actors", "2", "--seed", seed,
+    ];
+    args.extend_from_slice(SHORT);
+    args.extend_from_slice(&["--run-dir", dir.to_str().unwrap()]);
+    let out = run(&bin("lnt-learner"), &args);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let mut s = summary(&dir);
+    for timing in ["wall_s", "env_steps_per_s", "updates_per_s", "actor_ipc_fraction"] {
+        s.as_object_mut().unwrap().remove(timing);
+    }
+    s
+}
+
+#[test]
+fn inline_runs_repeat_bit_for_bit() {
+    let a = inline_summary("inline-a", "5");
+    let b = inline_summary("inline-b", "5");
+    assert_eq!(a, b, "the same seed gives the same run");
+    assert_eq!(a["total_env_steps"], 1500);
+    let c = inline_summary("inline-c", "6");
+    assert_ne!(
+        a["eval_history"], c["eval_history"],
+        "another seed gives another run"
+    );
+}
+
+fn refused(out: &std::process::Output, needles: &[&str]) {
+    let err = stderr(out);
+    assert_eq!(out.status.code(), Some(2), "exit code 2 expected: {err}");
+    assert!(!err.contains("panicked"), "{err}");
+    for n in needles {
+        assert!(err.contains(n), "stderr should name {n:?}: {err}");
+    }
+}
+
+#[test]
+fn bad_training_input_is_refused_by_name() {
+    let dir = scratch("bad-train");
+    let d = dir.join("run");
+    let d = d.to_str().unwrap();
+    refused(
+        &deploy(&["train", "--env", "hopper", "--run-dir", d]),
+        &["unknown task 'hopper'"],
+    );
+    refused(
+        &deploy(&["train", "--steps", "-5", "--run-dir", d]),
+        &["--steps", "-5"],
+    );
+    refused(&deploy(&["train", "--steps", "0", "--run-dir", d]), &["--steps"]);
+    refused(
+        &deploy(&["train", "--set", "reset.taw=0.1", "--run-dir", d]),
+        &["taw"],
+    );
+    refused(
+        &deploy(&["train", "--inline", "--manual-resets", "--run-dir", d]),
+        &["manual resets"],
+    );
+    assert!(!Path::new(d).exists(), "nothing is created for a refused run");
+}
+
+#[test]
+fn unreadable_and_corrupt_checkpoints_are_refused_by_name() {
+    let dir = scratch("bad-checkpoint");
+    refused(
+        &deploy(&["eval", "--checkpoint", dir.join("none").to_str().unwrap()]),
+        &["no checkpoint"],
+    );
+    let run_dir = dir.join("run");
+    let out = run(
+        &bin("lnt-learner"),
+        &[
+            &[
+                "train",
+                "--inline",
+                "--steps",
+                "400",
+                "--run-dir",
+                run_dir.to_str().unwrap(),
+            ],
+            SHORT,
+        ]
+        .concat(),
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    let snapshot = run_dir.join("checkpoint/snapshot.bin");
+    let mut bytes = std::fs::read(&snapshot).unwrap();
+    bytes[100] ^= 0x10;
+    std::fs::write(&snapshot, &bytes).unwrap();
+    refused(
+        &deploy(&["eval", "--checkpoint", run_dir.to_str().unwrap()]),
+        &["snapshot.bin", "corrupt"],
+    );
+    std::fs::write(run_dir.join("checkpoint/manifest.toml"), "format = 1\n[config]\n").unwrap();
+    refused(
+        &deploy(&["eval", "--checkpoint", run_dir.to_str().unwrap()]),
+        &["manifest.toml"],
+    );
+    refused(
+        &deploy(&["eval", "--checkpoint", run_dir.to_str().unwrap(), "--steps", "0"]),
+        &["--steps"],
+    );
+}
+
+#[test]
+fn an_actor_refuses_a_snapshot_of_another_layout() {
+    let dir = scratch("other-layout");
+    let (learner_dir, actor_dir) = (dir.join("learner"), dir.join("actor"));
+    let launch = dir.join("launch");
+    let mut learner = Command::new(bin("lnt-learner"))
+        .args([
+            "train",
+            "--steps",
+            "100000",
+            "--run-dir",
+            learner_dir.to_str().unwrap(),
+            "--launch-file",
+        ])
+        .arg(&launch)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let started = Instant::now();
+    while !std::fs::read_to_string(&launch).is_ok_and(|t| t.contains("ready=1")) {
+        assert!(
+            started.elapsed() < Duration::from_secs(30),
+            "the learner never got ready"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    // The same run, but the actor believes in other network sizes.
+    std::fs::create_dir_all(&actor_dir).unwrap();
+    let config = std::fs::read_to_string(learner_dir.join("config.toml")).unwrap();
+    let other = config.replacen("hidden1 = 400", "hidden1 = 300", 2);
+    assert_ne!(other, config);
+    std::fs::write(actor_dir.join("config.toml"), other).unwrap();
+    let actor = run(
+        &bin("lnt-actor"),
+        &["run", "--run-dir", actor_dir.to_str().unwrap(), "--rank", "0"],
+    );
+    let _ = Command::new("kill")
+        .args(["-TERM", &learner.id().to_string()])
+        .status();
+    let _ = learner.wait();
+    refused(&actor, &["snapshot", "layout"]);
+}
