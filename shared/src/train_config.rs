@@ -14,7 +14,8 @@ use std::path::Path;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Preset {
-    /// Minutes on two cores: 5 reset critics, 2 forward critics, half an update per env step.
+    /// Minutes on two cores: 5 reset critics, 2 forward critics, half an update per env step,
+    /// τ = 0.005.
     Quick,
     /// The paper's settings (App. F.3): 20 critics per agent, one update per env step.
     Paper,
@@ -143,14 +144,20 @@ impl TrainConfig {
         let probe = task::make(&env, &TaskConfig::default()).map_err(|e| e.to_string())?;
         let episode = probe.episode_steps() as u32;
         let (quick, noise) = (preset == Preset::Quick, NoiseKind::kim());
+        // Quick runs move the targets 5× faster (τ = 0.005, the common DDPG/TD3 value): with
+        // KIM's 0.001 the reset critics need tens of thousands of updates to value the start
+        // state above Q_min, longer than a quick run lasts.
+        let tau = if quick { 0.005 } else { 0.001 };
         let forward = DdpgConfig {
             critics: if quick { 2 } else { 20 },
             noise,
+            tau,
             ..DdpgConfig::default()
         };
         let reset = DdpgConfig {
             critics: overrides.ensemble.unwrap_or(if quick { 5 } else { 20 }),
             noise,
+            tau,
             ..DdpgConfig::default()
         };
         let steps = overrides.steps.unwrap_or(if quick { 30_000 } else { 1_000_000 });
