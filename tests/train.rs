@@ -279,29 +279,7 @@ fn unreadable_and_corrupt_checkpoints_are_refused_by_name() {
 fn an_actor_refuses_a_snapshot_of_another_layout() {
     let dir = scratch("other-layout");
     let (learner_dir, actor_dir) = (dir.join("learner"), dir.join("actor"));
-    let launch = dir.join("launch");
-    let mut learner = Command::new(bin("lnt-learner"))
-        .args([
-            "train",
-            "--steps",
-            "100000",
-            "--run-dir",
-            learner_dir.to_str().unwrap(),
-            "--launch-file",
-        ])
-        .arg(&launch)
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let started = Instant::now();
-    while !std::fs::read_to_string(&launch).is_ok_and(|t| t.contains("ready=1")) {
-        assert!(
-            started.elapsed() < Duration::from_secs(30),
-            "the learner never got ready"
-        );
-        std::thread::sleep(Duration::from_millis(50));
-    }
+    let mut learner = ready_learner(&learner_dir, &dir.join("launch"), &[]);
     // The same run, but the actor believes in other network sizes.
     std::fs::create_dir_all(&actor_dir).unwrap();
     let config = std::fs::read_to_string(learner_dir.join("config.toml")).unwrap();
@@ -317,4 +295,90 @@ fn an_actor_refuses_a_snapshot_of_another_layout() {
         .status();
     let _ = learner.wait();
     refused(&actor, &["snapshot", "layout"]);
+}
+
+/// Starts a learner process with no actors and waits until it is ready; returns it.
+fn ready_learner(run_dir: &Path, launch: &Path, extra: &[&str]) -> std::process::Child {
+    let child = Command::new(bin("lnt-learner"))
+        .args([
+            "train",
+            "--steps",
+            "100000",
+            "--run-dir",
+            run_dir.to_str().unwrap(),
+            "--launch-file",
+        ])
+        .arg(launch)
+        .args(extra)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let started = Instant::now();
+    while !std::fs::read_to_string(launch).is_ok_and(|t| t.contains("ready=1")) {
+        assert!(
+            started.elapsed() < Duration::from_secs(30),
+            "the learner never got ready"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    child
+}
+
+#[test]
+fn the_evaluator_follows_a_live_learner() {
+    let dir = scratch("live");
+    let run_dir = dir.join("run");
+    let mut learner = ready_learner(&run_dir, &dir.join("launch"), &[]);
+    let d = run_dir.to_str().unwrap();
+    let out = deploy(&["eval", "--live", d, "--evaluations", "1", "--steps", "150"]);
+    let _ = Command::new("kill")
+        .args(["-TERM", &learner.id().to_string()])
+        .status();
+    let _ = learner.wait();
+    assert!(out.status.success(), "{}", stderr(&out));
+    let line: Value = serde_json::from_str(stdout(&out).trim()).expect("one JSON line");
+    assert_eq!(
+        line["snapshot_version"], 1,
+        "the learner's first snapshot, delivered late: {line}"
+    );
+    assert_eq!(line["steps"], 150);
+}
+
+#[test]
+fn manual_resets_wait_for_a_person_at_the_terminal() {
+    let dir = scratch("manual");
+    let d = dir.join("run");
+    let mut child = Command::new(lnt_tests::root().join("deploy/lnt"))
+        .args(train_args(
+            d.to_str().unwrap(),
+            &["--steps", "600", "--manual-resets", "--mode", "status-quo"],
+        ))
+        .env("LNT_SKIP_BUILD", "1")
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // The person: presses Enter now and then, as long as the run lasts.
+    let mut stdin = child.stdin.take().unwrap();
+    let person = std::thread::spawn(move || {
+        use std::io::Write;
+        while stdin.write_all(b"\n").and_then(|()| stdin.flush()).is_ok() {
+            std::thread::sleep(Duration::from_millis(20));
+        }
+    });
+    let out = child.wait_with_output().unwrap();
+    let _ = person.join();
+    assert!(out.status.success(), "{}", stderr(&out));
+    let err = stderr(&out);
+    assert!(
+        err.contains("needs a hard reset") && err.contains("press Enter"),
+        "{err}"
+    );
+    let s = summary(&d);
+    assert_eq!(
+        s["hard_resets"], 6,
+        "the episodic protocol: one per 100-step episode: {s}"
+    );
 }
