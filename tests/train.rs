@@ -382,3 +382,45 @@ fn manual_resets_wait_for_a_person_at_the_terminal() {
         "the episodic protocol: one per 100-step episode: {s}"
     );
 }
+
+#[test]
+fn a_run_resumes_from_its_checkpoint() {
+    let dir = scratch("resume");
+    let d = dir.to_str().unwrap();
+    let first = run(
+        &bin("lnt-learner"),
+        &[&["train", "--inline", "--steps", "800", "--run-dir", d], SHORT].concat(),
+    );
+    assert!(first.status.success(), "{}", stderr(&first));
+    let before = summary(&dir);
+    let again = run(
+        &bin("lnt-learner"),
+        &["train", "--inline", "--steps", "800", "--run-dir", d],
+    );
+    refused(&again, &["already holds a run", "--resume"]);
+    refused(
+        &run(
+            &bin("lnt-learner"),
+            &["train", "--resume", "--run-dir", d, "--steps", "500"],
+        ),
+        &["--steps 500"],
+    );
+    let resumed = run(
+        &bin("lnt-learner"),
+        &["train", "--resume", "--run-dir", d, "--steps", "1600"],
+    );
+    assert!(resumed.status.success(), "{}", stderr(&resumed));
+    let after = summary(&dir);
+    assert_eq!(after["total_env_steps"], 1600);
+    let (u0, u1) = (
+        before["learner_updates"].as_u64().unwrap(),
+        after["learner_updates"].as_u64().unwrap(),
+    );
+    assert!(u1 > u0, "the agents went on learning: {u0} -> {u1}");
+    let evals = after["eval_history"].as_array().unwrap();
+    assert_eq!(
+        &evals[..before["eval_history"].as_array().unwrap().len()],
+        before["eval_history"].as_array().unwrap()
+    );
+    assert!(evals.last().unwrap()[0] == 1600, "the history goes on: {evals:?}");
+}

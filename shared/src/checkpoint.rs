@@ -51,6 +51,10 @@ pub struct Manifest {
     pub layout_hash: u64,
     /// The actors' counters, summed.
     pub counters: Counters,
+    /// Each actor rank's counters over all its processes.
+    pub actor_counters: Vec<Counters>,
+    /// At every evaluation: `(env steps, hard resets, status-quo hard resets, early aborts)`.
+    pub history: Vec<(u64, u64, u64, u64)>,
     /// The evaluations so far: `(env steps, average reward per step)`.
     pub eval_history: Vec<(u64, f64)>,
     /// Seconds since the run started.
@@ -285,6 +289,8 @@ mod tests {
             snapshot_version: 4,
             layout_hash: 0xAB,
             counters: Counters::default(),
+            actor_counters: vec![Counters::default()],
+            history: vec![(10, 1, 2, 3)],
             eval_history: vec![(10, 0.5)],
             wall_s: 1.0,
             files: Vec::new(),

@@ -1,8 +1,9 @@
 //! Writing a training run's checkpoint (the format and the reading are in
 //! `lnt_shared::checkpoint`): the parameter snapshot the evaluator reads, both agents with their
-//! targets and optimizer moments, the replay, and the counters.
+//! targets and optimizer moments, the replay, the learner's sampling stream, and the counters.
 
 use super::core::Learner;
+use super::report::HistoryPoint;
 use crate::ddpg::AgentState;
 use crate::replay::Replay;
 use iceoryx2::service::Service;
@@ -13,6 +14,7 @@ use std::path::Path;
 const FORWARD_FILE: &str = "forward.bin";
 const RESET_FILE: &str = "reset.bin";
 const REPLAY_FILE: &str = "replay.bin";
+const RNG_FILE: &str = "rng.bin";
 
 fn encode(state: &AgentState) -> Result<Vec<u8>, String> {
     bincode::serde::encode_to_vec(state, bincode::config::standard()).map_err(|e| e.to_string())
@@ -23,6 +25,7 @@ pub fn write<S: Service>(
     run_dir: &Path,
     learner: &Learner<S>,
     eval_history: &[(u64, f64)],
+    history: &[HistoryPoint],
     wall_s: f64,
 ) -> Result<(), String> {
     let dir = run_dir.join("checkpoint");
@@ -36,6 +39,9 @@ pub fn write<S: Service>(
     w.add_bytes(FORWARD_FILE, &encode(&forward.state())?)
         .map_err(err)?;
     w.add_bytes(RESET_FILE, &encode(&reset.state())?).map_err(err)?;
+    let rng = bincode::serde::encode_to_vec(learner.rng(), bincode::config::standard())
+        .map_err(|e| e.to_string())?;
+    w.add_bytes(RNG_FILE, &rng).map_err(err)?;
     learner.replay().save(&w.path(REPLAY_FILE)).map_err(|e| e.0)?;
     w.add_written(REPLAY_FILE).map_err(err)?;
     let (fu, ru) = learner.updates();
@@ -48,6 +54,18 @@ pub fn write<S: Service>(
         snapshot_version: learner.snapshot().1,
         layout_hash: layout.hash(),
         counters: learner.counters(),
+        actor_counters: learner.actors().iter().map(|a| a.total()).collect(),
+        history: history
+            .iter()
+            .map(|h| {
+                (
+                    h.env_steps,
+                    h.hard_resets,
+                    h.status_quo_hard_resets,
+                    h.early_aborts,
+                )
+            })
+            .collect(),
         eval_history: eval_history.to_vec(),
         wall_s,
         files: Vec::new(),
@@ -79,9 +97,21 @@ pub fn restore<S: Service>(checkpoint: &Checkpoint, learner: &mut Learner<S>) ->
     let path = checkpoint.verified_path(REPLAY_FILE)?;
     let (obs, act) = learner.replay().dims();
     let replay = Replay::load(&path, obs, act).map_err(|e| e.0)?;
+    let rng_bytes = checkpoint.read(RNG_FILE)?;
+    let (rng, _) =
+        bincode::serde::decode_from_slice(&rng_bytes, bincode::config::standard()).map_err(|e| {
+            format!(
+                "checkpoint '{}': {RNG_FILE} does not decode: {e}",
+                checkpoint.dir.display()
+            )
+        })?;
     let (forward, reset) = learner.agents_mut();
     forward.restore(f)?;
     reset.restore(r)?;
     *learner.replay_mut() = replay;
-    Ok(())
+    learner.set_rng(rng);
+    learner.resume_counts(
+        &checkpoint.manifest.actor_counters,
+        checkpoint.manifest.snapshot_version,
+    )
 }

@@ -296,6 +296,33 @@ impl<S: Service> Learner<S> {
         &mut self.replay
     }
 
+    /// Continues from a checkpoint's counts: each rank's earlier processes took `per_rank`, and
+    /// the last snapshot had version `version` (the current networks are published as the next).
+    pub fn resume_counts(&mut self, per_rank: &[Counters], version: u64) -> Result<(), String> {
+        if per_rank.len() != self.actors.len() {
+            return Err(format!(
+                "the checkpoint has {} actor ranks, the run {}",
+                per_rank.len(),
+                self.actors.len()
+            ));
+        }
+        for (view, c) in self.actors.iter_mut().zip(per_rank) {
+            view.retired = *c;
+        }
+        self.version = version;
+        self.publish_snapshot()
+    }
+
+    /// The random stream that draws the minibatches (saved with a checkpoint).
+    pub fn rng(&self) -> &Rng {
+        &self.rng
+    }
+
+    /// Takes over a saved sampling stream.
+    pub fn set_rng(&mut self, rng: Rng) {
+        self.rng = rng;
+    }
+
     /// The mean snapshot versions between the policy that chose a transition and the newest,
     /// since the last call.
     pub fn take_policy_lag(&mut self) -> f64 {

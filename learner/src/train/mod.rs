@@ -22,6 +22,7 @@ use crate::operator::OperatorMode;
 use core::Learner;
 use iceoryx2::prelude::{ipc, local};
 use lnt_actor::runner::{Actor, Progress};
+use lnt_shared::checkpoint::Checkpoint;
 use lnt_shared::cli::{Failure, say, utc_stamp};
 use lnt_shared::ipc::{RunName, is_alive, node, quiet_logs};
 use lnt_shared::lnt::{AbortRule, Mode};
@@ -75,8 +76,12 @@ pub struct Args {
     #[arg(long)]
     pub run_dir: Option<PathBuf>,
     /// Replace an earlier run's results in --run-dir.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "resume")]
     pub overwrite: bool,
+    /// Go on with the run in --run-dir from its checkpoint: its configuration, both agents, the
+    /// replay, the counters and the history. Only --steps (a larger budget) may change.
+    #[arg(long, requires = "run_dir", conflicts_with_all = ["env", "mode", "actors", "seed", "q_min", "ensemble", "abort_rule", "reset_attempts", "settings", "inline", "manual_resets"])]
+    pub resume: bool,
     /// Run the actors inside this process, deterministically (the same seed gives the same
     /// summary, timings aside).
     #[arg(long)]
@@ -114,8 +119,37 @@ fn run_name(dir: &Path) -> String {
     )
 }
 
+/// Reads the checkpoint of the run to resume and its configuration (with a new run name and,
+/// given `--steps`, a larger budget).
+fn prepare_resume(args: &Args) -> Result<(TrainConfig, PathBuf, Option<Checkpoint>), Failure> {
+    let dir = args
+        .run_dir
+        .clone()
+        .expect("clap requires --run-dir with --resume");
+    let checkpoint = Checkpoint::open(&dir).map_err(input)?;
+    let mut config = checkpoint.manifest.config.clone();
+    config.run.name = run_name(&dir);
+    if let Some(steps) = args.steps {
+        if steps <= checkpoint.manifest.env_steps as i64 {
+            return Err(input(format!(
+                "--steps {steps} is no more than the {} env steps the checkpoint has already taken",
+                checkpoint.manifest.env_steps
+            )));
+        }
+        config.run.steps = steps as u64;
+    }
+    config.validate().map_err(input)?;
+    let path = dir.join("config.toml");
+    std::fs::write(&path, config.to_toml())
+        .map_err(|e| runtime(format!("cannot write '{}': {e}", path.display())))?;
+    Ok((config, dir, Some(checkpoint)))
+}
+
 /// Checks the flags and resolves the configuration; prepares the run directory.
-pub fn prepare(args: &Args) -> Result<(TrainConfig, PathBuf), Failure> {
+pub fn prepare(args: &Args) -> Result<(TrainConfig, PathBuf, Option<Checkpoint>), Failure> {
+    if args.resume {
+        return prepare_resume(args);
+    }
     let steps = match args.steps {
         Some(s) if s <= 0 => {
             return Err(input(format!(
@@ -152,7 +186,7 @@ pub fn prepare(args: &Args) -> Result<(TrainConfig, PathBuf), Failure> {
     });
     if !args.overwrite && (dir.join("summary.json").exists() || dir.join("checkpoint").exists()) {
         return Err(input(format!(
-            "run directory '{}' already holds a run; pass --overwrite to replace it or choose another --run-dir",
+            "run directory '{}' already holds a run; pass --resume to go on with it, --overwrite to replace it, or choose another --run-dir",
             dir.display()
         )));
     }
@@ -161,17 +195,17 @@ pub fn prepare(args: &Args) -> Result<(TrainConfig, PathBuf), Failure> {
     let path = dir.join("config.toml");
     std::fs::write(&path, config.to_toml())
         .map_err(|e| runtime(format!("cannot write '{}': {e}", path.display())))?;
-    Ok((config, dir))
+    Ok((config, dir, None))
 }
 
 /// `lnt-learner train`.
 pub fn run(args: &Args) -> Result<(), Failure> {
     quiet_logs();
-    let (config, dir) = prepare(args)?;
+    let (config, dir, resumed) = prepare(args)?;
     let summary = if config.run.inline {
-        run_inline(&config, &dir)?
+        run_inline(&config, &dir, resumed.as_ref())?
     } else {
-        run_process(&config, &dir, args.launch_file.as_deref())?
+        run_process(&config, &dir, args.launch_file.as_deref(), resumed.as_ref())?
     };
     say(&format!(
         "{} {}: {} env steps, final eval {}, hard resets {} (status quo {}), early aborts {}, {:.0} s\nresults in {}\n",
@@ -192,7 +226,12 @@ pub fn run(args: &Args) -> Result<(), Failure> {
 
 /// The learner process: actors are other processes (the deploy script starts them once the
 /// launch file says ready).
-fn run_process(config: &TrainConfig, dir: &Path, launch: Option<&Path>) -> Result<TrainSummary, Failure> {
+fn run_process(
+    config: &TrainConfig,
+    dir: &Path,
+    launch: Option<&Path>,
+    resumed: Option<&Checkpoint>,
+) -> Result<TrainSummary, Failure> {
     let run = RunName::new(&config.run.name).map_err(|e| input(e.0))?;
     let node = node::<ipc::Service>(&run, "learner").map_err(|e| runtime(e.0))?;
     let operator = if config.run.manual_resets {
@@ -201,7 +240,10 @@ fn run_process(config: &TrainConfig, dir: &Path, launch: Option<&Path>) -> Resul
         OperatorMode::Simulator
     };
     let mut learner = Learner::new(&node, config, Some(operator)).map_err(runtime)?;
-    let mut session = Session::start(dir, &learner).map_err(runtime)?;
+    if let Some(c) = resumed {
+        checkpointing::restore(c, &mut learner).map_err(input)?;
+    }
+    let mut session = Session::start(dir, &learner, resumed.map(|c| &c.manifest)).map_err(runtime)?;
     if let Some(path) = launch {
         let text = format!(
             "run_dir={}\nrun_name={}\nactors={}\nready=1\n",
@@ -249,14 +291,21 @@ fn run_process(config: &TrainConfig, dir: &Path, launch: Option<&Path>) -> Resul
 const INLINE_TURN: usize = 64;
 
 /// The in-process run: the same learner and actors, stepped in a fixed order.
-fn run_inline(config: &TrainConfig, dir: &Path) -> Result<TrainSummary, Failure> {
+fn run_inline(
+    config: &TrainConfig,
+    dir: &Path,
+    resumed: Option<&Checkpoint>,
+) -> Result<TrainSummary, Failure> {
     let run = RunName::new(&config.run.name).map_err(|e| input(e.0))?;
     let node = Rc::new(node::<local::Service>(&run, "learner").map_err(|e| runtime(e.0))?);
     let mut learner = Learner::new(&*node, config, None).map_err(runtime)?;
     let mut actors = (0..config.run.actors as u32)
         .map(|rank| Actor::new(&node, config, rank, 0, false))
         .collect::<Result<Vec<_>, _>>()?;
-    let mut session = Session::start(dir, &learner).map_err(runtime)?;
+    if let Some(c) = resumed {
+        checkpointing::restore(c, &mut learner).map_err(input)?;
+    }
+    let mut session = Session::start(dir, &learner, resumed.map(|c| &c.manifest)).map_err(runtime)?;
     let (mut interrupted, mut idle) = (false, 0);
     while !learner.done() {
         if node.wait(Duration::ZERO).is_err() {

@@ -9,6 +9,7 @@ use super::report::{self, HistoryPoint, TrainSummary};
 use crate::metrics::{MetricsRow, MetricsSink};
 use iceoryx2::service::Service;
 use indicatif::{ProgressBar, ProgressStyle};
+use lnt_shared::checkpoint::Manifest;
 use lnt_shared::seeding;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -36,8 +37,13 @@ pub struct Session {
 }
 
 impl Session {
-    /// Opens the run's files in `run_dir` and starts the evaluator thread.
-    pub fn start<S: Service>(run_dir: &Path, learner: &Learner<S>) -> Result<Self, String> {
+    /// Opens the run's files in `run_dir` and starts the evaluator thread; a resumed run goes on
+    /// from its checkpoint's history and clock.
+    pub fn start<S: Service>(
+        run_dir: &Path,
+        learner: &Learner<S>,
+        resumed: Option<&Manifest>,
+    ) -> Result<Self, String> {
         let c = learner.config();
         let metrics = MetricsSink::open(run_dir)
             .map_err(|e| format!("cannot open the metrics in '{}': {e}", run_dir.display()))?;
@@ -59,14 +65,34 @@ impl Session {
             bar
         });
         let now = Instant::now();
+        let every = c.learner.eval_every;
+        let (eval_history, history, offset) = match resumed {
+            Some(m) => (
+                m.eval_history.clone(),
+                m.history
+                    .iter()
+                    .map(
+                        |&(env_steps, hard_resets, status_quo_hard_resets, early_aborts)| HistoryPoint {
+                            env_steps,
+                            hard_resets,
+                            status_quo_hard_resets,
+                            early_aborts,
+                        },
+                    )
+                    .collect(),
+                Duration::from_secs_f64(m.wall_s),
+            ),
+            None => (Vec::new(), Vec::new(), Duration::ZERO),
+        };
+        let steps = learner.counters().env_steps();
         Ok(Session {
             run_dir: run_dir.to_path_buf(),
-            started: now,
+            started: now.checked_sub(offset).unwrap_or(now),
             metrics,
             evals: Some(evals),
-            eval_history: Vec::new(),
-            history: Vec::new(),
-            next_eval: c.learner.eval_every,
+            eval_history,
+            history,
+            next_eval: (steps / every + 1) * every,
             last_report: (now, 0, 0),
             last_line: now,
             last_heartbeat: now,
@@ -122,7 +148,13 @@ impl Session {
         }
         if now.duration_since(self.last_checkpoint).as_secs() >= learner.config().learner.checkpoint_every_s {
             self.last_checkpoint = now;
-            checkpointing::write(&self.run_dir, learner, &self.eval_history, self.wall_s())?;
+            checkpointing::write(
+                &self.run_dir,
+                learner,
+                &self.eval_history,
+                &self.history,
+                self.wall_s(),
+            )?;
         }
         Ok(())
     }
@@ -198,7 +230,7 @@ impl Session {
         self.eval_history
             .extend(done.iter().map(|(at, e)| (*at, e.reward_per_step)));
         let wall_s = self.wall_s();
-        checkpointing::write(&self.run_dir, learner, &self.eval_history, wall_s)?;
+        checkpointing::write(&self.run_dir, learner, &self.eval_history, &self.history, wall_s)?;
         self.report(learner, self.eval_history.last().map(|e| e.1))?;
         if let Some(bar) = &self.progress {
             bar.finish_and_clear();
