@@ -2,9 +2,12 @@
 //! a PNG strip of evenly spaced frames or, for a `.gif` output, an animation.
 
 use clap::Args as ClapArgs;
+use lnt_shared::checkpoint::Checkpoint;
 use lnt_shared::cli::Failure;
 use lnt_shared::envs::scene::{Geometry, Role, Scene};
 use lnt_shared::envs::task::{self, Task, TaskConfig};
+use lnt_shared::nn::PolicyNet;
+use lnt_shared::nn::snapshot::SnapshotLayout;
 use lnt_shared::seeding;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -17,8 +20,8 @@ pub struct Args {
     /// The task: cliff_cheetah, cliff_walker, pusher, ball_in_cup or peg_insertion.
     #[arg(long)]
     pub env: String,
-    /// Who acts. Only `random` (uniform actions in [-1, 1]) for now: policy checkpoints come
-    /// with the networks.
+    /// Who acts: `random` (uniform actions in [-1, 1]) or a checkpoint (or run directory) whose
+    /// forward policy then acts without exploration noise.
     #[arg(long, default_value = "random")]
     pub policy: String,
     /// Env steps to run after the hard reset.
@@ -61,13 +64,6 @@ struct Run {
 
 /// Runs `render`.
 pub fn run(args: &Args) -> Result<(), Failure> {
-    if args.policy != "random" {
-        return Err(Failure::Input(format!(
-            "--policy '{}' is not available: only 'random' for now (policy checkpoints come \
-             with the networks)",
-            args.policy
-        )));
-    }
     if args.steps == 0 {
         return Err(Failure::Input("--steps must be at least 1".into()));
     }
@@ -101,8 +97,9 @@ pub fn run(args: &Args) -> Result<(), Failure> {
         ..TaskConfig::default()
     };
     let mut env = task::make(&args.env, &config).map_err(|e| Failure::Input(e.to_string()))?;
+    let mut policy = Policy::of(args, env.as_ref())?;
     let wanted = frame_steps(args, gif);
-    let run = simulate(env.as_mut(), args, &wanted);
+    let run = simulate(env.as_mut(), args, &mut policy, &wanted);
     let frames = run.frames;
     lnt_shared::plotting::ensure_font().map_err(Failure::Runtime)?;
     let delay_ms = if gif {
@@ -143,11 +140,62 @@ fn frame_steps(args: &Args, gif: bool) -> Vec<usize> {
     }
 }
 
-/// Runs the task from a hard reset and keeps the scenes at `wanted` steps.
-fn simulate(env: &mut dyn Task, args: &Args, wanted: &[usize]) -> Run {
-    let mut rng = seeding::rng(args.seed, &["render", "policy"], 0);
+/// Who acts in a rendered run.
+enum Policy {
+    /// Uniform actions in [-1, 1].
+    Random(seeding::Rng, usize),
+    /// A checkpoint's forward policy, without exploration noise.
+    Forward(PolicyNet, usize),
+}
+
+impl Policy {
+    /// `--policy random`, or the forward policy of the checkpoint (or run directory) it names.
+    fn of(args: &Args, env: &dyn Task) -> Result<Self, Failure> {
+        let dim = env.action_space().size();
+        if args.policy == "random" {
+            return Ok(Policy::Random(
+                seeding::rng(args.seed, &["render", "policy"], 0),
+                dim,
+            ));
+        }
+        let checkpoint = Checkpoint::open(Path::new(&args.policy))
+            .map_err(|e| Failure::Input(format!("--policy must be 'random' or a checkpoint: {e}")))?;
+        let c = &checkpoint.manifest.config;
+        if c.run.env != args.env {
+            return Err(Failure::Input(format!(
+                "the checkpoint '{}' holds a policy for {}, not {}",
+                checkpoint.dir.display(),
+                c.run.env,
+                args.env
+            )));
+        }
+        let obs = env.observation_space().size();
+        let layout = SnapshotLayout::new(obs, dim, &c.forward, &c.reset);
+        let snapshot = checkpoint
+            .snapshot(layout.hash(), layout.floats())
+            .map_err(Failure::Input)?;
+        Ok(Policy::Forward(
+            PolicyNet::new(&layout.forward, layout.forward_actor(&snapshot)),
+            dim,
+        ))
+    }
+
+    fn act(&mut self, obs: &[f32]) -> Vec<f32> {
+        match self {
+            Policy::Random(rng, dim) => (0..*dim).map(|_| rng.random_range(-1.0..=1.0)).collect(),
+            Policy::Forward(net, dim) => {
+                let mut a = vec![0.0; *dim];
+                net.act(obs, &mut a);
+                a
+            }
+        }
+    }
+}
+
+/// Runs the task from a hard reset under `policy` and keeps the scenes at `wanted` steps.
+fn simulate(env: &mut dyn Task, args: &Args, policy: &mut Policy, wanted: &[usize]) -> Run {
     let reset = env.reset(Some(seeding::derive(args.seed, &["render", "env"], 0)));
-    let dim = env.action_space().size();
+    let mut obs = reset.obs.clone();
     let mut frames = Vec::with_capacity(wanted.len());
     let mut next = wanted.iter().peekable();
     let caption = |env: &dyn Task, step: usize, rf: Option<f32>, rr: f32, irr: bool| {
@@ -179,8 +227,9 @@ fn simulate(env: &mut dyn Task, args: &Args, wanted: &[usize]) -> Run {
     let mut irreversible_at = reset.truth.irreversible.then_some(0);
     let mut sum_forward = 0.0f64;
     for step in 1..=args.steps {
-        let action: Vec<f32> = (0..dim).map(|_| rng.random_range(-1.0..=1.0)).collect();
+        let action = policy.act(&obs);
         let s = env.step(&action);
+        obs.clone_from(&s.obs);
         sum_forward += f64::from(s.reward_forward);
         if s.truth.irreversible && irreversible_at.is_none() {
             irreversible_at = Some(step);
@@ -366,7 +415,7 @@ mod tests {
         a.policy = "checkpoints/forward.bin".into();
         let e = run(&a).unwrap_err();
         assert_eq!(e.exit_code(), 2);
-        assert!(e.to_string().contains("only 'random' for now"), "{e}");
+        assert!(e.to_string().contains("must be 'random' or a checkpoint"), "{e}");
         let e = run(&args("hopper", &out)).unwrap_err();
         assert!(
             e.exit_code() == 2 && e.to_string().contains("unknown task 'hopper'"),

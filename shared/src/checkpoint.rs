@@ -52,8 +52,10 @@ pub struct Manifest {
     /// The actors' counters, summed.
     pub counters: Counters,
     /// Each actor rank's counters over all its processes.
+    #[serde(default)]
     pub actor_counters: Vec<Counters>,
     /// At every evaluation: `(env steps, hard resets, status-quo hard resets, early aborts)`.
+    #[serde(default)]
     pub history: Vec<(u64, u64, u64, u64)>,
     /// The evaluations so far: `(env steps, average reward per step)`.
     pub eval_history: Vec<(u64, f64)>,
