@@ -424,3 +424,37 @@ fn a_run_resumes_from_its_checkpoint() {
     );
     assert!(evals.last().unwrap()[0] == 1600, "the history goes on: {evals:?}");
 }
+
+#[test]
+fn an_actor_never_outlives_a_dead_learner() {
+    let dir = scratch("dead-learner");
+    let run_dir = dir.join("run");
+    let mut learner = ready_learner(
+        &run_dir,
+        &dir.join("launch"),
+        &["--set", "forward.warmup_steps=100000"],
+    );
+    let actor = Command::new(bin("lnt-actor"))
+        .args(["run", "--run-dir", run_dir.to_str().unwrap(), "--rank", "0"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_secs(2));
+    assert!(
+        Command::new("kill")
+            .args(["-9", &learner.id().to_string()])
+            .status()
+            .unwrap()
+            .success()
+    );
+    let _ = learner.wait();
+    let started = Instant::now();
+    let out = actor.wait_with_output().unwrap();
+    assert!(
+        started.elapsed() < Duration::from_secs(40),
+        "the actor gave up in time"
+    );
+    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
+    assert!(stderr(&out).contains("the learner is gone"), "{}", stderr(&out));
+}
