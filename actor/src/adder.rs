@@ -17,6 +17,7 @@ pub struct Adder<S: Service> {
     batch: Box<TransitionBatch>,
     ipc: Duration,
     started: Instant,
+    reported_work: u64,
 }
 
 impl<S: Service> Adder<S> {
@@ -55,6 +56,7 @@ impl<S: Service> Adder<S> {
             batch,
             ipc: Duration::ZERO,
             started: Instant::now(),
+            reported_work: 0,
         })
     }
 
@@ -79,8 +81,16 @@ impl<S: Service> Adder<S> {
             .map_err(|e| IpcError(format!("cannot send transitions: {e:?}")))?;
         self.batch.seq += 1;
         self.batch.len = 0;
+        self.reported_work = counters.decisions();
         self.ipc += t.elapsed();
         Ok(())
+    }
+
+    /// Whether the learner has yet to hear of some of these decisions: records still batched, or
+    /// counts that moved without a record (aborts that record nothing). The learner pays out an
+    /// actor's allowance from the counts it last heard, so an actor at its allowance must send them.
+    pub fn unreported(&self, counters: &Counters) -> bool {
+        self.pending() > 0 || counters.decisions() != self.reported_work
     }
 
     /// Records batched but not sent yet.

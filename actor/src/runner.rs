@@ -136,8 +136,7 @@ impl<S: Service> Actor<S> {
     /// Decisions taken so far: env steps and early aborts. The learner's allowance counts these,
     /// so an actor whose every action is aborted still uses up its budget.
     pub fn work(&self) -> u64 {
-        let c = self.controller.counters();
-        c.env_steps() + c.early_aborts
+        self.controller.counters().decisions()
     }
 
     /// Time spent in IPC so far.
@@ -196,7 +195,7 @@ impl<S: Service> Actor<S> {
         let allowed = self.latest.allows(self.rank as usize, env_steps, self.work());
         let Some(policies) = self.policies.as_mut().filter(|_| allowed) else {
             // The learner may be waiting for exactly these records to pay for its next updates.
-            if self.adder.pending() > 0 {
+            if self.adder.unreported(self.controller.counters()) {
                 self.adder
                     .flush(self.controller.counters())
                     .map_err(|e| Failure::Runtime(e.0))?;

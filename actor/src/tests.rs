@@ -51,6 +51,25 @@ fn the_adder_sends_full_batches_and_flushes_the_rest() {
 }
 
 #[test]
+fn the_adder_reports_decisions_that_left_no_record() {
+    let node = node();
+    let run = RunName::new("a-unreported").unwrap();
+    let factory = services::transitions(&node, &run, LIMITS).unwrap();
+    let learner = factory.subscriber_builder().create().unwrap();
+    let mut adder = Adder::new(&factory, 0, 0, 4, 2).unwrap();
+    let mut counters = Counters::default();
+    assert!(!adder.unreported(&counters), "nothing happened yet");
+    // Aborts that record nothing for the forward agent still use up the allowance.
+    counters.early_aborts = 3;
+    assert!(adder.unreported(&counters), "the learner must hear of the aborts");
+    adder.flush(&counters).unwrap();
+    let sent = learner.receive().unwrap().expect("the counts went out alone");
+    assert_eq!(sent.len, 0);
+    assert_eq!(Counters::from(&sent.counters).early_aborts, 3);
+    assert!(!adder.unreported(&counters), "reported once, not again");
+}
+
+#[test]
 fn the_snapshot_client_takes_the_latest_and_refuses_another_layout() {
     let node = node();
     let run = RunName::new("a-snap").unwrap();

@@ -58,15 +58,14 @@ impl ActorView {
 
     /// Decisions of its current process: env steps and early aborts (what its allowance counts).
     pub fn work(&self) -> u64 {
-        self.counters.env_steps() + self.counters.early_aborts
+        self.counters.decisions()
     }
 
     /// Whether it has used up its share of the budget: `share` env steps, or (an actor whose
     /// actions are all refused) the most decisions they allow.
     pub fn finished(&self, share: u64) -> bool {
         let t = self.total();
-        t.env_steps() >= share
-            || t.env_steps() + t.early_aborts >= share.saturating_mul(RunControl::MAX_DECISIONS_PER_STEP)
+        t.env_steps() >= share || t.decisions() >= share.saturating_mul(RunControl::MAX_DECISIONS_PER_STEP)
     }
 
     fn take(&mut self, batch: &TransitionBatch) {
@@ -257,8 +256,7 @@ impl<S: Service> Learner<S> {
 
     /// Decisions of all actors over all their processes (env steps and early aborts).
     pub fn work(&self) -> u64 {
-        let c = self.counters();
-        c.env_steps() + c.early_aborts
+        self.counters().decisions()
     }
 
     /// Updates done by the forward and the reset agent.

@@ -42,6 +42,12 @@ impl Counters {
         self.forward_steps + self.reset_steps
     }
 
+    /// Decisions of the controller: env steps and early aborts (an abort takes no env step). The
+    /// learner's allowance counts these, so an actor whose every action is refused still ends.
+    pub fn decisions(&self) -> u64 {
+        self.env_steps() + self.early_aborts
+    }
+
     /// The mean length of the ended forward episodes, in executed steps (0 before the first).
     pub fn mean_forward_episode_length(&self) -> f64 {
         if self.forward_episodes == 0 {
