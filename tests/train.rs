@@ -458,3 +458,40 @@ fn an_actor_never_outlives_a_dead_learner() {
     assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
     assert!(stderr(&out).contains("the learner is gone"), "{}", stderr(&out));
 }
+
+#[test]
+fn a_new_run_never_mixes_with_what_an_earlier_one_left() {
+    let dir = scratch("leftovers");
+    let d = dir.to_str().unwrap();
+    std::fs::create_dir_all(&dir).unwrap();
+    // What a run that crashed before its first checkpoint leaves behind.
+    std::fs::write(dir.join("metrics.csv"), "wall_s,env_steps\n1.0,12345\n").unwrap();
+    std::fs::write(dir.join("events.out.tfevents.1.crashed.1.0"), b"old").unwrap();
+    let learner = |extra: &[&str]| {
+        let base = ["train", "--inline", "--steps", "600", "--run-dir", d];
+        run(&bin("lnt-learner"), &[&base[..], SHORT, extra].concat())
+    };
+    refused(
+        &learner(&[]),
+        &["already holds a run", "metrics.csv", "--overwrite"],
+    );
+    assert!(
+        dir.join("events.out.tfevents.1.crashed.1.0").exists(),
+        "nothing was lost"
+    );
+    let out = learner(&["--overwrite"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let csv = std::fs::read_to_string(dir.join("metrics.csv")).unwrap();
+    assert!(!csv.contains("12345"), "the old rows are gone: {csv}");
+    assert_eq!(
+        csv.lines().filter(|l| l.starts_with("wall_s")).count(),
+        1,
+        "{csv}"
+    );
+    let events: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().starts_with("events.out"))
+        .collect();
+    assert_eq!(events.len(), 1, "only the new run's event file");
+}

@@ -80,15 +80,17 @@ pub struct MetricsSink {
 }
 
 impl MetricsSink {
-    /// Opens both files in `dir` (a resumed run appends to its CSV).
-    pub fn open(dir: &Path) -> std::io::Result<Self> {
+    /// Opens both files in `dir`: a resumed run appends to its CSV, a new run starts it afresh.
+    pub fn open(dir: &Path, resumed: bool) -> std::io::Result<Self> {
         let path = dir.join("metrics.csv");
-        let resumed = path.exists();
+        let append = resumed && path.exists();
         let file = std::fs::OpenOptions::new()
             .create(true)
-            .append(true)
+            .write(true)
+            .append(append)
+            .truncate(!append)
             .open(&path)?;
-        let csv = csv::WriterBuilder::new().has_headers(!resumed).from_writer(file);
+        let csv = csv::WriterBuilder::new().has_headers(!append).from_writer(file);
         Ok(MetricsSink {
             csv,
             events: tensorboard::EventWriter::create(dir)?,
@@ -115,7 +117,7 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("lnt-metrics-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(&dir).unwrap();
-        let mut sink = MetricsSink::open(&dir).unwrap();
+        let mut sink = MetricsSink::open(&dir, false).unwrap();
         let row = MetricsRow {
             env_steps: 100,
             hard_resets: 2,
@@ -129,7 +131,7 @@ mod tests {
         })
         .unwrap();
         drop(sink);
-        let mut again = MetricsSink::open(&dir).unwrap();
+        let mut again = MetricsSink::open(&dir, true).unwrap();
         again
             .write(&MetricsRow {
                 env_steps: 300,

@@ -184,11 +184,16 @@ pub fn prepare(args: &Args) -> Result<(TrainConfig, PathBuf, Option<Checkpoint>)
         let mode = args.mode.unwrap_or(Mode::Lnt);
         PathBuf::from(format!("runs/train-{env}-{mode}-{}", utc_stamp()))
     });
-    if !args.overwrite && (dir.join("summary.json").exists() || dir.join("checkpoint").exists()) {
-        return Err(input(format!(
-            "run directory '{}' already holds a run; pass --resume to go on with it, --overwrite to replace it, or choose another --run-dir",
-            dir.display()
-        )));
+    let held = RUN_FILES.iter().find(|f| dir.join(f).exists());
+    match held {
+        Some(f) if !args.overwrite => {
+            return Err(input(format!(
+                "run directory '{}' already holds a run (its {f}); pass --resume to go on with it, --overwrite to replace it, or choose another --run-dir",
+                dir.display()
+            )));
+        }
+        Some(_) => clear_run(&dir).map_err(runtime)?,
+        None => {}
     }
     std::fs::create_dir_all(&dir).map_err(|e| runtime(format!("cannot create '{}': {e}", dir.display())))?;
     let config = resolve(&run_name(&dir)).map_err(input)?;
@@ -196,6 +201,43 @@ pub fn prepare(args: &Args) -> Result<(TrainConfig, PathBuf, Option<Checkpoint>)
     std::fs::write(&path, config.to_toml())
         .map_err(|e| runtime(format!("cannot write '{}': {e}", path.display())))?;
     Ok((config, dir, None))
+}
+
+/// What a run leaves in its directory (besides `config.toml` and TensorBoard event files).
+const RUN_FILES: [&str; 5] = [
+    "summary.json",
+    "checkpoint",
+    "metrics.csv",
+    "eval_reward.png",
+    "hard_resets.png",
+];
+
+/// Removes an earlier run's results from `dir` (`--overwrite`), so none mixes with the new run's.
+fn clear_run(dir: &Path) -> Result<(), String> {
+    let fail = |p: &Path, e: std::io::Error| format!("cannot remove '{}': {e}", p.display());
+    for f in RUN_FILES {
+        let p = dir.join(f);
+        let removed = if p.is_dir() {
+            std::fs::remove_dir_all(&p)
+        } else {
+            std::fs::remove_file(&p)
+        };
+        match removed {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => return Err(fail(&p, e)),
+            _ => {}
+        }
+    }
+    let entries = std::fs::read_dir(dir).map_err(|e| format!("cannot read '{}': {e}", dir.display()))?;
+    for entry in entries.flatten() {
+        if entry
+            .file_name()
+            .to_string_lossy()
+            .starts_with("events.out.tfevents.")
+        {
+            std::fs::remove_file(entry.path()).map_err(|e| fail(&entry.path(), e))?;
+        }
+    }
+    Ok(())
 }
 
 /// `lnt-learner train`.
