@@ -4,7 +4,7 @@
 
 use crate::envs::spec::RESET_THRESHOLD;
 use crate::envs::task::{self, TaskConfig};
-use crate::lnt::{AbortRule, LntConfig, Mode};
+use crate::lnt::{AbortRecord, AbortRule, LntConfig, Mode};
 use crate::nn::ddpg_config::DdpgConfig;
 use crate::nn::noise::NoiseKind;
 use serde::{Deserialize, Serialize};
@@ -181,8 +181,16 @@ impl TrainConfig {
                 q_min: overrides.q_min.unwrap_or(10.0),
                 reset_reward_min: RESET_THRESHOLD,
                 reset_attempts: overrides.reset_attempts.unwrap_or(1),
+                // The continuous tasks' first refusals come in storms at the start states, as
+                // soon as the reset ensemble values the start above Q_min: taught to the forward
+                // agent as zero-reward terminals they pinned its policy near its first eval
+                // (pusher, 60k steps: eval 0.25 against 0.48–0.55 recording nothing).
+                abort_record: AbortRecord::Nothing,
                 abort_log_capacity: 0,
                 abort_grace_steps: 0,
+                // Algorithm 1: every reset attempt takes a step, so a refusal in S_reset costs
+                // budget instead of repeating without one (pusher: 479 refusals, not 56 000).
+                reset_min_steps: 1,
                 ..LntConfig::default()
             },
             forward,

@@ -183,6 +183,8 @@ pub fn study_config(args: &Args) -> Result<StudyConfig, Failure> {
         abort_record: args.abort_record,
         abort_log_capacity: 0,
         abort_grace_steps: 0,
+        // The reset episode ends on reaching the start, so an attempt begun there is over (§5).
+        reset_min_steps: 0,
     };
     lnt.validate().map_err(|e| input(e.0))?;
     Ok(StudyConfig {

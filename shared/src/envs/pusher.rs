@@ -206,11 +206,14 @@ impl Model for Pusher {
         let d = |a: &[f32], b: &[f32]| ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt();
         let (tip, puck) = (&obs[6..8], &obs[8..10]);
         let reach = rewards::closeness(d(tip, puck), 1.0);
-        let score = |target: &[f32]| {
-            let task = rewards::closeness(d(puck, target), 0.6);
-            rewards::with_control((2.0 * task + reach) / 3.0, action)
-        };
-        (score(&GOAL), score(&PUCK_START))
+        let forward = (2.0 * rewards::closeness(d(puck, &GOAL), 0.6) + reach) / 3.0;
+        let back = rewards::closeness(d(puck, &PUCK_START), 0.6);
+        let home = rewards::closeness(obs[..3].iter().map(|q| q * q).sum::<f32>().sqrt(), 1.0);
+        let reset = 0.6 * back + 0.4 * (back * home + (1.0 - back) * reach);
+        (
+            rewards::with_control(forward, action),
+            rewards::with_control(reset, action),
+        )
     }
 
     fn irreversible(&self) -> bool {
@@ -275,6 +278,31 @@ mod tests {
             assert!(s.reward_reset < 0.7);
         }
         assert!(!env.reset(None).truth.irreversible);
+    }
+
+    #[test]
+    fn s_reset_wants_the_puck_back_and_the_arm_home() {
+        let mut env = TaskEnv::<Pusher>::new(&TaskConfig::default()).unwrap();
+        let start = env.reset(Some(2));
+        assert!(start.reward_reset > 0.8, "the start pose: {}", start.reward_reset);
+        // Fold the arm onto the puck, which stays at its start.
+        let mut folded = None;
+        for _ in 0..40 {
+            let s = env.step(&vec![-1.0, 1.0, 1.0]);
+            let q: f32 = s.obs[..3].iter().map(|q| q * q).sum::<f32>().sqrt();
+            if q > 1.0 {
+                folded = Some(s);
+                break;
+            }
+        }
+        let s = folded.expect("full torque folds the arm");
+        let puck = &s.obs[8..10];
+        let off = ((puck[0] - PUCK_START[0]).powi(2) + (puck[1] - PUCK_START[1]).powi(2)).sqrt();
+        assert!(
+            s.reward_reset < 0.7,
+            "a folded arm is out of S_reset: r_r {} (puck {off:.3} m from its start)",
+            s.reward_reset
+        );
     }
 
     #[test]

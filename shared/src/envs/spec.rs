@@ -38,9 +38,17 @@
 //!
 //! **Pusher** (`pusher`; top view; obs 12 = 3 angles, 3 velocities, tip, puck and goal xy;
 //! act 3, torque 2a; 0.05 s a step; T = 100).
-//! - `reach = closeness(‖tip − puck‖, 1)`.
-//! - `g_f = (2·closeness(‖puck − goal‖, 0.6) + reach)/3`, goal (0.45, 0.3);
-//!   `g_r = (2·closeness(‖puck − start‖, 0.6) + reach)/3`, start (0.45, −0.3).
+//! - `reach = closeness(‖tip − puck‖, 1)`, `back = closeness(‖puck − start‖, 0.6)`,
+//!   `home = closeness(‖q‖, 1)` (the arm's joint angles q against its straight start pose).
+//! - `g_f = (2·closeness(‖puck − goal‖, 0.6) + reach)/3`, goal (0.45, 0.3).
+//! - `g_r = 0.6·back + 0.4·(back·home + (1 − back)·reach)`, start (0.45, −0.3): the paper's
+//!   puck-to-start distance with its arm-to-puck shaping while the puck is away, and the arm's
+//!   start pose once it is back, so `S_reset` holds the puck at the start *and* the arm near its
+//!   start pose (the puck at the start under a folded arm scores 0.6: outside). The paper's
+//!   `(2·back + reach)/3` lets a reset end with the tip parked at the puck; LNT's forward
+//!   episodes begin where resets end, and from there the forward policy learned only to hold
+//!   the tip at the puck (quick preset, 30k steps: eval 0.31 against the status quo's 0.57; with
+//!   this target and no abort check 0.45, as with a hard reset after every reset attempt).
 //! - Irreversible: the puck's centre left the table x ∈ [−0.3, 0.75], y ∈ [−0.6, 0.6]; it then
 //!   stays where it fell and touches nothing.
 //! - p₀: the arm straight along +x, angles + U(±0.02), velocities U(±0.005); the puck at the

@@ -200,6 +200,14 @@ pub struct LntConfig {
     /// from. A grace of the reset agent's warm-up lets it learn first (0: check from the start).
     #[serde(default)]
     pub abort_grace_steps: u64,
+    /// Env steps every reset attempt takes before it may end in `S_reset`. With 0 an attempt
+    /// begun in `S_reset` succeeds at once; an action refused there then meets the same state
+    /// again and again without an env step (a live-lock of refusals, each one a record for the
+    /// forward agent), until the critics move. Algorithm 1 and LNT's code take at least one reset
+    /// step (1), which spends budget on the refusals and gives the reset agent data at the
+    /// states where they happen.
+    #[serde(default)]
+    pub reset_min_steps: u32,
 }
 
 impl Default for LntConfig {
@@ -218,6 +226,7 @@ impl Default for LntConfig {
             abort_record: AbortRecord::ZeroTerminal,
             abort_log_capacity: 100_000,
             abort_grace_steps: 0,
+            reset_min_steps: 0,
         }
     }
 }
@@ -246,6 +255,12 @@ impl LntConfig {
         }
         if self.reset_attempts == 0 {
             return err("reset_attempts (N) must be at least 1".into());
+        }
+        if self.reset_min_steps > self.reset_steps {
+            return err(format!(
+                "reset_min_steps {} exceeds reset_steps (T_r) {}",
+                self.reset_min_steps, self.reset_steps
+            ));
         }
         if !self.q_min.is_finite() {
             return err(format!("q_min must be a finite number, got {}", self.q_min));

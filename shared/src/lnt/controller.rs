@@ -291,7 +291,8 @@ impl<E: Env> Controller<E> {
         let action = policies.reset_action(&self.obs);
         let (mut transition, broken) = self.execute(Phase::Reset, action);
         self.counters.reset_steps += 1;
-        let success = transition.in_reset_region && !broken;
+        let done_min = self.phase_steps >= self.config.reset_min_steps;
+        let success = transition.in_reset_region && done_min && !broken;
         let timed_out = self.phase_steps >= self.config.reset_steps || transition.truncated;
         transition.truncated = !success && (timed_out || broken);
         let mut tick = self.tick(Phase::Reset, Event::Executed(transition));
@@ -363,7 +364,7 @@ impl<E: Env> Controller<E> {
 
     fn begin_reset_attempt(&mut self, tick: &mut Tick<E::Obs, E::Action>) {
         self.counters.reset_attempts += 1;
-        if self.in_reset_region {
+        if self.in_reset_region && self.config.reset_min_steps == 0 {
             self.reset_succeeded(tick);
         } else {
             self.begin(Phase::Reset);

@@ -149,6 +149,43 @@ fn abort_on_the_first_step_succeeds_the_reset_at_once_and_gives_no_nan() {
 }
 
 #[test]
+fn with_reset_min_steps_an_abort_in_s_reset_takes_reset_steps_first() {
+    fn low(_: usize, _: usize) -> Vec<f32> {
+        vec![0.0]
+    }
+    let mut c = controller(
+        "S..G",
+        LntConfig {
+            reset_min_steps: 2,
+            ..config(10, 5)
+        },
+    );
+    // Refused at the start; the reset policy steps east and back west before it may succeed.
+    let mut p = Script::new(&[E], &[E, W], low);
+    let t = c.step(&mut p);
+    assert!(matches!(t.event, Event::Aborted(_)));
+    assert_eq!(t.reset_end, None, "no success without a reset step");
+    assert_eq!(c.phase(), Phase::Reset);
+    let first = c.step(&mut p);
+    assert_eq!((executed(&first).next_obs, first.reset_end), (1, None));
+    let second = c.step(&mut p);
+    assert_eq!(executed(&second).next_obs, 0);
+    assert_eq!(second.reset_end, Some(true), "back in S_reset after the minimum");
+    let n = c.counters();
+    assert_eq!((n.reset_attempts, n.reset_successes, n.reset_steps), (1, 1, 2));
+    assert!(
+        LntConfig {
+            reset_min_steps: 6,
+            ..config(10, 5)
+        }
+        .validate()
+        .unwrap_err()
+        .0
+        .contains("reset_min_steps")
+    );
+}
+
+#[test]
 fn nan_q_values_abort_and_rule_none_never_asks() {
     fn nan(_: usize, _: usize) -> Vec<f32> {
         vec![f32::NAN, 1.0]
