@@ -39,6 +39,7 @@ pub const SETTINGS: Settings = Settings {
     static_contact_hz: 480.0,
     gravity_y: -9.81,
     prediction_distance: None,
+    ccd: true,
 };
 
 /// The cup's wall, as capsules through dm_control's outline (cup frame).

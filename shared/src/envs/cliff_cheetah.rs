@@ -19,7 +19,9 @@ pub const CLIFF_X: f32 = 14.0;
 pub const START_Y: f32 = 0.7;
 
 /// The cheetah's physics: 5 × 0.01 s rapier steps per env step, one solver iteration, static
-/// contacts at 480 Hz (physics.md §3, §6).
+/// contacts at 480 Hz (physics.md §3, §6). No CCD: every terrain box is at least 1 m thick and
+/// no link moves more than ~0.15 m in a rapier step, so nothing can tunnel; speculative contacts
+/// stop the impacts (the tests bound the penetration).
 pub const SETTINGS: Settings = Settings {
     dt: 0.01,
     substeps: 5,
@@ -27,6 +29,7 @@ pub const SETTINGS: Settings = Settings {
     static_contact_hz: 480.0,
     gravity_y: -9.81,
     prediction_distance: None,
+    ccd: false,
 };
 
 /// A MuJoCo capsule `(pos, axisangle about y, half length)` as endpoints in rapier's frame.
@@ -180,5 +183,52 @@ impl Model for CliffCheetah {
 
     fn control_dt(&self) -> f32 {
         SETTINGS.control_dt()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::seeding;
+    use rand::Rng as _;
+
+    /// Random actions from the start pose and, every third episode, running at 4 m/s 1.5 m
+    /// before the edge (falls into the pit, flips): no capsule sinks into the terrain by its own
+    /// thickness, and overlaps beyond 1 cm (impacts, undone over the next steps) stay rare.
+    #[test]
+    fn the_cheetah_never_sinks_into_the_terrain() {
+        let mut cheetah = CliffCheetah::build();
+        let mut rng = seeding::rng(1, &["sink"], 0);
+        let (episodes, steps) = (24, 500);
+        let (mut deepest, mut over_1cm, mut falls) = (0.0f32, 0, 0);
+        for episode in 0..episodes {
+            let body = &mut cheetah.body;
+            if episode % 3 == 2 {
+                body.hard_reset(&mut rng, CLIFF_X - 1.5, 0.1, 0.1);
+                let mut dv = [0.0; 9];
+                dv[0] = 4.0;
+                body.robot.perturb(&mut body.sim.world, &[0.0; 9], &dv);
+            } else {
+                body.hard_reset(&mut rng, 0.0, 0.1, 0.1);
+            }
+            for _ in 0..steps {
+                let a: Vec<f32> = (0..6).map(|_| rng.random_range(-1.0..=1.0)).collect();
+                assert!(cheetah.step(&a), "the physics broke");
+                let p = cheetah.body.terrain_penetration();
+                deepest = deepest.max(p);
+                over_1cm += usize::from(p > 0.01);
+            }
+            falls += usize::from(cheetah.irreversible());
+        }
+        let thickness = 2.0 * 0.046;
+        assert!(deepest < thickness, "a capsule sank {deepest} m into the terrain");
+        let share = over_1cm as f64 / f64::from(episodes * steps);
+        assert!(
+            share < 0.01,
+            "{:.2}% of steps overlap by more than 1 cm",
+            100.0 * share
+        );
+        assert!(deepest > 0.0, "the feet never touched the ground");
+        assert!(falls >= 4, "only {falls} of 8 runs at the edge fell into the pit");
     }
 }

@@ -25,6 +25,7 @@ pub const SETTINGS: Settings = Settings {
     static_contact_hz: 480.0,
     gravity_y: -9.81,
     prediction_distance: None,
+    ccd: true,
 };
 
 /// Velocities in the observation are clipped to this (LNT).

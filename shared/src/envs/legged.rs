@@ -192,6 +192,29 @@ impl Legged {
         self.in_pit
     }
 
+    /// The deepest overlap (m) of any robot collider with the terrain, measured on the shapes
+    /// themselves (not on rapier's contacts): 0 when nothing overlaps.
+    pub fn terrain_penetration(&self) -> f32 {
+        let colliders = &self.sim.world.colliders;
+        let in_group = |c: &Collider, g: Group| c.collision_groups().memberships.contains(g);
+        let mut deepest = 0.0f32;
+        for (_, robot) in colliders.iter().filter(|(_, c)| in_group(c, ROBOT)) {
+            for (_, ground) in colliders.iter().filter(|(_, c)| in_group(c, TERRAIN)) {
+                let contact = rapier2d::parry::query::contact(
+                    robot.position(),
+                    robot.shape(),
+                    ground.position(),
+                    ground.shape(),
+                    0.0,
+                );
+                if let Ok(Some(c)) = contact {
+                    deepest = deepest.max(-c.dist);
+                }
+            }
+        }
+        deepest
+    }
+
     /// The root's world position.
     pub fn root_position(&self) -> [f32; 2] {
         let t = self.sim.world.bodies[self.robot.root()].translation();

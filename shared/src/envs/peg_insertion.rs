@@ -41,6 +41,7 @@ pub const SETTINGS: Settings = Settings {
     static_contact_hz: 480.0,
     gravity_y: 0.0,
     prediction_distance: Some(0.005),
+    ccd: true,
 };
 
 /// The peg's bottom centre when fully inserted: the target of the reset task.

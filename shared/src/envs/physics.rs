@@ -21,6 +21,9 @@ pub struct Settings {
     pub gravity_y: f32,
     /// `normalized_prediction_distance`, when the default (0.02) must change.
     pub prediction_distance: Option<f32>,
+    /// Rapier's continuous collision detection (`max_ccd_substeps` 1, its default); `false` turns
+    /// it off (`max_ccd_substeps` 0) where nothing is fast or thin enough to tunnel.
+    pub ccd: bool,
 }
 
 impl Settings {
@@ -64,6 +67,9 @@ impl Sim {
         p.contact_softness.natural_frequency = settings.static_contact_hz / 2.0;
         if let Some(d) = settings.prediction_distance {
             p.normalized_prediction_distance = d;
+        }
+        if !settings.ccd {
+            p.max_ccd_substeps = 0;
         }
         Sim { world, settings }
     }
@@ -270,6 +276,7 @@ mod tests {
             static_contact_hz: 480.0,
             gravity_y: -9.81,
             prediction_distance: None,
+            ccd: true,
         });
         terrain_box(&mut sim.world, [-2.0, -1.0], [2.0, 0.0], 0.5, Role::Terrain);
         let ball = sim.world.insert_body(

@@ -35,6 +35,7 @@ pub const SETTINGS: Settings = Settings {
     static_contact_hz: 480.0,
     gravity_y: 0.0,
     prediction_distance: None,
+    ccd: true,
 };
 
 /// The pusher.
