@@ -342,6 +342,28 @@ mod tests {
     }
 
     #[test]
+    fn a_fresh_pipeline_every_step_changes_nothing() {
+        let mut rng = seeding::rng(2, &["pipeline"], 0);
+        let actions: Vec<Vec<f32>> = (0..2000)
+            .map(|_| (0..6).map(|_| rng.random_range(-1.0..=1.0)).collect())
+            .collect();
+        let run = |renew: bool| {
+            let mut cheetah = CliffCheetah::build();
+            let body = cheetah.legged_mut();
+            let mut out = Vec::new();
+            for a in &actions {
+                if renew {
+                    body.sim.renew_pipeline();
+                }
+                assert!(body.step(a));
+                body.observe(&mut out, f32::INFINITY);
+            }
+            out
+        };
+        assert!(run(true) == run(false), "a fresh pipeline changed the motion");
+    }
+
+    #[test]
     fn rewards_follow_the_spec() {
         let cheetah = CliffCheetah::build();
         let mut obs = vec![0.0; 18];

@@ -51,13 +51,23 @@ pub struct Sim {
     pub world: PhysicsWorld,
     /// The integration settings.
     pub settings: Settings,
+    /// Env steps since the pipeline's workspace was last renewed ([`RENEW_PIPELINE_EVERY`]).
+    steps_on_pipeline: usize,
 }
+
+/// How many env steps a physics pipeline serves before a fresh one replaces it. Rapier's
+/// workspace buffers only grow: it zeroes its multibody Jacobian buffer, sized for the most
+/// contacts ever seen, on every step, so a world that once lay in a heap of contacts would pay
+/// for them ever after. The pipeline holds no state of the simulation (a fresh one every step
+/// replays bit for bit), so renewing it costs only its first allocations.
+pub const RENEW_PIPELINE_EVERY: usize = 100;
 
 impl Sim {
     /// An empty world with `settings`, without the broad phase's tree optimization (its cost
     /// buys nothing with a dozen colliders, physics.md §6).
     pub fn new(settings: Settings) -> Self {
         let mut world = PhysicsWorld::new();
+        world.physics_pipeline = fresh_pipeline();
         world.gravity = Vector::new(0.0, settings.gravity_y);
         world.broad_phase = BroadPhaseBvh::with_optimization_strategy(BvhOptimizationStrategy::None);
         let p = &mut world.integration_parameters;
@@ -71,7 +81,11 @@ impl Sim {
         if !settings.ccd {
             p.max_ccd_substeps = 0;
         }
-        Sim { world, settings }
+        Sim {
+            world,
+            settings,
+            steps_on_pipeline: 0,
+        }
     }
 
     /// Copies the world's state.
@@ -88,7 +102,8 @@ impl Sim {
         }
     }
 
-    /// Puts the world back in the state of `snap` (a few µs; no rebuild).
+    /// Puts the world back in the state of `snap` (a few µs; no rebuild), with a fresh pipeline
+    /// as after a build.
     pub fn restore(&mut self, snap: &Snapshot) {
         let w = &mut self.world;
         w.islands.clone_from(&snap.islands);
@@ -99,11 +114,27 @@ impl Sim {
         w.impulse_joints.clone_from(&snap.impulse_joints);
         w.multibody_joints.clone_from(&snap.multibody_joints);
         w.ccd_solver = CCDSolver::new();
+        self.renew_pipeline();
+    }
+
+    /// Replaces the pipeline with a fresh one: its workspace only, no state of the simulation.
+    pub(crate) fn renew_pipeline(&mut self) {
+        self.world.physics_pipeline = fresh_pipeline();
+        self.steps_on_pipeline = 0;
+    }
+
+    /// Counts an env step on the pipeline, renewing it every [`RENEW_PIPELINE_EVERY`] steps.
+    fn begin_env_step(&mut self) {
+        if self.steps_on_pipeline >= RENEW_PIPELINE_EVERY {
+            self.renew_pipeline();
+        }
+        self.steps_on_pipeline += 1;
     }
 
     /// Runs the rapier steps of one env step. `false` when a body went non-finite and rapier
     /// quarantined it: the world is broken until the next hard reset.
     pub fn advance(&mut self) -> bool {
+        self.begin_env_step();
         for _ in 0..self.settings.substeps {
             self.world.step();
             if !self.world.quarantine().is_empty() {
@@ -116,6 +147,7 @@ impl Sim {
     /// Runs one rapier step with a per-step callback first (forces that depend on the state,
     /// such as the cup's spring). `false` as for [`Sim::advance`].
     pub fn advance_with(&mut self, mut before_step: impl FnMut(&mut PhysicsWorld)) -> bool {
+        self.begin_env_step();
         for _ in 0..self.settings.substeps {
             before_step(&mut self.world);
             self.world.step();
@@ -174,6 +206,13 @@ impl Sim {
         }
         out
     }
+}
+
+/// A physics pipeline without rapier's statistics counters (nothing reads them).
+fn fresh_pipeline() -> PhysicsPipeline {
+    let mut pipeline = PhysicsPipeline::new();
+    pipeline.counters.disable();
+    pipeline
 }
 
 /// The collision group of terrain and fixed obstacles.
