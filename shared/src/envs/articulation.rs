@@ -4,7 +4,8 @@
 use rapier2d::prelude::*;
 
 /// How far (rad) beyond what its speed covers in one rapier step a joint must be from a limit
-/// for [`Articulation::gate_limits`] to disarm it: room for the acceleration of a step.
+/// for [`Articulation::gate_limits`] to disarm it when a step has several substeps: room for the
+/// acceleration of a step.
 pub const LIMIT_MARGIN: f32 = 0.15;
 
 /// A hinge of an [`Articulation`], as MuJoCo describes one.
@@ -178,19 +179,24 @@ impl Articulation {
         }
     }
 
-    /// Arms the limit of each hinge that could reach it during the next rapier step of `dt`
-    /// (within `|q̇|·dt` plus [`LIMIT_MARGIN`]) and disarms the others. A disarmed limit is one
-    /// rapier would build but not enforce: its constraint row only acts once the joint is past
-    /// the limit, yet costs an `LU` solve with the mass matrix every step (physics.md §6). The
-    /// motion is the same; the tests check it bit for bit.
-    pub fn gate_limits(&self, world: &mut PhysicsWorld, dt: f32) {
+    /// Arms the limit of each hinge that could act during the next rapier step of `dt` with
+    /// `solver_iterations` substeps and disarms the others. A rapier multibody limit only pushes
+    /// once the joint is past it (its impulse bounds are zero inside the limits), yet costs an
+    /// `LU` solve with the mass matrix every step it is armed (physics.md §6). It is rebuilt from
+    /// the current angle on every substep: with one substep only a hinge at or past a limit needs
+    /// it; with more, the angle moves between substeps, so a hinge within `|q̇|·dt` plus
+    /// [`LIMIT_MARGIN`] of a limit stays armed. The motion is the same; the tests check it bit
+    /// for bit.
+    pub fn gate_limits(&self, world: &mut PhysicsWorld, dt: f32, solver_iterations: usize) {
         let mb = world.multibody_joints.get_multibody_mut(self.mb).unwrap();
-        let vel = mb.generalized_velocity();
-        let speeds: Vec<f32> = self.dofs.iter().map(|d| vel[*d].abs()).collect();
-        for ((id, lim), speed) in self.link_ids.iter().zip(&self.limits).zip(speeds) {
+        for ((id, lim), dof) in self.link_ids.iter().zip(&self.limits).zip(&self.dofs) {
+            let reach = if solver_iterations <= 1 {
+                0.0
+            } else {
+                mb.generalized_velocity()[*dof].abs() * dt + LIMIT_MARGIN
+            };
             let joint = &mut mb.link_mut(*id).unwrap().joint;
             let q = joint.coords()[2];
-            let reach = speed * dt + LIMIT_MARGIN;
             let near = q - reach <= lim[0] || q + reach >= lim[1];
             joint.data.limit_axes.set(JointAxesMask::ANG_X, near);
         }

@@ -61,7 +61,7 @@ pub struct Legged {
     start: Snapshot,
     root_y0: f32,
     in_pit: bool,
-    /// Whether joint limits are armed only near them ([`Articulation::gate_limits`]).
+    /// Whether joint limits are armed only where they can act ([`Articulation::gate_limits`]).
     pub gate_limits: bool,
 }
 
@@ -152,9 +152,10 @@ impl Legged {
     /// Holds the torques of `action` and advances one env step; `false` if the physics broke.
     pub fn step(&mut self, action: &[f32]) -> bool {
         self.robot.apply_torques(&mut self.sim.world, action);
-        let (robot, dt) = (&self.robot, self.sim.settings.dt);
+        let (robot, settings) = (&self.robot, self.sim.settings);
         let ok = if self.gate_limits {
-            self.sim.advance_with(|w| robot.gate_limits(w, dt))
+            self.sim
+                .advance_with(|w| robot.gate_limits(w, settings.dt, settings.solver_iterations))
         } else {
             self.sim.advance()
         };
@@ -317,36 +318,58 @@ mod tests {
         assert!(fell.is_some(), "full forward torque did not reach the pit");
     }
 
-    #[test]
-    fn gating_the_joint_limits_changes_nothing() {
-        let mut rng = seeding::rng(9, &["gate"], 0);
-        let actions: Vec<Vec<f32>> = (0..3000)
+    /// `n` uniformly random actions of a six-hinge robot, from a stream named by `labels`.
+    fn random_actions(labels: &[&str], n: usize) -> Vec<Vec<f32>> {
+        let mut rng = seeding::rng(9, labels, 0);
+        (0..n)
             .map(|_| (0..6).map(|_| rng.random_range(-1.0..=1.0)).collect())
-            .collect();
+            .collect()
+    }
+
+    /// Whether a hinge of `body` is past one of its limits.
+    fn past_a_limit(body: &super::Legged) -> bool {
+        let mut q = Vec::new();
+        body.robot.qpos(&body.sim.world, &mut q);
+        let hinges = body.spec.links.iter().filter_map(|l| l.hinge);
+        q[3..]
+            .iter()
+            .zip(hinges)
+            .any(|(x, h)| *x < h.limits[0] || *x > h.limits[1])
+    }
+
+    /// Random actions with and without gated limits give the same observations, bit for bit,
+    /// over runs in which hinges do pass their limits.
+    fn gating_changes_nothing<M: Model>(legged: fn(&mut M) -> &mut super::Legged) {
+        let actions = random_actions(&["gate", M::NAME], 6000);
         let run = |gate: bool| {
-            let mut env = TaskEnv::<CliffCheetah>::new(&TaskConfig::default()).unwrap();
-            env.model_mut().legged_mut().gate_limits = gate;
+            let mut env = TaskEnv::<M>::new(&TaskConfig::default()).unwrap();
+            legged(env.model_mut()).gate_limits = gate;
             env.reset(Some(4));
-            let mut out = Vec::new();
+            let (mut out, mut past) = (Vec::new(), 0);
             for (i, a) in actions.iter().enumerate() {
                 out.push(env.step(a).obs);
+                past += usize::from(past_a_limit(legged(env.model_mut())));
                 if i % 500 == 499 {
                     env.reset(None);
                 }
             }
-            out
+            (out, past)
         };
-        let (gated, plain) = (run(true), run(false));
+        let ((gated, past), (plain, _)) = (run(true), run(false));
         let first = gated.iter().zip(&plain).position(|(a, b)| a != b);
-        assert_eq!(first, None, "the gated limits changed the motion");
+        assert_eq!(first, None, "{}: the gated limits changed the motion", M::NAME);
+        assert!(past > 0, "{}: no hinge ever passed a limit", M::NAME);
+    }
+
+    #[test]
+    fn gating_the_joint_limits_changes_nothing() {
+        gating_changes_nothing::<CliffCheetah>(CliffCheetah::legged_mut);
+        gating_changes_nothing::<CliffWalker>(CliffWalker::legged_mut);
     }
 
     #[test]
     fn a_fresh_pipeline_every_step_changes_nothing() {
-        let mut rng = seeding::rng(2, &["pipeline"], 0);
-        let actions: Vec<Vec<f32>> = (0..2000)
-            .map(|_| (0..6).map(|_| rng.random_range(-1.0..=1.0)).collect())
-            .collect();
+        let actions = random_actions(&["pipeline"], 2000);
         let run = |renew: bool| {
             let mut cheetah = CliffCheetah::build();
             let body = cheetah.legged_mut();
