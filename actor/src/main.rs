@@ -5,6 +5,11 @@ use lnt_actor::{bench_envs, process};
 use lnt_shared::cli::{finish, program_name};
 use std::process::ExitCode;
 
+/// The process's allocator. Rapier allocates and frees small buffers (nalgebra vectors, LU
+/// factors) on every rapier step; mimalloc serves them faster than the system allocator.
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 /// The lnt actor.
 #[derive(Parser, Debug)]
 #[command(version, about = "lnt actor: steps the environments")]
