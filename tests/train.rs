@@ -134,11 +134,13 @@ fn a_killed_actor_is_restarted_and_training_goes_on() {
             started.elapsed() < Duration::from_secs(60),
             "the actor never started"
         );
-        let rows = std::fs::read_to_string(dir.join("metrics.csv"))
-            .map(|m| m.lines().count())
-            .unwrap_or(0);
+        // Killed only once the learner has its transitions, so that it counts two processes.
+        let stepped = std::fs::read_to_string(dir.join("metrics.csv"))
+            .ok()
+            .and_then(|m| m.lines().last()?.split(',').nth(1)?.parse::<u64>().ok())
+            .is_some_and(|env_steps| env_steps > 0);
         let actor = processes_of(&dir).into_iter().find(|l| l.contains("lnt-actor"));
-        if let (Some(line), true) = (actor, rows >= 2) {
+        if let (Some(line), true) = (actor, stepped) {
             break line.split_whitespace().next().unwrap().to_string();
         }
         std::thread::sleep(Duration::from_millis(100));
