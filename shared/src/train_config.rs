@@ -160,7 +160,9 @@ impl TrainConfig {
             tau,
             ..DdpgConfig::default()
         };
-        let steps = overrides.steps.unwrap_or(if quick { 30_000 } else { 1_000_000 });
+        // Quick: 60k steps, the budget at which pusher's LNT run came within 20% of the status
+        // quo's eval in every seed tried (3 of 3; at 30k in 2 of 3). About 3 minutes on 2 cores.
+        let steps = overrides.steps.unwrap_or(if quick { 60_000 } else { 1_000_000 });
         let config = TrainConfig {
             run: RunSection {
                 name: name.to_string(),

@@ -48,7 +48,7 @@ pub struct Args {
     #[arg(long)]
     pub actors: Option<usize>,
     /// Env steps of all actors (forward and reset) after which the run ends [default: the
-    /// preset's, 30000 quick, 1000000 paper].
+    /// preset's, 60000 quick, 1000000 paper].
     #[arg(long, allow_negative_numbers = true)]
     pub steps: Option<i64>,
     /// Defaults: quick (minutes on 2 cores: 5 reset critics, half an update per step) or paper
