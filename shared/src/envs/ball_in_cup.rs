@@ -40,6 +40,7 @@ pub const SETTINGS: Settings = Settings {
     gravity_y: -9.81,
     prediction_distance: None,
     ccd: true,
+    contact_recycling: true,
 };
 
 /// The cup's wall, as capsules through dm_control's outline (cup frame).

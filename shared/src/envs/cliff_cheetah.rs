@@ -21,7 +21,9 @@ pub const START_Y: f32 = 0.7;
 /// The cheetah's physics: 5 × 0.01 s rapier steps per env step, one solver iteration, static
 /// contacts at 480 Hz (physics.md §3, §6). No CCD: every terrain box is at least 1 m thick and
 /// no link moves more than ~0.15 m in a rapier step, so nothing can tunnel; speculative contacts
-/// stop the impacts (the tests bound the penetration).
+/// stop the impacts (the tests bound the penetration). No contact recycling: the cheetah never
+/// rests, so rapier's reuse of barely-moved contacts bought nothing but its bookkeeping and
+/// stale contacts (off: 2–3% more steps/s, measured alternating with MuJoCo).
 pub const SETTINGS: Settings = Settings {
     dt: 0.01,
     substeps: 5,
@@ -30,6 +32,7 @@ pub const SETTINGS: Settings = Settings {
     gravity_y: -9.81,
     prediction_distance: None,
     ccd: false,
+    contact_recycling: false,
 };
 
 /// A MuJoCo capsule `(pos, axisangle about y, half length)` as endpoints in rapier's frame.

@@ -26,6 +26,7 @@ pub const SETTINGS: Settings = Settings {
     gravity_y: -9.81,
     prediction_distance: None,
     ccd: true,
+    contact_recycling: true,
 };
 
 /// Velocities in the observation are clipped to this (LNT).

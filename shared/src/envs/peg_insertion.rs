@@ -42,6 +42,7 @@ pub const SETTINGS: Settings = Settings {
     gravity_y: 0.0,
     prediction_distance: Some(0.005),
     ccd: true,
+    contact_recycling: true,
 };
 
 /// The peg's bottom centre when fully inserted: the target of the reset task.

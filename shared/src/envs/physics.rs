@@ -24,6 +24,12 @@ pub struct Settings {
     /// Rapier's continuous collision detection (`max_ccd_substeps` 1, its default); `false` turns
     /// it off (`max_ccd_substeps` 0) where nothing is fast or thin enough to tunnel.
     pub ccd: bool,
+    /// Rapier's contact recycling (`IntegrationParameters::contact_recycling`, its default):
+    /// a pair whose relative pose drifted less than 5 cm since its last full update keeps its
+    /// old contact points. It pays in scenes at rest; where bodies never stop it mostly costs
+    /// its bookkeeping and leaves contacts up to that drift stale. `false` computes every
+    /// pair's contacts on every step.
+    pub contact_recycling: bool,
 }
 
 impl Settings {
@@ -81,6 +87,7 @@ impl Sim {
         if !settings.ccd {
             p.max_ccd_substeps = 0;
         }
+        p.contact_recycling = settings.contact_recycling;
         Sim {
             world,
             settings,
@@ -316,6 +323,7 @@ mod tests {
             gravity_y: -9.81,
             prediction_distance: None,
             ccd: true,
+            contact_recycling: true,
         });
         terrain_box(&mut sim.world, [-2.0, -1.0], [2.0, 0.0], 0.5, Role::Terrain);
         let ball = sim.world.insert_body(

@@ -36,6 +36,7 @@ pub const SETTINGS: Settings = Settings {
     gravity_y: 0.0,
     prediction_distance: None,
     ccd: true,
+    contact_recycling: true,
 };
 
 /// The pusher.
