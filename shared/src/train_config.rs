@@ -161,7 +161,8 @@ impl TrainConfig {
             ..DdpgConfig::default()
         };
         // Quick: 60k steps, the budget at which pusher's LNT run came within 20% of the status
-        // quo's eval in 4 of 5 runs (at 30k in 2 of 3). About 4 minutes on 2 cores.
+        // quo's eval in 4 in-process runs of 4 (at 30k in 2 of 3), though not in the 2 runs with
+        // an actor process (README). About 4 minutes on 2 cores.
         let steps = overrides.steps.unwrap_or(if quick { 60_000 } else { 1_000_000 });
         let config = TrainConfig {
             run: RunSection {
