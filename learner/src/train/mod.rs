@@ -203,13 +203,16 @@ pub fn prepare(args: &Args) -> Result<(TrainConfig, PathBuf, Option<Checkpoint>)
     Ok((config, dir, None))
 }
 
-/// What a run leaves in its directory (besides `config.toml` and TensorBoard event files).
-const RUN_FILES: [&str; 5] = [
+/// What a run leaves in its directory (besides `config.toml` and TensorBoard event files),
+/// the checkpoint's sides of an interrupted atomic swap included.
+const RUN_FILES: [&str; 7] = [
     "summary.json",
     "checkpoint",
+    "checkpoint.old",
+    "checkpoint.tmp",
     "metrics.csv",
-    "eval_reward.png",
-    "hard_resets.png",
+    report::EVAL_PLOT,
+    report::HARD_RESET_PLOT,
 ];
 
 /// Removes an earlier run's results from `dir` (`--overwrite`), so none mixes with the new run's.
@@ -398,4 +401,36 @@ pub fn cleanup(args: &CleanupArgs) -> Result<(), Failure> {
     let node = node::<ipc::Service>(&run, "cleanup").map_err(|e| runtime(e.0))?;
     let _ = node.try_cleanup_dead_nodes();
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn overwriting_clears_every_result_and_keeps_the_rest() {
+        let dir = std::env::temp_dir().join(format!("lnt-clear-run-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        for d in ["checkpoint", "checkpoint.old"] {
+            std::fs::create_dir_all(dir.join(d)).unwrap();
+            std::fs::write(dir.join(d).join("manifest.toml"), "x").unwrap();
+        }
+        for f in [
+            "metrics.csv",
+            report::EVAL_PLOT,
+            "events.out.tfevents.1.h.2.0",
+            "notes.txt",
+        ] {
+            std::fs::write(dir.join(f), "x").unwrap();
+        }
+        assert!(RUN_FILES.iter().any(|f| dir.join(f).exists()));
+        clear_run(&dir).unwrap();
+        assert!(
+            RUN_FILES.iter().all(|f| !dir.join(f).exists()),
+            "every result is gone"
+        );
+        assert!(!dir.join("events.out.tfevents.1.h.2.0").exists());
+        assert!(dir.join("notes.txt").exists(), "what is not a run's result stays");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }

@@ -3,6 +3,7 @@
 
 use lnt_shared::lnt::Mode;
 use lnt_shared::plotting::{FONT, ensure_font};
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -94,33 +95,49 @@ fn err(e: impl std::fmt::Display) -> String {
     e.to_string()
 }
 
-/// Draws `eval_reward.png` and `hard_resets.png` into `dir`.
+/// The plot of the evaluations against env steps.
+pub const EVAL_PLOT: &str = "eval_reward.png";
+/// The plot of the cumulative hard resets against env steps.
+pub const HARD_RESET_PLOT: &str = "hard_resets.png";
+
+type Chart<'a> = ChartContext<'a, BitMapBackend<'a>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// An 800×480 chart on a white `root`: env steps (0 to `xmax`) against `y_desc` (0 to `ymax`).
+fn chart<'a>(
+    root: &DrawingArea<BitMapBackend<'a>, plotters::coord::Shift>,
+    caption: String,
+    (xmax, ymax): (f64, f64),
+    y_desc: &str,
+) -> Result<Chart<'a>, String> {
+    root.fill(&WHITE).map_err(err)?;
+    let mut chart = ChartBuilder::on(root)
+        .caption(caption, (FONT, 18))
+        .margin(14)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0.0..xmax, 0.0..ymax)
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .x_desc("env steps")
+        .y_desc(y_desc)
+        .label_style((FONT, 13))
+        .draw()
+        .map_err(err)?;
+    Ok(chart)
+}
+
+/// Draws [`EVAL_PLOT`] and [`HARD_RESET_PLOT`] into `dir`.
 pub fn plots(dir: &Path, s: &TrainSummary) -> Result<(), String> {
     ensure_font()?;
     let title = format!("{} · {} · seed {}", s.env, s.mode, s.seed);
     let xmax = (s.total_env_steps.max(1)) as f64;
     {
-        let path = dir.join("eval_reward.png");
+        let path = dir.join(EVAL_PLOT);
         let root = BitMapBackend::new(&path, (800, 480)).into_drawing_area();
-        root.fill(&WHITE).map_err(err)?;
         let ymax = s.eval_history.iter().map(|p| p.1).fold(0.0, f64::max).max(0.05) * 1.15;
-        let mut chart = ChartBuilder::on(&root)
-            .caption(
-                format!("Evaluation: average reward per step ({title})"),
-                (FONT, 18),
-            )
-            .margin(14)
-            .x_label_area_size(40)
-            .y_label_area_size(60)
-            .build_cartesian_2d(0.0..xmax, 0.0..ymax)
-            .map_err(err)?;
-        chart
-            .configure_mesh()
-            .x_desc("env steps")
-            .y_desc("reward per step")
-            .label_style((FONT, 13))
-            .draw()
-            .map_err(err)?;
+        let caption = format!("Evaluation: average reward per step ({title})");
+        let mut chart = chart(&root, caption, (xmax, ymax), "reward per step")?;
         let pts: Vec<(f64, f64)> = s.eval_history.iter().map(|&(x, y)| (x as f64, y)).collect();
         let blue = RGBColor(31, 119, 180);
         chart
@@ -131,9 +148,8 @@ pub fn plots(dir: &Path, s: &TrainSummary) -> Result<(), String> {
             .map_err(err)?;
         root.present().map_err(err)?;
     }
-    let path = dir.join("hard_resets.png");
+    let path = dir.join(HARD_RESET_PLOT);
     let root = BitMapBackend::new(&path, (800, 480)).into_drawing_area();
-    root.fill(&WHITE).map_err(err)?;
     let h = &s.hard_reset_history;
     let ymax = h
         .iter()
@@ -142,20 +158,8 @@ pub fn plots(dir: &Path, s: &TrainSummary) -> Result<(), String> {
         .unwrap_or(1)
         .max(1) as f64
         * 1.1;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(format!("Cumulative hard resets ({title})"), (FONT, 18))
-        .margin(14)
-        .x_label_area_size(40)
-        .y_label_area_size(60)
-        .build_cartesian_2d(0.0..xmax, 0.0..ymax)
-        .map_err(err)?;
-    chart
-        .configure_mesh()
-        .x_desc("env steps")
-        .y_desc("hard resets")
-        .label_style((FONT, 13))
-        .draw()
-        .map_err(err)?;
+    let caption = format!("Cumulative hard resets ({title})");
+    let mut chart = chart(&root, caption, (xmax, ymax), "hard resets")?;
     let series = [
         (
             "hard resets",
