@@ -19,11 +19,12 @@ use super::actor::{self, ActorWork};
 use super::adam::{Adam, MemberState};
 use super::batch::Minibatch;
 use super::critic::{self, CriticWork};
-use lnt_shared::nn::ddpg_config::{ActorObjective, DdpgConfig};
+use lnt_shared::nn::ddpg_config::{ActorObjective, DdpgConfig, TdTarget};
 use lnt_shared::nn::infer::{PolicyNet, Scratch, actor_action};
 use lnt_shared::nn::layout::{AgentLayout, MemberLayout, NetDims};
 use lnt_shared::seeding;
-use rand::Rng as _;
+use rand::{Rng as _, SeedableRng as _};
+use rand_distr::{Distribution, StandardNormal};
 use rayon::prelude::*;
 
 /// What one update measured.
@@ -57,6 +58,8 @@ pub struct Ddpg {
     v: Vec<f32>,
     target: Vec<f32>,
     updates: u64,
+    seed: u64,
+    last_objective: f32,
     actor_work: ActorWork,
     target_actor_work: ActorWork,
     slots: Vec<CriticSlot>,
@@ -131,6 +134,8 @@ impl Ddpg {
             target: params.clone(),
             params,
             updates: 0,
+            seed,
+            last_objective: 0.0,
             actor_work: ActorWork::new(&layout.actor, b),
             target_actor_work: ActorWork::new(&layout.actor, b),
             slots: vec![slot; config.critics],
@@ -228,6 +233,9 @@ impl Ddpg {
         let slots = &mut self.slots;
         let actor_p_ro: &[f32] = actor_p;
         let actor_t_ro: &[f32] = actor_t;
+        let smoothing =
+            (cfg.target_noise > 0.0).then(|| (cfg.target_noise, cfg.target_noise_clip, self.seed));
+        let min_target = cfg.td_target == TdTarget::Min;
         rayon::join(
             || actor::forward(&layout.actor, actor_p_ro, &actor_batch.obs, b, actor_work),
             || {
@@ -239,8 +247,42 @@ impl Ddpg {
                         b,
                         target_actor_work,
                     );
+                    if let Some((sigma, clip, seed)) = smoothing {
+                        smooth(
+                            &mut target_actor_work.action,
+                            sigma,
+                            clip,
+                            smoothing_stream(seed, t, None),
+                        );
+                    }
                 }
                 let shared_next_action: &[f32] = &target_actor_work.action;
+                if min_target {
+                    // Clipped double Q: every critic regresses on the lowest target value.
+                    critics_t
+                        .par_chunks(cl)
+                        .zip(slots.par_iter_mut())
+                        .for_each(|(tgt, slot)| {
+                            let mb = &batches[0];
+                            critic::forward(
+                                &layout.critic,
+                                tgt,
+                                &mb.next_obs,
+                                shared_next_action,
+                                b,
+                                &mut slot.work,
+                            );
+                            slot.y.copy_from_slice(&slot.work.q[..b]);
+                        });
+                    let mb = &batches[0];
+                    for i in 0..b {
+                        let q = slots.iter().map(|s| s.y[i]).fold(f32::INFINITY, f32::min);
+                        let y = (mb.reward[i] + gamma * mb.bootstrap[i] * q).clamp(td_lo, td_hi);
+                        for slot in slots.iter_mut() {
+                            slot.y[i] = y;
+                        }
+                    }
+                }
                 critics_p
                     .par_chunks_mut(cl)
                     .zip(critics_g.par_chunks_mut(cl))
@@ -251,17 +293,34 @@ impl Ddpg {
                     .enumerate()
                     .for_each(|(k, (((((p, g), m), v), tgt), slot))| {
                         let mb = &batches[k.min(batches.len() - 1)];
-                        let next_action: &[f32] = match slot.target_actor.as_mut() {
-                            Some(w) => {
-                                actor::forward(&layout.actor, actor_t_ro, &mb.next_obs, b, w);
-                                &w.action
+                        if !min_target {
+                            let next_action: &[f32] = match slot.target_actor.as_mut() {
+                                Some(w) => {
+                                    actor::forward(&layout.actor, actor_t_ro, &mb.next_obs, b, w);
+                                    if let Some((sigma, clip, seed)) = smoothing {
+                                        smooth(
+                                            &mut w.action,
+                                            sigma,
+                                            clip,
+                                            smoothing_stream(seed, t, Some(k)),
+                                        );
+                                    }
+                                    &w.action
+                                }
+                                None => shared_next_action,
+                            };
+                            critic::forward(
+                                &layout.critic,
+                                tgt,
+                                &mb.next_obs,
+                                next_action,
+                                b,
+                                &mut slot.work,
+                            );
+                            for i in 0..b {
+                                let y = mb.reward[i] + gamma * mb.bootstrap[i] * slot.work.q[i];
+                                slot.y[i] = y.clamp(td_lo, td_hi);
                             }
-                            None => shared_next_action,
-                        };
-                        critic::forward(&layout.critic, tgt, &mb.next_obs, next_action, b, &mut slot.work);
-                        for i in 0..b {
-                            let y = mb.reward[i] + gamma * mb.bootstrap[i] * slot.work.q[i];
-                            slot.y[i] = y.clamp(td_lo, td_hi);
                         }
                         critic::forward(&layout.critic, p, &mb.obs, &mb.action, b, &mut slot.work);
                         let mut loss = 0.0f32;
@@ -287,9 +346,15 @@ impl Ddpg {
             },
         );
         let critic_loss: f32 = self.slots.iter().map(|s| s.loss).sum();
+        let k_n = cfg.critics;
+        if !t.is_multiple_of(u64::from(cfg.policy_delay)) {
+            return UpdateStats {
+                critic_loss: critic_loss / k_n as f32,
+                actor_objective: self.last_objective,
+            };
+        }
 
         // Step 2: the actor against the updated critics.
-        let k_n = cfg.critics;
         let objective = cfg.actor_objective;
         let active = |k: usize| !matches!(objective, ActorObjective::Single(i) if i != k);
         let action: &[f32] = &self.actor_work.action;
@@ -366,9 +431,10 @@ impl Ddpg {
                 target: actor_t,
             },
         );
+        self.last_objective = objective_sum / b as f32;
         UpdateStats {
             critic_loss: critic_loss / k_n as f32,
-            actor_objective: objective_sum / b as f32,
+            actor_objective: self.last_objective,
         }
     }
 }
@@ -424,5 +490,34 @@ impl Ddpg {
         self.v = state.v;
         self.updates = state.updates;
         Ok(())
+    }
+}
+
+/// TD3's target policy smoothing: adds `clip(N(0, σ²), ±clip)` to every target action (drawn
+/// from `stream`, so an update's noise follows from the seed and the update count) and keeps the
+/// action in the actor's range [−1, 1].
+fn smooth(actions: &mut [f32], sigma: f32, clip: f32, stream: u64) {
+    let mut noise = smoothing_noise(sigma, clip, stream);
+    for a in actions {
+        *a = (*a + noise()).clamp(-1.0, 1.0);
+    }
+}
+
+/// The clipped Gaussian draws of [`smooth`], in order.
+pub(super) fn smoothing_noise(sigma: f32, clip: f32, stream: u64) -> impl FnMut() -> f32 {
+    let mut rng = seeding::Rng::seed_from_u64(stream);
+    move || {
+        let n: f32 = StandardNormal.sample(&mut rng);
+        (sigma * n).clamp(-clip, clip)
+    }
+}
+
+/// The stream of an update's target noise: `update` of the agent seeded `seed`, and with
+/// per-critic minibatches, `critic`'s own.
+pub(super) fn smoothing_stream(seed: u64, update: u64, critic: Option<usize>) -> u64 {
+    let shared = seeding::derive(seed, &["ddpg", "target-noise"], update);
+    match critic {
+        Some(k) => seeding::derive(shared, &["critic"], k as u64),
+        None => shared,
     }
 }

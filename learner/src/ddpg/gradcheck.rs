@@ -3,8 +3,10 @@
 //! (for every actor objective, shared and per-critic minibatches, small and paper sizes).
 //! The f32 gradients must agree to a relative error below 1e-3 per tensor.
 
+use super::agent::{smoothing_noise, smoothing_stream};
 use super::dense::{bias_tanh, gemm, tanh_backward, view, view_mut, weight_grads};
 use super::{ActorObjective, Ddpg, DdpgConfig, Minibatch};
+use lnt_shared::nn::ddpg_config::TdTarget;
 use lnt_shared::nn::layout::{Dense, MemberLayout};
 use lnt_shared::seeding;
 use rand::Rng as _;
@@ -183,14 +185,46 @@ fn check_update(cfg: &DdpgConfig, obs: usize, act: usize, per_tensor: Option<usi
     let b = cfg.batch_size;
     let (lo, hi) = cfg.td_range();
 
+    // The target actions, with the update's smoothing noise drawn as the agent draws it.
+    let t = before.updates() + 1;
+    let next_actions = |k: usize| -> Vec<Vec<f64>> {
+        let mb = &batches[k.min(n - 1)];
+        let critic = cfg.per_critic_batches.then_some(k);
+        let mut noise = smoothing_noise(
+            cfg.target_noise,
+            cfg.target_noise_clip,
+            smoothing_stream(11, t, critic),
+        );
+        (0..b)
+            .map(|i| {
+                let a2 = actor_ref(&m_a, &t0[..m_a.len], &col(&mb.next_obs, i, obs));
+                if cfg.target_noise > 0.0 {
+                    a2.iter()
+                        .map(|a| (a + f64::from(noise())).clamp(-1.0, 1.0))
+                        .collect()
+                } else {
+                    a2
+                }
+            })
+            .collect()
+    };
+    let target_q = |k: usize, j: usize, i: usize, a2: &[f64]| {
+        let at = layout.critic_offset(j);
+        let s2 = col(&batches[k.min(n - 1)].next_obs, i, obs);
+        critic_ref(&m_c, &t0[at..at + m_c.len], &s2, a2)
+    };
     for k in 0..cfg.critics {
         let mb = &batches[k.min(n - 1)];
         let at = layout.critic_offset(k);
+        let a2 = next_actions(k);
         let y: Vec<f64> = (0..b)
             .map(|i| {
-                let s2 = col(&mb.next_obs, i, obs);
-                let a2 = actor_ref(&m_a, &t0[..m_a.len], &s2);
-                let q2 = critic_ref(&m_c, &t0[at..at + m_c.len], &s2, &a2);
+                let q2 = match cfg.td_target {
+                    TdTarget::Own => target_q(k, k, i, &a2[i]),
+                    TdTarget::Min => (0..cfg.critics)
+                        .map(|j| target_q(k, j, i, &a2[i]))
+                        .fold(f64::INFINITY, f64::min),
+                };
                 (f64::from(mb.reward[i]) + f64::from(cfg.gamma) * f64::from(mb.bootstrap[i]) * q2)
                     .clamp(f64::from(lo), f64::from(hi))
             })
@@ -278,6 +312,51 @@ fn critic_and_actor_gradients_with_the_min_and_single_objectives() {
 #[test]
 fn critic_and_actor_gradients_with_per_critic_minibatches() {
     check_update(&small(ActorObjective::Mean, true), 5, 3, None);
+}
+
+#[test]
+fn critic_gradients_with_td3_targets() {
+    let min_target = DdpgConfig {
+        td_target: TdTarget::Min,
+        ..small(ActorObjective::Mean, false)
+    };
+    check_update(&min_target, 5, 3, None);
+    let smoothed = DdpgConfig {
+        target_noise: 0.2,
+        target_noise_clip: 0.3,
+        ..min_target
+    };
+    check_update(&smoothed, 5, 3, None);
+    let per_critic = DdpgConfig {
+        target_noise: 0.2,
+        ..small(ActorObjective::Mean, true)
+    };
+    check_update(&per_critic, 4, 2, None);
+}
+
+#[test]
+fn a_delayed_actor_learns_every_policy_delay_updates() {
+    let cfg = DdpgConfig {
+        policy_delay: 2,
+        ..small(ActorObjective::Mean, false)
+    };
+    let mut rng = seeding::rng(7, &["gradcheck", "delay"], 0);
+    let mut agent = Ddpg::new(&cfg, 4, 2, 11).unwrap();
+    let actor_len = agent.layout().actor.len;
+    for t in 1..=4u64 {
+        let before = agent.params()[..actor_len].to_vec();
+        let before_target = agent.target_params()[..actor_len].to_vec();
+        let critic_before = agent.params()[actor_len..].to_vec();
+        agent.update(&[Minibatch::random(cfg.batch_size, 4, 2, &mut rng)]);
+        let moved = agent.params()[..actor_len] != before[..];
+        let target_moved = agent.target_params()[..actor_len] != before_target[..];
+        assert_eq!((moved, target_moved), (t % 2 == 0, t % 2 == 0), "update {t}");
+        assert_ne!(
+            agent.params()[actor_len..],
+            critic_before[..],
+            "critics learn at {t}"
+        );
+    }
 }
 
 #[test]

@@ -80,10 +80,18 @@ pub struct MetricsSink {
 }
 
 impl MetricsSink {
-    /// Opens both files in `dir`: a resumed run appends to its CSV, a new run starts it afresh.
-    pub fn open(dir: &Path, resumed: bool) -> std::io::Result<Self> {
+    /// Opens both files in `dir`. A run resumed from a checkpoint at `resumed_at` env steps keeps
+    /// the CSV rows up to that point (rows written after the checkpoint, by the process that
+    /// crashed, would repeat env steps) and appends; a new run starts the CSV afresh.
+    pub fn open(dir: &Path, resumed_at: Option<u64>) -> std::io::Result<Self> {
         let path = dir.join("metrics.csv");
-        let append = resumed && path.exists();
+        let append = match resumed_at {
+            Some(at) if path.exists() => {
+                keep_rows_up_to(&path, at)?;
+                true
+            }
+            _ => false,
+        };
         let file = std::fs::OpenOptions::new()
             .create(true)
             .write(true)
@@ -108,6 +116,34 @@ impl MetricsSink {
     }
 }
 
+/// Rewrites the CSV at `path` without its rows past `env_steps` (atomically: a new file renamed
+/// over the old one). A file whose header lacks `env_steps` is refused by name.
+fn keep_rows_up_to(path: &Path, env_steps: u64) -> std::io::Result<()> {
+    let bad = |what: String| std::io::Error::other(format!("'{}': {what}", path.display()));
+    let mut reader = csv::Reader::from_path(path).map_err(|e| bad(e.to_string()))?;
+    let header = reader.headers().map_err(|e| bad(e.to_string()))?.clone();
+    let column = header
+        .iter()
+        .position(|h| h == "env_steps")
+        .ok_or_else(|| bad("the header has no env_steps column".into()))?;
+    let tmp = path.with_extension("csv.tmp");
+    let mut writer = csv::Writer::from_path(&tmp).map_err(|e| bad(e.to_string()))?;
+    writer.write_record(&header).map_err(|e| bad(e.to_string()))?;
+    for record in reader.records() {
+        let record = record.map_err(|e| bad(e.to_string()))?;
+        let at: u64 = record
+            .get(column)
+            .and_then(|v| v.parse().ok())
+            .ok_or_else(|| bad(format!("a row without a valid env_steps: {record:?}")))?;
+        if at <= env_steps {
+            writer.write_record(&record).map_err(|e| bad(e.to_string()))?;
+        }
+    }
+    writer.flush()?;
+    drop(writer);
+    std::fs::rename(&tmp, path)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -117,7 +153,7 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("lnt-metrics-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(&dir).unwrap();
-        let mut sink = MetricsSink::open(&dir, false).unwrap();
+        let mut sink = MetricsSink::open(&dir, None).unwrap();
         let row = MetricsRow {
             env_steps: 100,
             hard_resets: 2,
@@ -131,7 +167,15 @@ mod tests {
         })
         .unwrap();
         drop(sink);
-        let mut again = MetricsSink::open(&dir, true).unwrap();
+        sink = MetricsSink::open(&dir, Some(200)).unwrap();
+        sink.write(&MetricsRow {
+            env_steps: 250,
+            ..row.clone()
+        })
+        .unwrap();
+        drop(sink);
+        // The checkpoint was at 200 env steps: the row at 250 came after it and goes.
+        let mut again = MetricsSink::open(&dir, Some(200)).unwrap();
         again
             .write(&MetricsRow {
                 env_steps: 300,
@@ -153,7 +197,13 @@ mod tests {
             .filter_map(|e| e.ok())
             .filter(|e| e.file_name().to_string_lossy().starts_with("events.out.tfevents"))
             .collect();
-        assert_eq!(tb.len(), 2, "one event file per sink, never replaced");
+        let steps: Vec<&str> = lines[1..].iter().filter_map(|l| l.split(',').nth(1)).collect();
+        assert_eq!(
+            steps,
+            ["100", "200", "300"],
+            "the row past the checkpoint is gone"
+        );
+        assert_eq!(tb.len(), 3, "one event file per sink, never replaced");
         let records = tensorboard::read_records(&tb[0].path()).unwrap();
         assert!(records.len() > 10);
         std::fs::remove_dir_all(&dir).unwrap();

@@ -45,7 +45,7 @@ impl Session {
         resumed: Option<&Manifest>,
     ) -> Result<Self, String> {
         let c = learner.config();
-        let metrics = MetricsSink::open(run_dir, resumed.is_some())
+        let metrics = MetricsSink::open(run_dir, resumed.map(|m| m.env_steps))
             .map_err(|e| format!("cannot open the metrics in '{}': {e}", run_dir.display()))?;
         let eval_seed = seeding::derive(c.run.seed, &["evaluator"], 0);
         let evals = EvalWorker::start(

@@ -16,6 +16,18 @@ pub enum ActorObjective {
     Single(usize),
 }
 
+/// What each critic's TD target bootstraps from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum TdTarget {
+    /// Its own target network: `y_k = r + γ·Q'_k(s', π'(s'))`, so the critics stay independent
+    /// (the paper's ensemble, whose spread measures uncertainty).
+    Own,
+    /// The minimum over all target critics, the same `y` for every critic: TD3's clipped
+    /// double Q-learning, which curbs the overestimation that makes DDPG's policy swing.
+    Min,
+}
+
 /// One agent's configuration. Every field has a KIM (or paper) default, see [`Default`].
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -58,6 +70,15 @@ pub struct DdpgConfig {
     pub clip_td_targets: bool,
     /// The exploration noise (KIM: Ornstein–Uhlenbeck, θ 0.15, σ 0.2).
     pub noise: NoiseKind,
+    /// What the TD targets bootstrap from (default: each critic its own target, as the paper).
+    pub td_target: TdTarget,
+    /// Standard deviation of the Gaussian noise added to the target actor's actions (TD3's target
+    /// policy smoothing); 0 turns it off (the default).
+    pub target_noise: f32,
+    /// That noise is clipped to `±target_noise_clip` (TD3: 0.5).
+    pub target_noise_clip: f32,
+    /// The actor (and its target) learns every this many critic updates (TD3: 2; default 1).
+    pub policy_delay: u32,
 }
 
 impl Default for DdpgConfig {
@@ -81,6 +102,10 @@ impl Default for DdpgConfig {
             reward_range: (0.0, 1.0),
             clip_td_targets: true,
             noise: NoiseKind::kim(),
+            td_target: TdTarget::Own,
+            target_noise: 0.0,
+            target_noise_clip: 0.5,
+            policy_delay: 1,
         }
     }
 }
@@ -151,6 +176,19 @@ impl DdpgConfig {
                 self.critics
             ));
         }
+        if self.td_target == TdTarget::Min && self.per_critic_batches {
+            return Err("td_target = \"min\" needs one shared minibatch (per_critic_batches = false)".into());
+        }
+        if !(self.target_noise.is_finite() && self.target_noise >= 0.0) {
+            return Err(format!(
+                "target_noise must be a number >= 0, got {}",
+                self.target_noise
+            ));
+        }
+        positive("target_noise_clip", self.target_noise_clip)?;
+        if self.policy_delay == 0 {
+            return Err("policy_delay must be at least 1".into());
+        }
         let (lo, hi) = self.reward_range;
         if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
             return Err(format!(
@@ -192,6 +230,16 @@ mod tests {
         assert!(bad(|c| c.tau = 0.0).contains("tau"));
         assert!(bad(|c| c.actor_objective = ActorObjective::Single(20)).contains("single(20)"));
         assert!(bad(|c| c.reward_range = (1.0, 0.0)).contains("reward_range"));
+        assert!(
+            bad(|c| {
+                c.td_target = TdTarget::Min;
+                c.per_critic_batches = true;
+            })
+            .contains("td_target")
+        );
+        assert!(bad(|c| c.target_noise = -0.1).contains("target_noise"));
+        assert!(bad(|c| c.target_noise_clip = 0.0).contains("target_noise_clip"));
+        assert!(bad(|c| c.policy_delay = 0).contains("policy_delay"));
     }
 
     #[test]
