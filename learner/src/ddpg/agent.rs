@@ -234,7 +234,7 @@ impl Ddpg {
         let actor_p_ro: &[f32] = actor_p;
         let actor_t_ro: &[f32] = actor_t;
         let smoothing =
-            (cfg.target_noise > 0.0).then(|| (cfg.target_noise, cfg.target_noise_clip, self.seed));
+            (cfg.target_noise > 0.0).then_some((cfg.target_noise, cfg.target_noise_clip, self.seed));
         let min_target = cfg.td_target == TdTarget::Min;
         rayon::join(
             || actor::forward(&layout.actor, actor_p_ro, &actor_batch.obs, b, actor_work),
