@@ -5,7 +5,7 @@
 use crate::envs::spec::RESET_THRESHOLD;
 use crate::envs::task::{self, TaskConfig};
 use crate::lnt::{AbortRecord, AbortRule, LntConfig, Mode};
-use crate::nn::ddpg_config::DdpgConfig;
+use crate::nn::ddpg_config::{DdpgConfig, LrDecay, TdTarget};
 use crate::nn::noise::NoiseKind;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -148,10 +148,20 @@ impl TrainConfig {
         // KIM's 0.001 the reset critics need tens of thousands of updates to value the start
         // state above Q_min, longer than a quick run lasts.
         let tau = if quick { 0.005 } else { 0.001 };
+        // Quick runs train the forward agent as TD3 does (its two critics regress on the lower
+        // target value, smoothed target actions, the actor every second update): with DDPG's
+        // targets the pusher's forward eval swung by ±0.1 between evaluations late in a run.
+        // The paper preset keeps DDPG; the reset agent keeps independent critics, the ensemble.
         let forward = DdpgConfig {
             critics: if quick { 2 } else { 20 },
             noise,
             tau,
+            td_target: if quick { TdTarget::Min } else { TdTarget::Own },
+            target_noise: if quick { 0.2 } else { 0.0 },
+            policy_delay: if quick { 2 } else { 1 },
+            // and ends with small steps: with constant rates its last eval could fall 0.1 below
+            // the ones before. The reset agent keeps its rate, it may still be learning to reset.
+            lr_decay: if quick { LrDecay::Linear } else { LrDecay::Constant },
             ..DdpgConfig::default()
         };
         let reset = DdpgConfig {
@@ -335,6 +345,24 @@ mod tests {
         assert_eq!(
             (paper.reset.critics, paper.lnt.q_min, paper.lnt.abort_rule),
             (20, 10.0, AbortRule::Min)
+        );
+        assert_eq!(
+            (paper.forward.td_target, paper.forward.policy_delay),
+            (TdTarget::Own, 1)
+        );
+        let quick = TrainConfig::resolve(Preset::Quick, &Overrides::default(), "t").unwrap();
+        assert_eq!(
+            (quick.forward.td_target, quick.forward.policy_delay),
+            (TdTarget::Min, 2)
+        );
+        assert_eq!(
+            quick.reset.td_target,
+            TdTarget::Own,
+            "the ensemble's critics stay independent"
+        );
+        assert_eq!(
+            (quick.forward.lr_decay, quick.reset.lr_decay),
+            (LrDecay::Linear, LrDecay::Constant)
         );
     }
 

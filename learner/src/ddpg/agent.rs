@@ -6,9 +6,11 @@
 //!    critic, the TD targets `y = clip(r + γ·bootstrap·Q'_k(s', π'(s')))` from the target actor
 //!    and the critic's own target, the loss `mean_b (Q_k(s, a) − y)²`, its backward pass, Adam
 //!    and the Polyak update, all on that critic's slices of the arenas (one member fits in L2).
-//! 2. The actor's objective `mean_b combine_k Q_k(s, π(s))` over the updated critics (mean, min
-//!    or one critic), its gradient back to the action per critic in parallel, summed in critic
-//!    order, then the actor's backward pass, Adam and Polyak update.
+//!    TD3's options: `td_target = min` bootstraps every critic from the lowest `Q'_j`,
+//!    `target_noise` smooths the target actions `π'(s')`.
+//! 2. Every `policy_delay` updates, the actor's objective `mean_b combine_k Q_k(s, π(s))` over
+//!    the updated critics (mean, min or one critic), its gradient back to the action per critic
+//!    in parallel, summed in critic order, then the actor's backward pass, Adam and Polyak update.
 //!
 //! Every matmul is sequential; the parallelism is over critics (rayon, in the current pool), plus
 //! the two largest products of the actor's backward pass side by side. The arithmetic does not
@@ -59,6 +61,7 @@ pub struct Ddpg {
     target: Vec<f32>,
     updates: u64,
     seed: u64,
+    lr_scale: f32,
     last_objective: f32,
     actor_work: ActorWork,
     target_actor_work: ActorWork,
@@ -135,6 +138,7 @@ impl Ddpg {
             params,
             updates: 0,
             seed,
+            lr_scale: 1.0,
             last_objective: 0.0,
             actor_work: ActorWork::new(&layout.actor, b),
             target_actor_work: ActorWork::new(&layout.actor, b),
@@ -170,6 +174,12 @@ impl Ddpg {
     /// update, and the actor's objective at its parameters before the update.
     pub fn grads(&self) -> &[f32] {
         &self.grads
+    }
+
+    /// Scales both learning rates from the next update on (a schedule: 1 keeps the configured
+    /// rates).
+    pub fn set_lr_scale(&mut self, scale: f32) {
+        self.lr_scale = scale.clamp(0.0, 1.0);
     }
 
     /// Updates done so far.
@@ -208,13 +218,13 @@ impl Ddpg {
         };
         let gamma = cfg.gamma;
         let critic_adam = Adam {
-            lr: cfg.critic_lr,
+            lr: cfg.critic_lr * self.lr_scale,
             beta1: cfg.adam_beta1,
             beta2: cfg.adam_beta2,
             eps: cfg.adam_eps,
         };
         let actor_adam = Adam {
-            lr: cfg.actor_lr,
+            lr: cfg.actor_lr * self.lr_scale,
             ..critic_adam
         };
         let tau = cfg.tau;
@@ -519,5 +529,70 @@ pub(super) fn smoothing_stream(seed: u64, update: u64, critic: Option<usize>) ->
     match critic {
         Some(k) => seeding::derive(shared, &["critic"], k as u64),
         None => shared,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn small(policy_delay: u32) -> DdpgConfig {
+        DdpgConfig {
+            critics: 3,
+            hidden1: 24,
+            hidden2: 16,
+            batch_size: 8,
+            policy_delay,
+            ..DdpgConfig::default()
+        }
+    }
+
+    #[test]
+    fn a_delayed_actor_learns_every_policy_delay_updates() {
+        let cfg = small(2);
+        let mut rng = seeding::rng(7, &["agent", "delay"], 0);
+        let mut agent = Ddpg::new(&cfg, 4, 2, 11).unwrap();
+        let actor_len = agent.layout().actor.len;
+        for t in 1..=4u64 {
+            let before = agent.params()[..actor_len].to_vec();
+            let before_target = agent.target_params()[..actor_len].to_vec();
+            let critic_before = agent.params()[actor_len..].to_vec();
+            agent.update(&[Minibatch::random(cfg.batch_size, 4, 2, &mut rng)]);
+            let moved = agent.params()[..actor_len] != before[..];
+            let target_moved = agent.target_params()[..actor_len] != before_target[..];
+            assert_eq!((moved, target_moved), (t % 2 == 0, t % 2 == 0), "update {t}");
+            assert_ne!(
+                agent.params()[actor_len..],
+                critic_before[..],
+                "critics learn at {t}"
+            );
+        }
+    }
+
+    #[test]
+    fn the_learning_rate_scale_sizes_every_step() {
+        let cfg = small(1);
+        let mut rng = seeding::rng(7, &["agent", "lr"], 0);
+        let batch = Minibatch::random(cfg.batch_size, 4, 2, &mut rng);
+        let fresh = Ddpg::new(&cfg, 4, 2, 11).unwrap();
+        let step = |scale: f32| {
+            let mut a = fresh.clone();
+            a.set_lr_scale(scale);
+            a.update(std::slice::from_ref(&batch));
+            let moved: Vec<f32> = a
+                .params()
+                .iter()
+                .zip(fresh.params())
+                .map(|(x, y)| x - y)
+                .collect();
+            moved.iter().map(|d| d * d).sum::<f32>().sqrt()
+        };
+        let (full, half, none) = (step(1.0), step(0.5), step(0.0));
+        assert!(full > 0.0 && none == 0.0, "{full} {none}");
+        // Adam's first step moves every parameter by about its learning rate.
+        assert!(
+            (half / full - 0.5).abs() < 0.01,
+            "half the rate, half the step: {half} / {full}"
+        );
     }
 }

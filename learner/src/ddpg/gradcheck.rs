@@ -335,31 +335,6 @@ fn critic_gradients_with_td3_targets() {
 }
 
 #[test]
-fn a_delayed_actor_learns_every_policy_delay_updates() {
-    let cfg = DdpgConfig {
-        policy_delay: 2,
-        ..small(ActorObjective::Mean, false)
-    };
-    let mut rng = seeding::rng(7, &["gradcheck", "delay"], 0);
-    let mut agent = Ddpg::new(&cfg, 4, 2, 11).unwrap();
-    let actor_len = agent.layout().actor.len;
-    for t in 1..=4u64 {
-        let before = agent.params()[..actor_len].to_vec();
-        let before_target = agent.target_params()[..actor_len].to_vec();
-        let critic_before = agent.params()[actor_len..].to_vec();
-        agent.update(&[Minibatch::random(cfg.batch_size, 4, 2, &mut rng)]);
-        let moved = agent.params()[..actor_len] != before[..];
-        let target_moved = agent.target_params()[..actor_len] != before_target[..];
-        assert_eq!((moved, target_moved), (t % 2 == 0, t % 2 == 0), "update {t}");
-        assert_ne!(
-            agent.params()[actor_len..],
-            critic_before[..],
-            "critics learn at {t}"
-        );
-    }
-}
-
-#[test]
 fn paper_size_gradients_on_sampled_coordinates() {
     let cfg = DdpgConfig {
         critics: 2,

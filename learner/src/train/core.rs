@@ -23,6 +23,7 @@ use lnt_shared::ipc::messages::{RunControl, SnapshotHeader, TransitionBatch};
 use lnt_shared::ipc::{RunName, services};
 use lnt_shared::lnt::{Counters, Mode, Phase};
 use lnt_shared::nn::QEnsemble;
+use lnt_shared::nn::ddpg_config::LrDecay;
 use lnt_shared::nn::snapshot::SnapshotLayout;
 use lnt_shared::seeding::{self, Rng};
 use lnt_shared::train_config::{Cadence, TrainConfig};
@@ -435,6 +436,11 @@ impl<S: Service> Learner<S> {
             self.replay
                 .sample_into(phase, b, &mut self.rng)
                 .map_err(|e| e.0)?;
+        }
+        if trainee.agent.config().lr_decay == LrDecay::Linear {
+            let env_steps: u64 = self.actors.iter().map(|a| a.total().env_steps()).sum();
+            let progress = env_steps as f64 / self.config.run.steps as f64;
+            trainee.agent.set_lr_scale((1.0 - progress) as f32);
         }
         trainee.last = Some(trainee.agent.update(&trainee.batches));
         trainee.owed -= 1.0;

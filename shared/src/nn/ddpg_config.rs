@@ -28,6 +28,18 @@ pub enum TdTarget {
     Min,
 }
 
+/// How an agent's learning rates change over a run.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum LrDecay {
+    /// The configured rates throughout.
+    #[default]
+    Constant,
+    /// The configured rates times `1 − env steps / budget`: the policy a run ends with has
+    /// settled instead of ending on one of DDPG's swings.
+    Linear,
+}
+
 /// One agent's configuration. Every field has a KIM (or paper) default, see [`Default`].
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -79,6 +91,8 @@ pub struct DdpgConfig {
     pub target_noise_clip: f32,
     /// The actor (and its target) learns every this many critic updates (TD3: 2; default 1).
     pub policy_delay: u32,
+    /// How the learning rates change over the run's env-step budget (default: constant).
+    pub lr_decay: LrDecay,
 }
 
 impl Default for DdpgConfig {
@@ -106,6 +120,7 @@ impl Default for DdpgConfig {
             target_noise: 0.0,
             target_noise_clip: 0.5,
             policy_delay: 1,
+            lr_decay: LrDecay::Constant,
         }
     }
 }
