@@ -5,7 +5,7 @@
 use crate::envs::spec::RESET_THRESHOLD;
 use crate::envs::task::{self, TaskConfig};
 use crate::lnt::{AbortRecord, AbortRule, LntConfig, Mode};
-use crate::nn::ddpg_config::{DdpgConfig, LrDecay, TdTarget};
+use crate::nn::ddpg_config::{DdpgConfig, TdTarget};
 use crate::nn::noise::NoiseKind;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -159,9 +159,6 @@ impl TrainConfig {
             td_target: if quick { TdTarget::Min } else { TdTarget::Own },
             target_noise: if quick { 0.2 } else { 0.0 },
             policy_delay: if quick { 2 } else { 1 },
-            // and ends with small steps: with constant rates its last eval could fall 0.1 below
-            // the ones before. The reset agent keeps its rate, it may still be learning to reset.
-            lr_decay: if quick { LrDecay::Linear } else { LrDecay::Constant },
             ..DdpgConfig::default()
         };
         let reset = DdpgConfig {
@@ -171,8 +168,8 @@ impl TrainConfig {
             ..DdpgConfig::default()
         };
         // Quick: 60k steps, the budget at which pusher's LNT run came within 20% of the status
-        // quo's eval in 4 in-process runs of 4 (at 30k in 2 of 3), though not in the 2 runs with
-        // an actor process (README). About 4 minutes on 2 cores.
+        // quo's eval with at most half its hard resets in 7 runs of 8 (README). About 4 minutes
+        // on 2 cores.
         let steps = overrides.steps.unwrap_or(if quick { 60_000 } else { 1_000_000 });
         let config = TrainConfig {
             run: RunSection {
