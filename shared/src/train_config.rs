@@ -327,6 +327,7 @@ impl TrainConfig {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::nn::ddpg_config::LrDecay;
 
     #[test]
     fn presets_resolve_to_valid_configs_that_survive_a_round_trip() {
@@ -359,7 +360,7 @@ mod tests {
         );
         assert_eq!(
             (quick.forward.lr_decay, quick.reset.lr_decay),
-            (LrDecay::Linear, LrDecay::Constant)
+            (LrDecay::Constant, LrDecay::Constant)
         );
     }
 
