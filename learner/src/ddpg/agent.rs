@@ -269,11 +269,11 @@ impl Ddpg {
                 let shared_next_action: &[f32] = &target_actor_work.action;
                 if min_target {
                     // Clipped double Q: every critic regresses on the lowest target value.
+                    let mb = &batches[0];
                     critics_t
                         .par_chunks(cl)
                         .zip(slots.par_iter_mut())
                         .for_each(|(tgt, slot)| {
-                            let mb = &batches[0];
                             critic::forward(
                                 &layout.critic,
                                 tgt,
@@ -284,7 +284,6 @@ impl Ddpg {
                             );
                             slot.y.copy_from_slice(&slot.work.q[..b]);
                         });
-                    let mb = &batches[0];
                     for i in 0..b {
                         let q = slots.iter().map(|s| s.y[i]).fold(f32::INFINITY, f32::min);
                         let y = (mb.reward[i] + gamma * mb.bootstrap[i] * q).clamp(td_lo, td_hi);

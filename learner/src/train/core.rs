@@ -428,6 +428,20 @@ impl<S: Service> Learner<S> {
     }
 
     fn update(&mut self, phase: Phase) -> Result<(), String> {
+        let decay = match phase {
+            Phase::Forward => &self.forward,
+            Phase::Reset => &self.reset,
+        }
+        .agent
+        .config()
+        .lr_decay;
+        let lr_scale = match decay {
+            LrDecay::Constant => None,
+            LrDecay::Linear => {
+                let progress = self.counters().env_steps() as f64 / self.config.run.steps as f64;
+                Some((1.0 - progress) as f32)
+            }
+        };
         let trainee = match phase {
             Phase::Forward => &mut self.forward,
             Phase::Reset => &mut self.reset,
@@ -437,10 +451,8 @@ impl<S: Service> Learner<S> {
                 .sample_into(phase, b, &mut self.rng)
                 .map_err(|e| e.0)?;
         }
-        if trainee.agent.config().lr_decay == LrDecay::Linear {
-            let env_steps: u64 = self.actors.iter().map(|a| a.total().env_steps()).sum();
-            let progress = env_steps as f64 / self.config.run.steps as f64;
-            trainee.agent.set_lr_scale((1.0 - progress) as f32);
+        if let Some(scale) = lr_scale {
+            trainee.agent.set_lr_scale(scale);
         }
         trainee.last = Some(trainee.agent.update(&trainee.batches));
         trainee.owed -= 1.0;

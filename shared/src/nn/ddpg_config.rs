@@ -35,8 +35,8 @@ pub enum LrDecay {
     /// The configured rates throughout.
     #[default]
     Constant,
-    /// The configured rates times `1 − env steps / budget`: the policy a run ends with has
-    /// settled instead of ending on one of DDPG's swings.
+    /// The configured rates times `1 − env steps / budget`. On pusher it flattened the last
+    /// evaluations but slowed learning (README), so neither preset uses it.
     Linear,
 }
 
