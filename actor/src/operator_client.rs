@@ -64,7 +64,7 @@ impl<S: Service> OperatorClient<S> {
             }
             if !pending.is_connected() {
                 return Err(IpcError(
-                    "the operator (the learner) is gone: no one to hard reset the world".into(),
+                    "the learner is gone, and with it the operator: no one to hard reset the world".into(),
                 ));
             }
             if self.node.wait(Duration::from_millis(1)).is_err() {

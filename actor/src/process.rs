@@ -5,7 +5,7 @@
 use crate::runner::{Actor, Progress};
 use iceoryx2::prelude::ipc;
 use lnt_shared::cli::Failure;
-use lnt_shared::ipc::{RunName, node, quiet_logs};
+use lnt_shared::ipc::{RunName, is_alive, node, quiet_logs};
 use lnt_shared::train_config::TrainConfig;
 use std::path::PathBuf;
 use std::rc::Rc;
@@ -60,7 +60,15 @@ pub fn run(args: &Args) -> Result<(), Failure> {
             }
             Ok(Progress::Stopped) => break Ok(()),
             Err(Failure::Input(e)) => break Err(Failure::Input(format!("actor {}: {e}", args.rank))),
-            Err(Failure::Runtime(e)) => break Err(Failure::Runtime(format!("actor {}: {e}", args.rank))),
+            Err(Failure::Runtime(e)) => {
+                // Whatever IPC call noticed it first, a dead learner is named as the cause.
+                let e = if !e.contains("the learner is gone") && !is_alive::<ipc::Service>(&run, "learner") {
+                    format!("the learner is gone ({e})")
+                } else {
+                    e
+                };
+                break Err(Failure::Runtime(format!("actor {}: {e}", args.rank)));
+            }
         }
     };
     let flushed = actor.finish();
