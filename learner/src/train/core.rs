@@ -435,13 +435,8 @@ impl<S: Service> Learner<S> {
         .agent
         .config()
         .lr_decay;
-        let lr_scale = match decay {
-            LrDecay::Constant => None,
-            LrDecay::Linear => {
-                let progress = self.counters().env_steps() as f64 / self.config.run.steps as f64;
-                Some((1.0 - progress) as f32)
-            }
-        };
+        let lr_scale = (decay != LrDecay::Constant)
+            .then(|| decay.factor(self.counters().env_steps(), self.config.run.steps));
         let trainee = match phase {
             Phase::Forward => &mut self.forward,
             Phase::Reset => &mut self.reset,

@@ -40,6 +40,17 @@ pub enum LrDecay {
     Linear,
 }
 
+impl LrDecay {
+    /// The factor on the configured rates after `env_steps` of a `budget`-step run: the linear
+    /// decay reaches 0 at the budget and stays there for records that arrive past it.
+    pub fn factor(self, env_steps: u64, budget: u64) -> f32 {
+        match self {
+            LrDecay::Constant => 1.0,
+            LrDecay::Linear => (1.0 - env_steps as f64 / budget.max(1) as f64).clamp(0.0, 1.0) as f32,
+        }
+    }
+}
+
 /// One agent's configuration. Every field has a KIM (or paper) default, see [`Default`].
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -217,6 +228,22 @@ impl DdpgConfig {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_linear_decay_falls_from_one_to_zero_over_the_budget() {
+        let linear = LrDecay::Linear;
+        assert_eq!(linear.factor(0, 60_000), 1.0);
+        assert_eq!(linear.factor(15_000, 60_000), 0.75);
+        assert_eq!(linear.factor(60_000, 60_000), 0.0);
+        assert_eq!(linear.factor(61_000, 60_000), 0.0, "records past the budget");
+        let mut last = 1.0;
+        for steps in (0..=60_000).step_by(1000) {
+            let f = linear.factor(steps, 60_000);
+            assert!(f <= last, "falls at every step: {f} after {last}");
+            last = f;
+        }
+        assert_eq!(LrDecay::Constant.factor(59_000, 60_000), 1.0);
+    }
 
     #[test]
     fn defaults_are_kim_and_valid() {
