@@ -428,6 +428,65 @@ fn a_run_resumes_from_its_checkpoint() {
 }
 
 #[test]
+fn a_signal_stops_every_process_and_keeps_the_checkpoint() {
+    use std::os::unix::process::CommandExt;
+    bin("lnt-learner");
+    // Ctrl-C reaches the whole process group; a service manager sends SIGTERM to the script.
+    for (signal, whole_group) in [("-INT", true), ("-TERM", false)] {
+        let dir = scratch(&format!("signal{signal}"));
+        let d = dir.to_str().unwrap();
+        let child = Command::new(lnt_tests::root().join("deploy/lnt"))
+            .args(train_args(d, &["--steps", "100000", "--actors", "2"]))
+            .env("LNT_SKIP_BUILD", "1")
+            .process_group(0)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("deploy/lnt starts");
+        let started = Instant::now();
+        while processes_of(&dir)
+            .iter()
+            .filter(|l| l.contains("lnt-actor"))
+            .count()
+            < 2
+        {
+            assert!(
+                started.elapsed() < Duration::from_secs(60),
+                "the actors never started"
+            );
+            std::thread::sleep(Duration::from_millis(100));
+        }
+        std::thread::sleep(Duration::from_secs(2));
+        let target = if whole_group {
+            format!("-{}", child.id())
+        } else {
+            child.id().to_string()
+        };
+        assert!(
+            Command::new("kill")
+                .args([signal, "--", &target])
+                .status()
+                .unwrap()
+                .success()
+        );
+        let out = child.wait_with_output().expect("deploy/lnt ends");
+        let err = stderr(&out);
+        assert_eq!(out.status.code(), Some(130), "{signal}: {err}");
+        assert!(err.contains("--resume"), "{signal}: says how to go on: {err}");
+        let s = summary(&dir);
+        assert_eq!(s["interrupted"], true, "{s}");
+        let steps = s["total_env_steps"].as_u64().unwrap();
+        assert!(steps > 0 && steps < 100_000, "{s}");
+        assert!(dir.join("checkpoint/manifest.toml").exists());
+        assert!(
+            processes_of(&dir).is_empty(),
+            "{signal}: no process is left: {:?}",
+            processes_of(&dir)
+        );
+    }
+}
+
+#[test]
 fn an_actor_never_outlives_a_dead_learner() {
     let dir = scratch("dead-learner");
     let run_dir = dir.join("run");

@@ -13,6 +13,15 @@ use lnt_shared::ipc::messages::{HardResetRequest, HardResetResponse};
 use std::rc::Rc;
 use std::time::Duration;
 
+/// Why a hard-reset request ended without the world reset.
+#[derive(Debug)]
+pub enum Unanswered {
+    /// The process was told to stop (SIGINT or SIGTERM) while it waited: a clean end.
+    Stopped,
+    /// The operator is gone, refused, or could not be reached.
+    Failed(IpcError),
+}
+
 /// Asks the operator for hard resets.
 pub struct OperatorClient<S: Service> {
     node: Rc<Node<S>>,
@@ -41,7 +50,7 @@ impl<S: Service> OperatorClient<S> {
     }
 
     /// Asks for one hard reset and waits until the operator has done it.
-    pub fn request(&mut self, why: u32) -> Result<(), IpcError> {
+    pub fn request(&mut self, why: u32) -> Result<(), Unanswered> {
         let req = HardResetRequest {
             actor: self.rank,
             reason: why,
@@ -50,25 +59,27 @@ impl<S: Service> OperatorClient<S> {
         let pending = self
             .client
             .send_copy(req)
-            .map_err(|e| IpcError(format!("cannot send a hard-reset request: {e:?}")))?;
+            .map_err(|e| Unanswered::Failed(IpcError(format!("cannot send a hard-reset request: {e:?}"))))?;
         loop {
             let answer = pending
                 .receive()
-                .map_err(|e| IpcError(format!("hard-reset answer: {e:?}")))?;
+                .map_err(|e| Unanswered::Failed(IpcError(format!("hard-reset answer: {e:?}"))))?;
             if let Some(a) = answer {
                 if a.payload().done == 1 {
                     self.count += 1;
                     return Ok(());
                 }
-                return Err(IpcError("the operator refused the hard reset".into()));
+                return Err(Unanswered::Failed(IpcError(
+                    "the operator refused the hard reset".into(),
+                )));
             }
             if !pending.is_connected() {
-                return Err(IpcError(
+                return Err(Unanswered::Failed(IpcError(
                     "the learner is gone, and with it the operator: no one to hard reset the world".into(),
-                ));
+                )));
             }
             if self.node.wait(Duration::from_millis(1)).is_err() {
-                return Err(IpcError("stopped while waiting for a hard reset".into()));
+                return Err(Unanswered::Stopped);
             }
         }
     }
@@ -82,7 +93,7 @@ pub struct OperatedEnv<E, S: Service> {
     inner: E,
     operator: Option<OperatorClient<S>>,
     placed: bool,
-    failure: Option<IpcError>,
+    failure: Option<Unanswered>,
 }
 
 impl<E, S: Service> OperatedEnv<E, S> {
@@ -101,8 +112,8 @@ impl<E, S: Service> OperatedEnv<E, S> {
         &self.inner
     }
 
-    /// A failure to reach the operator, once.
-    pub fn take_failure(&mut self) -> Option<IpcError> {
+    /// A request that went unanswered, once.
+    pub fn take_failure(&mut self) -> Option<Unanswered> {
         self.failure.take()
     }
 }

@@ -69,6 +69,7 @@ pub fn run(args: &Args) -> Result<(), Failure> {
                 };
                 break Err(Failure::Runtime(format!("actor {}: {e}", args.rank)));
             }
+            Err(stopped @ Failure::Stopped(_)) => break Err(stopped),
         }
     };
     let flushed = actor.finish();

@@ -7,7 +7,7 @@
 //! run more than the learner's allowance ahead, which holds the ratio of updates to data.
 
 use crate::adder::Adder;
-use crate::operator_client::{OperatedEnv, OperatorClient};
+use crate::operator_client::{OperatedEnv, OperatorClient, Unanswered};
 use crate::policies::SnapshotPolicies;
 use crate::snapshot_client::SnapshotClient;
 use iceoryx2::node::Node;
@@ -217,8 +217,10 @@ impl<S: Service> Actor<S> {
         if tick.forward_end.is_some() || tick.reset_end.is_some() || tick.hard_reset.is_some() {
             policies.reset_noise();
         }
-        if let Some(e) = self.controller.env_mut().take_failure() {
-            return Err(Failure::Runtime(e.0));
+        match self.controller.env_mut().take_failure() {
+            None => {}
+            Some(Unanswered::Stopped) => return Ok(Progress::Stopped),
+            Some(Unanswered::Failed(e)) => return Err(Failure::Runtime(e.0)),
         }
         Ok(Progress::Stepped)
     }

@@ -110,7 +110,7 @@ fn the_snapshot_client_takes_the_latest_and_refuses_another_layout() {
 
 #[test]
 fn hard_resets_wait_for_the_operator_and_fail_without_one() {
-    use crate::operator_client::{OperatedEnv, OperatorClient};
+    use crate::operator_client::{OperatedEnv, OperatorClient, Unanswered};
     use lnt_shared::env::Env;
     use lnt_shared::envs::grid_layout::GridLayout;
     use lnt_shared::envs::gridworld::Gridworld;
@@ -167,6 +167,8 @@ fn hard_resets_wait_for_the_operator_and_fail_without_one() {
         Some(OperatorClient::new(node.clone(), &client_factory, 0).unwrap()),
     );
     alone.reset(None);
-    let e = alone.take_failure().expect("no operator");
-    assert!(e.0.contains("operator"), "{e}");
+    match alone.take_failure() {
+        Some(Unanswered::Failed(e)) => assert!(e.0.contains("operator"), "{e}"),
+        other => panic!("no operator, yet {other:?}"),
+    }
 }

@@ -1,5 +1,6 @@
 //! How every lnt binary ends: a clear message naming the problem, and an exit code that tells
-//! bad input (2) from a failure at run time (1).
+//! bad input (2) from a failure at run time (1) and from a run stopped early by SIGINT or SIGTERM
+//! (130, the shell's code for Ctrl-C).
 
 use std::fmt;
 use std::process::ExitCode;
@@ -11,6 +12,9 @@ pub enum Failure {
     Input(String),
     /// Something failed while running (I/O, a lost peer). Exit code 1.
     Runtime(String),
+    /// SIGINT or SIGTERM stopped the command before its end, after it saved what it had (the
+    /// message says what, and how to go on). Exit code 130.
+    Stopped(String),
 }
 
 impl Failure {
@@ -19,6 +23,7 @@ impl Failure {
         match self {
             Failure::Input(_) => 2,
             Failure::Runtime(_) => 1,
+            Failure::Stopped(_) => 130,
         }
     }
 }
@@ -26,7 +31,7 @@ impl Failure {
 impl fmt::Display for Failure {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            Failure::Input(m) | Failure::Runtime(m) => f.write_str(m),
+            Failure::Input(m) | Failure::Runtime(m) | Failure::Stopped(m) => f.write_str(m),
         }
     }
 }
@@ -38,7 +43,12 @@ pub fn finish(result: Result<(), Failure>) -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(f) => {
-            eprintln!("error: {f}");
+            let what = if matches!(f, Failure::Stopped(_)) {
+                "stopped"
+            } else {
+                "error"
+            };
+            eprintln!("{what}: {f}");
             ExitCode::from(f.exit_code())
         }
     }

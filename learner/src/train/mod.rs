@@ -23,7 +23,7 @@ use core::Learner;
 use iceoryx2::prelude::{ipc, local};
 use lnt_actor::runner::{Actor, Progress};
 use lnt_shared::checkpoint::Checkpoint;
-use lnt_shared::cli::{Failure, say, utc_stamp};
+use lnt_shared::cli::{Failure, program_name, say, utc_stamp};
 use lnt_shared::ipc::{RunName, is_alive, node, quiet_logs};
 use lnt_shared::lnt::{AbortRule, Mode};
 use lnt_shared::seeding;
@@ -247,7 +247,7 @@ fn clear_run(dir: &Path) -> Result<(), String> {
 pub fn run(args: &Args) -> Result<(), Failure> {
     quiet_logs();
     let (config, dir, resumed) = prepare(args)?;
-    let summary = if config.run.inline {
+    let (summary, signalled) = if config.run.inline {
         run_inline(&config, &dir, resumed.as_ref())?
     } else {
         run_process(&config, &dir, args.launch_file.as_deref(), resumed.as_ref())?
@@ -266,7 +266,16 @@ pub fn run(args: &Args) -> Result<(), Failure> {
         summary.wall_s,
         dir.display()
     ));
-    Ok(())
+    if !signalled {
+        return Ok(());
+    }
+    Err(Failure::Stopped(format!(
+        "SIGINT or SIGTERM ended the run at {} of {} env steps; the checkpoint is saved: go on with `{} train --resume --run-dir {}`",
+        summary.total_env_steps,
+        config.run.steps,
+        program_name("lnt-learner"),
+        dir.display()
+    )))
 }
 
 /// The learner process: actors are other processes (the deploy script starts them once the
@@ -276,7 +285,7 @@ fn run_process(
     dir: &Path,
     launch: Option<&Path>,
     resumed: Option<&Checkpoint>,
-) -> Result<TrainSummary, Failure> {
+) -> Result<(TrainSummary, bool), Failure> {
     let run = RunName::new(&config.run.name).map_err(|e| input(e.0))?;
     let node = node::<ipc::Service>(&run, "learner").map_err(|e| runtime(e.0))?;
     let operator = if config.run.manual_resets {
@@ -304,16 +313,16 @@ fn run_process(
             dir.display()
         );
     }
-    let mut interrupted = false;
+    let mut signalled = false;
     while !learner.done() {
         if node.wait(Duration::ZERO).is_err() {
-            interrupted = true;
+            signalled = true;
             break;
         }
         let busy = learner.poll().map_err(runtime)?;
         session.tick(&mut learner).map_err(runtime)?;
         if !busy && node.wait(Duration::from_micros(200)).is_err() {
-            interrupted = true;
+            signalled = true;
             break;
         }
     }
@@ -329,7 +338,8 @@ fn run_process(
         }
         std::thread::sleep(Duration::from_millis(20));
     }
-    session.finish(&mut learner, interrupted).map_err(runtime)
+    let summary = session.finish(&mut learner, signalled).map_err(runtime)?;
+    Ok((summary, signalled))
 }
 
 /// Decisions an in-process actor takes before the next one gets its turn.
@@ -340,7 +350,7 @@ fn run_inline(
     config: &TrainConfig,
     dir: &Path,
     resumed: Option<&Checkpoint>,
-) -> Result<TrainSummary, Failure> {
+) -> Result<(TrainSummary, bool), Failure> {
     let run = RunName::new(&config.run.name).map_err(|e| input(e.0))?;
     let node = Rc::new(node::<local::Service>(&run, "learner").map_err(|e| runtime(e.0))?);
     let mut learner = Learner::new(&*node, config, None).map_err(runtime)?;
@@ -351,10 +361,10 @@ fn run_inline(
         checkpointing::restore(c, &mut learner).map_err(input)?;
     }
     let mut session = Session::start(dir, &learner, resumed.map(|c| &c.manifest)).map_err(runtime)?;
-    let (mut interrupted, mut idle) = (false, 0);
+    let (mut signalled, mut idle) = (false, 0);
     while !learner.done() {
         if node.wait(Duration::ZERO).is_err() {
-            interrupted = true;
+            signalled = true;
             break;
         }
         let mut stepped = 0;
@@ -382,7 +392,8 @@ fn run_inline(
         actor.finish()?;
     }
     learner.poll().map_err(runtime)?;
-    session.finish(&mut learner, interrupted).map_err(runtime)
+    let summary = session.finish(&mut learner, signalled).map_err(runtime)?;
+    Ok((summary, signalled))
 }
 
 /// Flags of `lnt-learner cleanup`.
