@@ -231,7 +231,28 @@ fn bad_training_input_is_refused_by_name() {
         &deploy(&["train", "--inline", "--manual-resets", "--run-dir", d]),
         &["manual resets"],
     );
+    refused(&deploy(&["train", "--seed", "-1", "--run-dir", d]), &["--seed", "-1"]);
+    refused(
+        &deploy(&["train", "--inline", "--set", "run.inline=false", "--run-dir", d]),
+        &["run.inline", "--inline"],
+    );
+    refused(
+        &deploy(&["train", "--q-min", "1000", "--run-dir", d]),
+        &["q_min 1000", "never"],
+    );
+    refused(
+        &deploy(&["train", "--ensemble", "100000", "--run-dir", d]),
+        &["GB of memory", "reset agent"],
+    );
     assert!(!Path::new(d).exists(), "nothing is created for a refused run");
+    let file = dir.join("a-file");
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(&file, "mine").unwrap();
+    refused(
+        &deploy(&["train", "--run-dir", file.to_str().unwrap()]),
+        &["is a file, not a directory"],
+    );
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "mine");
 }
 
 #[test]

@@ -2,7 +2,7 @@
 
 use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 use lnt_actor::{bench_envs, process};
-use lnt_shared::cli::{finish, program_name};
+use lnt_shared::cli::{command_line, finish};
 use std::process::ExitCode;
 
 /// The process's allocator. Rapier allocates and frees small buffers (nalgebra vectors, LU
@@ -27,7 +27,7 @@ enum Command {
 }
 
 fn main() -> ExitCode {
-    let matches = Cli::command().bin_name(program_name("lnt-actor")).get_matches();
+    let matches = command_line(Cli::command(), "lnt-actor").get_matches();
     let cli = match Cli::from_arg_matches(&matches) {
         Ok(cli) => cli,
         Err(e) => e.exit(),

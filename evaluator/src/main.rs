@@ -3,7 +3,7 @@
 
 use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 use lnt_evaluator::{render, standalone};
-use lnt_shared::cli::{finish, program_name};
+use lnt_shared::cli::{command_line, finish};
 use std::process::ExitCode;
 
 /// The lnt evaluator.
@@ -25,9 +25,7 @@ enum Command {
 }
 
 fn main() -> ExitCode {
-    let matches = Cli::command()
-        .bin_name(program_name("lnt-evaluator"))
-        .get_matches();
+    let matches = command_line(Cli::command(), "lnt-evaluator").get_matches();
     let cli = match Cli::from_arg_matches(&matches) {
         Ok(cli) => cli,
         Err(e) => e.exit(),

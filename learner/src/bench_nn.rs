@@ -11,6 +11,7 @@ use crate::ddpg::{Ddpg, DdpgConfig, Minibatch};
 use faer::linalg::matmul::matmul;
 use faer::{Accum, Mat, Par};
 use lnt_shared::cli::Failure;
+use lnt_shared::footprint;
 use lnt_shared::lnt::AbortRule;
 use lnt_shared::nn::{AgentLayout, PolicyNet, QEnsemble};
 use lnt_shared::seeding;
@@ -101,19 +102,32 @@ pub fn run(args: &Args) -> Result<(), Failure> {
             "--obs, --act, --rounds and --seconds must be positive".into(),
         ));
     }
+    let sized = |batch_size| DdpgConfig {
+        critics: args.k,
+        batch_size,
+        ..DdpgConfig::default()
+    };
+    footprint::check(
+        &[
+            (
+                "agent",
+                footprint::agent_bytes(&sized(args.batch), args.obs, args.act),
+            ),
+            (
+                "agent at batch 256",
+                footprint::agent_bytes(&sized(256), args.obs, args.act),
+            ),
+        ],
+        footprint::physical_memory(),
+        "--k, --batch, --obs or --act",
+    )
+    .map_err(Failure::Input)?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(args.threads)
         .build()
         .map_err(|e| Failure::Runtime(format!("cannot start {} threads: {e}", args.threads)))?;
     let mut rng = seeding::rng(1, &["bench-nn"], 0);
-    let agent_for = |batch: usize| {
-        let cfg = DdpgConfig {
-            critics: args.k,
-            batch_size: batch,
-            ..DdpgConfig::default()
-        };
-        Ddpg::new(&cfg, args.obs, args.act, 7).map_err(Failure::Input)
-    };
+    let agent_for = |batch: usize| Ddpg::new(&sized(batch), args.obs, args.act, 7).map_err(Failure::Input);
     let mut agent = agent_for(args.batch)?;
     let mut agent_256 = agent_for(256)?;
     let batch = [Minibatch::random(args.batch, args.obs, args.act, &mut rng)];

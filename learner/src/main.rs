@@ -2,7 +2,7 @@
 
 use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 use lnt_learner::{bench_nn, gridworld_study, train};
-use lnt_shared::cli::{finish, program_name};
+use lnt_shared::cli::{command_line, finish};
 use std::process::ExitCode;
 
 /// The lnt learner.
@@ -26,7 +26,7 @@ enum Command {
 }
 
 fn main() -> ExitCode {
-    let matches = Cli::command().bin_name(program_name("lnt-learner")).get_matches();
+    let matches = command_line(Cli::command(), "lnt-learner").get_matches();
     let cli = match Cli::from_arg_matches(&matches) {
         Ok(cli) => cli,
         Err(e) => e.exit(),

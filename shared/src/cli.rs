@@ -62,6 +62,36 @@ pub fn say(text: &str) {
     let _ = out.write_all(text.as_bytes()).and_then(|()| out.flush());
 }
 
+/// A binary's command line as users meet it: usage lines name `deploy/lnt` when it started the
+/// binary (`bench-nn` reads `bench nn` there, as the script spells it), and every flag's value may start with a minus, so
+/// that `--seed -1` is refused by the flag's own parser, which says what it expects, instead of
+/// as an unknown argument.
+pub fn command_line(cmd: clap::Command, default: &str) -> clap::Command {
+    fn negatives(cmd: clap::Command) -> clap::Command {
+        cmd.mut_args(|a| {
+            if a.get_action().takes_values() {
+                a.allow_negative_numbers(true)
+            } else {
+                a
+            }
+        })
+        .mut_subcommands(negatives)
+    }
+    let program = program_name(default);
+    let named = if std::env::var_os("LNT_PROG").is_some() {
+        cmd.mut_subcommands(|sub| match sub.get_name().strip_prefix("bench-") {
+            Some(what) => {
+                let usage = format!("{program} bench {what} [OPTIONS]");
+                sub.override_usage(usage)
+            }
+            None => sub,
+        })
+    } else {
+        cmd
+    };
+    negatives(named.bin_name(program))
+}
+
 /// The program name to show in usage lines: `LNT_PROG` (set by `deploy/lnt`) or `default`.
 pub fn program_name(default: &str) -> String {
     std::env::var("LNT_PROG").unwrap_or_else(|_| default.to_string())

@@ -16,6 +16,7 @@ pub mod checkpoint;
 pub mod cli;
 pub mod env;
 pub mod envs;
+pub mod footprint;
 pub mod ipc;
 pub mod lnt;
 pub mod nn;

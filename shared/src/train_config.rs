@@ -4,6 +4,7 @@
 
 use crate::envs::spec::RESET_THRESHOLD;
 use crate::envs::task::{self, TaskConfig};
+use crate::footprint;
 use crate::lnt::{AbortRecord, AbortRule, LntConfig, Mode};
 use crate::nn::ddpg_config::{DdpgConfig, TdTarget};
 use crate::nn::noise::NoiseKind;
@@ -246,7 +247,31 @@ impl TrainConfig {
             .validate()
             .map_err(|e| format!("forward agent: {e}"))?;
         self.reset.validate().map_err(|e| format!("reset agent: {e}"))?;
+        let (obs, act) = (env.observation_space().size(), env.action_space().size());
+        let capacity = self.forward.replay_capacity.max(self.reset.replay_capacity);
+        footprint::check(
+            &[
+                ("replay", footprint::replay_bytes(obs, act, capacity)),
+                ("forward agent", footprint::agent_bytes(&self.forward, obs, act)),
+                ("reset agent", footprint::agent_bytes(&self.reset, obs, act)),
+            ],
+            footprint::physical_memory(),
+            "replay_capacity, critics (--ensemble), hidden1 and hidden2, or batch_size",
+        )?;
+        let q_top = self.reset.td_range().1;
+        if self.lnt.mode == Mode::Lnt && self.lnt.q_min >= q_top {
+            return Err(format!(
+                "q_min {} can never be met: the reset critics' values lie below {q_top:.1} (rewards in [{}, {}], γ {}), so the abort check would never arm and nothing would be aborted",
+                self.lnt.q_min, self.reset.reward_range.0, self.reset.reward_range.1, self.reset.gamma
+            ));
+        }
         let l = &self.learner;
+        if (l.step_slack as usize) < r.actors {
+            return Err(format!(
+                "step_slack must be at least the number of actors ({}), got {}: an actor would never be allowed a step",
+                r.actors, l.step_slack
+            ));
+        }
         if !(l.updates_per_step.is_finite() && l.updates_per_step > 0.0 && l.updates_per_step <= 64.0) {
             return Err(format!(
                 "updates_per_step must lie in (0, 64], got {}",
@@ -290,16 +315,30 @@ impl TrainConfig {
             let (key, raw) = s
                 .split_once('=')
                 .ok_or_else(|| format!("--set '{s}' is not KEY=VALUE"))?;
+            let key = key.trim();
+            if let Some(field) = key.strip_prefix("run.").filter(|f| *f != "name") {
+                // The run section follows the flags, and other defaults follow it (the preset's
+                // values, the task's episode length, the evaluation cadence).
+                let flag = field.replace('_', "-");
+                return Err(format!(
+                    "--set {key}: the run section is set by its flags (--{flag}), not by --set"
+                ));
+            }
             let parsed: toml::Value = toml::from_str::<toml::Table>(&format!("v = {raw}"))
                 .map(|mut t| t.remove("v").expect("the key just written"))
                 .unwrap_or_else(|_| toml::Value::String(raw.to_string()));
             let mut at = &mut value;
-            let parts: Vec<&str> = key.trim().split('.').collect();
+            let parts: Vec<&str> = key.split('.').collect();
             for (i, part) in parts.iter().enumerate() {
                 let table = at
                     .as_table_mut()
                     .ok_or_else(|| format!("--set {key}: '{part}' is not inside a section"))?;
                 if i + 1 == parts.len() {
+                    if table.get(*part).is_some_and(toml::Value::is_table) && !parsed.is_table() {
+                        return Err(format!(
+                            "--set {key}: '{key}' is a section; set one of its keys, as {key}.KEY=VALUE"
+                        ));
+                    }
                     // An unknown key is refused when the sections are read back.
                     table.insert((*part).to_string(), parsed.clone());
                     break;
@@ -308,6 +347,9 @@ impl TrainConfig {
                     .get_mut(*part)
                     .ok_or_else(|| format!("--set {key}: no section '{part}'"))?;
             }
+            // Read back after each setting, so that a wrong type or an unknown key is named.
+            TrainConfig::deserialize(value.clone())
+                .map_err(|e: toml::de::Error| format!("--set {s}: {}", e.message()))?;
         }
         let config: TrainConfig = value
             .try_into()
@@ -451,7 +493,22 @@ mod tests {
             set(&["reset.tau=2.0"]).unwrap_err().contains("tau"),
             "checked after setting"
         );
-        assert!(set(&["reset.critics=many"]).is_err(), "a wrong type");
+        let wrong = set(&["lnt.q_min=20", "reset.critics=many"]).unwrap_err();
+        assert!(wrong.contains("reset.critics=many"), "the setting is named: {wrong}");
+        let section = set(&["forward=1"]).unwrap_err();
+        assert!(section.contains("is a section"), "{section}");
+        for flagged in ["run.inline=false", "run.preset=\"paper\"", "run.env=\"pusher\""] {
+            let e = set(&[flagged]).unwrap_err();
+            assert!(e.contains("set by its flags"), "{flagged}: {e}");
+        }
+        assert_eq!(set(&["run.name=\"other\""]).unwrap().run.name, "other");
+        let slack = set(&["learner.step_slack=0"]).unwrap_err();
+        assert!(slack.contains("step_slack"), "{slack}");
+        let unreachable = set(&["lnt.q_min=101"]).unwrap_err();
+        assert!(unreachable.contains("can never be met"), "{unreachable}");
+        assert!(set(&["lnt.q_min=99.5"]).is_ok());
+        let huge = set(&["reset.hidden1=10000000"]).unwrap_err();
+        assert!(huge.contains("GB of memory") && huge.contains("reset agent"), "{huge}");
     }
 
     #[test]

@@ -60,7 +60,7 @@ pub struct Args {
     pub seed: Option<u64>,
     /// Q_min: a forward action whose folded reset Q-value is below this is aborted (Q lies in
     /// [0, 100) with rewards in [0, 1] and γ = 0.99) [default: 10].
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true, value_parser = finite_f32)]
     pub q_min: Option<f32>,
     /// Critics of the reset agent's ensemble [default: 5 quick, 20 paper].
     #[arg(long)]
@@ -79,8 +79,9 @@ pub struct Args {
     #[arg(long, conflicts_with = "resume")]
     pub overwrite: bool,
     /// Go on with the run in --run-dir from its checkpoint: its configuration, both agents, the
-    /// replay, the counters and the history. Only --steps (a larger budget) may change.
-    #[arg(long, requires = "run_dir", conflicts_with_all = ["env", "mode", "actors", "seed", "q_min", "ensemble", "abort_rule", "reset_attempts", "settings", "inline", "manual_resets"])]
+    /// replay, the counters and the history. Only --steps (a larger budget) may change;
+    /// --inline may be repeated for a run made with it.
+    #[arg(long, requires = "run_dir", conflicts_with_all = ["env", "mode", "actors", "seed", "q_min", "ensemble", "abort_rule", "reset_attempts", "settings", "manual_resets"])]
     pub resume: bool,
     /// Run the actors inside this process, deterministically (the same seed gives the same
     /// summary, timings aside).
@@ -128,6 +129,12 @@ fn prepare_resume(args: &Args) -> Result<(TrainConfig, PathBuf, Option<Checkpoin
         .expect("clap requires --run-dir with --resume");
     let checkpoint = Checkpoint::open(&dir).map_err(input)?;
     let mut config = checkpoint.manifest.config.clone();
+    if args.inline && !config.run.inline {
+        return Err(input(format!(
+            "the run in '{}' was made with actor processes; resume it without --inline",
+            dir.display()
+        )));
+    }
     config.run.name = run_name(&dir);
     if let Some(steps) = args.steps {
         if steps <= checkpoint.manifest.env_steps as i64 {
@@ -184,6 +191,12 @@ pub fn prepare(args: &Args) -> Result<(TrainConfig, PathBuf, Option<Checkpoint>)
         let mode = args.mode.unwrap_or(Mode::Lnt);
         PathBuf::from(format!("runs/train-{env}-{mode}-{}", utc_stamp()))
     });
+    if dir.exists() && !dir.is_dir() {
+        return Err(input(format!(
+            "--run-dir '{}' is a file, not a directory",
+            dir.display()
+        )));
+    }
     let held = RUN_FILES.iter().find(|f| dir.join(f).exists());
     match held {
         Some(f) if !args.overwrite => {
@@ -201,6 +214,15 @@ pub fn prepare(args: &Args) -> Result<(TrainConfig, PathBuf, Option<Checkpoint>)
     std::fs::write(&path, config.to_toml())
         .map_err(|e| runtime(format!("cannot write '{}': {e}", path.display())))?;
     Ok((config, dir, None))
+}
+
+/// A number of f32's range: clap would read `1e308` as infinity.
+fn finite_f32(text: &str) -> Result<f32, String> {
+    let v: f64 = text.parse().map_err(|e| format!("{e}"))?;
+    if v.is_nan() || v.abs() > f64::from(f32::MAX) {
+        return Err(format!("{text} is not a finite number of f32's range"));
+    }
+    Ok(v as f32)
 }
 
 /// What a run leaves in its directory (besides `config.toml` and TensorBoard event files),
