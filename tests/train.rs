@@ -231,7 +231,10 @@ fn bad_training_input_is_refused_by_name() {
         &deploy(&["train", "--inline", "--manual-resets", "--run-dir", d]),
         &["manual resets"],
     );
-    refused(&deploy(&["train", "--seed", "-1", "--run-dir", d]), &["--seed", "-1"]);
+    refused(
+        &deploy(&["train", "--seed", "-1", "--run-dir", d]),
+        &["--seed", "-1"],
+    );
     refused(
         &deploy(&["train", "--inline", "--set", "run.inline=false", "--run-dir", d]),
         &["run.inline", "--inline"],
@@ -366,6 +369,9 @@ fn the_evaluator_follows_a_live_learner() {
         "the learner's first snapshot, delivered late: {line}"
     );
     assert_eq!(line["steps"], 150);
+    let late = deploy(&["eval", "--live", d, "--evaluations", "1"]);
+    assert_eq!(late.status.code(), Some(1), "{}", stderr(&late));
+    assert!(stderr(&late).contains("no learner"), "{}", stderr(&late));
 }
 
 #[test]

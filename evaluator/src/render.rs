@@ -92,6 +92,14 @@ pub fn run(args: &Args) -> Result<(), Failure> {
     if args.every == Some(0) {
         return Err(Failure::Input("--every must be at least 1".into()));
     }
+    let folder = args.out.parent().filter(|p| !p.as_os_str().is_empty());
+    if let Some(folder) = folder.filter(|p| !p.is_dir()) {
+        return Err(Failure::Input(format!(
+            "--out {}: the directory {} does not exist",
+            args.out.display(),
+            folder.display()
+        )));
+    }
     let config = TaskConfig {
         start_x: args.start_x,
         ..TaskConfig::default()

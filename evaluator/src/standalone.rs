@@ -16,11 +16,12 @@ use lnt_shared::train_config::TrainConfig;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
-/// Flags of `deploy/lnt eval`.
+/// Flags of `deploy/lnt eval`: what to evaluate is --checkpoint or --live, one of the two.
 #[derive(clap::Args, Debug, Clone)]
+#[command(group(clap::ArgGroup::new("policy").required(true).args(["checkpoint", "live"])))]
 pub struct Args {
     /// A checkpoint directory, or a run directory holding one (`RUN_DIR/checkpoint`).
-    #[arg(long, required_unless_present = "live", conflicts_with = "live")]
+    #[arg(long)]
     pub checkpoint: Option<PathBuf>,
     /// Follow the running learner of this run directory and evaluate each new snapshot.
     #[arg(long, value_name = "RUN_DIR")]
@@ -43,6 +44,11 @@ pub fn run(args: &Args) -> Result<(), Failure> {
         && steps == 0
     {
         return Err(Failure::Input("--steps must be at least 1".into()));
+    }
+    if args.checkpoint.is_some() && args.evaluations.is_some() {
+        return Err(Failure::Input(
+            "--evaluations counts the snapshots of --live; a checkpoint is evaluated once".into(),
+        ));
     }
     match (&args.checkpoint, &args.live) {
         (Some(path), _) => from_checkpoint(args, path),
@@ -101,6 +107,16 @@ fn live(args: &Args, run_dir: &std::path::Path) -> Result<(), Failure> {
             .create()
             .map_err(|e| Failure::Runtime(format!("cannot subscribe to snapshots: {e:?}")))?;
     let mut evaluator = evaluator(&config, &layout, args)?;
+    let gone = || {
+        Failure::Runtime(format!(
+            "no learner of the run in '{}' is running (it has ended or not yet started); evaluate its checkpoint with --checkpoint {}",
+            run_dir.display(),
+            run_dir.display()
+        ))
+    };
+    if !is_alive::<ipc::Service>(&run, "learner") {
+        return Err(gone());
+    }
     let (mut done, mut params, mut last_alive_check) = (0u64, vec![0.0f32; layout.floats()], Instant::now());
     loop {
         let mut latest = None;
@@ -140,7 +156,7 @@ fn live(args: &Args, run_dir: &std::path::Path) -> Result<(), Failure> {
         if last_alive_check.elapsed() > Duration::from_secs(2) {
             last_alive_check = Instant::now();
             if !is_alive::<ipc::Service>(&run, "learner") {
-                return Ok(());
+                return if done > 0 { Ok(()) } else { Err(gone()) };
             }
         }
         if node.wait(Duration::from_millis(20)).is_err() {

@@ -494,7 +494,10 @@ mod tests {
             "checked after setting"
         );
         let wrong = set(&["lnt.q_min=20", "reset.critics=many"]).unwrap_err();
-        assert!(wrong.contains("reset.critics=many"), "the setting is named: {wrong}");
+        assert!(
+            wrong.contains("reset.critics=many"),
+            "the setting is named: {wrong}"
+        );
         let section = set(&["forward=1"]).unwrap_err();
         assert!(section.contains("is a section"), "{section}");
         for flagged in ["run.inline=false", "run.preset=\"paper\"", "run.env=\"pusher\""] {
@@ -508,7 +511,10 @@ mod tests {
         assert!(unreachable.contains("can never be met"), "{unreachable}");
         assert!(set(&["lnt.q_min=99.5"]).is_ok());
         let huge = set(&["reset.hidden1=10000000"]).unwrap_err();
-        assert!(huge.contains("GB of memory") && huge.contains("reset agent"), "{huge}");
+        assert!(
+            huge.contains("GB of memory") && huge.contains("reset agent"),
+            "{huge}"
+        );
     }
 
     #[test]

@@ -318,8 +318,10 @@ pub fn run(args: &Args) -> Result<(), Failure> {
     let layout = load_layout(&args.layout)?;
     let config = study_config(args)?;
     if args.threads > 0 {
+        // More threads than runs would only wait; each run is one job.
+        let jobs = config.seeds as usize * config.q_mins.len() * config.abort_rules.len();
         rayon::ThreadPoolBuilder::new()
-            .num_threads(args.threads)
+            .num_threads(args.threads.min(jobs.max(1)))
             .build_global()
             .map_err(|e| Failure::Runtime(format!("cannot start {} threads: {e}", args.threads)))?;
     }

@@ -64,7 +64,8 @@ pub struct TrainSummary {
     pub refused_transitions: u64,
     /// Transition batches lost between actors and learner.
     pub dropped_batches: u64,
-    /// Actor processes that sent transitions (more than `actors` when some were restarted).
+    /// Actor processes that sent transitions (more than `actors` when some were restarted; 0 in
+    /// an in-process run, whose actors are no processes).
     pub actor_processes: u64,
     /// Wall-clock seconds.
     pub wall_s: f64,

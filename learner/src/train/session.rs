@@ -263,7 +263,11 @@ impl Session {
             learner_updates: fu + ru,
             refused_transitions: learner.records().1,
             dropped_batches: learner.actors().iter().map(|a| a.dropped).sum(),
-            actor_processes: learner.actors().iter().map(|a| u64::from(a.processes)).sum(),
+            actor_processes: if c.run.inline {
+                0
+            } else {
+                learner.actors().iter().map(|a| u64::from(a.processes)).sum()
+            },
             wall_s,
             env_steps_per_s: n.env_steps() as f64 / wall_s.max(1e-9),
             updates_per_s: (fu + ru) as f64 / wall_s.max(1e-9),
