@@ -455,6 +455,62 @@ fn a_run_resumes_from_its_checkpoint() {
 }
 
 #[test]
+fn an_interrupted_run_resumes_to_the_updates_of_one_that_was_not() {
+    let (reference, cut) = (scratch("whole"), scratch("cut"));
+    let train = |dir: &Path| {
+        let d = dir.to_str().unwrap().to_string();
+        let args = [
+            &["train", "--inline", "--steps", "2000", "--run-dir", &d][..],
+            SHORT,
+        ]
+        .concat();
+        Command::new(bin("lnt-learner"))
+            .args(args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap()
+    };
+    let whole = train(&reference).wait_with_output().unwrap();
+    assert!(whole.status.success(), "{}", stderr(&whole));
+    let child = train(&cut);
+    let started = Instant::now();
+    while !std::fs::read_to_string(cut.join("metrics.csv")).is_ok_and(|m| m.lines().count() > 1) {
+        assert!(started.elapsed() < Duration::from_secs(60), "no metrics");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    assert!(
+        Command::new("kill")
+            .args(["-INT", &child.id().to_string()])
+            .status()
+            .unwrap()
+            .success()
+    );
+    let stopped = child.wait_with_output().unwrap();
+    assert_eq!(stopped.status.code(), Some(130), "{}", stderr(&stopped));
+    let d = cut.to_str().unwrap();
+    let resumed = run(&bin("lnt-learner"), &["train", "--resume", "--run-dir", d]);
+    assert!(resumed.status.success(), "{}", stderr(&resumed));
+    let (a, b) = (summary(&reference), summary(&cut));
+    assert_eq!(b["total_env_steps"], 2000);
+    assert_eq!(
+        a["learner_updates"], b["learner_updates"],
+        "the updates owed at the signal are paid after it"
+    );
+    // The last evaluation (at the budget, a multiple of eval_every) scores the saved policy.
+    for (dir, s) in [(&reference, &a), (&cut, &b)] {
+        let eval = deploy(&["eval", "--checkpoint", dir.to_str().unwrap()]);
+        assert!(eval.status.success(), "{}", stderr(&eval));
+        let line: Value = serde_json::from_str(stdout(&eval).trim()).unwrap();
+        assert_eq!(line["reward_per_step"], s["final_eval_reward"], "{line} {s}");
+    }
+    refused(
+        &run(&bin("lnt-learner"), &["train", "--resume", "--run-dir", d]),
+        &["has finished", "--steps"],
+    );
+}
+
+#[test]
 fn a_signal_stops_every_process_and_keeps_the_checkpoint() {
     use std::os::unix::process::CommandExt;
     bin("lnt-learner");

@@ -45,6 +45,10 @@ pub struct Manifest {
     pub forward_updates: u64,
     /// Updates of the reset agent.
     pub reset_updates: u64,
+    /// Updates the forward and the reset agent still owed for the env steps taken (a run
+    /// stopped before it caught up pays them after `--resume`).
+    #[serde(default)]
+    pub owed_updates: (f64, f64),
     /// The version of the snapshot in [`SNAPSHOT_FILE`].
     pub snapshot_version: u64,
     /// The snapshot layout's fingerprint.
@@ -288,6 +292,7 @@ mod tests {
             env_steps: 10,
             forward_updates: 2,
             reset_updates: 3,
+            owed_updates: (0.5, 1.5),
             snapshot_version: 4,
             layout_hash: 0xAB,
             counters: Counters::default(),

@@ -51,6 +51,7 @@ pub fn write<S: Service>(
         env_steps: learner.counters().env_steps(),
         forward_updates: fu,
         reset_updates: ru,
+        owed_updates: learner.owed_updates(),
         snapshot_version: learner.snapshot().1,
         layout_hash: layout.hash(),
         counters: learner.counters(),
@@ -112,6 +113,7 @@ pub fn restore<S: Service>(checkpoint: &Checkpoint, learner: &mut Learner<S>) ->
     learner.set_rng(rng);
     learner.resume_counts(
         &checkpoint.manifest.actor_counters,
+        checkpoint.manifest.owed_updates,
         checkpoint.manifest.snapshot_version,
     )
 }

@@ -295,9 +295,20 @@ impl<S: Service> Learner<S> {
         &mut self.replay
     }
 
-    /// Continues from a checkpoint's counts: each rank's earlier processes took `per_rank`, and
-    /// the last snapshot had version `version` (the current networks are published as the next).
-    pub fn resume_counts(&mut self, per_rank: &[Counters], version: u64) -> Result<(), String> {
+    /// The updates the forward and the reset agent still owe for the data taken.
+    pub fn owed_updates(&self) -> (f64, f64) {
+        (self.forward.owed, self.reset.owed)
+    }
+
+    /// Continues from a checkpoint's counts: each rank's earlier processes took `per_rank`, the
+    /// agents still owed `owed` updates, and the last snapshot had version `version` (the
+    /// current networks are published as the next).
+    pub fn resume_counts(
+        &mut self,
+        per_rank: &[Counters],
+        owed: (f64, f64),
+        version: u64,
+    ) -> Result<(), String> {
         if per_rank.len() != self.actors.len() {
             return Err(format!(
                 "the checkpoint has {} actor ranks, the run {}",
@@ -308,6 +319,7 @@ impl<S: Service> Learner<S> {
         for (view, c) in self.actors.iter_mut().zip(per_rank) {
             view.retired = *c;
         }
+        (self.forward.owed, self.reset.owed) = owed;
         self.version = version;
         self.publish_snapshot()
     }

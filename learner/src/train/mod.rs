@@ -144,6 +144,15 @@ fn prepare_resume(args: &Args) -> Result<(TrainConfig, PathBuf, Option<Checkpoin
             )));
         }
         config.run.steps = steps as u64;
+    } else {
+        let (f, r) = checkpoint.manifest.owed_updates;
+        if checkpoint.manifest.env_steps >= config.run.steps && f < 1.0 && r < 1.0 {
+            return Err(input(format!(
+                "the run in '{}' has finished its {} env steps and every update they paid for; pass a larger --steps to go on",
+                dir.display(),
+                config.run.steps
+            )));
+        }
     }
     config.validate().map_err(input)?;
     let path = dir.join("config.toml");
@@ -335,13 +344,21 @@ fn run_process(
             dir.display()
         );
     }
-    let mut signalled = false;
+    // A failure to take data or to serve the operator (say, the person's terminal closed)
+    // ends the run early, but what it has is saved first, as after a signal.
+    let (mut signalled, mut failed) = (false, None);
     while !learner.done() {
         if node.wait(Duration::ZERO).is_err() {
             signalled = true;
             break;
         }
-        let busy = learner.poll().map_err(runtime)?;
+        let busy = match learner.poll() {
+            Ok(busy) => busy,
+            Err(e) => {
+                failed = Some(e);
+                break;
+            }
+        };
         session.tick(&mut learner).map_err(runtime)?;
         if !busy && node.wait(Duration::from_micros(200)).is_err() {
             signalled = true;
@@ -351,17 +368,32 @@ fn run_process(
     learner.stop().map_err(runtime)?;
     // The actors flush their last transitions when told to stop; take them before the end.
     let deadline = Instant::now() + Duration::from_secs(5);
-    while Instant::now() < deadline {
-        learner.poll().map_err(runtime)?;
+    while failed.is_none() && Instant::now() < deadline {
+        if let Err(e) = learner.poll() {
+            failed = Some(e);
+            break;
+        }
         let alive = (0..config.run.actors).any(|r| is_alive::<ipc::Service>(&run, &format!("actor-{r}")));
         if !alive {
-            learner.poll().map_err(runtime)?;
+            if let Err(e) = learner.poll() {
+                failed = Some(e);
+            }
             break;
         }
         std::thread::sleep(Duration::from_millis(20));
     }
-    let summary = session.finish(&mut learner, signalled).map_err(runtime)?;
-    Ok((summary, signalled))
+    let summary = session
+        .finish(&mut learner, signalled || failed.is_some())
+        .map_err(runtime)?;
+    match failed {
+        None => Ok((summary, signalled)),
+        Some(e) => Err(runtime(format!(
+            "{e}; the run stopped at {} env steps and its checkpoint is saved: go on with `{} train --resume --run-dir {}`",
+            summary.total_env_steps,
+            program_name("lnt-learner"),
+            dir.display()
+        ))),
+    }
 }
 
 /// Decisions an in-process actor takes before the next one gets its turn.

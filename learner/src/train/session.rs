@@ -131,7 +131,9 @@ impl Session {
     /// Everything due after one poll of the learner: evaluations, reports, heartbeats, checkpoints.
     pub fn tick<S: Service>(&mut self, learner: &mut Learner<S>) -> Result<(), String> {
         let steps = learner.counters().env_steps();
-        if steps >= self.next_eval {
+        // The evaluation at the budget waits for the end, after the updates the last steps
+        // paid for, so that the final evaluation scores the policy the run saves.
+        if steps >= self.next_eval && steps < learner.config().run.steps {
             self.request_eval(learner);
             let every = learner.config().learner.eval_every;
             self.next_eval = (steps / every + 1) * every;
