@@ -86,15 +86,15 @@ impl<S: Service> Operator<S> {
         {
             if self.mode == OperatorMode::Manual {
                 let r = req.payload();
+                // Its first request places the world; each later one is a hard reset.
+                let why = if r.reason == HardResetRequest::START {
+                    "the first placement of its world".to_string()
+                } else {
+                    format!("its hard reset no. {} since it started", r.count)
+                };
                 eprintln!(
-                    "\nactor {} needs a hard reset ({}; its hard reset no. {}). Reset the world, then press Enter.",
-                    r.actor,
-                    if r.reason == HardResetRequest::START {
-                        "first placement"
-                    } else {
-                        "it could not reset itself"
-                    },
-                    r.count + 1
+                    "\nactor {} needs a hard reset ({why}). Reset the world, then press Enter.",
+                    r.actor
                 );
             }
             self.waiting.push_back(req);
