@@ -64,7 +64,12 @@ fn two_actor_processes_train_evaluate_and_leave_nothing_behind() {
     let s = summary(&dir);
     assert_eq!(s["total_env_steps"], 1500, "{s}");
     assert_eq!(s["actors"], 2);
-    assert_eq!(s["actor_processes"], 2, "both actors sent transitions");
+    assert_eq!(
+        s["actor_processes"],
+        2,
+        "both actors sent transitions, and neither was restarted: {}",
+        stderr(&out)
+    );
     assert!(
         s["learner_updates"].as_u64().unwrap() > 100,
         "the learner trained: {s}"

@@ -11,7 +11,10 @@ use lnt_shared::env::{Env, Reset, Space, Step};
 use lnt_shared::ipc::IpcError;
 use lnt_shared::ipc::messages::{HardResetRequest, HardResetResponse};
 use std::rc::Rc;
-use std::time::Duration;
+use std::time::{Duration, Instant};
+
+/// How long a hard-reset request may stay unconnected before the operator counts as gone.
+const OPERATOR_GRACE: Duration = Duration::from_secs(1);
 
 /// Why a hard-reset request ended without the world reset.
 #[derive(Debug)]
@@ -60,7 +63,11 @@ impl<S: Service> OperatorClient<S> {
             .client
             .send_copy(req)
             .map_err(|e| Unanswered::Failed(IpcError(format!("cannot send a hard-reset request: {e:?}"))))?;
+        let mut unconnected_since = None;
         loop {
+            // Asked before the answer is looked for: the operator answers, then lets go of the
+            // request, so an answer that came in between is still read below.
+            let connected = pending.is_connected();
             let answer = pending
                 .receive()
                 .map_err(|e| Unanswered::Failed(IpcError(format!("hard-reset answer: {e:?}"))))?;
@@ -73,7 +80,11 @@ impl<S: Service> OperatorClient<S> {
                     "the operator refused the hard reset".into(),
                 )));
             }
-            if !pending.is_connected() {
+            // A request is not connected until the operator has seen it; only a lasting
+            // disconnection means that it is gone.
+            if connected {
+                unconnected_since = None;
+            } else if unconnected_since.get_or_insert_with(Instant::now).elapsed() > OPERATOR_GRACE {
                 return Err(Unanswered::Failed(IpcError(
                     "the learner is gone, and with it the operator: no one to hard reset the world".into(),
                 )));

@@ -69,29 +69,28 @@ pub fn node<S: Service>(run: &RunName, role: &str) -> Result<Node<S>, IpcError> 
         .map_err(|e| IpcError(format!("cannot create the iceoryx2 node '{name}': {e:?}")))
 }
 
-/// Whether a live process holds the node `lnt/<run>/<role>`. Nodes of processes that died are
-/// cleaned up on the way (their shared memory is released).
+/// Whether a live process holds the node `lnt/<run>/<role>`, or may: a listing that fails part
+/// way (other processes create and remove nodes meanwhile) or a live node whose details cannot
+/// be read counts as alive, so that a peer is never given up on because of a race; the callers
+/// ask again later. Nodes another user holds, or caught half made, cannot be ours. Nodes of
+/// processes that died are cleaned up on the way (their shared memory is released).
 pub fn is_alive<S: Service>(run: &RunName, role: &str) -> bool {
     let wanted = format!("lnt/{}/{role}", run.as_str());
     let mut alive = false;
-    let _ = Node::<S>::list(Config::global_config(), |state| {
+    let listed = Node::<S>::list(Config::global_config(), |state| {
         match state {
-            NodeState::Alive(view)
-                if view
-                    .details()
-                    .as_ref()
-                    .is_some_and(|d| d.name().as_str() == wanted) =>
-            {
-                alive = true;
-            }
+            NodeState::Alive(view) => match view.details() {
+                Some(d) if d.name().as_str() != wanted => {}
+                _ => alive = true,
+            },
             NodeState::Dead(view) => {
                 let _ = view.try_remove_stale_resources();
             }
-            _ => {}
+            NodeState::Inaccessible(_) | NodeState::Undefined(_) => {}
         }
         CallbackProgression::Continue
     });
-    alive
+    alive || listed.is_err()
 }
 
 #[cfg(test)]
