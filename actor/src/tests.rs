@@ -172,3 +172,46 @@ fn hard_resets_wait_for_the_operator_and_fail_without_one() {
         other => panic!("no operator, yet {other:?}"),
     }
 }
+
+#[test]
+fn an_operator_that_answers_at_once_is_never_taken_for_gone() {
+    use crate::operator_client::OperatorClient;
+    use lnt_shared::ipc::messages::{HardResetRequest, HardResetResponse};
+    use std::rc::Rc;
+
+    quiet_logs();
+    const REQUESTS: usize = 3000;
+    let run = RunName::new("a-quick-operator").unwrap();
+    let (ready_tx, ready_rx) = std::sync::mpsc::channel();
+    // Answers each request the moment it arrives and lets go of it at once, as the simulator
+    // operator does.
+    let operator = std::thread::spawn({
+        let run = run.clone();
+        move || {
+            let node = NodeBuilder::new().create::<local_threadsafe::Service>().unwrap();
+            let factory = services::hard_reset(&node, &run, LIMITS).unwrap();
+            let server = factory.server_builder().create().unwrap();
+            ready_tx.send(()).unwrap();
+            let mut answered = 0;
+            while answered < REQUESTS {
+                if let Some(req) = server.receive().unwrap() {
+                    let actor = req.payload().actor;
+                    req.send_copy(HardResetResponse { actor, done: 1 }).unwrap();
+                    answered += 1;
+                } else {
+                    std::thread::yield_now();
+                }
+            }
+        }
+    });
+    ready_rx.recv().unwrap();
+    let node = Rc::new(NodeBuilder::new().create::<local_threadsafe::Service>().unwrap());
+    let factory = services::hard_reset(&node, &run, LIMITS).unwrap();
+    let mut client = OperatorClient::new(node.clone(), &factory, 0).unwrap();
+    for i in 0..REQUESTS {
+        if let Err(e) = client.request(HardResetRequest::PROTOCOL) {
+            panic!("request {i} went unanswered: {e:?}");
+        }
+    }
+    operator.join().unwrap();
+}
