@@ -99,12 +99,14 @@ impl<S: Service> OperatorClient<S> {
 /// An env whose resets first go through the operator (when there is one; without, the simulator
 /// resets itself unasked, as in an in-process run). If asking fails, the reset still happens (the
 /// state must stay valid) and the failure waits in [`OperatedEnv::take_failure`] for the actor's
-/// loop, which then stops.
+/// loop, which then stops. A hard reset after the process's last env step is not asked for: no
+/// one would act in that world (a person at a real robot is spared it).
 pub struct OperatedEnv<E, S: Service> {
     inner: E,
     operator: Option<OperatorClient<S>>,
     placed: bool,
     failure: Option<Unanswered>,
+    steps_left: Option<u64>,
 }
 
 impl<E, S: Service> OperatedEnv<E, S> {
@@ -115,7 +117,13 @@ impl<E, S: Service> OperatedEnv<E, S> {
             operator,
             placed: false,
             failure: None,
+            steps_left: None,
         }
+    }
+
+    /// The env steps this process may still take (unlimited until told).
+    pub fn set_steps_left(&mut self, steps: u64) {
+        self.steps_left = Some(steps);
     }
 
     /// The wrapped env.
@@ -147,8 +155,10 @@ impl<E: Env, S: Service> Env for OperatedEnv<E, S> {
         } else {
             HardResetRequest::START
         };
+        let needed = !self.placed || self.steps_left != Some(0);
         self.placed = true;
-        if self.failure.is_none()
+        if needed
+            && self.failure.is_none()
             && let Some(operator) = &mut self.operator
             && let Err(e) = operator.request(why)
         {
@@ -158,6 +168,9 @@ impl<E: Env, S: Service> Env for OperatedEnv<E, S> {
     }
 
     fn step(&mut self, action: &E::Action) -> Step<E::Obs> {
+        if let Some(left) = &mut self.steps_left {
+            *left = left.saturating_sub(1);
+        }
         self.inner.step(action)
     }
 }

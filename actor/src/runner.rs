@@ -208,6 +208,15 @@ impl<S: Service> Actor<S> {
             }
             return Ok(Progress::Waiting);
         };
+        let cap = self
+            .latest
+            .env_step_cap
+            .get(self.rank as usize)
+            .copied()
+            .unwrap_or(0);
+        self.controller
+            .env_mut()
+            .set_steps_left(cap.saturating_sub(env_steps));
         let tick = self.controller.step(policies);
         if let Some(record) = TransitionRecord::of_tick(&tick, policies.version()) {
             self.adder

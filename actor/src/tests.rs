@@ -171,6 +171,20 @@ fn hard_resets_wait_for_the_operator_and_fail_without_one() {
         Some(Unanswered::Failed(e)) => assert!(e.0.contains("operator"), "{e}"),
         other => panic!("no operator, yet {other:?}"),
     }
+    // After the process's last step no hard reset is asked for, so none can fail.
+    let mut spent = OperatedEnv::new(
+        Gridworld::new(GridLayout::builtin("absorbing").unwrap()),
+        Some(OperatorClient::new(node.clone(), &client_factory, 0).unwrap()),
+    );
+    spent.set_steps_left(1);
+    spent.reset(None);
+    assert!(
+        spent.take_failure().is_some(),
+        "the first placement is always asked for"
+    );
+    spent.step(&1);
+    spent.reset(None);
+    assert!(spent.take_failure().is_none(), "no one asked after the last step");
 }
 
 #[test]
