@@ -1,9 +1,12 @@
 //! What the end-to-end tests share: the real release binaries (built once per test process),
-//! running them, and scratch directories.
+//! running them, scratch directories, and what the training tests look at.
 
+use serde_json::Value;
+use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::{Command, Output, Stdio};
 use std::sync::OnceLock;
+use std::time::{Duration, Instant};
 
 /// The workspace root.
 pub fn root() -> PathBuf {
@@ -69,4 +72,92 @@ pub fn scratch(name: &str) -> PathBuf {
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).expect("scratch directory");
     dir
+}
+
+/// Settings that make a short run learn at once and evaluate often.
+pub const SHORT: &[&str] = &[
+    "--set",
+    "forward.warmup_steps=200",
+    "--set",
+    "reset.warmup_steps=200",
+    "--set",
+    "learner.eval_every=500",
+    "--set",
+    "learner.eval_steps=200",
+];
+
+/// The run's `summary.json`.
+pub fn summary(dir: &Path) -> Value {
+    let text = std::fs::read_to_string(dir.join("summary.json")).expect("summary.json");
+    serde_json::from_str(&text).expect("valid JSON")
+}
+
+/// The files in `/dev/shm` now.
+pub fn shm_files() -> BTreeSet<String> {
+    std::fs::read_dir("/dev/shm")
+        .map(|d| {
+            d.filter_map(|e| e.ok())
+                .map(|e| e.file_name().to_string_lossy().into_owned())
+                .collect()
+        })
+        .unwrap_or_default()
+}
+
+/// The lnt processes whose command line names `dir`, as `pgrep -af` lists them.
+pub fn processes_of(dir: &Path) -> Vec<String> {
+    let out = Command::new("pgrep")
+        .args(["-af", &dir.to_string_lossy()])
+        .output()
+        .expect("pgrep runs");
+    String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .filter(|l| l.contains("lnt-actor") || l.contains("lnt-learner"))
+        .map(String::from)
+        .collect()
+}
+
+/// `train --run-dir DIR --overwrite`, the [`SHORT`] settings, then `extra`.
+pub fn train_args<'a>(dir: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
+    let mut a = vec!["train", "--run-dir", dir, "--overwrite"];
+    a.extend_from_slice(SHORT);
+    a.extend_from_slice(extra);
+    a
+}
+
+/// Asserts that a command was refused as bad input (exit 2, no panic), naming each of `needles`.
+pub fn refused(out: &std::process::Output, needles: &[&str]) {
+    let err = stderr(out);
+    assert_eq!(out.status.code(), Some(2), "exit code 2 expected: {err}");
+    assert!(!err.contains("panicked"), "{err}");
+    for n in needles {
+        assert!(err.contains(n), "stderr should name {n:?}: {err}");
+    }
+}
+
+/// Starts a learner process with no actors and waits until it is ready; returns it.
+pub fn ready_learner(run_dir: &Path, launch: &Path, extra: &[&str]) -> std::process::Child {
+    let child = Command::new(bin("lnt-learner"))
+        .args([
+            "train",
+            "--steps",
+            "100000",
+            "--run-dir",
+            run_dir.to_str().unwrap(),
+            "--launch-file",
+        ])
+        .arg(launch)
+        .args(extra)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let started = Instant::now();
+    while !std::fs::read_to_string(launch).is_ok_and(|t| t.contains("ready=1")) {
+        assert!(
+            started.elapsed() < Duration::from_secs(30),
+            "the learner never got ready"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    child
 }

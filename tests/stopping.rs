@@ -1,0 +1,257 @@
+//! Runs that stop before their end and go on: a crashed actor restarted by the supervisor, a
+//! dead learner, SIGINT and SIGTERM, and `--resume` from the checkpoint.
+
+use lnt_tests::{
+    SHORT, bin, deploy, processes_of, ready_learner, refused, run, scratch, stderr, stdout, summary,
+    train_args,
+};
+use serde_json::Value;
+use std::path::Path;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+#[test]
+fn a_killed_actor_is_restarted_and_training_goes_on() {
+    let dir = scratch("restart");
+    let d = dir.to_str().unwrap();
+    bin("lnt-learner");
+    let child = Command::new(lnt_tests::root().join("deploy/lnt"))
+        .args(train_args(d, &["--steps", "4000", "--actors", "1"]))
+        .env("LNT_SKIP_BUILD", "1")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("deploy/lnt starts");
+    let started = Instant::now();
+    let victim = loop {
+        assert!(
+            started.elapsed() < Duration::from_secs(60),
+            "the actor never started"
+        );
+        // Killed only once the learner has its transitions, so that it counts two processes.
+        let stepped = std::fs::read_to_string(dir.join("metrics.csv"))
+            .ok()
+            .and_then(|m| m.lines().last()?.split(',').nth(1)?.parse::<u64>().ok())
+            .is_some_and(|env_steps| env_steps > 0);
+        let actor = processes_of(&dir).into_iter().find(|l| l.contains("lnt-actor"));
+        if let (Some(line), true) = (actor, stepped) {
+            break line.split_whitespace().next().unwrap().to_string();
+        }
+        std::thread::sleep(Duration::from_millis(100));
+    };
+    assert!(
+        Command::new("kill")
+            .args(["-9", &victim])
+            .status()
+            .unwrap()
+            .success()
+    );
+    let out = child.wait_with_output().expect("deploy/lnt ends");
+    assert!(out.status.success(), "the run failed: {}", stderr(&out));
+    assert!(
+        stderr(&out).contains("restarting"),
+        "the supervisor restarted the actor: {}",
+        stderr(&out)
+    );
+    let s = summary(&dir);
+    assert_eq!(
+        s["total_env_steps"], 4000,
+        "the budget was spent after the restart: {s}"
+    );
+    assert_eq!(
+        s["actor_processes"], 2,
+        "a second process took over the rank: {s}"
+    );
+    assert!(processes_of(&dir).is_empty());
+}
+
+#[test]
+fn a_run_resumes_from_its_checkpoint() {
+    let dir = scratch("resume");
+    let d = dir.to_str().unwrap();
+    let first = run(
+        &bin("lnt-learner"),
+        &[&["train", "--inline", "--steps", "800", "--run-dir", d], SHORT].concat(),
+    );
+    assert!(first.status.success(), "{}", stderr(&first));
+    let before = summary(&dir);
+    let again = run(
+        &bin("lnt-learner"),
+        &["train", "--inline", "--steps", "800", "--run-dir", d],
+    );
+    refused(&again, &["already holds a run", "--resume"]);
+    refused(
+        &run(
+            &bin("lnt-learner"),
+            &["train", "--resume", "--run-dir", d, "--steps", "500"],
+        ),
+        &["--steps 500"],
+    );
+    let resumed = run(
+        &bin("lnt-learner"),
+        &["train", "--resume", "--run-dir", d, "--steps", "1600"],
+    );
+    assert!(resumed.status.success(), "{}", stderr(&resumed));
+    let after = summary(&dir);
+    assert_eq!(after["total_env_steps"], 1600);
+    let (u0, u1) = (
+        before["learner_updates"].as_u64().unwrap(),
+        after["learner_updates"].as_u64().unwrap(),
+    );
+    assert!(u1 > u0, "the agents went on learning: {u0} -> {u1}");
+    let evals = after["eval_history"].as_array().unwrap();
+    assert_eq!(
+        &evals[..before["eval_history"].as_array().unwrap().len()],
+        before["eval_history"].as_array().unwrap()
+    );
+    assert!(evals.last().unwrap()[0] == 1600, "the history goes on: {evals:?}");
+}
+
+#[test]
+fn an_interrupted_run_resumes_to_the_updates_of_one_that_was_not() {
+    let (reference, cut) = (scratch("whole"), scratch("cut"));
+    let train = |dir: &Path| {
+        let d = dir.to_str().unwrap().to_string();
+        let args = [
+            &["train", "--inline", "--steps", "2000", "--run-dir", &d][..],
+            SHORT,
+        ]
+        .concat();
+        Command::new(bin("lnt-learner"))
+            .args(args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap()
+    };
+    let whole = train(&reference).wait_with_output().unwrap();
+    assert!(whole.status.success(), "{}", stderr(&whole));
+    let child = train(&cut);
+    let started = Instant::now();
+    while !std::fs::read_to_string(cut.join("metrics.csv")).is_ok_and(|m| m.lines().count() > 1) {
+        assert!(started.elapsed() < Duration::from_secs(60), "no metrics");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    assert!(
+        Command::new("kill")
+            .args(["-INT", &child.id().to_string()])
+            .status()
+            .unwrap()
+            .success()
+    );
+    let stopped = child.wait_with_output().unwrap();
+    assert_eq!(stopped.status.code(), Some(130), "{}", stderr(&stopped));
+    let d = cut.to_str().unwrap();
+    let resumed = run(&bin("lnt-learner"), &["train", "--resume", "--run-dir", d]);
+    assert!(resumed.status.success(), "{}", stderr(&resumed));
+    let (a, b) = (summary(&reference), summary(&cut));
+    assert_eq!(b["total_env_steps"], 2000);
+    assert_eq!(
+        a["learner_updates"], b["learner_updates"],
+        "the updates owed at the signal are paid after it"
+    );
+    // The last evaluation (at the budget, a multiple of eval_every) scores the saved policy.
+    for (dir, s) in [(&reference, &a), (&cut, &b)] {
+        let eval = deploy(&["eval", "--checkpoint", dir.to_str().unwrap()]);
+        assert!(eval.status.success(), "{}", stderr(&eval));
+        let line: Value = serde_json::from_str(stdout(&eval).trim()).unwrap();
+        assert_eq!(line["reward_per_step"], s["final_eval_reward"], "{line} {s}");
+    }
+    refused(
+        &run(&bin("lnt-learner"), &["train", "--resume", "--run-dir", d]),
+        &["has finished", "--steps"],
+    );
+}
+
+#[test]
+fn a_signal_stops_every_process_and_keeps_the_checkpoint() {
+    use std::os::unix::process::CommandExt;
+    bin("lnt-learner");
+    // Ctrl-C reaches the whole process group; a service manager sends SIGTERM to the script.
+    for (signal, whole_group) in [("-INT", true), ("-TERM", false)] {
+        let dir = scratch(&format!("signal{signal}"));
+        let d = dir.to_str().unwrap();
+        let child = Command::new(lnt_tests::root().join("deploy/lnt"))
+            .args(train_args(d, &["--steps", "100000", "--actors", "2"]))
+            .env("LNT_SKIP_BUILD", "1")
+            .process_group(0)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("deploy/lnt starts");
+        let started = Instant::now();
+        while processes_of(&dir)
+            .iter()
+            .filter(|l| l.contains("lnt-actor"))
+            .count()
+            < 2
+        {
+            assert!(
+                started.elapsed() < Duration::from_secs(60),
+                "the actors never started"
+            );
+            std::thread::sleep(Duration::from_millis(100));
+        }
+        std::thread::sleep(Duration::from_secs(2));
+        let target = if whole_group {
+            format!("-{}", child.id())
+        } else {
+            child.id().to_string()
+        };
+        assert!(
+            Command::new("kill")
+                .args([signal, "--", &target])
+                .status()
+                .unwrap()
+                .success()
+        );
+        let out = child.wait_with_output().expect("deploy/lnt ends");
+        let err = stderr(&out);
+        assert_eq!(out.status.code(), Some(130), "{signal}: {err}");
+        assert!(err.contains("--resume"), "{signal}: says how to go on: {err}");
+        let s = summary(&dir);
+        assert_eq!(s["interrupted"], true, "{s}");
+        let steps = s["total_env_steps"].as_u64().unwrap();
+        assert!(steps > 0 && steps < 100_000, "{s}");
+        assert!(dir.join("checkpoint/manifest.toml").exists());
+        assert!(
+            processes_of(&dir).is_empty(),
+            "{signal}: no process is left: {:?}",
+            processes_of(&dir)
+        );
+    }
+}
+
+#[test]
+fn an_actor_never_outlives_a_dead_learner() {
+    let dir = scratch("dead-learner");
+    let run_dir = dir.join("run");
+    let mut learner = ready_learner(
+        &run_dir,
+        &dir.join("launch"),
+        &["--set", "forward.warmup_steps=100000"],
+    );
+    let actor = Command::new(bin("lnt-actor"))
+        .args(["run", "--run-dir", run_dir.to_str().unwrap(), "--rank", "0"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_secs(2));
+    assert!(
+        Command::new("kill")
+            .args(["-9", &learner.id().to_string()])
+            .status()
+            .unwrap()
+            .success()
+    );
+    let _ = learner.wait();
+    let started = Instant::now();
+    let out = actor.wait_with_output().unwrap();
+    assert!(
+        started.elapsed() < Duration::from_secs(40),
+        "the actor gave up in time"
+    );
+    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
+    assert!(stderr(&out).contains("the learner is gone"), "{}", stderr(&out));
+}
