@@ -2,8 +2,8 @@
 //! dead learner, SIGINT and SIGTERM, and `--resume` from the checkpoint.
 
 use lnt_tests::{
-    SHORT, bin, deploy, processes_of, ready_learner, refused, run, scratch, stderr, stdout, summary,
-    train_args,
+    SHORT, bin, deploy, processes_of, ready_learner, refused, run, scratch, send_signal, stderr, stdout,
+    summary, train_args,
 };
 use serde_json::Value;
 use std::path::Path;
@@ -39,13 +39,7 @@ fn a_killed_actor_is_restarted_and_training_goes_on() {
         }
         std::thread::sleep(Duration::from_millis(100));
     };
-    assert!(
-        Command::new("kill")
-            .args(["-9", &victim])
-            .status()
-            .unwrap()
-            .success()
-    );
+    send_signal("-9", &victim);
     let out = child.wait_with_output().expect("deploy/lnt ends");
     assert!(out.status.success(), "the run failed: {}", stderr(&out));
     assert!(
@@ -132,13 +126,7 @@ fn an_interrupted_run_resumes_to_the_updates_of_one_that_was_not() {
         assert!(started.elapsed() < Duration::from_secs(60), "no metrics");
         std::thread::sleep(Duration::from_millis(20));
     }
-    assert!(
-        Command::new("kill")
-            .args(["-INT", &child.id().to_string()])
-            .status()
-            .unwrap()
-            .success()
-    );
+    send_signal("-INT", &child.id().to_string());
     let stopped = child.wait_with_output().unwrap();
     assert_eq!(stopped.status.code(), Some(130), "{}", stderr(&stopped));
     let d = cut.to_str().unwrap();
@@ -198,13 +186,7 @@ fn a_signal_stops_every_process_and_keeps_the_checkpoint() {
         } else {
             child.id().to_string()
         };
-        assert!(
-            Command::new("kill")
-                .args([signal, "--", &target])
-                .status()
-                .unwrap()
-                .success()
-        );
+        send_signal(signal, &target);
         let out = child.wait_with_output().expect("deploy/lnt ends");
         let err = stderr(&out);
         assert_eq!(out.status.code(), Some(130), "{signal}: {err}");
@@ -238,13 +220,7 @@ fn an_actor_never_outlives_a_dead_learner() {
         .spawn()
         .unwrap();
     std::thread::sleep(Duration::from_secs(2));
-    assert!(
-        Command::new("kill")
-            .args(["-9", &learner.id().to_string()])
-            .status()
-            .unwrap()
-            .success()
-    );
+    send_signal("-9", &learner.id().to_string());
     let _ = learner.wait();
     let started = Instant::now();
     let out = actor.wait_with_output().unwrap();

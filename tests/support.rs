@@ -161,3 +161,10 @@ pub fn ready_learner(run_dir: &Path, launch: &Path, extra: &[&str]) -> std::proc
     }
     child
 }
+
+/// Sends `signal` (as `kill` spells it: `-INT`, `-9`) to `target`, a pid or `-PGID`; asserts
+/// that it was delivered.
+pub fn send_signal(signal: &str, target: &str) {
+    let sent = Command::new("kill").args([signal, "--", target]).status();
+    assert!(sent.is_ok_and(|s| s.success()), "kill {signal} {target} failed");
+}

@@ -108,42 +108,45 @@ fn the_snapshot_client_takes_the_latest_and_refuses_another_layout() {
     assert!(client.poll().is_err(), "a snapshot of another size is refused");
 }
 
+/// An operator on its own thread, as it lives in another process in a real run: it answers
+/// `n` hard-reset requests the moment each arrives, lets go of each at once (as the simulator
+/// operator does), and returns their reasons. It is serving when this returns.
+fn operator_thread(run: &RunName, n: usize) -> std::thread::JoinHandle<Vec<u32>> {
+    use lnt_shared::ipc::messages::HardResetResponse;
+    let (ready_tx, ready_rx) = std::sync::mpsc::channel();
+    let run = run.clone();
+    let operator = std::thread::spawn(move || {
+        let node = NodeBuilder::new().create::<local_threadsafe::Service>().unwrap();
+        let factory = services::hard_reset(&node, &run, LIMITS).unwrap();
+        let server = factory.server_builder().create().unwrap();
+        ready_tx.send(()).unwrap();
+        let mut reasons = Vec::new();
+        while reasons.len() < n {
+            if let Some(req) = server.receive().unwrap() {
+                let (actor, reason) = (req.payload().actor, req.payload().reason);
+                req.send_copy(HardResetResponse { actor, done: 1 }).unwrap();
+                reasons.push(reason);
+            } else {
+                std::thread::yield_now();
+            }
+        }
+        reasons
+    });
+    ready_rx.recv().unwrap();
+    operator
+}
+
 #[test]
 fn hard_resets_wait_for_the_operator_and_fail_without_one() {
     use crate::operator_client::{OperatedEnv, OperatorClient, Unanswered};
     use lnt_shared::env::Env;
     use lnt_shared::envs::grid_layout::GridLayout;
     use lnt_shared::envs::gridworld::Gridworld;
-    use lnt_shared::ipc::messages::HardResetResponse;
     use std::rc::Rc;
 
     quiet_logs();
     let run = RunName::new("a-operator").unwrap();
-    // The operator lives on another thread, as it lives in another process in a real run.
-    let (ready_tx, ready_rx) = std::sync::mpsc::channel();
-    let operator = std::thread::spawn({
-        let run = run.clone();
-        move || {
-            let node = NodeBuilder::new().create::<local_threadsafe::Service>().unwrap();
-            let factory = services::hard_reset(&node, &run, LIMITS).unwrap();
-            let server = factory.server_builder().create().unwrap();
-            ready_tx.send(()).unwrap();
-            let mut reasons = Vec::new();
-            while reasons.len() < 2 {
-                if let Some(req) = server.receive().unwrap() {
-                    reasons.push(req.payload().reason);
-                    req.send_copy(HardResetResponse {
-                        actor: req.payload().actor,
-                        done: 1,
-                    })
-                    .unwrap();
-                }
-                std::thread::sleep(std::time::Duration::from_millis(1));
-            }
-            reasons
-        }
-    });
-    ready_rx.recv().unwrap();
+    let operator = operator_thread(&run, 2);
     let node = Rc::new(NodeBuilder::new().create::<local_threadsafe::Service>().unwrap());
     let factory = services::hard_reset(&node, &run, LIMITS).unwrap();
     let client = OperatorClient::new(node.clone(), &factory, 0).unwrap();
@@ -190,35 +193,12 @@ fn hard_resets_wait_for_the_operator_and_fail_without_one() {
 #[test]
 fn an_operator_that_answers_at_once_is_never_taken_for_gone() {
     use crate::operator_client::OperatorClient;
-    use lnt_shared::ipc::messages::{HardResetRequest, HardResetResponse};
     use std::rc::Rc;
 
     quiet_logs();
     const REQUESTS: usize = 3000;
     let run = RunName::new("a-quick-operator").unwrap();
-    let (ready_tx, ready_rx) = std::sync::mpsc::channel();
-    // Answers each request the moment it arrives and lets go of it at once, as the simulator
-    // operator does.
-    let operator = std::thread::spawn({
-        let run = run.clone();
-        move || {
-            let node = NodeBuilder::new().create::<local_threadsafe::Service>().unwrap();
-            let factory = services::hard_reset(&node, &run, LIMITS).unwrap();
-            let server = factory.server_builder().create().unwrap();
-            ready_tx.send(()).unwrap();
-            let mut answered = 0;
-            while answered < REQUESTS {
-                if let Some(req) = server.receive().unwrap() {
-                    let actor = req.payload().actor;
-                    req.send_copy(HardResetResponse { actor, done: 1 }).unwrap();
-                    answered += 1;
-                } else {
-                    std::thread::yield_now();
-                }
-            }
-        }
-    });
-    ready_rx.recv().unwrap();
+    let operator = operator_thread(&run, REQUESTS);
     let node = Rc::new(NodeBuilder::new().create::<local_threadsafe::Service>().unwrap());
     let factory = services::hard_reset(&node, &run, LIMITS).unwrap();
     let mut client = OperatorClient::new(node.clone(), &factory, 0).unwrap();

@@ -311,6 +311,7 @@ impl TrainConfig {
     /// this configuration. The result is checked; an unknown key or a wrong type is named.
     pub fn with_settings(&self, settings: &[String]) -> Result<Self, String> {
         let mut value = toml::Value::try_from(self).map_err(|e| e.to_string())?;
+        let mut config = self.clone();
         for s in settings {
             let (key, raw) = s
                 .split_once('=')
@@ -348,12 +349,9 @@ impl TrainConfig {
                     .ok_or_else(|| format!("--set {key}: no section '{part}'"))?;
             }
             // Read back after each setting, so that a wrong type or an unknown key is named.
-            TrainConfig::deserialize(value.clone())
+            config = TrainConfig::deserialize(value.clone())
                 .map_err(|e: toml::de::Error| format!("--set {s}: {}", e.message()))?;
         }
-        let config: TrainConfig = value
-            .try_into()
-            .map_err(|e: toml::de::Error| format!("--set: {}", e.message()))?;
         config.validate()?;
         Ok(config)
     }
