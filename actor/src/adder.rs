@@ -4,11 +4,11 @@
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::service::Service;
 use iceoryx2::service::port_factory::publish_subscribe::PortFactory;
+use lnt_controller::Counters;
 use lnt_shared::ipc::IpcError;
 use lnt_shared::ipc::messages::{
     BATCH_LEN, CountersWire, MAX_ACT, MAX_OBS, TransitionBatch, TransitionRecord,
 };
-use lnt_shared::lnt::Counters;
 use std::time::{Duration, Instant};
 
 /// Batches and sends one actor's transitions.

@@ -6,10 +6,10 @@
 //! to step the physics bit for bit alike.
 
 use clap::Args as ClapArgs;
+use lnt_envs::env::Step;
+use lnt_envs::task::{self, TASKS, Task, TaskConfig};
+use lnt_seeding as seeding;
 use lnt_shared::cli::Failure;
-use lnt_shared::env::Step;
-use lnt_shared::envs::task::{self, TASKS, Task, TaskConfig};
-use lnt_shared::seeding;
 use rand::Rng as _;
 use std::hash::{DefaultHasher, Hasher as _};
 use std::time::Instant;

@@ -7,7 +7,7 @@ use iceoryx2::node::Node;
 use iceoryx2::port::client::Client;
 use iceoryx2::service::Service;
 use iceoryx2::service::port_factory::request_response::PortFactory;
-use lnt_shared::env::{Env, Reset, Space, Step};
+use lnt_envs::env::{Env, Reset, Space, Step};
 use lnt_shared::ipc::IpcError;
 use lnt_shared::ipc::messages::{HardResetRequest, HardResetResponse};
 use std::rc::Rc;

@@ -8,10 +8,10 @@
 //! forward action, the reset agent would get no transition to learn from, and the forward agent
 //! would learn only that every action at the start ends the try.
 
-use lnt_shared::lnt::{AbortRule, Policies};
-use lnt_shared::nn::noise::ExplorationNoise;
-use lnt_shared::nn::snapshot::SnapshotLayout;
-use lnt_shared::nn::{PolicyNet, QEnsemble};
+use lnt_controller::{AbortRule, Policies};
+use lnt_nn::noise::ExplorationNoise;
+use lnt_nn::snapshot::SnapshotLayout;
+use lnt_nn::{PolicyNet, QEnsemble};
 
 /// The networks of one snapshot and the actor's noise processes.
 pub struct SnapshotPolicies {

@@ -13,14 +13,14 @@ use crate::snapshot_client::SnapshotClient;
 use iceoryx2::node::Node;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::service::Service;
+use lnt_controller::{Controller, Counters};
+use lnt_envs::task::{self, Task};
+use lnt_nn::noise::ExplorationNoise;
+use lnt_nn::snapshot::SnapshotLayout;
+use lnt_seeding as seeding;
 use lnt_shared::cli::Failure;
-use lnt_shared::envs::task::{self, Task};
 use lnt_shared::ipc::messages::{RunControl, TransitionRecord};
 use lnt_shared::ipc::{RunName, is_alive, services};
-use lnt_shared::lnt::{Controller, Counters};
-use lnt_shared::nn::noise::ExplorationNoise;
-use lnt_shared::nn::snapshot::SnapshotLayout;
-use lnt_shared::seeding;
 use lnt_shared::train_config::TrainConfig;
 use std::rc::Rc;
 use std::time::{Duration, Instant};
@@ -71,7 +71,7 @@ impl<S: Service> Actor<S> {
         let limits = config.limits();
         let env = task::make(&config.run.env, &config.task).map_err(|e| Failure::Input(e.to_string()))?;
         let (obs, act) = (env.observation_space().size(), env.action_space().size());
-        let layout = SnapshotLayout::new(obs, act, &config.forward, &config.reset);
+        let layout = config.snapshot_layout(obs, act);
         let client = if operator {
             let factory = services::hard_reset(node, &run, limits).map_err(|e| Failure::Runtime(e.0))?;
             Some(OperatorClient::new(node.clone(), &factory, rank).map_err(|e| Failure::Runtime(e.0))?)

@@ -3,10 +3,10 @@
 use crate::adder::Adder;
 use crate::snapshot_client::SnapshotClient;
 use iceoryx2::prelude::*;
+use lnt_controller::Counters;
 use lnt_shared::ipc::messages::{BATCH_LEN, HardResetRequest, SnapshotHeader, TransitionRecord};
 use lnt_shared::ipc::services::{self, Limits};
 use lnt_shared::ipc::{RunName, quiet_logs};
-use lnt_shared::lnt::Counters;
 
 const LIMITS: Limits = Limits { max_actors: 2 };
 
@@ -139,9 +139,9 @@ fn operator_thread(run: &RunName, n: usize) -> std::thread::JoinHandle<Vec<u32>>
 #[test]
 fn hard_resets_wait_for_the_operator_and_fail_without_one() {
     use crate::operator_client::{OperatedEnv, OperatorClient, Unanswered};
-    use lnt_shared::env::Env;
-    use lnt_shared::envs::grid_layout::GridLayout;
-    use lnt_shared::envs::gridworld::Gridworld;
+    use lnt_envs::env::Env;
+    use lnt_envs::grid_layout::GridLayout;
+    use lnt_envs::gridworld::Gridworld;
     use std::rc::Rc;
 
     quiet_logs();

@@ -3,7 +3,7 @@
 //! `bench-envs --digest` equals the digest of the same rollouts stepped here, for every task.
 
 use lnt_actor::bench_envs::motion_digest;
-use lnt_shared::envs::task::{self, TASKS, TaskConfig};
+use lnt_envs::task::{self, TASKS, TaskConfig};
 use std::process::Command;
 
 #[test]

@@ -5,7 +5,9 @@
 //! - [`protocol`]: the paper's evaluation of a forward policy.
 //! - [`standalone`]: `lnt eval`, from a checkpoint or following a live run.
 //! - [`render`]: draws a run of a continuous task as a PNG strip of frames or an animated GIF.
+//! - [`font`]: the font every picture uses (these renders, and the learner's figures).
 
+pub mod font;
 pub mod protocol;
 pub mod render;
 pub mod standalone;

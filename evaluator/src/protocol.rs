@@ -3,9 +3,9 @@
 //! hard reset every episode length; the result is the average forward reward per step. The
 //! evaluation env never touches training: it is its own instance with its own seed.
 
-use lnt_shared::envs::task::{self, Task, TaskConfig};
-use lnt_shared::nn::PolicyNet;
-use lnt_shared::nn::layout::AgentLayout;
+use lnt_envs::task::{self, Task, TaskConfig};
+use lnt_nn::PolicyNet;
+use lnt_nn::layout::AgentLayout;
 use serde::{Deserialize, Serialize};
 
 /// What one evaluation measured.
@@ -103,8 +103,8 @@ impl Evaluator {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use lnt_shared::nn::ddpg_config::DdpgConfig;
-    use lnt_shared::nn::layout::NetDims;
+    use lnt_nn::layout::NetDims;
+    use lnt_shared::ddpg_config::DdpgConfig;
 
     #[test]
     fn evaluation_is_deterministic_and_resets_every_episode() {

@@ -2,13 +2,12 @@
 //! a PNG strip of evenly spaced frames or, for a `.gif` output, an animation.
 
 use clap::Args as ClapArgs;
+use lnt_envs::scene::{Geometry, Role, Scene};
+use lnt_envs::task::{self, Task, TaskConfig};
+use lnt_nn::PolicyNet;
+use lnt_seeding as seeding;
 use lnt_shared::checkpoint::Checkpoint;
 use lnt_shared::cli::Failure;
-use lnt_shared::envs::scene::{Geometry, Role, Scene};
-use lnt_shared::envs::task::{self, Task, TaskConfig};
-use lnt_shared::nn::PolicyNet;
-use lnt_shared::nn::snapshot::SnapshotLayout;
-use lnt_shared::seeding;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use rand::Rng as _;
@@ -109,7 +108,7 @@ pub fn run(args: &Args) -> Result<(), Failure> {
     let wanted = frame_steps(args, gif);
     let run = simulate(env.as_mut(), args, &mut policy, &wanted);
     let frames = run.frames;
-    lnt_shared::plotting::ensure_font().map_err(Failure::Runtime)?;
+    crate::font::ensure_font().map_err(Failure::Runtime)?;
     let delay_ms = if gif {
         let every = wanted.get(1).copied().unwrap_or(1);
         ((env.control_dt() * every as f32 * 1000.0).round() as u32).max(20)
@@ -178,7 +177,7 @@ impl Policy {
             )));
         }
         let obs = env.observation_space().size();
-        let layout = SnapshotLayout::new(obs, dim, &c.forward, &c.reset);
+        let layout = c.snapshot_layout(obs, dim);
         let snapshot = checkpoint
             .snapshot(layout.hash(), layout.floats())
             .map_err(Failure::Input)?;
@@ -210,7 +209,7 @@ fn simulate(env: &mut dyn Task, args: &Args, policy: &mut Policy, wanted: &[usiz
         let scene = env.scene();
         let rf = rf.map_or("  -  ".to_string(), |r| format!("{r:.2}"));
         let mut text = format!("{} t={step} r_f={rf} r_r={rr:.2}", env.name());
-        if rr > lnt_shared::envs::spec::RESET_THRESHOLD {
+        if rr > lnt_envs::spec::RESET_THRESHOLD {
             text.push_str(" S_reset");
         }
         if irr {
@@ -345,7 +344,7 @@ where
     let (top, body) = area.split_vertically(caption_h);
     top.draw_text(
         &frame.caption,
-        &(lnt_shared::plotting::FONT, 12).into_font().color(&BLACK),
+        &(crate::font::FONT, 12).into_font().color(&BLACK),
         (3, 3),
     )?;
     let s = &frame.scene;
@@ -404,7 +403,7 @@ mod tests {
     fn draws_a_png_strip_and_a_gif_of_every_task() {
         let dir = std::env::temp_dir().join(format!("lnt-render-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
-        for name in lnt_shared::envs::task::TASKS {
+        for name in lnt_envs::task::TASKS {
             for ext in ["png", "gif"] {
                 let out = dir.join(format!("{name}.{ext}"));
                 run(&args(name, &out)).unwrap();

@@ -5,13 +5,13 @@
 use crate::protocol::Evaluator;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::ipc;
+use lnt_envs::task;
+use lnt_nn::snapshot::SnapshotLayout;
+use lnt_seeding as seeding;
 use lnt_shared::checkpoint::Checkpoint;
 use lnt_shared::cli::{Failure, say};
-use lnt_shared::envs::task;
 use lnt_shared::ipc::messages::SnapshotHeader;
 use lnt_shared::ipc::{RunName, is_alive, node, quiet_logs, services};
-use lnt_shared::nn::snapshot::SnapshotLayout;
-use lnt_shared::seeding;
 use lnt_shared::train_config::TrainConfig;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -68,7 +68,7 @@ fn evaluator(config: &TrainConfig, layout: &SnapshotLayout, args: &Args) -> Resu
 fn layout_of(config: &TrainConfig) -> Result<SnapshotLayout, Failure> {
     let env = task::make(&config.run.env, &config.task).map_err(|e| Failure::Input(e.to_string()))?;
     let (obs, act) = (env.observation_space().size(), env.action_space().size());
-    Ok(SnapshotLayout::new(obs, act, &config.forward, &config.reset))
+    Ok(config.snapshot_layout(obs, act))
 }
 
 fn from_checkpoint(args: &Args, path: &std::path::Path) -> Result<(), Failure> {

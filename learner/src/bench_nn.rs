@@ -10,11 +10,11 @@
 use crate::ddpg::{Ddpg, DdpgConfig, Minibatch};
 use faer::linalg::matmul::matmul;
 use faer::{Accum, Mat, Par};
+use lnt_controller::AbortRule;
+use lnt_nn::{AgentLayout, PolicyNet, QEnsemble};
+use lnt_seeding as seeding;
 use lnt_shared::cli::Failure;
 use lnt_shared::footprint;
-use lnt_shared::lnt::AbortRule;
-use lnt_shared::nn::{AgentLayout, PolicyNet, QEnsemble};
-use lnt_shared::seeding;
 use rand::Rng as _;
 use std::time::Instant;
 
@@ -230,7 +230,7 @@ pub fn run(args: &Args) -> Result<(), Failure> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use lnt_shared::nn::NetDims;
+    use lnt_nn::NetDims;
 
     #[test]
     fn the_flop_count_matches_the_notes() {

@@ -3,7 +3,7 @@
 //!
 //! An entry is either an executed transition or an **abort record**: a forward action the reset
 //! ensemble refused. The forward agent learns an abort record as a zero-reward terminal
-//! ([`lnt_shared::lnt::AbortRecord::ZeroTerminal`]); the reset agent never samples one.
+//! ([`lnt_controller::AbortRecord::ZeroTerminal`]); the reset agent never samples one.
 //!
 //! Each agent samples uniformly over the entries it may learn from, with its own reward and its
 //! own bootstrap mask: the forward agent does not bootstrap past `terminated` or an abort; the
@@ -15,9 +15,9 @@
 //! and a bincode 2 payload, so a truncated, corrupt or foreign file is refused with a clear error.
 
 use crate::ddpg::Minibatch;
+use lnt_controller::{Phase, Transition};
+use lnt_seeding::Rng;
 use lnt_shared::ipc::messages::{TransitionRecord, flags};
-use lnt_shared::lnt::{Phase, Transition};
-use lnt_shared::seeding::Rng;
 use rand::Rng as _;
 use serde::{Deserialize, Serialize};
 use std::fmt;

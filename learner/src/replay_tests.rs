@@ -1,6 +1,6 @@
 use super::*;
-use lnt_shared::env::GroundTruth;
-use lnt_shared::seeding;
+use lnt_envs::env::GroundTruth;
+use lnt_seeding as seeding;
 
 fn transition(phase: Phase, marker: f32, terminated: bool) -> Transition<Vec<f32>, Vec<f32>> {
     Transition {

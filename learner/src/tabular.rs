@@ -2,8 +2,8 @@
 //! different random initializations (paper App. F.1), acting ε-greedily on the ensemble mean and
 //! learning online from every transition.
 
-use lnt_shared::lnt::{Event, Phase, Policies, Tick};
-use lnt_shared::seeding::Rng;
+use lnt_controller::{Event, Phase, Policies, Tick};
+use lnt_seeding::Rng;
 use rand::Rng as _;
 
 /// An ensemble of Q-tables over `states × actions`, member-major.
@@ -240,7 +240,7 @@ impl Policies<usize, usize> for TabularAgents {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use lnt_shared::seeding;
+    use lnt_seeding as seeding;
 
     #[test]
     fn init_is_within_bounds_and_members_differ() {

@@ -7,8 +7,8 @@
 //! reader that finds no `<dir>` (a crash between the two renames) reads `<dir>.old`. Nothing
 //! already stored is lost by a failed write.
 
-use crate::lnt::Counters;
 use crate::train_config::TrainConfig;
+use lnt_controller::Counters;
 use serde::{Deserialize, Serialize};
 use std::fs::{self, File};
 use std::io::{Read, Write};
@@ -17,7 +17,7 @@ use std::path::{Path, PathBuf};
 /// The format version; a reader refuses any other.
 pub const FORMAT: u32 = 1;
 /// The file with the parameter snapshot (little-endian `f32`s, laid out as
-/// [`crate::nn::snapshot::SnapshotLayout`]).
+/// [`lnt_nn::snapshot::SnapshotLayout`]).
 pub const SNAPSHOT_FILE: &str = "snapshot.bin";
 
 /// One file of a checkpoint.

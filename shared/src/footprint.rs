@@ -1,7 +1,7 @@
 //! What a configuration will hold in memory, estimated before anything is allocated, so that a
 //! size the machine cannot hold is refused by name instead of aborting on a failed allocation.
 
-use crate::nn::ddpg_config::DdpgConfig;
+use crate::ddpg_config::DdpgConfig;
 
 /// Copies of an agent's parameters that training keeps: online, target, Adam's two moments and
 /// the gradient.

@@ -1,25 +1,21 @@
-//! `lnt-shared`: the contracts every lnt process agrees on.
+//! `lnt-shared`: the contracts every lnt process agrees on. Two processes of a run read the same
+//! configuration, exchange the same messages over the same services, and write or read the same
+//! checkpoint format; all of that is defined here, and nothing else.
 //!
-//! - [`checkpoint`]: checkpoints written atomically, and the policy read back from one.
-//! - [`cli`]: how every binary reports a failure and exits.
-//! - [`env`]: the Gymnasium-shaped environment trait, with both rewards and ground truth.
-//! - [`lnt`]: the Leave No Trace controller (Algorithm 1 of the paper) as a step-at-a-time state
-//!   machine, its configuration, abort rules and counters.
-//! - [`envs`]: the environments themselves.
-//! - [`nn`]: network inference (the parameter arena, batch-1 policy and Q-ensemble, noise).
+//! - [`train_config`]: the resolved configuration of a training run (`config.toml`), which all its
+//!   processes read; [`ddpg_config`] is its section for each agent.
 //! - [`ipc`]: the messages and iceoryx2 services that connect the processes.
-//! - [`plotting`]: the font every picture uses.
-//! - [`seeding`]: every random stream derived from one root seed.
-//! - [`train_config`]: the resolved configuration of a training run, which all its processes read.
+//! - [`checkpoint`]: checkpoints written atomically, and the policy read back from one.
+//! - [`footprint`]: the memory a configuration needs, checked before anything is allocated.
+//! - [`cli`]: how every binary reports a failure and exits.
+//!
+//! What the contracts are made of lives in crates of its own beside this one: `lnt-seeding`
+//! (every random stream from one root seed), `lnt-envs` (the tasks), `lnt-controller` (Algorithm
+//! 1, its configuration and counters) and `lnt-nn` (network inference and the snapshot layout).
 
 pub mod checkpoint;
 pub mod cli;
-pub mod env;
-pub mod envs;
+pub mod ddpg_config;
 pub mod footprint;
 pub mod ipc;
-pub mod lnt;
-pub mod nn;
-pub mod plotting;
-pub mod seeding;
 pub mod train_config;

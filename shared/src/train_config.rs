@@ -2,12 +2,13 @@
 //! `RUN_DIR/config.toml`, every actor and the evaluator read it from there, so all processes of a
 //! run agree on the task, the controller, the networks and the seeds.
 
-use crate::envs::spec::RESET_THRESHOLD;
-use crate::envs::task::{self, TaskConfig};
+use crate::ddpg_config::{DdpgConfig, TdTarget};
 use crate::footprint;
-use crate::lnt::{AbortRecord, AbortRule, LntConfig, Mode};
-use crate::nn::ddpg_config::{DdpgConfig, TdTarget};
-use crate::nn::noise::NoiseKind;
+use lnt_controller::{AbortRecord, AbortRule, LntConfig, Mode};
+use lnt_envs::spec::RESET_THRESHOLD;
+use lnt_envs::task::{self, TaskConfig};
+use lnt_nn::noise::NoiseKind;
+use lnt_nn::snapshot::SnapshotLayout;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -139,6 +140,11 @@ pub struct Overrides {
 pub const DEFAULT_ENV: &str = "pusher";
 
 impl TrainConfig {
+    /// The layout of the snapshots the learner publishes, for a task of `obs` × `act` dimensions.
+    pub fn snapshot_layout(&self, obs: usize, act: usize) -> SnapshotLayout {
+        SnapshotLayout::new(self.forward.layout(obs, act), self.reset.layout(obs, act))
+    }
+
     /// The configuration of `preset` with `overrides`, for a run named `name`; checked.
     pub fn resolve(preset: Preset, overrides: &Overrides, name: &str) -> Result<Self, String> {
         let env = overrides.env.clone().unwrap_or_else(|| DEFAULT_ENV.to_string());
@@ -367,7 +373,7 @@ impl TrainConfig {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::nn::ddpg_config::LrDecay;
+    use crate::ddpg_config::LrDecay;
 
     #[test]
     fn presets_resolve_to_valid_configs_that_survive_a_round_trip() {

@@ -2,7 +2,7 @@
 //! and its backward pass to the weights.
 
 use super::dense::{bias_tanh, gemm, input_grad, layer_grads, tanh_backward, view, view_mut};
-use lnt_shared::nn::layout::MemberLayout;
+use lnt_nn::layout::MemberLayout;
 
 /// Preallocated activations and gradients of the actor for batches of up to `capacity`.
 #[derive(Clone, Debug)]
@@ -42,7 +42,7 @@ pub fn forward(layout: &MemberLayout, p: &[f32], obs: &[f32], b: usize, w: &mut 
         w.capacity
     );
     let [l1, l2, l3] = &layout.layers;
-    let layer = |l: &lnt_shared::nn::Dense, x: &[f32], y: &mut [f32]| {
+    let layer = |l: &lnt_nn::Dense, x: &[f32], y: &mut [f32]| {
         let wv = view(&p[l.weight_range()], l.outputs, l.inputs, l.outputs);
         gemm(
             view_mut(y, l.outputs, b, l.outputs),

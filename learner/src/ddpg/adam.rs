@@ -2,7 +2,7 @@
 //! one pass over a member's parameters, gradients, moments and target (16 wide where the CPU has
 //! AVX-512).
 
-use lnt_shared::nn::kernels::wide;
+use lnt_nn::kernels::wide;
 
 /// Adam's hyperparameters for one step.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -1,5 +1,5 @@
 //! One DDPG agent: an actor and `K` critics in flat arenas (parameters, gradients, Adam moments,
-//! targets; [`lnt_shared::nn::layout`]), and its update step.
+//! targets; [`lnt_nn::layout`]), and its update step.
 //!
 //! One update, with `B` samples per minibatch:
 //! 1. In parallel: the actor's forward pass on the actor's minibatch (for step 2), and, per
@@ -21,10 +21,10 @@ use super::actor::{self, ActorWork};
 use super::adam::{Adam, MemberState};
 use super::batch::Minibatch;
 use super::critic::{self, CriticWork};
-use lnt_shared::nn::ddpg_config::{ActorObjective, DdpgConfig, TdTarget};
-use lnt_shared::nn::infer::{PolicyNet, Scratch, actor_action};
-use lnt_shared::nn::layout::{AgentLayout, MemberLayout, NetDims};
-use lnt_shared::seeding;
+use lnt_nn::infer::{PolicyNet, Scratch, actor_action};
+use lnt_nn::layout::{AgentLayout, MemberLayout, NetDims};
+use lnt_seeding as seeding;
+use lnt_shared::ddpg_config::{ActorObjective, DdpgConfig, TdTarget};
 use rand::{Rng as _, SeedableRng as _};
 use rand_distr::{Distribution, StandardNormal};
 use rayon::prelude::*;

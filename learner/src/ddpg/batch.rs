@@ -1,7 +1,7 @@
 //! A minibatch of transitions, feature-major (one contiguous column per sample), as the networks
 //! read it.
 
-use lnt_shared::seeding::Rng;
+use lnt_seeding::Rng;
 use rand::Rng as _;
 
 /// `size` transitions for one agent: its own reward and its own discount mask.

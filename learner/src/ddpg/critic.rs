@@ -7,8 +7,8 @@
 //! rows for the actor.
 
 use super::dense::{bias_tanh, gemm, input_grad, layer_grads, tanh_backward, view, view_mut};
-use lnt_shared::nn::kernels::{dot, wide};
-use lnt_shared::nn::layout::MemberLayout;
+use lnt_nn::kernels::{dot, wide};
+use lnt_nn::layout::MemberLayout;
 
 /// Preallocated activations and gradients of one critic for batches of up to `capacity`.
 #[derive(Clone, Debug)]

@@ -6,9 +6,9 @@
 
 use faer::linalg::matmul::matmul;
 use faer::{Accum, MatMut, MatRef, Par};
-use lnt_shared::nn::Dense;
-use lnt_shared::nn::kernels::wide;
-use lnt_shared::nn::tanh::tanh;
+use lnt_nn::Dense;
+use lnt_nn::kernels::wide;
+use lnt_nn::tanh::tanh;
 
 /// An `m × n` column-major view of `data` with column stride `stride`.
 pub fn view(data: &[f32], m: usize, n: usize, stride: usize) -> MatRef<'_, f32> {

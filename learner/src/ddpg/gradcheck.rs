@@ -6,9 +6,9 @@
 use super::agent::{smoothing_noise, smoothing_stream};
 use super::dense::{bias_tanh, gemm, tanh_backward, view, view_mut, weight_grads};
 use super::{ActorObjective, Ddpg, DdpgConfig, Minibatch};
-use lnt_shared::nn::ddpg_config::TdTarget;
-use lnt_shared::nn::layout::{Dense, MemberLayout};
-use lnt_shared::seeding;
+use lnt_nn::layout::{Dense, MemberLayout};
+use lnt_seeding as seeding;
+use lnt_shared::ddpg_config::TdTarget;
 use rand::Rng as _;
 
 fn layer(l: &Dense, p: &[f64], x: &[f64], tanh: bool) -> Vec<f64> {

@@ -20,4 +20,4 @@ mod gradcheck;
 
 pub use agent::{AgentState, Ddpg, UpdateStats};
 pub use batch::Minibatch;
-pub use lnt_shared::nn::ddpg_config::{ActorObjective, DdpgConfig};
+pub use lnt_shared::ddpg_config::{ActorObjective, DdpgConfig};

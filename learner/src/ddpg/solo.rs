@@ -4,11 +4,11 @@
 
 use super::{Ddpg, DdpgConfig, Minibatch};
 use crate::replay::Replay;
-use lnt_shared::env::Env;
-use lnt_shared::lnt::{Phase, Transition};
-use lnt_shared::nn::PolicyNet;
-use lnt_shared::nn::noise::ExplorationNoise;
-use lnt_shared::seeding;
+use lnt_controller::{Phase, Transition};
+use lnt_envs::env::Env;
+use lnt_nn::PolicyNet;
+use lnt_nn::noise::ExplorationNoise;
+use lnt_seeding as seeding;
 use rand::Rng as _;
 
 /// What a run left behind.
@@ -111,9 +111,9 @@ where
 #[cfg(test)]
 mod tests {
     use super::*;
-    use lnt_shared::envs::point_mass::{PointMass, SPEED};
-    use lnt_shared::lnt::AbortRule;
-    use lnt_shared::nn::QEnsemble;
+    use lnt_controller::AbortRule;
+    use lnt_envs::point_mass::{PointMass, SPEED};
+    use lnt_nn::QEnsemble;
 
     /// The best policy of the point mass: full speed straight at the goal (per axis), then stay.
     fn optimal_return(env: &mut PointMass, episodes: usize, seed: u64) -> f32 {

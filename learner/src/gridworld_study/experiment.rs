@@ -7,11 +7,11 @@
 //! untrained greedy path, or a first visit to an absorbing goal, does not count).
 
 use crate::tabular::{TabularAgents, TabularParams};
-use lnt_shared::env::Env;
-use lnt_shared::envs::grid_layout::{Cell, GridLayout};
-use lnt_shared::envs::gridworld::Gridworld;
-use lnt_shared::lnt::{AbortRule, Controller, Event, LntConfig, Mode};
-use lnt_shared::seeding::{self, Rng};
+use lnt_controller::{AbortRule, Controller, Event, LntConfig, Mode};
+use lnt_envs::env::Env;
+use lnt_envs::grid_layout::{Cell, GridLayout};
+use lnt_envs::gridworld::Gridworld;
+use lnt_seeding::{self as seeding, Rng};
 use serde::{Deserialize, Serialize};
 
 /// The resolved configuration of a study: what it sweeps and everything each run shares.

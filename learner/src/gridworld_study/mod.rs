@@ -8,9 +8,9 @@ pub mod summary;
 
 use crate::tabular::{ActBy, TabularParams};
 use experiment::{RunKey, StudyConfig};
+use lnt_controller::{AbortRecord, AbortRule, HardResetRule, LntConfig, Mode};
+use lnt_envs::grid_layout::{BUILTIN_LAYOUTS, GridLayout};
 use lnt_shared::cli::{Failure, say};
-use lnt_shared::envs::grid_layout::{BUILTIN_LAYOUTS, GridLayout};
-use lnt_shared::lnt::{AbortRecord, AbortRule, HardResetRule, LntConfig, Mode};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 use std::time::Instant;

@@ -2,9 +2,9 @@
 //! (hard resets and steps to solve against `Q_min`, one line per abort rule, as Fig. 3 and 11).
 
 use super::summary::{Entry, Summary};
-use lnt_shared::envs::grid_layout::{Cell, GridLayout};
-use lnt_shared::lnt::AbortRule;
-use lnt_shared::plotting::{FONT, ensure_font};
+use lnt_controller::AbortRule;
+use lnt_envs::grid_layout::{Cell, GridLayout};
+use lnt_evaluator::font::{FONT, ensure_font};
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use std::path::Path;

@@ -2,7 +2,7 @@
 //! medians and fractions, and the comparison the paper's Fig. 3 and Fig. 11 make.
 
 use super::experiment::{GoalReached, SeedResult, StudyConfig};
-use lnt_shared::lnt::{AbortRule, Mode};
+use lnt_controller::{AbortRule, Mode};
 use serde::{Deserialize, Serialize};
 
 /// The results of all seeds for one (abort rule, `Q_min`).

@@ -18,14 +18,14 @@ use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::service::Service;
-use lnt_shared::envs::task;
+use lnt_controller::{Counters, Mode, Phase};
+use lnt_envs::task;
+use lnt_nn::QEnsemble;
+use lnt_nn::snapshot::SnapshotLayout;
+use lnt_seeding::{self as seeding, Rng};
+use lnt_shared::ddpg_config::LrDecay;
 use lnt_shared::ipc::messages::{RunControl, SnapshotHeader, TransitionBatch};
 use lnt_shared::ipc::{RunName, services};
-use lnt_shared::lnt::{Counters, Mode, Phase};
-use lnt_shared::nn::QEnsemble;
-use lnt_shared::nn::ddpg_config::LrDecay;
-use lnt_shared::nn::snapshot::SnapshotLayout;
-use lnt_shared::seeding::{self, Rng};
 use lnt_shared::train_config::{Cadence, TrainConfig};
 
 /// What the learner knows of one actor rank, over all the processes it has had.
@@ -159,7 +159,7 @@ impl<S: Service> Learner<S> {
         let limits = config.limits();
         let probe = task::make(&config.run.env, &config.task).map_err(|e| e.to_string())?;
         let (obs, act) = (probe.observation_space().size(), probe.action_space().size());
-        let layout = SnapshotLayout::new(obs, act, &config.forward, &config.reset);
+        let layout = config.snapshot_layout(obs, act);
         let root = config.run.seed;
         let forward = Ddpg::new(
             &config.forward,

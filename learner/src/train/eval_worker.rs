@@ -2,9 +2,9 @@
 //! training goes on. Requests carry the env-step count they were taken at, so the history does
 //! not depend on how fast the thread runs.
 
+use lnt_envs::task::TaskConfig;
 use lnt_evaluator::protocol::{Evaluation, Evaluator};
-use lnt_shared::envs::task::TaskConfig;
-use lnt_shared::nn::layout::AgentLayout;
+use lnt_nn::layout::AgentLayout;
 use std::sync::mpsc::{Receiver, Sender, channel};
 use std::thread::JoinHandle;
 

@@ -1,8 +1,8 @@
 //! The end of a training run: `summary.json` and the paper-style figures (evaluation reward and
 //! cumulative hard resets against env steps).
 
-use lnt_shared::lnt::Mode;
-use lnt_shared::plotting::{FONT, ensure_font};
+use lnt_controller::Mode;
+use lnt_evaluator::font::{FONT, ensure_font};
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use serde::{Deserialize, Serialize};

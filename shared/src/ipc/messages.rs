@@ -2,8 +2,8 @@
 //! versioned type name: bump the `_vN` suffix on any change of layout, so that a process built
 //! from other sources is refused when it opens a service instead of misreading the bytes.
 
-use crate::lnt::{AbortEvent, Counters, Event, Phase, Tick, Transition};
 use iceoryx2::prelude::ZeroCopySend;
+use lnt_controller::{AbortEvent, Counters, Event, Phase, Tick, Transition};
 
 /// The largest observation any task has (the walker and cheetah have 18).
 pub const MAX_OBS: usize = 32;
@@ -347,7 +347,7 @@ mod tests {
 
     #[test]
     fn ticks_become_records_and_aborts_never_teleport() {
-        use crate::env::GroundTruth;
+        use lnt_envs::env::GroundTruth;
         let t = Transition {
             phase: Phase::Reset,
             obs: vec![1.0, 2.0],

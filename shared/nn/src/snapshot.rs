@@ -2,9 +2,8 @@
 //! and the evaluator run), then the whole reset agent (its actor and its `K` critics, the ensemble
 //! that approves forward actions). One flat `[f32]`, fingerprinted by [`SnapshotLayout::hash`].
 
-use super::ddpg_config::DdpgConfig;
-use super::layout::{AgentLayout, NetDims};
-use crate::seeding;
+use super::layout::AgentLayout;
+use lnt_seeding as seeding;
 
 /// Where each part of a snapshot lives.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -16,18 +15,9 @@ pub struct SnapshotLayout {
 }
 
 impl SnapshotLayout {
-    /// The layout for a task of `obs` × `act` dimensions and the two agents' configurations.
-    pub fn new(obs: usize, act: usize, forward: &DdpgConfig, reset: &DdpgConfig) -> Self {
-        let dims = |c: &DdpgConfig| NetDims {
-            obs,
-            act,
-            hidden1: c.hidden1,
-            hidden2: c.hidden2,
-        };
-        SnapshotLayout {
-            forward: AgentLayout::new(dims(forward), forward.critics),
-            reset: AgentLayout::new(dims(reset), reset.critics),
-        }
+    /// The layout of a snapshot of these two agents.
+    pub fn new(forward: AgentLayout, reset: AgentLayout) -> Self {
+        SnapshotLayout { forward, reset }
     }
 
     /// Floats in a snapshot.
@@ -61,43 +51,35 @@ impl SnapshotLayout {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::layout::NetDims;
 
     #[test]
     fn parts_are_where_the_layout_says_and_the_hash_sees_every_size() {
-        let fwd = DdpgConfig {
-            critics: 2,
-            hidden1: 8,
-            hidden2: 6,
-            ..DdpgConfig::default()
+        let agent = |obs, act, hidden2, critics| {
+            let dims = NetDims {
+                obs,
+                act,
+                hidden1: 8,
+                hidden2,
+            };
+            AgentLayout::new(dims, critics)
         };
-        let rst = DdpgConfig {
-            critics: 3,
-            ..fwd.clone()
+        let other = |obs, act, (h2f, kf), (h2r, kr)| {
+            SnapshotLayout::new(agent(obs, act, h2f, kf), agent(obs, act, h2r, kr)).hash()
         };
-        let l = SnapshotLayout::new(5, 2, &fwd, &rst);
+        let (fwd, rst) = ((6, 2), (6, 3));
+        let l = SnapshotLayout::new(agent(5, 2, 6, 2), agent(5, 2, 6, 3));
         let fa: Vec<f32> = (0..l.forward.len()).map(|i| i as f32).collect();
         let ra: Vec<f32> = (0..l.reset.len()).map(|i| -(i as f32)).collect();
         let mut snap = vec![0.0; l.floats()];
         l.write(&fa, &ra, &mut snap);
         assert_eq!(l.forward_actor(&snap), &fa[..l.forward.actor.len]);
         assert_eq!(l.reset_arena(&snap), &ra[..]);
-        let other = |obs, act, f: &DdpgConfig, r: &DdpgConfig| SnapshotLayout::new(obs, act, f, r).hash();
         let h = l.hash();
-        assert_ne!(h, other(6, 2, &fwd, &rst));
-        assert_ne!(h, other(5, 3, &fwd, &rst));
-        assert_ne!(h, other(5, 2, &rst, &fwd), "the critics of each agent count");
-        assert_ne!(
-            h,
-            other(
-                5,
-                2,
-                &fwd,
-                &DdpgConfig {
-                    hidden2: 7,
-                    ..rst.clone()
-                }
-            )
-        );
-        assert_eq!(h, other(5, 2, &fwd, &rst));
+        assert_ne!(h, other(6, 2, fwd, rst));
+        assert_ne!(h, other(5, 3, fwd, rst));
+        assert_ne!(h, other(5, 2, rst, fwd), "the critics of each agent count");
+        assert_ne!(h, other(5, 2, fwd, (7, 3)));
+        assert_eq!(h, other(5, 2, fwd, rst));
     }
 }

@@ -1,9 +1,9 @@
 //! The controller's transitions and counters, on real gridworlds driven by scripted policies.
 
 use super::*;
-use crate::env::{Reset, Space, Step};
-use crate::envs::grid_layout::GridLayout;
-use crate::envs::gridworld::Gridworld;
+use lnt_envs::env::{Reset, Space, Step};
+use lnt_envs::grid_layout::GridLayout;
+use lnt_envs::gridworld::Gridworld;
 use std::collections::VecDeque;
 
 const E: usize = 1;

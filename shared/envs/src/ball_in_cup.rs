@@ -7,7 +7,7 @@ use super::physics::{self, OBJECT, ROBOT, Settings, Sim, Snapshot};
 use super::rewards;
 use super::scene::{Role, Scene};
 use super::task::{Model, Options};
-use crate::seeding::Rng;
+use lnt_seeding::Rng;
 use rand::Rng as _;
 use rapier2d::prelude::*;
 
@@ -237,7 +237,7 @@ impl Model for BallInCup {
 mod tests {
     use super::*;
     use crate::env::Env;
-    use crate::envs::task::{TaskConfig, TaskEnv};
+    use crate::task::{TaskConfig, TaskEnv};
 
     #[test]
     fn a_ball_in_the_cup_earns_the_forward_reward_and_stays() {

@@ -15,7 +15,7 @@
 
 use super::config::{AbortRecord, AbortRule, ConfigError, HardResetRule, LntConfig, Mode};
 use super::counters::{AbortLog, Counters};
-use crate::env::{Env, GroundTruth};
+use lnt_envs::env::{Env, GroundTruth};
 
 /// Which policy acts.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]

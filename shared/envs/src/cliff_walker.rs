@@ -9,7 +9,7 @@ use super::physics::Settings;
 use super::rewards;
 use super::scene::Scene;
 use super::task::{Model, Options};
-use crate::seeding::Rng;
+use lnt_seeding::Rng;
 
 /// The registry name.
 pub const NAME: &str = "cliff_walker";

@@ -1,4 +1,6 @@
-//! The environments. Each implements [`crate::env::Env`].
+//! `lnt-envs`: the environments of lnt. Each implements [`env::Env`].
+//!
+//! - [`env`]: the Gymnasium-shaped environment trait, with both rewards and ground truth.
 //!
 //! - [`gridworld`]: the didactic gridworld of the paper's §5, with absorbing cells, built from an
 //!   ASCII [`grid_layout`].
@@ -8,6 +10,7 @@
 //!   share is in [`physics`], [`articulation`], [`legged`], [`rewards`] and [`scene`].
 //! - [`point_mass`]: a 2-D point mass that must reach a goal (the DDPG learner's test task).
 
+pub mod env;
 pub mod grid_layout;
 pub mod gridworld;
 

@@ -9,7 +9,7 @@ use super::physics::{self, ROBOT, Settings, Sim, Snapshot, TERRAIN};
 use super::rewards;
 use super::scene::{Role, Scene};
 use super::task::{Model, Options};
-use crate::seeding::Rng;
+use lnt_seeding::Rng;
 use rand::Rng as _;
 use rapier2d::prelude::*;
 
@@ -216,7 +216,7 @@ impl Model for PegInsertion {
 mod tests {
     use super::*;
     use crate::env::Env;
-    use crate::envs::task::{TaskConfig, TaskEnv};
+    use crate::task::{TaskConfig, TaskEnv};
 
     #[test]
     fn the_start_has_the_peg_in_the_hole() {
@@ -255,7 +255,7 @@ mod tests {
     fn the_peg_never_leaves_through_the_block() {
         let mut env = TaskEnv::<PegInsertion>::new(&TaskConfig::default()).unwrap();
         env.reset(Some(1));
-        let mut rng = crate::seeding::rng(1, &["peg"], 0);
+        let mut rng = lnt_seeding::rng(1, &["peg"], 0);
         for i in 0..5000 {
             let a: Vec<f32> = (0..3).map(|_| rng.random_range(-1.0..=1.0)).collect();
             let s = env.step(&a);

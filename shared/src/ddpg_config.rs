@@ -1,7 +1,8 @@
 //! The knobs of one DDPG agent with `K` critics, defaulting to the paper's network sizes and the
 //! KIM reimplementation's hyperparameters (`shared/notes/lnt-reference.md` §4–5).
 
-use super::noise::NoiseKind;
+use lnt_nn::noise::NoiseKind;
+use lnt_nn::{AgentLayout, NetDims};
 use serde::{Deserialize, Serialize};
 
 /// How the actor's objective combines the `K` critics.
@@ -137,6 +138,17 @@ impl Default for DdpgConfig {
 }
 
 impl DdpgConfig {
+    /// The parameter arena of this agent's networks on a task of `obs` × `act` dimensions.
+    pub fn layout(&self, obs: usize, act: usize) -> AgentLayout {
+        let dims = NetDims {
+            obs,
+            act,
+            hidden1: self.hidden1,
+            hidden2: self.hidden2,
+        };
+        AgentLayout::new(dims, self.critics)
+    }
+
     /// KIM's reset agent: the defaults with minibatches of 256.
     pub fn kim_reset() -> Self {
         DdpgConfig {

@@ -8,7 +8,7 @@
 //! - Nothing terminates; the env truncates after `max_steps` steps. Nothing is irreversible.
 
 use crate::env::{Env, GroundTruth, Reset, Space, Step};
-use crate::seeding::{self, Rng};
+use lnt_seeding::{self as seeding, Rng};
 use rand::Rng as _;
 
 /// The largest move per step and axis.

@@ -1,4 +1,4 @@
-//! Network inference: what actors and the evaluator compute from an agent's parameters.
+//! `lnt-nn`: network inference: what actors and the evaluator compute from an agent's parameters.
 //!
 //! - [`layout`]: the flat, member-major parameter arena of an agent (one actor and `K` critics)
 //!   and its fingerprint.
@@ -11,12 +11,9 @@
 //! - [`margin`]: how far an int8 `Q(s, a)` can be from the f32 one.
 //! - [`snapshot`]: the parameters the learner publishes (the forward policy, the reset agent).
 //! - [`noise`]: exploration noise (Ornstein–Uhlenbeck and Gaussian).
-//! - [`ddpg_config`]: the hyperparameters of a DDPG agent, which actors and the learner share (the
-//!   network sizes, the exploration noise) and the learner alone uses (learning rates, batches).
 //!
 //! Training (batched forward and backward passes, Adam, targets) lives in the learner.
 
-pub mod ddpg_config;
 pub mod ensemble;
 pub mod infer;
 pub mod int8;

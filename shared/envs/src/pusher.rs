@@ -8,7 +8,7 @@ use super::physics::{self, OBJECT, ROBOT, Settings, Sim, Snapshot};
 use super::rewards;
 use super::scene::{Role, Scene};
 use super::task::{Model, Options};
-use crate::seeding::Rng;
+use lnt_seeding::Rng;
 use rand::Rng as _;
 use rapier2d::prelude::*;
 
@@ -255,8 +255,8 @@ impl Model for Pusher {
 mod tests {
     use super::*;
     use crate::env::Env;
-    use crate::envs::task::{TaskConfig, TaskEnv};
-    use crate::seeding;
+    use crate::task::{TaskConfig, TaskEnv};
+    use lnt_seeding as seeding;
 
     #[test]
     fn random_pushes_can_knock_the_puck_off_and_it_stays_off() {

@@ -9,7 +9,7 @@ use super::physics::{self, Settings};
 use super::rewards;
 use super::scene::Scene;
 use super::task::{Model, Options};
-use crate::seeding::Rng;
+use lnt_seeding::Rng;
 
 /// The registry name.
 pub const NAME: &str = "cliff_cheetah";
@@ -192,7 +192,7 @@ impl Model for CliffCheetah {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::seeding;
+    use lnt_seeding as seeding;
     use rand::Rng as _;
 
     /// Random actions from the start pose and, every third episode, running at 4 m/s 1.5 m

@@ -19,7 +19,7 @@ use super::kernels::{dot, gemv, wide};
 use super::layout::{ALIGN, AgentLayout, MemberLayout, NetDims};
 use super::margin::{CriticMargin, F32_UNIT};
 use super::tanh::tanh_in_place;
-use crate::lnt::AbortRule;
+use lnt_controller::AbortRule;
 use rayon::prelude::*;
 
 fn pad(n: usize) -> usize {
@@ -340,7 +340,7 @@ impl QEnsemble {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::seeding;
+    use lnt_seeding as seeding;
     use rand::Rng as _;
 
     /// An arena with weights uniform in `±scale/√fan_in`, biases in `±0.5`.

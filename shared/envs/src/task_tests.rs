@@ -4,7 +4,7 @@
 
 use super::spec::RESET_THRESHOLD;
 use super::task::{TASKS, Task, TaskConfig, TaskError, make};
-use crate::seeding;
+use lnt_seeding as seeding;
 use rand::Rng as _;
 
 fn env(name: &str) -> Box<dyn Task> {

@@ -172,8 +172,8 @@ mod tests {
     fn wide_loops_give_the_same_bits() {
         let xs: Vec<f32> = (0..1001).map(|i| (i as f32 * 0.0137 - 6.0) * 1.3).collect();
         let (mut a, mut b) = (xs.clone(), xs);
-        wide(|| crate::nn::tanh::tanh_in_place(&mut a));
-        crate::nn::tanh::tanh_in_place(&mut b);
+        wide(|| crate::tanh::tanh_in_place(&mut a));
+        crate::tanh::tanh_in_place(&mut b);
         assert_eq!(a, b);
     }
 

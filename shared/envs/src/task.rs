@@ -5,7 +5,7 @@
 use super::scene::Scene;
 use super::{ball_in_cup, cliff_cheetah, cliff_walker, peg_insertion, pusher};
 use crate::env::{Env, GroundTruth, Reset, Space, Step};
-use crate::seeding::{self, Rng};
+use lnt_seeding::{self as seeding, Rng};
 use serde::{Deserialize, Serialize};
 use std::fmt;
 

@@ -1,6 +1,6 @@
 //! Exploration noise added to the policy's action (DDPG, Lillicrap et al. 2015).
 
-use crate::seeding::Rng;
+use lnt_seeding::Rng;
 use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 
@@ -115,7 +115,7 @@ impl ExplorationNoise {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::seeding;
+    use lnt_seeding as seeding;
 
     fn moments(kind: NoiseKind, n: usize) -> (f64, f64, f64) {
         let mut noise = ExplorationNoise::new(kind, 1, seeding::rng(5, &["noise"], 0));

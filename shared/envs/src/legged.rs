@@ -4,7 +4,7 @@
 use super::articulation::{Articulation, Hinge};
 use super::physics::{self, ROBOT, Settings, Sim, Snapshot, TERRAIN};
 use super::scene::{Role, Scene};
-use crate::seeding::Rng;
+use lnt_seeding::Rng;
 use rand::Rng as _;
 use rapier2d::prelude::*;
 
@@ -240,7 +240,7 @@ mod tests {
     use super::super::cliff_walker::{self, CliffWalker};
     use super::super::task::{Model, TaskConfig, TaskEnv, make};
     use crate::env::Env;
-    use crate::seeding;
+    use lnt_seeding as seeding;
     use rand::Rng as _;
 
     /// Starts `name` just before its cliff, runs random actions until the pit, then checks
@@ -256,7 +256,7 @@ mod tests {
         for seed in 0..8 {
             env.reset(Some(seed));
             let mut rng = seeding::rng(seed, &["pit", name], 0);
-            let random = |rng: &mut crate::seeding::Rng| -> Vec<f32> {
+            let random = |rng: &mut lnt_seeding::Rng| -> Vec<f32> {
                 (0..6).map(|_| rng.random_range(-1.0..=1.0)).collect()
             };
             if !(0..300).any(|_| env.step(&random(&mut rng)).truth.irreversible) {
