@@ -45,7 +45,9 @@ pub struct Args {
 }
 
 /// Multiply-accumulates per sample of one update with a shared minibatch and the actor trained
-/// against all critics (`shared/notes/nn-perf.md` §4).
+/// against all critics: the target actor's forward pass, per critic its target's and its own
+/// forward pass and its backward pass to the weights, the actor's forward pass, per critic a
+/// forward pass and the backward pass to the action, and the actor's backward pass.
 pub fn update_macs_per_sample(layout: &AgentLayout) -> u64 {
     let d = layout.dims;
     let (o, a, h1, h2, k) = (d.obs, d.act, d.hidden1, d.hidden2, layout.critics);
@@ -234,7 +236,7 @@ mod tests {
 
     #[test]
     fn the_flop_count_matches_the_notes() {
-        // nn-perf.md §4: 13.37 M MAC per sample for obs 20, act 6, K = 20.
+        // 13.37 M MAC per sample for obs 20, act 6, K = 20, as counted by hand.
         let layout = AgentLayout::new(NetDims::paper(20, 6), 20);
         assert_eq!(update_macs_per_sample(&layout), 13_367_200);
     }

@@ -70,7 +70,8 @@ impl Articulation {
             .rigid_body_link(root)
             .expect("the root is in the multibody")
             .multibody;
-        // The DoF ids settle on the first forward kinematics (physics.md §2).
+        // The DoF ids settle on the first forward kinematics: until then a multibody rooted on a
+        // fixed body carries three extra root DoFs.
         world
             .multibody_joints
             .get_multibody_mut(mb)
@@ -182,7 +183,7 @@ impl Articulation {
     /// Arms the limit of each hinge that could act during the next rapier step of `dt` with
     /// `solver_iterations` substeps and disarms the others. A rapier multibody limit only pushes
     /// once the joint is past it (its impulse bounds are zero inside the limits), yet costs an
-    /// `LU` solve with the mass matrix every step it is armed (physics.md §6). It is rebuilt from
+    /// `LU` solve with the mass matrix every step it is armed. It is rebuilt from
     /// the current angle on every substep: with one substep only a hinge at or past a limit needs
     /// it; with more, the angle moves between substeps, so a hinge within `|q̇|·dt` plus
     /// [`LIMIT_MARGIN`] of a limit stays armed. The motion is the same; the tests check it bit

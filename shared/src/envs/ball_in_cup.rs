@@ -31,7 +31,7 @@ pub const STIFFNESS: f32 = 20.0;
 pub const DAMPING: f32 = 3.0;
 
 /// 4 × 0.005 s rapier steps per env step (dm_control's 0.02 s control step), four solver
-/// iterations (physics.md §3: coarser steps push the ball 1–2 cm into the 1.6 cm cup wall).
+/// iterations: coarser steps push the ball into the 1.6 cm cup wall (`docs/design/rapier.md`).
 pub const SETTINGS: Settings = Settings {
     dt: 0.005,
     substeps: 4,

@@ -19,11 +19,11 @@ pub const CLIFF_X: f32 = 14.0;
 pub const START_Y: f32 = 0.7;
 
 /// The cheetah's physics: 5 × 0.01 s rapier steps per env step, one solver iteration, static
-/// contacts at 480 Hz (physics.md §3, §6). No CCD: every terrain box is at least 1 m thick and
-/// no link moves more than ~0.15 m in a rapier step, so nothing can tunnel; speculative contacts
-/// stop the impacts (the tests bound the penetration). No contact recycling: the cheetah never
-/// rests, so rapier's reuse of barely-moved contacts bought nothing but its bookkeeping and
-/// stale contacts (off: 2–3% more steps/s, measured alternating with MuJoCo).
+/// contacts at 480 Hz (`docs/design/rapier.md`). No CCD: every terrain box is at least 1 m thick
+/// and no link moves more than ~0.15 m in a rapier step, so nothing can tunnel; speculative
+/// contacts stop the impacts (the tests bound the penetration). No contact recycling: the cheetah
+/// never rests, so rapier's reuse of barely-moved contacts bought nothing but its bookkeeping and
+/// stale contacts.
 pub const SETTINGS: Settings = Settings {
     dt: 0.01,
     substeps: 5,

@@ -17,7 +17,7 @@ pub const NAME: &str = "cliff_walker";
 pub const CLIFF_X: f32 = 6.0;
 
 /// The walker's physics: 2 × 0.005 s rapier steps per env step (LNT's 5 × 0.002 s), two solver
-/// iterations, static contacts at 480 Hz (physics.md §3).
+/// iterations, static contacts at 480 Hz (`docs/design/rapier.md`).
 pub const SETTINGS: Settings = Settings {
     dt: 0.005,
     substeps: 2,

@@ -307,7 +307,7 @@ mod tests {
     fn full_forward_torque_takes_a_running_cheetah_over_the_edge() {
         let mut env = TaskEnv::<CliffCheetah>::new(&TaskConfig::default()).unwrap();
         env.reset(Some(2));
-        // 1.5 m before the edge, running at 4 m/s (physics.md's cliff starts).
+        // 1.5 m before the edge, running at 4 m/s (the cliff starts of the cheetah's sinking test).
         let mut dq = vec![0.0; 9];
         let mut dv = vec![0.0; 9];
         dq[0] = 12.5;

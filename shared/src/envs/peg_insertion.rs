@@ -33,7 +33,7 @@ pub const GEAR: f32 = 2.0;
 const UPPER: [f32; 2] = [0.4, 0.32];
 
 /// 5 × 0.01 s rapier steps per env step, two solver iterations, and a short prediction distance
-/// so the contacts of a peg in a tight slot do not hold it (physics.md §5).
+/// so the contacts of a peg in a tight slot do not hold it (`docs/design/rapier.md`).
 pub const SETTINGS: Settings = Settings {
     dt: 0.01,
     substeps: 5,

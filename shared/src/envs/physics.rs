@@ -1,6 +1,7 @@
-//! What the five rapier tasks share: a world with the stable integration settings of
-//! `physics.md`, a clone snapshot for hard resets, break detection (rapier's quarantine), MuJoCo-
-//! style mass properties, collision groups and the scene shapes the renderer draws.
+//! What the five rapier tasks share: a world with the integration settings of
+//! `docs/design/rapier.md`, a clone snapshot for hard resets, break detection (rapier's
+//! quarantine), MuJoCo-style mass properties, collision groups and the scene shapes the renderer
+//! draws.
 
 use super::scene::{Geometry, Role, Shape};
 use rapier2d::prelude::*;
@@ -39,7 +40,7 @@ impl Settings {
     }
 }
 
-/// A copy of every set of a world: restoring it replays bit for bit (physics.md §2).
+/// A copy of every set of a world: restoring it replays bit for bit (the tests check it).
 #[derive(Clone)]
 pub struct Snapshot {
     islands: IslandManager,
@@ -70,7 +71,7 @@ pub const RENEW_PIPELINE_EVERY: usize = 100;
 
 impl Sim {
     /// An empty world with `settings`, without the broad phase's tree optimization (its cost
-    /// buys nothing with a dozen colliders, physics.md §6).
+    /// buys nothing with a dozen colliders).
     pub fn new(settings: Settings) -> Self {
         let mut world = PhysicsWorld::new();
         world.physics_pipeline = fresh_pipeline();

@@ -27,7 +27,7 @@ pub const PUCK_RADIUS: f32 = 0.05;
 /// Torque per unit of action (N·m).
 pub const GEAR: f32 = 2.0;
 
-/// 5 × 0.01 s rapier steps per env step, one solver iteration (physics.md §5).
+/// 5 × 0.01 s rapier steps per env step, one solver iteration (`docs/design/rapier.md`).
 pub const SETTINGS: Settings = Settings {
     dt: 0.01,
     substeps: 5,

@@ -19,7 +19,8 @@ fn random_actions(name: &str, dim: usize, n: usize, seed: u64) -> Vec<Vec<f32>> 
 }
 
 /// The largest |observation| a task may reach under random actions: far above what they reach
-/// (physics.md §3: link speeds ~10 m/s, spins ~35 rad/s), far below an explosion.
+/// (the cheetah's links at about 10 m/s, spinning at about 35 rad/s: `docs/results.md`), far below
+/// an explosion.
 fn obs_bound(name: &str) -> f32 {
     match name {
         "cliff_cheetah" => 100.0,

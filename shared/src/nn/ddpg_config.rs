@@ -1,5 +1,7 @@
-//! The knobs of one DDPG agent with `K` critics, defaulting to the paper's network sizes and the
-//! KIM reimplementation's hyperparameters (`shared/notes/lnt-reference.md` §4–5).
+//! The knobs of one DDPG agent with `K` critics, defaulting to the paper's network sizes (App. F.3)
+//! and the hyperparameters of KIM: Kim et al.'s LNT-style DDPG reimplementation on the same tasks
+//! (`jigangkim/autoreset_rl`, "Automating RL with Example-based Resets", RA-L 2022), whose
+//! experiment configs the fields below quote.
 
 use super::noise::NoiseKind;
 use serde::{Deserialize, Serialize};
@@ -36,7 +38,7 @@ pub enum LrDecay {
     #[default]
     Constant,
     /// The configured rates times `1 − env steps / budget`. On pusher it flattened the last
-    /// evaluations but slowed learning (README), so neither preset uses it.
+    /// evaluations but slowed learning (`docs/results.md`), so neither preset uses it.
     Linear,
 }
 
