@@ -151,7 +151,8 @@ impl TrainConfig {
         let tau = if quick { 0.005 } else { 0.001 };
         // Quick runs train the forward agent as TD3 does (its two critics regress on the lower
         // target value, smoothed target actions, the actor every second update): with DDPG's
-        // targets the pusher's forward eval swung by ±0.1 between evaluations late in a run.
+        // targets the pusher's forward eval swung widely between evaluations late in a run
+        // (`docs/results.md`).
         // The paper preset keeps DDPG; the reset agent keeps independent critics, the ensemble.
         let forward = DdpgConfig {
             critics: if quick { 2 } else { 20 },
@@ -168,9 +169,8 @@ impl TrainConfig {
             tau,
             ..DdpgConfig::default()
         };
-        // Quick: 60k steps, the budget at which pusher's LNT run came within 20% of the status
-        // quo's eval with at most half its hard resets in 7 runs of 8 (README). About 4 minutes
-        // on 2 cores.
+        // Quick: 60k steps, a budget at which pusher's LNT run mostly comes within 20% of the
+        // status quo's eval with at most half its hard resets (`docs/results.md`).
         let steps = overrides.steps.unwrap_or(if quick { 60_000 } else { 1_000_000 });
         let config = TrainConfig {
             run: RunSection {
@@ -195,12 +195,12 @@ impl TrainConfig {
                 // The continuous tasks' first refusals come in storms at the start states, as
                 // soon as the reset ensemble values the start above Q_min: taught to the forward
                 // agent as zero-reward terminals they pinned its policy near its first eval
-                // (pusher, 60k steps: eval 0.25 against 0.48–0.55 recording nothing).
+                // (`docs/results.md`).
                 abort_record: AbortRecord::Nothing,
                 abort_log_capacity: 0,
                 abort_grace_steps: 0,
                 // Algorithm 1: every reset attempt takes a step, so a refusal in S_reset costs
-                // budget instead of repeating without one (pusher: 479 refusals, not 56 000).
+                // budget instead of repeating without one (`docs/results.md`).
                 reset_min_steps: 1,
                 ..LntConfig::default()
             },

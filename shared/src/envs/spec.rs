@@ -22,8 +22,8 @@
 //! - `g_f = clip(v_x/10, 0, 1)·stand`: dm_control's scaled running speed (Tassa et al. 2018).
 //! - `g_r = loc(x, 14)·stand`, `loc(x, L) = 0.75·closeness(max(|x| − 0.5, 0), 1) +
 //!   0.25·closeness(|x|, L)`: the paper's −|x| made a score, dense up to the cliff edge at 14 m
-//!   (`rewards::location`); `S_reset` is standing within 0.8 m (full action) to 0.95 m (none)
-//!   of the start.
+//!   (`rewards::location`); `S_reset` is standing within about 0.78 m (full action) to 0.92 m
+//!   (none) of the start.
 //! - Irreversible: the torso is past the edge (x > 14) and 0.5 m below the platform.
 //! - p₀: gym's HalfCheetah noise made uniform (App. F.3): qpos + U(±0.1) on all 9
 //!   coordinates, qvel + U(±0.1).
@@ -47,8 +47,7 @@
 //!   start pose (the puck at the start under a folded arm scores 0.6: outside). The paper's
 //!   `(2·back + reach)/3` lets a reset end with the tip parked at the puck; LNT's forward
 //!   episodes begin where resets end, and from there the forward policy learned only to hold
-//!   the tip at the puck (quick preset, 30k steps: eval 0.31 against the status quo's 0.57; with
-//!   this target and no abort check 0.45, as with a hard reset after every reset attempt).
+//!   the tip at the puck (`docs/design/tasks.md`, `docs/results.md`).
 //! - Irreversible: the puck's centre left the table x ∈ [−0.3, 0.75], y ∈ [−0.6, 0.6]; it then
 //!   stays where it fell and touches nothing.
 //! - p₀: the arm straight along +x, angles + U(±0.02), velocities U(±0.005); the puck at the

@@ -5,8 +5,8 @@
 //! Lawson-weighted linearised least squares on `[0, 9]` (the f64 fit error is 1.9e-8); in f32 the
 //! rounding of the evaluation dominates. The stated bound, [`MAX_ABS_ERROR`], is checked by the
 //! tests over a dense sweep of f32 inputs. The function is odd, monotone to within that error, and
-//! exact at 0; NaN stays NaN. It costs about 0.6 ns an element in a loop that the compiler
-//! vectorises (std's `f32::tanh` costs 15 ns).
+//! exact at 0; NaN stays NaN. In a loop that the compiler vectorises it is far cheaper than std's
+//! `f32::tanh` (figures in `docs/results.md`).
 //!
 //! Backward passes use the derivative `1 − y²` of the saved output `y`.
 
