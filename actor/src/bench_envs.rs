@@ -1,7 +1,8 @@
 //! `bench-envs`: how many env steps per second each continuous task runs on one core under
-//! uniformly random actions, as one JSON line keyed by task name. Like the MuJoCo peer
-//! (`mujoco_bench.py`): the actions are drawn before the clock starts, an episode ends after the
-//! task's T steps with a hard reset (timed too), and the observation is built every step.
+//! uniformly random actions, as one JSON line keyed by task name. Timed as the Gymnasium MuJoCo
+//! comparison of `docs/results.md` was: the actions are drawn before the clock starts, an episode
+//! ends after the task's T steps with a hard reset (timed too), and the observation is built every
+//! step.
 //! `--digest` adds a digest of each task's motion, so two builds (or allocators) can be checked
 //! to step the physics bit for bit alike.
 

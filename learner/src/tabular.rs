@@ -1,6 +1,7 @@
 //! Tabular Q-learning agents for the gridworld: each agent is an ensemble of Q-tables with
-//! different random initializations (paper App. F.1), acting ε-greedily on the ensemble mean and
-//! learning online from every transition.
+//! different random initializations (paper App. F.1), acting ε-greedily on the ensemble maximum
+//! (or mean, [`ActBy`]; the gridworld study's default is the maximum) and learning online from
+//! every transition.
 
 use lnt_shared::lnt::{Event, Phase, Policies, Tick};
 use lnt_shared::seeding::Rng;

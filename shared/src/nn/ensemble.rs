@@ -1,17 +1,17 @@
 //! The reset ensemble's `Q(s, a)` at batch 1, for the abort check before every forward action.
 //!
-//! The check is bound by memory traffic: 20 paper-size critics are 9.7 MB of f32 weights, far
-//! more than a core's L2 cache. [`QEnsemble`] keeps an int8 copy of the weight matrices, one
-//! scale per row (biases and the output layer stay f32): 2.6 MB, and with the critics split
-//! over two threads each half stays in its core's L2. The second layer, 94% of the work, also
-//! rounds its input to int8 and runs in exact integer arithmetic ([`super::int8`], AVX-512 VNNI
-//! where the CPU has it). Each member's value comes with a margin on `|Q_int8 − Q_f32|`
-//! ([`super::margin`]).
+//! The check is bound by memory traffic: 20 paper-size critics hold 9.7 MB of f32 weights in
+//! their second layers alone, far more than a core's L2 cache. [`QEnsemble`] keeps an int8 copy
+//! of the weight matrices, one scale per row (biases and the output layer stay f32): 2.6 MB, a
+//! quarter of the bytes, and with the critics split over two threads each core reads half of
+//! it. The second layer, 94% of the work, also rounds its input to int8 and runs in exact integer
+//! arithmetic ([`super::int8`], AVX-512 VNNI where the CPU has it). Each member's value comes with
+//! a margin on `|Q_int8 − Q_f32|` ([`super::margin`]).
 //!
 //! [`QEnsemble::q_values_for_abort`] uses it to give **the f32 network's abort decision**: when
 //! the fast folded value is farther from `Q_min` than the largest member margin (plus the fold's
 //! own rounding), the decision is the f32 one; otherwise (and for any non-finite value) it
-//! recomputes every member in f32.
+//! recomputes every member in f32. The whole design: `docs/design/inference.md`.
 
 use super::infer::{Scratch, critic_value};
 use super::int8::{QuadMatrix, quantize_vector};
@@ -241,8 +241,8 @@ impl QEnsemble {
         }
     }
 
-    /// Whether to spread the critics over the current rayon pool (each thread's share of the
-    /// weights then stays in its core's cache). The values are the same either way.
+    /// Whether to spread the critics over the current rayon pool (each core then reads only its
+    /// share of the weights). The values are the same either way.
     pub fn set_parallel(&mut self, parallel: bool) {
         self.parallel = parallel;
     }
