@@ -110,7 +110,7 @@ impl Sim {
         }
     }
 
-    /// Puts the world back in the state of `snap` (a few µs; no rebuild), with a fresh pipeline
+    /// Puts the world back in the state of `snap` (cheap: nothing is rebuilt), with a fresh pipeline
     /// as after a build.
     pub fn restore(&mut self, snap: &Snapshot) {
         let w = &mut self.world;
