@@ -6,9 +6,7 @@ use iceoryx2::service::Service;
 use iceoryx2::service::port_factory::publish_subscribe::PortFactory;
 use lnt_controller::Counters;
 use lnt_shared::ipc::IpcError;
-use lnt_shared::ipc::messages::{
-    BATCH_LEN, CountersWire, MAX_ACT, MAX_OBS, TransitionBatch, TransitionRecord,
-};
+use lnt_shared::ipc::messages::{BATCH_LEN, MAX_ACT, MAX_OBS, TransitionBatch, TransitionRecord};
 use std::time::{Duration, Instant};
 
 /// Batches and sends one actor's transitions.
@@ -46,7 +44,7 @@ impl<S: Service> Adder<S> {
             seq: 0,
             obs_dim: obs_dim as u32,
             act_dim: act_dim as u32,
-            counters: CountersWire::default(),
+            counters: Counters::default(),
             ipc_seconds: 0.0,
             busy_seconds: 0.0,
             records: [TransitionRecord::default(); BATCH_LEN],
@@ -73,7 +71,7 @@ impl<S: Service> Adder<S> {
     /// Sends what is batched (possibly nothing but the counters).
     pub fn flush(&mut self, counters: &Counters) -> Result<(), IpcError> {
         let t = Instant::now();
-        self.batch.counters = CountersWire::from(counters);
+        self.batch.counters = *counters;
         self.batch.ipc_seconds = self.ipc.as_secs_f64();
         self.batch.busy_seconds = self.started.elapsed().as_secs_f64();
         self.publisher

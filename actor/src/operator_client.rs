@@ -1,7 +1,8 @@
 //! Hard resets go through the operator: before the env samples its initial state, the actor asks
 //! the operator (the simulator itself by default; a person with `--manual-resets`) and waits for
 //! the answer. The wait never outlives the operator: if it goes away, or the process is told to
-//! stop, the actor gives up and says why.
+//! stop, the actor gives up and says why. In an in-process run the operator lives in the same
+//! thread, so the wait serves it (a [`Pump`]) instead of sleeping.
 
 use iceoryx2::node::Node;
 use iceoryx2::port::client::Client;
@@ -25,20 +26,26 @@ pub enum Unanswered {
     Failed(IpcError),
 }
 
+/// What a wait for the operator's answer does instead of sleeping: serves the operator, when it
+/// lives in the waiting thread.
+pub type Pump = Box<dyn FnMut() -> Result<(), IpcError>>;
+
 /// Asks the operator for hard resets.
 pub struct OperatorClient<S: Service> {
     node: Rc<Node<S>>,
     client: Client<S, HardResetRequest, (), HardResetResponse, ()>,
     rank: u32,
     count: u64,
+    pump: Option<Pump>,
 }
 
 impl<S: Service> OperatorClient<S> {
-    /// A client for actor `rank`.
+    /// A client for actor `rank`; `pump` serves an operator in this thread while it waits.
     pub fn new(
         node: Rc<Node<S>>,
         factory: &PortFactory<S, HardResetRequest, (), HardResetResponse, ()>,
         rank: u32,
+        pump: Option<Pump>,
     ) -> Result<Self, IpcError> {
         let client = factory
             .client_builder()
@@ -49,6 +56,7 @@ impl<S: Service> OperatorClient<S> {
             client,
             rank,
             count: 0,
+            pump,
         })
     }
 
@@ -63,7 +71,7 @@ impl<S: Service> OperatorClient<S> {
             .client
             .send_copy(req)
             .map_err(|e| Unanswered::Failed(IpcError(format!("cannot send a hard-reset request: {e:?}"))))?;
-        let mut unconnected_since = None;
+        let (mut unconnected_since, mut pumped) = (None, 0);
         loop {
             // Asked before the answer is looked for: the operator answers, then lets go of the
             // request, so an answer that came in between is still read below.
@@ -89,7 +97,21 @@ impl<S: Service> OperatorClient<S> {
                     "the learner is gone, and with it the operator: no one to hard reset the world".into(),
                 )));
             }
-            if self.node.wait(Duration::from_millis(1)).is_err() {
+            // A pumped operator that can answer at once (the simulator) has answered by the next
+            // look; one that waits for a person is looked at every millisecond.
+            let pause = match &mut self.pump {
+                Some(pump) => {
+                    pump().map_err(Unanswered::Failed)?;
+                    pumped += 1;
+                    if pumped == 1 {
+                        Duration::ZERO
+                    } else {
+                        Duration::from_millis(1)
+                    }
+                }
+                None => Duration::from_millis(1),
+            };
+            if self.node.wait(pause).is_err() {
                 return Err(Unanswered::Stopped);
             }
         }

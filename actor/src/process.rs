@@ -41,7 +41,7 @@ pub fn run(args: &Args) -> Result<(), Failure> {
     let node = Rc::new(
         node::<ipc::Service>(&run, &format!("actor-{}", args.rank)).map_err(|e| Failure::Runtime(e.0))?,
     );
-    let mut actor = Actor::new(&node, &config, args.rank, std::process::id(), true)?;
+    let mut actor = Actor::new(&node, &config, args.rank, std::process::id(), None)?;
     let mut since_check = 0;
     let outcome = loop {
         since_check += 1;

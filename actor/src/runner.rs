@@ -7,7 +7,7 @@
 //! run more than the learner's allowance ahead, which holds the ratio of updates to data.
 
 use crate::adder::Adder;
-use crate::operator_client::{OperatedEnv, OperatorClient, Unanswered};
+use crate::operator_client::{OperatedEnv, OperatorClient, Pump, Unanswered};
 use crate::policies::SnapshotPolicies;
 use crate::snapshot_client::SnapshotClient;
 use iceoryx2::node::Node;
@@ -58,26 +58,24 @@ pub struct Actor<S: Service> {
 
 impl<S: Service> Actor<S> {
     /// Actor `rank` of the run `config` describes, in its process `incarnation` (a restarted
-    /// actor is a new one). With `operator`, its hard resets go through the run's operator;
-    /// without, the simulator resets itself (in-process runs).
+    /// actor is a new one). Its hard resets, the first placement of its world included, go
+    /// through the run's operator; `pump` serves the operator while it waits, when the operator
+    /// lives in this thread (in-process runs).
     pub fn new(
         node: &Rc<Node<S>>,
         config: &TrainConfig,
         rank: u32,
         incarnation: u32,
-        operator: bool,
+        pump: Option<Pump>,
     ) -> Result<Self, Failure> {
         let run = RunName::new(&config.run.name).map_err(|e| Failure::Input(e.0))?;
         let limits = config.limits();
         let env = task::make(&config.run.env, &config.task).map_err(|e| Failure::Input(e.to_string()))?;
         let (obs, act) = (env.observation_space().size(), env.action_space().size());
         let layout = config.snapshot_layout(obs, act);
-        let client = if operator {
-            let factory = services::hard_reset(node, &run, limits).map_err(|e| Failure::Runtime(e.0))?;
-            Some(OperatorClient::new(node.clone(), &factory, rank).map_err(|e| Failure::Runtime(e.0))?)
-        } else {
-            None
-        };
+        let factory = services::hard_reset(node, &run, limits).map_err(|e| Failure::Runtime(e.0))?;
+        let client =
+            OperatorClient::new(node.clone(), &factory, rank, pump).map_err(|e| Failure::Runtime(e.0))?;
         let transitions = services::transitions(node, &run, limits).map_err(|e| Failure::Runtime(e.0))?;
         let adder =
             Adder::new(&transitions, rank, incarnation, obs, act).map_err(|e| Failure::Runtime(e.0))?;
@@ -98,7 +96,7 @@ impl<S: Service> Actor<S> {
             noise("forward", config.forward.noise),
             noise("reset", config.reset.noise),
         ));
-        let env = OperatedEnv::new(env, client);
+        let env = OperatedEnv::new(env, Some(client));
         let env_seed = seeding::derive(root, &["actor", "env"], rank64);
         let controller =
             Controller::new(config.lnt.clone(), env, env_seed).map_err(|e| Failure::Input(e.0))?;

@@ -43,7 +43,7 @@ fn the_adder_sends_full_batches_and_flushes_the_rest() {
     let rest = learner.receive().unwrap().unwrap();
     assert_eq!((rest.len, rest.seq), (6, 1));
     assert_eq!(rest.records[5].reward_forward, (BATCH_LEN + 5) as f32);
-    assert_eq!(rest.counters.values[0], 70);
+    assert_eq!(rest.counters.forward_steps, 70);
     assert!(
         Adder::new(&factory, 1, 7, 64, 2).is_err(),
         "too large an observation is refused"
@@ -65,7 +65,7 @@ fn the_adder_reports_decisions_that_left_no_record() {
     adder.flush(&counters).unwrap();
     let sent = learner.receive().unwrap().expect("the counts went out alone");
     assert_eq!(sent.len, 0);
-    assert_eq!(Counters::from(&sent.counters).early_aborts, 3);
+    assert_eq!(sent.counters.early_aborts, 3);
     assert!(!adder.unreported(&counters), "reported once, not again");
 }
 
@@ -149,7 +149,7 @@ fn hard_resets_wait_for_the_operator_and_fail_without_one() {
     let operator = operator_thread(&run, 2);
     let node = Rc::new(NodeBuilder::new().create::<local_threadsafe::Service>().unwrap());
     let factory = services::hard_reset(&node, &run, LIMITS).unwrap();
-    let client = OperatorClient::new(node.clone(), &factory, 0).unwrap();
+    let client = OperatorClient::new(node.clone(), &factory, 0, None).unwrap();
     let mut env = OperatedEnv::new(
         Gridworld::new(GridLayout::builtin("absorbing").unwrap()),
         Some(client),
@@ -167,7 +167,7 @@ fn hard_resets_wait_for_the_operator_and_fail_without_one() {
     let client_factory = services::hard_reset(&node, &run, LIMITS).unwrap();
     let mut alone = OperatedEnv::new(
         Gridworld::new(GridLayout::builtin("absorbing").unwrap()),
-        Some(OperatorClient::new(node.clone(), &client_factory, 0).unwrap()),
+        Some(OperatorClient::new(node.clone(), &client_factory, 0, None).unwrap()),
     );
     alone.reset(None);
     match alone.take_failure() {
@@ -177,7 +177,7 @@ fn hard_resets_wait_for_the_operator_and_fail_without_one() {
     // After the process's last step no hard reset is asked for, so none can fail.
     let mut spent = OperatedEnv::new(
         Gridworld::new(GridLayout::builtin("absorbing").unwrap()),
-        Some(OperatorClient::new(node.clone(), &client_factory, 0).unwrap()),
+        Some(OperatorClient::new(node.clone(), &client_factory, 0, None).unwrap()),
     );
     spent.set_steps_left(1);
     spent.reset(None);
@@ -201,7 +201,7 @@ fn an_operator_that_answers_at_once_is_never_taken_for_gone() {
     let operator = operator_thread(&run, REQUESTS);
     let node = Rc::new(NodeBuilder::new().create::<local_threadsafe::Service>().unwrap());
     let factory = services::hard_reset(&node, &run, LIMITS).unwrap();
-    let mut client = OperatorClient::new(node.clone(), &factory, 0).unwrap();
+    let mut client = OperatorClient::new(node.clone(), &factory, 0, None).unwrap();
     for i in 0..REQUESTS {
         if let Err(e) = client.request(HardResetRequest::PROTOCOL) {
             panic!("request {i} went unanswered: {e:?}");

@@ -25,6 +25,10 @@ pub enum OperatorMode {
 
 type Request<S> = ActiveRequest<S, HardResetRequest, (), HardResetResponse, ()>;
 
+/// The operator of a run, shared by the run's loop and the waits of its in-process actors (all
+/// in one thread).
+pub type SharedOperator<S> = std::rc::Rc<std::cell::RefCell<Operator<S>>>;
+
 /// The hard-reset server of a run.
 pub struct Operator<S: Service> {
     server: Server<S, HardResetRequest, (), HardResetResponse, ()>,

@@ -1,9 +1,10 @@
-//! The replay buffer both agents learn from: a fixed-capacity ring of transitions, each carrying
-//! both rewards, which policy acted, its flags and the version of the policy that chose it.
+//! The replay buffer both agents learn from: a fixed-capacity ring of the records actors send
+//! ([`TransitionRecord`]), each carrying both rewards, its flags as they came over the wire, and
+//! the version of the policy that chose it.
 //!
-//! An entry is either an executed transition or an **abort record**: a forward action the reset
-//! ensemble refused. The forward agent learns an abort record as a zero-reward terminal
-//! ([`lnt_controller::AbortRecord::ZeroTerminal`]); the reset agent never samples one.
+//! An entry is either an executed transition or an **abort record** ([`flags::ABORT`]): a forward
+//! action the reset ensemble refused. The forward agent learns an abort record as a zero-reward
+//! terminal ([`lnt_controller::AbortRecord::ZeroTerminal`]); the reset agent never samples one.
 //!
 //! Each agent samples uniformly over the entries it may learn from, with its own reward and its
 //! own bootstrap mask: the forward agent does not bootstrap past `terminated` or an abort; the
@@ -11,27 +12,18 @@
 //! reset agent always bootstraps. Truncations never stop bootstrapping. Entries with a
 //! non-finite value (a broken simulation) are refused.
 //!
-//! Files: `save`/`load` write a header (magic, format version, payload length, FNV-1a checksum)
-//! and a bincode 2 payload, so a truncated, corrupt or foreign file is refused with a clear error.
+//! Files: [`Replay::save`] writes the held entries as bincode 2; the checkpoint that holds the
+//! file checks its length and CRC. [`Replay::load`] also reads the files of earlier builds,
+//! which carried a header of their own and other flag bits.
 
 use crate::ddpg::Minibatch;
-use lnt_controller::{Phase, Transition};
+use lnt_controller::Phase;
 use lnt_seeding::Rng;
-use lnt_shared::ipc::messages::{TransitionRecord, flags};
+use lnt_shared::ipc::messages::{MAX_ACT, MAX_OBS, TransitionRecord, flags};
 use rand::Rng as _;
 use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::path::Path;
-
-const MAGIC: &[u8; 8] = b"LNTRPLY\0";
-const FORMAT: u32 = 1;
-const HEADER: usize = 8 + 4 + 8 + 8;
-
-const TERMINATED: u8 = 1;
-const TRUNCATED: u8 = 2;
-const IN_RESET_REGION: u8 = 4;
-const RESET_ACTED: u8 = 8;
-const ABORT: u8 = 16;
 
 /// Why a replay operation failed.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -52,24 +44,28 @@ pub struct Entry<'a> {
     pub obs: &'a [f32],
     /// The action (executed, or refused for an abort record).
     pub action: &'a [f32],
-    /// The state reached (zeros for an abort record).
+    /// The state reached (the state itself for an abort record).
     pub next_obs: &'a [f32],
     /// `r_f` (0 for an abort record).
     pub reward_forward: f32,
     /// `r_r` (0 for an abort record).
     pub reward_reset: f32,
-    /// Which policy acted.
-    pub phase: Phase,
-    /// The forward task terminated.
-    pub terminated: bool,
-    /// A limit cut the episode here.
-    pub truncated: bool,
-    /// `next_obs` lies in `S_reset`.
-    pub in_reset_region: bool,
-    /// An abort record, not an executed transition.
-    pub abort: bool,
+    /// The record's [`flags`].
+    pub flags: u32,
     /// The version of the policy that chose the action.
     pub policy_version: u64,
+}
+
+impl Entry<'_> {
+    /// Whether all the given flag bits are set.
+    pub fn has(&self, bits: u32) -> bool {
+        self.flags & bits == bits
+    }
+
+    /// Which policy acted.
+    pub fn phase(&self) -> Phase {
+        flags::phase(self.flags)
+    }
 }
 
 /// The ring's columns: what a file holds.
@@ -86,7 +82,7 @@ struct Columns {
     next_obs: Vec<f32>,
     reward_forward: Vec<f32>,
     reward_reset: Vec<f32>,
-    flags: Vec<u8>,
+    flags: Vec<u32>,
     policy_version: Vec<u64>,
 }
 
@@ -97,12 +93,6 @@ pub struct Replay {
     aborts: usize,
 }
 
-fn fnv1a(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, b| {
-        (h ^ u64::from(*b)).wrapping_mul(0x0000_0100_0000_01b3)
-    })
-}
-
 impl Replay {
     /// An empty buffer for `capacity` entries of observations of `obs_dim` and actions of
     /// `act_dim`.
@@ -110,6 +100,11 @@ impl Replay {
         if obs_dim == 0 || act_dim == 0 || capacity == 0 {
             return Err(ReplayError(format!(
                 "a replay buffer needs positive sizes, got obs {obs_dim}, action {act_dim}, capacity {capacity}"
+            )));
+        }
+        if obs_dim > MAX_OBS || act_dim > MAX_ACT {
+            return Err(ReplayError(format!(
+                "observations of {obs_dim} or actions of {act_dim} are larger than a record carries ({MAX_OBS}, {MAX_ACT})"
             )));
         }
         Ok(Replay {
@@ -162,97 +157,40 @@ impl Replay {
         (self.c.obs_dim, self.c.act_dim)
     }
 
-    /// Stores one entry, refusing wrong sizes and non-finite values (a broken simulation must
-    /// not reach the networks) with the buffer unchanged.
-    fn push(
-        &mut self,
-        obs: &[f32],
-        action: &[f32],
-        next_obs: Option<&[f32]>,
-        rewards: (f32, f32),
-        flags: u8,
-        version: u64,
-    ) -> Result<(), ReplayError> {
+    /// Stores a record as an actor sent it (its first `obs_dim` and `act_dim` values). A record
+    /// with a non-finite value is refused, the buffer unchanged: a broken simulation must not
+    /// reach the networks.
+    pub fn push(&mut self, r: &TransitionRecord) -> Result<(), ReplayError> {
         let c = &mut self.c;
         let (o, a) = (c.obs_dim, c.act_dim);
-        let next_len = next_obs.map_or(o, <[f32]>::len);
-        if obs.len() != o || action.len() != a || next_len != o {
-            return Err(ReplayError(format!(
-                "entry sizes (obs {}, action {}, next obs {next_len}) differ from the buffer's (obs {o}, action {a})",
-                obs.len(),
-                action.len()
-            )));
-        }
-        let values = obs
+        let (obs, action, next_obs) = (&r.obs[..o], &r.action[..a], &r.next_obs[..o]);
+        let rewards = [r.reward_forward, r.reward_reset];
+        if obs
             .iter()
             .chain(action)
-            .chain(next_obs.unwrap_or(&[]))
-            .chain([&rewards.0, &rewards.1]);
-        if values.clone().any(|v| !v.is_finite()) {
+            .chain(next_obs)
+            .chain(&rewards)
+            .any(|v| !v.is_finite())
+        {
             return Err(ReplayError("refused an entry with a non-finite value".into()));
         }
         let i = c.next;
-        if c.len == c.capacity && c.flags[i] & ABORT != 0 {
+        if c.len == c.capacity && c.flags[i] & flags::ABORT != 0 {
             self.aborts -= 1;
         }
         c.obs[i * o..(i + 1) * o].copy_from_slice(obs);
         c.action[i * a..(i + 1) * a].copy_from_slice(action);
-        match next_obs {
-            Some(n) => c.next_obs[i * o..(i + 1) * o].copy_from_slice(n),
-            None => c.next_obs[i * o..(i + 1) * o].fill(0.0),
-        }
-        (c.reward_forward[i], c.reward_reset[i]) = rewards;
-        c.flags[i] = flags;
-        c.policy_version[i] = version;
-        if flags & ABORT != 0 {
+        c.next_obs[i * o..(i + 1) * o].copy_from_slice(next_obs);
+        (c.reward_forward[i], c.reward_reset[i]) = (r.reward_forward, r.reward_reset);
+        c.flags[i] = r.flags;
+        c.policy_version[i] = r.policy_version;
+        if r.flags & flags::ABORT != 0 {
             self.aborts += 1;
         }
         c.next = (i + 1) % c.capacity;
         c.len = (c.len + 1).min(c.capacity);
         c.added += 1;
         Ok(())
-    }
-
-    /// Stores an executed transition, chosen by policy version `version`.
-    pub fn push_transition(
-        &mut self,
-        t: &Transition<Vec<f32>, Vec<f32>>,
-        version: u64,
-    ) -> Result<(), ReplayError> {
-        let flags = (if t.terminated { TERMINATED } else { 0 })
-            | (if t.truncated { TRUNCATED } else { 0 })
-            | (if t.in_reset_region { IN_RESET_REGION } else { 0 })
-            | (if t.phase == Phase::Reset { RESET_ACTED } else { 0 });
-        let rewards = (t.reward_forward, t.reward_reset);
-        self.push(&t.obs, &t.action, Some(&t.next_obs), rewards, flags, version)
-    }
-
-    /// Stores an abort record: the forward action `action` refused in `obs`.
-    pub fn push_abort(&mut self, obs: &[f32], action: &[f32], version: u64) -> Result<(), ReplayError> {
-        self.push(obs, action, None, (0.0, 0.0), ABORT | TERMINATED, version)
-    }
-
-    /// Stores a record as an actor sent it: an executed transition, or an abort record. A record
-    /// with a non-finite value is refused, the buffer unchanged.
-    pub fn push_record(&mut self, r: &TransitionRecord) -> Result<(), ReplayError> {
-        let (o, a) = (self.c.obs_dim, self.c.act_dim);
-        if r.has(flags::ABORT) {
-            return self.push_abort(&r.obs[..o], &r.action[..a], r.policy_version);
-        }
-        let bit = |wire: u32, ours: u8| if r.has(wire) { ours } else { 0 };
-        let f = bit(flags::TERMINATED, TERMINATED)
-            | bit(flags::TRUNCATED, TRUNCATED)
-            | bit(flags::IN_RESET_REGION, IN_RESET_REGION)
-            | bit(flags::RESET_PHASE, RESET_ACTED);
-        let rewards = (r.reward_forward, r.reward_reset);
-        self.push(
-            &r.obs[..o],
-            &r.action[..a],
-            Some(&r.next_obs[..o]),
-            rewards,
-            f,
-            r.policy_version,
-        )
     }
 
     /// Entry `i` (0 is the oldest held).
@@ -264,22 +202,14 @@ impl Replay {
         } else {
             i
         };
-        let (o, a, f) = (c.obs_dim, c.act_dim, c.flags[j]);
+        let (o, a) = (c.obs_dim, c.act_dim);
         Entry {
             obs: &c.obs[j * o..(j + 1) * o],
             action: &c.action[j * a..(j + 1) * a],
             next_obs: &c.next_obs[j * o..(j + 1) * o],
             reward_forward: c.reward_forward[j],
             reward_reset: c.reward_reset[j],
-            phase: if f & RESET_ACTED != 0 {
-                Phase::Reset
-            } else {
-                Phase::Forward
-            },
-            terminated: f & TERMINATED != 0,
-            truncated: f & TRUNCATED != 0,
-            in_reset_region: f & IN_RESET_REGION != 0,
-            abort: f & ABORT != 0,
+            flags: c.flags[j],
             policy_version: c.policy_version[j],
         }
     }
@@ -308,13 +238,12 @@ impl Replay {
             // Rejection keeps the draw uniform over the reset agent's entries.
             let j = loop {
                 let j = rng.random_range(0..c.len);
-                if agent == Phase::Forward || c.flags[j] & ABORT == 0 {
+                if agent == Phase::Forward || c.flags[j] & flags::ABORT == 0 {
                     break j;
                 }
             };
-            let f = c.flags[j];
             let (reward, bootstrap) = match agent {
-                Phase::Forward => (c.reward_forward[j], f & TERMINATED == 0),
+                Phase::Forward => (c.reward_forward[j], c.flags[j] & flags::TERMINATED == 0),
                 Phase::Reset => (c.reward_reset[j], true),
             };
             batch.set(
@@ -329,10 +258,9 @@ impl Replay {
         Ok(())
     }
 
-    /// Writes the buffer to `path`.
+    /// Writes the held entries to `path` (an unwrapped ring holds them at the front).
     pub fn save(&self, path: &Path) -> Result<(), ReplayError> {
         let c = &self.c;
-        // Only the held entries; an unwrapped ring holds them at the front.
         let n = c.len;
         let held = Columns {
             obs: c.obs[..n * c.obs_dim].to_vec(),
@@ -344,53 +272,26 @@ impl Replay {
             policy_version: c.policy_version[..n].to_vec(),
             ..c.clone_header()
         };
-        let payload = bincode::serde::encode_to_vec(&held, bincode::config::standard())
+        let bytes = bincode::serde::encode_to_vec(&held, bincode::config::standard())
             .map_err(|e| ReplayError(format!("cannot encode the replay buffer: {e}")))?;
-        let mut bytes = Vec::with_capacity(HEADER + payload.len());
-        bytes.extend_from_slice(MAGIC);
-        bytes.extend_from_slice(&FORMAT.to_le_bytes());
-        bytes.extend_from_slice(&(payload.len() as u64).to_le_bytes());
-        bytes.extend_from_slice(&fnv1a(&payload).to_le_bytes());
-        bytes.extend_from_slice(&payload);
         std::fs::write(path, bytes).map_err(|e| ReplayError(format!("cannot write {}: {e}", path.display())))
     }
 
-    /// Reads a buffer written by [`Replay::save`], checking that it holds observations of
-    /// `obs_dim` and actions of `act_dim`.
+    /// Reads a buffer written by [`Replay::save`] (or by an earlier build), checking that it
+    /// holds observations of `obs_dim` and actions of `act_dim`.
     pub fn load(path: &Path, obs_dim: usize, act_dim: usize) -> Result<Self, ReplayError> {
         let shown = path.display();
-        let err = |m: String| Err(ReplayError(format!("replay file {shown}: {m}")));
+        let err = |m: String| ReplayError(format!("replay file {shown}: {m}"));
         let bytes = std::fs::read(path).map_err(|e| ReplayError(format!("cannot read {shown}: {e}")))?;
-        if bytes.len() < HEADER || &bytes[..8] != MAGIC {
-            return err("not an lnt replay file".into());
-        }
-        let format = u32::from_le_bytes(bytes[8..12].try_into().expect("4 bytes"));
-        if format != FORMAT {
-            return err(format!("format version {format}, this build reads {FORMAT}"));
-        }
-        let len = u64::from_le_bytes(bytes[12..20].try_into().expect("8 bytes"));
-        let sum = u64::from_le_bytes(bytes[20..28].try_into().expect("8 bytes"));
-        let payload = &bytes[HEADER..];
-        if payload.len() as u64 != len {
-            return err(format!(
-                "truncated or padded: {} payload bytes, the header says {len}",
-                payload.len()
-            ));
-        }
-        if fnv1a(payload) != sum {
-            return err("corrupt: the checksum does not match".into());
-        }
-        let (held, used): (Columns, usize) =
-            bincode::serde::decode_from_slice(payload, bincode::config::standard())
-                .map_err(|e| ReplayError(format!("replay file {shown}: cannot decode: {e}")))?;
-        if used != payload.len() {
-            return err("trailing bytes after the buffer".into());
-        }
+        let held = match legacy::payload(&bytes).map_err(err)? {
+            Some(payload) => legacy::columns(decode(payload).map_err(err)?),
+            None => decode(&bytes).map_err(err)?,
+        };
         if (held.obs_dim, held.act_dim) != (obs_dim, act_dim) {
-            return err(format!(
+            return Err(err(format!(
                 "holds observations of {} and actions of {}, expected {obs_dim} and {act_dim}",
                 held.obs_dim, held.act_dim
-            ));
+            )));
         }
         let n = held.len;
         let consistent = n <= held.capacity
@@ -408,7 +309,7 @@ impl Replay {
             .iter()
             .all(|l| *l == n);
         if !consistent {
-            return err("inconsistent sizes inside the file".into());
+            return Err(err("inconsistent sizes inside the file".into()));
         }
         let mut r = Replay::new(obs_dim, act_dim, held.capacity)?;
         let c = &mut r.c;
@@ -420,9 +321,19 @@ impl Replay {
         c.flags[..n].copy_from_slice(&held.flags);
         c.policy_version[..n].copy_from_slice(&held.policy_version);
         (c.len, c.next, c.added) = (n, held.next, held.added);
-        r.aborts = held.flags.iter().filter(|f| *f & ABORT != 0).count();
+        r.aborts = held.flags.iter().filter(|f| *f & flags::ABORT != 0).count();
         Ok(r)
     }
+}
+
+/// Decodes bincode 2 columns that fill `bytes` exactly.
+fn decode<T: serde::de::DeserializeOwned>(bytes: &[u8]) -> Result<T, String> {
+    let (value, used): (T, usize) = bincode::serde::decode_from_slice(bytes, bincode::config::standard())
+        .map_err(|e| format!("cannot decode: {e}"))?;
+    if used != bytes.len() {
+        return Err("trailing bytes after the buffer".into());
+    }
+    Ok(value)
 }
 
 impl Columns {
@@ -442,6 +353,88 @@ impl Columns {
             reward_reset: Vec::new(),
             flags: Vec::new(),
             policy_version: Vec::new(),
+        }
+    }
+}
+
+/// The replay files of earlier builds: a header (magic, format 1, payload length, FNV-1a
+/// checksum) before the columns, and flags of one byte with bits of their own.
+mod legacy {
+    use super::{Columns, flags};
+    use serde::{Deserialize, Serialize};
+
+    const MAGIC: &[u8; 8] = b"LNTRPLY\0";
+    const HEADER: usize = 8 + 4 + 8 + 8;
+
+    /// The old columns.
+    #[derive(Serialize, Deserialize)]
+    pub struct Old {
+        pub(super) obs_dim: usize,
+        pub(super) act_dim: usize,
+        pub(super) capacity: usize,
+        pub(super) len: usize,
+        pub(super) next: usize,
+        pub(super) added: u64,
+        pub(super) obs: Vec<f32>,
+        pub(super) action: Vec<f32>,
+        pub(super) next_obs: Vec<f32>,
+        pub(super) reward_forward: Vec<f32>,
+        pub(super) reward_reset: Vec<f32>,
+        pub(super) flags: Vec<u8>,
+        pub(super) policy_version: Vec<u64>,
+    }
+
+    fn fnv1a(bytes: &[u8]) -> u64 {
+        bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, b| {
+            (h ^ u64::from(*b)).wrapping_mul(0x0000_0100_0000_01b3)
+        })
+    }
+
+    /// The payload of an old file, checked; `None` if `bytes` is not one.
+    pub fn payload(bytes: &[u8]) -> Result<Option<&[u8]>, String> {
+        if bytes.len() < HEADER || &bytes[..8] != MAGIC {
+            return Ok(None);
+        }
+        let word = |r: std::ops::Range<usize>| u64::from_le_bytes(bytes[r].try_into().expect("8 bytes"));
+        let format = u32::from_le_bytes(bytes[8..12].try_into().expect("4 bytes"));
+        let (len, sum, payload) = (word(12..20), word(20..28), &bytes[HEADER..]);
+        if format != 1 {
+            return Err(format!("format version {format}, this build reads 1"));
+        }
+        if payload.len() as u64 != len || fnv1a(payload) != sum {
+            return Err("truncated or corrupt: the length or checksum does not match".into());
+        }
+        Ok(Some(payload))
+    }
+
+    /// The old columns with the wire's flag bits.
+    pub fn columns(o: Old) -> Columns {
+        let wire = |f: u8| {
+            [
+                (1, flags::TERMINATED),
+                (2, flags::TRUNCATED),
+                (4, flags::IN_RESET_REGION),
+                (8, flags::RESET_PHASE),
+                (16, flags::ABORT),
+            ]
+            .iter()
+            .filter(|(old, _)| f & old != 0)
+            .fold(0, |w, (_, bit)| w | bit)
+        };
+        Columns {
+            obs_dim: o.obs_dim,
+            act_dim: o.act_dim,
+            capacity: o.capacity,
+            len: o.len,
+            next: o.next,
+            added: o.added,
+            obs: o.obs,
+            action: o.action,
+            next_obs: o.next_obs,
+            reward_forward: o.reward_forward,
+            reward_reset: o.reward_reset,
+            flags: o.flags.into_iter().map(wire).collect(),
+            policy_version: o.policy_version,
         }
     }
 }

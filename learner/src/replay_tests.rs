@@ -1,6 +1,23 @@
 use super::*;
+use lnt_controller::{AbortEvent, Transition};
 use lnt_envs::env::GroundTruth;
 use lnt_seeding as seeding;
+
+/// The record of an executed step whose values all derive from `marker`.
+fn record(phase: Phase, marker: f32, terminated: bool, version: u64) -> TransitionRecord {
+    TransitionRecord::executed(&transition(phase, marker, terminated), version)
+}
+
+/// The record of the forward action `action` refused in `obs`.
+fn abort(obs: [f32; 2], action: f32, version: u64) -> TransitionRecord {
+    let a = AbortEvent {
+        obs: obs.to_vec(),
+        action: vec![action],
+        q: 0.0,
+        teach_forward: true,
+    };
+    TransitionRecord::aborted(&a, version)
+}
 
 fn transition(phase: Phase, marker: f32, terminated: bool) -> Transition<Vec<f32>, Vec<f32>> {
     Transition {
@@ -24,28 +41,27 @@ fn temp(name: &str) -> std::path::PathBuf {
 #[test]
 fn the_ring_keeps_the_newest_entries_with_their_flags() {
     let mut r = Replay::new(2, 1, 3).unwrap();
-    r.push_abort(&[9.0, 9.0], &[9.0], 7).unwrap();
+    r.push(&abort([9.0, 9.0], 9.0, 7)).unwrap();
     assert_eq!(r.aborts(), 1);
     for m in 1..=4 {
-        r.push_transition(
-            &transition(
-                if m % 2 == 0 { Phase::Reset } else { Phase::Forward },
-                m as f32,
-                m == 4,
-            ),
-            m,
-        )
-        .unwrap();
+        let phase = if m % 2 == 0 { Phase::Reset } else { Phase::Forward };
+        r.push(&record(phase, m as f32, m == 4, m)).unwrap();
     }
     assert_eq!((r.len(), r.added(), r.aborts()), (3, 5, 0));
     let oldest = r.get(0);
     assert_eq!(oldest.obs, &[2.0, 0.0]);
-    assert_eq!(oldest.phase, Phase::Reset);
-    assert!(oldest.in_reset_region && !oldest.abort && !oldest.terminated);
-    assert!(r.get(1).truncated);
+    assert_eq!(oldest.phase(), Phase::Reset);
+    assert!(
+        oldest.has(flags::IN_RESET_REGION) && !oldest.has(flags::ABORT) && !oldest.has(flags::TERMINATED)
+    );
+    assert!(r.get(1).has(flags::TRUNCATED));
     let newest = r.get(2);
     assert_eq!(
-        (newest.next_obs, newest.policy_version, newest.terminated),
+        (
+            newest.next_obs,
+            newest.policy_version,
+            newest.has(flags::TERMINATED)
+        ),
         (&[4.5f32, 1.0][..], 4, true)
     );
 }
@@ -54,9 +70,8 @@ fn the_ring_keeps_the_newest_entries_with_their_flags() {
 fn each_agent_samples_its_own_entries_rewards_and_masks() {
     let mut r = Replay::new(2, 1, 100).unwrap();
     for m in 0..10 {
-        r.push_transition(&transition(Phase::Forward, m as f32, m == 5), 0)
-            .unwrap();
-        r.push_abort(&[99.0, 0.0], &[0.5], 0).unwrap();
+        r.push(&record(Phase::Forward, m as f32, m == 5, 0)).unwrap();
+        r.push(&abort([99.0, 0.0], 0.5, 0)).unwrap();
     }
     let mut rng = seeding::rng(1, &["test"], 0);
     let mut b = Minibatch::new(256, 2, 1);
@@ -87,10 +102,9 @@ fn each_agent_samples_its_own_entries_rewards_and_masks() {
 fn sampling_is_uniform_and_refuses_an_empty_choice() {
     let mut r = Replay::new(2, 1, 8).unwrap();
     for m in 0..4 {
-        r.push_transition(&transition(Phase::Forward, m as f32, false), 0)
-            .unwrap();
+        r.push(&record(Phase::Forward, m as f32, false, 0)).unwrap();
     }
-    r.push_abort(&[99.0, 0.0], &[0.5], 0).unwrap();
+    r.push(&abort([99.0, 0.0], 0.5, 0)).unwrap();
     let mut rng = seeding::rng(2, &["test"], 0);
     let mut b = Minibatch::new(1000, 2, 1);
     let mut counts = [0usize; 4];
@@ -104,7 +118,7 @@ fn sampling_is_uniform_and_refuses_an_empty_choice() {
         assert!((c as f64 / 10_000.0 - 1.0).abs() < 0.04, "{counts:?}");
     }
     let mut only_aborts = Replay::new(2, 1, 4).unwrap();
-    only_aborts.push_abort(&[1.0, 1.0], &[0.0], 0).unwrap();
+    only_aborts.push(&abort([1.0, 1.0], 0.0, 0)).unwrap();
     let e = only_aborts
         .sample_into(Phase::Reset, &mut b, &mut rng)
         .unwrap_err();
@@ -121,10 +135,9 @@ fn save_and_load_round_trip_wrapped_and_unwrapped() {
         let mut r = Replay::new(2, 1, 5).unwrap();
         for m in 0..pushes {
             if m % 4 == 3 {
-                r.push_abort(&[m as f32, 1.0], &[0.1], m).unwrap();
+                r.push(&abort([m as f32, 1.0], 0.1, m)).unwrap();
             } else {
-                r.push_transition(&transition(Phase::Reset, m as f32, m % 3 == 0), m)
-                    .unwrap();
+                r.push(&record(Phase::Reset, m as f32, m % 3 == 0, m)).unwrap();
             }
         }
         let path = temp(&format!("roundtrip-{pushes}"));
@@ -138,8 +151,7 @@ fn save_and_load_round_trip_wrapped_and_unwrapped() {
 #[test]
 fn bad_files_are_refused_with_a_clear_error() {
     let mut r = Replay::new(2, 1, 4).unwrap();
-    r.push_transition(&transition(Phase::Forward, 1.0, false), 0)
-        .unwrap();
+    r.push(&record(Phase::Forward, 1.0, false, 0)).unwrap();
     let path = temp("bad");
     r.save(&path).unwrap();
     let good = std::fs::read(&path).unwrap();
@@ -147,15 +159,9 @@ fn bad_files_are_refused_with_a_clear_error() {
         std::fs::write(&path, bytes).unwrap();
         Replay::load(&path, 2, 1).unwrap_err().0
     };
-    let mut flipped = good.clone();
-    let last = flipped.len() - 3;
-    flipped[last] ^= 0x40;
-    assert!(load_err(&flipped).contains("corrupt"));
-    assert!(load_err(&good[..good.len() - 5]).contains("truncated"));
-    assert!(load_err(b"hello world, not a replay file").contains("not an lnt replay file"));
-    let mut future = good.clone();
-    future[8] = 9;
-    assert!(load_err(&future).contains("format version 9"));
+    assert!(load_err(&good[..good.len() - 5]).contains("cannot decode"));
+    assert!(load_err(&[good.as_slice(), &[0]].concat()).contains("trailing bytes"));
+    assert!(load_err(b"hello world, not a replay file").contains("replay file"));
     std::fs::write(&path, &good).unwrap();
     let e = Replay::load(&path, 3, 1).unwrap_err().0;
     assert!(e.contains("expected 3 and 1"), "{e}");
@@ -164,14 +170,78 @@ fn bad_files_are_refused_with_a_clear_error() {
     assert!(e.contains("cannot read"), "{e}");
 }
 
+/// A file as earlier builds wrote it: a header, and flags of one byte with bits of their own.
+fn legacy_file(flags: Vec<u8>, format: u32) -> Vec<u8> {
+    let n = flags.len();
+    let old = legacy::Old {
+        obs_dim: 2,
+        act_dim: 1,
+        capacity: 4,
+        len: n,
+        next: n,
+        added: n as u64,
+        obs: (0..2 * n).map(|i| i as f32).collect(),
+        action: vec![0.5; n],
+        next_obs: vec![1.0; 2 * n],
+        reward_forward: vec![0.25; n],
+        reward_reset: vec![0.75; n],
+        flags,
+        policy_version: (0..n as u64).collect(),
+    };
+    let payload = bincode::serde::encode_to_vec(&old, bincode::config::standard()).unwrap();
+    let sum = payload.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
+        (h ^ u64::from(*b)).wrapping_mul(0x0000_0100_0000_01b3)
+    });
+    let mut bytes = b"LNTRPLY\0".to_vec();
+    bytes.extend_from_slice(&format.to_le_bytes());
+    bytes.extend_from_slice(&(payload.len() as u64).to_le_bytes());
+    bytes.extend_from_slice(&sum.to_le_bytes());
+    bytes.extend_from_slice(&payload);
+    bytes
+}
+
 #[test]
-fn non_finite_or_misshapen_entries_are_refused() {
+fn the_files_of_earlier_builds_load_with_the_wire_flags() {
+    let path = temp("legacy");
+    // terminated; truncated + in S_reset + reset acted; abort + terminated.
+    std::fs::write(&path, legacy_file(vec![1, 2 | 4 | 8, 16 | 1], 1)).unwrap();
+    let r = Replay::load(&path, 2, 1).unwrap();
+    assert_eq!((r.len(), r.aborts()), (3, 1));
+    assert_eq!(r.get(0).flags, flags::TERMINATED);
+    assert_eq!(
+        r.get(1).flags,
+        flags::TRUNCATED | flags::IN_RESET_REGION | flags::RESET_PHASE
+    );
+    assert_eq!(r.get(1).phase(), Phase::Reset);
+    assert_eq!(r.get(2).flags, flags::ABORT | flags::TERMINATED);
+    assert_eq!((r.get(1).obs, r.get(2).policy_version), (&[2.0f32, 3.0][..], 2));
+    let mut corrupt = legacy_file(vec![1, 2], 1);
+    let last = corrupt.len() - 3;
+    corrupt[last] ^= 0x40;
+    std::fs::write(&path, corrupt).unwrap();
+    assert!(Replay::load(&path, 2, 1).unwrap_err().0.contains("corrupt"));
+    std::fs::write(&path, legacy_file(vec![1], 9)).unwrap();
+    assert!(
+        Replay::load(&path, 2, 1)
+            .unwrap_err()
+            .0
+            .contains("format version 9")
+    );
+    std::fs::remove_file(&path).unwrap();
+}
+
+#[test]
+fn non_finite_entries_and_oversized_buffers_are_refused() {
     let mut r = Replay::new(2, 1, 4).unwrap();
-    let mut t = transition(Phase::Forward, 1.0, false);
-    t.next_obs[1] = f32::NAN;
-    assert!(r.push_transition(&t, 0).unwrap_err().0.contains("non-finite"));
-    t.next_obs = vec![0.0];
-    assert!(r.push_transition(&t, 0).unwrap_err().0.contains("differ"));
-    assert!(r.push_abort(&[f32::INFINITY, 0.0], &[0.0], 0).is_err());
+    let mut bad = record(Phase::Forward, 1.0, false, 0);
+    bad.next_obs[1] = f32::NAN;
+    assert!(r.push(&bad).unwrap_err().0.contains("non-finite"));
+    assert!(r.push(&abort([f32::INFINITY, 0.0], 0.0, 0)).is_err());
     assert_eq!((r.len(), r.added(), r.aborts()), (0, 0, 0));
+    // Values past the buffer's dimensions are not part of the entry.
+    let mut padded = record(Phase::Forward, 1.0, false, 0);
+    padded.obs[5] = f32::NAN;
+    assert!(r.push(&padded).is_ok());
+    let e = Replay::new(MAX_OBS + 1, 1, 4).unwrap_err().0;
+    assert!(e.contains("larger than a record carries"), "{e}");
 }

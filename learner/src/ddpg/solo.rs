@@ -9,6 +9,7 @@ use lnt_envs::env::Env;
 use lnt_nn::PolicyNet;
 use lnt_nn::noise::ExplorationNoise;
 use lnt_seeding as seeding;
+use lnt_shared::ipc::messages::TransitionRecord;
 use rand::Rng as _;
 
 /// What a run left behind.
@@ -62,7 +63,7 @@ where
             truth: step.truth,
         };
         replay
-            .push_transition(&transition, agent.updates())
+            .push(&TransitionRecord::executed(&transition, agent.updates()))
             .map_err(|e| e.0)?;
         obs = transition.next_obs;
         if t + 1 >= config.warmup_steps && replay.len() >= config.batch_size {

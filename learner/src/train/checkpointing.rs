@@ -2,7 +2,7 @@
 //! `lnt_shared::checkpoint`): the parameter snapshot the evaluator reads, both agents with their
 //! targets and optimizer moments, the replay, the learner's sampling stream, and the counters.
 
-use super::core::Learner;
+use super::learner::{Learner, Resumed};
 use super::report::HistoryPoint;
 use crate::ddpg::AgentState;
 use crate::replay::Replay;
@@ -51,7 +51,7 @@ pub fn write<S: Service>(
         env_steps: learner.counters().env_steps(),
         forward_updates: fu,
         reset_updates: ru,
-        owed_updates: learner.owed_updates(),
+        owed_updates: learner.schedule().owed(),
         snapshot_version: learner.snapshot().1,
         layout_hash: layout.hash(),
         counters: learner.counters(),
@@ -74,8 +74,8 @@ pub fn write<S: Service>(
     .map_err(err)
 }
 
-/// Restores both agents and the replay of `checkpoint` into `learner` (whose configuration must
-/// describe the same networks).
+/// Restores both agents, the replay and the counts of `checkpoint` into `learner` (whose
+/// configuration must describe the same networks).
 pub fn restore<S: Service>(checkpoint: &Checkpoint, learner: &mut Learner<S>) -> Result<(), String> {
     if checkpoint.manifest.layout_hash != learner.layout().hash() {
         return Err(format!(
@@ -83,7 +83,7 @@ pub fn restore<S: Service>(checkpoint: &Checkpoint, learner: &mut Learner<S>) ->
             checkpoint.dir.display()
         ));
     }
-    let decode = |name: &str| -> Result<AgentState, String> {
+    fn decode<T: serde::de::DeserializeOwned>(checkpoint: &Checkpoint, name: &str) -> Result<T, String> {
         let bytes = checkpoint.read(name)?;
         bincode::serde::decode_from_slice(&bytes, bincode::config::standard())
             .map(|(s, _)| s)
@@ -93,27 +93,16 @@ pub fn restore<S: Service>(checkpoint: &Checkpoint, learner: &mut Learner<S>) ->
                     checkpoint.dir.display()
                 )
             })
-    };
-    let (f, r) = (decode(FORWARD_FILE)?, decode(RESET_FILE)?);
-    let path = checkpoint.verified_path(REPLAY_FILE)?;
+    }
     let (obs, act) = learner.replay().dims();
-    let replay = Replay::load(&path, obs, act).map_err(|e| e.0)?;
-    let rng_bytes = checkpoint.read(RNG_FILE)?;
-    let (rng, _) =
-        bincode::serde::decode_from_slice(&rng_bytes, bincode::config::standard()).map_err(|e| {
-            format!(
-                "checkpoint '{}': {RNG_FILE} does not decode: {e}",
-                checkpoint.dir.display()
-            )
-        })?;
-    let (forward, reset) = learner.agents_mut();
-    forward.restore(f)?;
-    reset.restore(r)?;
-    *learner.replay_mut() = replay;
-    learner.set_rng(rng);
-    learner.resume_counts(
-        &checkpoint.manifest.actor_counters,
-        checkpoint.manifest.owed_updates,
-        checkpoint.manifest.snapshot_version,
-    )
+    let m = &checkpoint.manifest;
+    learner.resume(Resumed {
+        forward: decode::<AgentState>(checkpoint, FORWARD_FILE)?,
+        reset: decode::<AgentState>(checkpoint, RESET_FILE)?,
+        replay: Replay::load(&checkpoint.verified_path(REPLAY_FILE)?, obs, act).map_err(|e| e.0)?,
+        rng: decode(checkpoint, RNG_FILE)?,
+        owed: m.owed_updates,
+        per_rank: m.actor_counters.clone(),
+        snapshot_version: m.snapshot_version,
+    })
 }

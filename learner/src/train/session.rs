@@ -3,8 +3,8 @@
 //! checkpoints, the progress display, and at the end `summary.json` and the figures.
 
 use super::checkpointing;
-use super::core::Learner;
 use super::eval_worker::EvalWorker;
+use super::learner::Learner;
 use super::report::{self, HistoryPoint, TrainSummary};
 use crate::metrics::{MetricsRow, MetricsSink};
 use iceoryx2::service::Service;

@@ -1,10 +1,14 @@
 //! What the controller counts.
 
+use iceoryx2::prelude::ZeroCopySend;
 use serde::{Deserialize, Serialize};
 
 /// Running totals of one controller (one actor's env). Plain numbers, so they can be summed over
-/// actors and sent between processes.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+/// actors and sent between processes as they are (inside `TransitionBatch`; bump the type name's
+/// `_vN` on any change of the fields).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, ZeroCopySend)]
+#[type_name("lnt::Counters_v1")]
 pub struct Counters {
     /// Env steps taken by the forward policy.
     pub forward_steps: u64,

@@ -5,15 +5,18 @@
 use iceoryx2::prelude::ZeroCopySend;
 use lnt_controller::{AbortEvent, Counters, Event, Phase, Tick, Transition};
 
-/// The largest observation any task has (the walker and cheetah have 18).
+/// The largest observation a task may have (the largest today, the walker's and the cheetah's,
+/// is 18).
 pub const MAX_OBS: usize = 32;
-/// The largest action any task has (the cheetah and walker have 6).
+/// The largest action a task may have (the largest today, the cheetah's and the walker's, is 6).
 pub const MAX_ACT: usize = 8;
 /// Transitions per [`TransitionBatch`].
 pub const BATCH_LEN: usize = 64;
 
-/// Bits of [`TransitionRecord::flags`].
+/// Bits of [`TransitionRecord::flags`]; the replay stores them as they arrive.
 pub mod flags {
+    use lnt_controller::Phase;
+
     /// The forward task terminated at `next_obs`.
     pub const TERMINATED: u32 = 1;
     /// The acting phase's episode was cut at this step by a limit.
@@ -27,6 +30,15 @@ pub mod flags {
     /// Not an executed step but an aborted forward action, recorded for the forward agent as a
     /// zero-reward terminal; `next_obs` is meaningless and the reset agent never learns from it.
     pub const ABORT: u32 = 1 << 5;
+
+    /// Which policy acted in a record with these flags.
+    pub fn phase(flags: u32) -> Phase {
+        if flags & RESET_PHASE != 0 {
+            Phase::Reset
+        } else {
+            Phase::Forward
+        }
+    }
 }
 
 /// One transition as sent: the observations and action zero-padded to the fixed maxima.
@@ -70,11 +82,7 @@ impl Default for TransitionRecord {
 impl TransitionRecord {
     /// Whether the reset policy acted.
     pub fn phase(&self) -> Phase {
-        if self.flags & flags::RESET_PHASE != 0 {
-            Phase::Reset
-        } else {
-            Phase::Forward
-        }
+        flags::phase(self.flags)
     }
 
     /// Whether all the given flag bits are set.
@@ -133,62 +141,10 @@ impl TransitionRecord {
     }
 }
 
-/// An actor's counters as sent (the fields of [`Counters`], in order).
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ZeroCopySend)]
-#[type_name("lnt::CountersWire_v1")]
-pub struct CountersWire {
-    /// The fields of [`Counters`], in declaration order.
-    pub values: [u64; 13],
-}
-
-impl From<&Counters> for CountersWire {
-    fn from(c: &Counters) -> Self {
-        CountersWire {
-            values: [
-                c.forward_steps,
-                c.reset_steps,
-                c.forward_decisions,
-                c.hard_resets,
-                c.forced_hard_resets,
-                c.early_aborts,
-                c.reset_attempts,
-                c.reset_successes,
-                c.forward_episodes,
-                c.aborted_episodes,
-                c.forward_episode_steps,
-                c.irreversible_entries,
-                c.status_quo_hard_resets,
-            ],
-        }
-    }
-}
-
-impl From<&CountersWire> for Counters {
-    fn from(w: &CountersWire) -> Self {
-        let v = w.values;
-        Counters {
-            forward_steps: v[0],
-            reset_steps: v[1],
-            forward_decisions: v[2],
-            hard_resets: v[3],
-            forced_hard_resets: v[4],
-            early_aborts: v[5],
-            reset_attempts: v[6],
-            reset_successes: v[7],
-            forward_episodes: v[8],
-            aborted_episodes: v[9],
-            forward_episode_steps: v[10],
-            irreversible_entries: v[11],
-            status_quo_hard_resets: v[12],
-        }
-    }
-}
-
 /// Up to [`BATCH_LEN`] transitions of one actor, with its running totals at the last of them.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, ZeroCopySend)]
-#[type_name("lnt::TransitionBatch_v2")]
+#[type_name("lnt::TransitionBatch_v3")]
 pub struct TransitionBatch {
     /// The sending actor's rank.
     pub actor: u32,
@@ -206,7 +162,7 @@ pub struct TransitionBatch {
     /// The action dimension of the task.
     pub act_dim: u32,
     /// The actor's counters after the last record.
-    pub counters: CountersWire,
+    pub counters: Counters,
     /// Seconds the actor spent in IPC calls so far (for the IPC share of its time).
     pub ipc_seconds: f64,
     /// Seconds the actor has run so far.
@@ -324,26 +280,6 @@ pub struct HardResetResponse {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn counters_round_trip_through_the_wire() {
-        let c = Counters {
-            forward_steps: 1,
-            reset_steps: 2,
-            forward_decisions: 3,
-            hard_resets: 4,
-            forced_hard_resets: 5,
-            early_aborts: 6,
-            reset_attempts: 7,
-            reset_successes: 8,
-            forward_episodes: 9,
-            aborted_episodes: 10,
-            forward_episode_steps: 11,
-            irreversible_entries: 12,
-            status_quo_hard_resets: 13,
-        };
-        assert_eq!(Counters::from(&CountersWire::from(&c)), c);
-    }
 
     #[test]
     fn ticks_become_records_and_aborts_never_teleport() {

@@ -5,6 +5,7 @@ use super::services::{self, Limits};
 use super::*;
 use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::prelude::*;
+use lnt_controller::Counters;
 
 const LIMITS: Limits = Limits { max_actors: 4 };
 
@@ -43,7 +44,7 @@ fn transition_batches_arrive_whole() {
         seq: 9,
         obs_dim: 2,
         act_dim: 1,
-        counters: CountersWire::default(),
+        counters: Counters::default(),
         ipc_seconds: 0.0,
         busy_seconds: 1.0,
         records: [TransitionRecord::default(); BATCH_LEN],

@@ -1,0 +1,439 @@
+//! The learner of a training run: one replay of both agents' experience, both DDPG agents, the
+//! [`UpdateSchedule`] that the data pays into, and the ports to the actors. Each step is explicit
+//! and takes plain data: [`Learner::ingest`] stores records and credits updates,
+//! [`Learner::train`] does the updates owed, [`Learner::poll`] is one round over the ports
+//! (receive, train, publish the run control). The same learner serves actor processes and, in
+//! an in-process run, actors stepped beside it.
+
+use super::actors::{self, ActorView};
+use super::schedule::{Eligible, UpdateSchedule};
+use super::snapshots::SnapshotPublisher;
+use crate::ddpg::{Ddpg, Minibatch, UpdateStats};
+use crate::replay::Replay;
+use iceoryx2::node::Node;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::port::update_connections::UpdateConnections;
+use iceoryx2::service::Service;
+use lnt_controller::{Counters, Phase};
+use lnt_envs::task;
+use lnt_nn::QEnsemble;
+use lnt_nn::snapshot::SnapshotLayout;
+use lnt_seeding::{self as seeding, Rng};
+use lnt_shared::ddpg_config::LrDecay;
+use lnt_shared::ipc::messages::{RunControl, TransitionBatch, TransitionRecord, flags};
+use lnt_shared::ipc::{RunName, services};
+use lnt_shared::train_config::TrainConfig;
+
+/// One agent with the minibatches it reads.
+struct Trainee {
+    agent: Ddpg,
+    batches: Vec<Minibatch>,
+    last: Option<UpdateStats>,
+}
+
+impl Trainee {
+    fn new(agent: Ddpg, obs: usize, act: usize) -> Self {
+        let c = agent.config();
+        let batches = (0..c.minibatches())
+            .map(|_| Minibatch::new(c.batch_size, obs, act))
+            .collect();
+        Trainee {
+            agent,
+            batches,
+            last: None,
+        }
+    }
+}
+
+/// Counts of the records taken, for the metrics.
+#[derive(Clone, Copy, Debug, Default)]
+struct Intake {
+    records: u64,
+    refused: u64,
+    lag_sum: f64,
+    lag_n: u64,
+}
+
+/// The learner's side of a run.
+pub struct Learner<S: Service> {
+    config: TrainConfig,
+    layout: SnapshotLayout,
+    replay: Replay,
+    forward: Trainee,
+    reset: Trainee,
+    rng: Rng,
+    schedule: UpdateSchedule,
+    actors: Vec<ActorView>,
+    intake: Intake,
+    transitions: Subscriber<S, TransitionBatch, ()>,
+    snapshots: SnapshotPublisher<S>,
+    control: Publisher<S, RunControl, ()>,
+    last_control: Option<RunControl>,
+    generation: u64,
+    stopping: bool,
+}
+
+/// Rounds of updates one [`Learner::train`] may do before the caller looks at the actors again.
+const UPDATE_ROUNDS_PER_POLL: usize = 4;
+
+impl<S: Service> Learner<S> {
+    /// The learner of the run `config` describes; it publishes the first snapshot (the fresh
+    /// networks) and the first run control at once.
+    pub fn new(node: &Node<S>, config: &TrainConfig) -> Result<Self, String> {
+        let run = RunName::new(&config.run.name).map_err(|e| e.0)?;
+        let limits = config.limits();
+        let probe = task::make(&config.run.env, &config.task).map_err(|e| e.to_string())?;
+        let (obs, act) = (probe.observation_space().size(), probe.action_space().size());
+        let layout = config.snapshot_layout(obs, act);
+        let root = config.run.seed;
+        let agent = |c, name| Ddpg::new(c, obs, act, seeding::derive(root, &["learner", name], 0));
+        let forward = agent(&config.forward, "forward")?;
+        let reset = agent(&config.reset, "reset")?;
+        let capacity = config.forward.replay_capacity.max(config.reset.replay_capacity);
+        let replay = Replay::new(obs, act, capacity).map_err(|e| e.0)?;
+        let transitions = services::transitions(node, &run, limits)
+            .map_err(|e| e.0)?
+            .subscriber_builder()
+            .create()
+            .map_err(|e| format!("cannot subscribe to transitions: {e:?}"))?;
+        let snapshots = SnapshotPublisher::new(
+            &services::snapshot(node, &run, limits).map_err(|e| e.0)?,
+            layout,
+            config.learner.snapshot_every,
+        )?;
+        let control = services::control(node, &run, limits)
+            .map_err(|e| e.0)?
+            .publisher_builder()
+            .create()
+            .map_err(|e| format!("cannot publish the run control: {e:?}"))?;
+        let mut learner = Learner {
+            config: config.clone(),
+            layout,
+            replay,
+            forward: Trainee::new(forward, obs, act),
+            reset: Trainee::new(reset, obs, act),
+            rng: seeding::rng(root, &["learner", "sample"], 0),
+            schedule: UpdateSchedule::new(config),
+            actors: vec![ActorView::default(); config.run.actors],
+            intake: Intake::default(),
+            transitions,
+            snapshots,
+            control,
+            last_control: None,
+            generation: 0,
+            stopping: false,
+        };
+        learner.publish_snapshot()?;
+        learner.publish_control()?;
+        Ok(learner)
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &TrainConfig {
+        &self.config
+    }
+
+    /// The snapshot layout.
+    pub fn layout(&self) -> &SnapshotLayout {
+        &self.layout
+    }
+
+    /// What the learner knows of each actor.
+    pub fn actors(&self) -> &[ActorView] {
+        &self.actors
+    }
+
+    /// The actors' counters over all their processes, summed.
+    pub fn counters(&self) -> Counters {
+        actors::total(&self.actors)
+    }
+
+    /// Decisions of all actors over all their processes (env steps and early aborts).
+    pub fn work(&self) -> u64 {
+        self.counters().decisions()
+    }
+
+    /// Updates done by the forward and the reset agent.
+    pub fn updates(&self) -> (u64, u64) {
+        (self.forward.agent.updates(), self.reset.agent.updates())
+    }
+
+    /// The latest published snapshot and its version.
+    pub fn snapshot(&self) -> (&[f32], u64) {
+        self.snapshots.latest()
+    }
+
+    /// Records taken into the replay, and records refused (a non-finite value).
+    pub fn records(&self) -> (u64, u64) {
+        (self.intake.records, self.intake.refused)
+    }
+
+    /// The replay buffer.
+    pub fn replay(&self) -> &Replay {
+        &self.replay
+    }
+
+    /// The two agents.
+    pub fn agents(&self) -> (&Ddpg, &Ddpg) {
+        (&self.forward.agent, &self.reset.agent)
+    }
+
+    /// The update schedule.
+    pub fn schedule(&self) -> &UpdateSchedule {
+        &self.schedule
+    }
+
+    /// The random stream that draws the minibatches (saved with a checkpoint).
+    pub fn rng(&self) -> &Rng {
+        &self.rng
+    }
+
+    /// The latest losses of the forward and reset agents.
+    pub fn last_stats(&self) -> (Option<UpdateStats>, Option<UpdateStats>) {
+        (self.forward.last, self.reset.last)
+    }
+
+    /// Continues from a checkpoint: both agents, the replay, the sampling stream, the updates
+    /// still owed, what each rank's earlier processes took, and the last snapshot's version
+    /// (the current networks are published as the next).
+    pub fn resume(&mut self, saved: Resumed) -> Result<(), String> {
+        if saved.per_rank.len() != self.actors.len() {
+            return Err(format!(
+                "the checkpoint has {} actor ranks, the run {}",
+                saved.per_rank.len(),
+                self.actors.len()
+            ));
+        }
+        self.forward.agent.restore(saved.forward)?;
+        self.reset.agent.restore(saved.reset)?;
+        self.replay = saved.replay;
+        self.rng = saved.rng;
+        for (view, c) in self.actors.iter_mut().zip(&saved.per_rank) {
+            view.retired = *c;
+        }
+        self.schedule.set_owed(saved.owed);
+        self.snapshots.set_version(saved.snapshot_version);
+        self.publish_snapshot()
+    }
+
+    /// The mean snapshot versions between the policy that chose a transition and the newest,
+    /// since the last call.
+    pub fn take_policy_lag(&mut self) -> f64 {
+        let i = &mut self.intake;
+        let lag = if i.lag_n == 0 {
+            0.0
+        } else {
+            i.lag_sum / i.lag_n as f64
+        };
+        (i.lag_sum, i.lag_n) = (0.0, 0);
+        lag
+    }
+
+    fn eligible(&self) -> Eligible {
+        Eligible {
+            forward: self.replay.len(),
+            reset: self.replay.len() - self.replay.aborts(),
+        }
+    }
+
+    /// Whether every actor has used up its share of the budget.
+    pub fn budget_spent(&self) -> bool {
+        self.schedule.budget_spent(&self.actors)
+    }
+
+    /// Whether every update the data paid for is done (so the number of updates is the data
+    /// times the update-to-data ratio, however fast the actors ran).
+    pub fn caught_up(&self) -> bool {
+        self.schedule.caught_up(self.eligible())
+    }
+
+    /// Whether the run is over: the budget spent and paid for.
+    pub fn done(&self) -> bool {
+        self.budget_spent() && self.caught_up()
+    }
+
+    /// Stores `records` in the replay (refusing, and counting, any with a non-finite value) and
+    /// credits the updates they pay for.
+    pub fn ingest(&mut self, records: &[TransitionRecord]) {
+        let version = self.snapshots.latest().1;
+        for record in records {
+            if self.replay.push(record).is_err() {
+                self.intake.refused += 1;
+                continue;
+            }
+            self.intake.records += 1;
+            self.intake.lag_sum += version.saturating_sub(record.policy_version) as f64;
+            self.intake.lag_n += 1;
+            self.schedule.record(record.phase(), self.eligible());
+        }
+    }
+
+    /// Takes every batch that has arrived. Returns whether there was any.
+    pub fn receive(&mut self) -> Result<bool, String> {
+        let mut took = false;
+        while let Some(batch) = self
+            .transitions
+            .receive()
+            .map_err(|e| format!("transitions: {e:?}"))?
+        {
+            took = true;
+            let n = self.actors.len();
+            let Some(view) = self.actors.get_mut(batch.actor as usize) else {
+                return Err(format!(
+                    "a transition batch from actor {}, the run has {n}",
+                    batch.actor
+                ));
+            };
+            view.take(&batch);
+            self.ingest(&batch.records[..batch.len as usize]);
+        }
+        Ok(took)
+    }
+
+    /// Does up to a few rounds of the updates owed (a round: one update of each agent that owes
+    /// one). Returns how many rounds it did.
+    pub fn train(&mut self) -> Result<usize, String> {
+        let mut rounds = 0;
+        while rounds < UPDATE_ROUNDS_PER_POLL {
+            let eligible = self.eligible();
+            let f = self.schedule.owes(Phase::Forward, eligible);
+            let r = self.schedule.owes(Phase::Reset, eligible);
+            if !f && !r {
+                break;
+            }
+            if f {
+                self.update(Phase::Forward)?;
+            }
+            if r {
+                self.update(Phase::Reset)?;
+            }
+            rounds += 1;
+        }
+        Ok(rounds)
+    }
+
+    /// One round over the ports: take the data, do the updates it paid for, tell the actors how
+    /// far they may go. Returns whether it did anything (took data or updated).
+    pub fn poll(&mut self) -> Result<bool, String> {
+        let took = self.receive()?;
+        let rounds = self.train()?;
+        self.publish_control()?;
+        Ok(took || rounds > 0)
+    }
+
+    fn update(&mut self, phase: Phase) -> Result<(), String> {
+        let steps = self.counters().env_steps();
+        let budget = self.config.run.steps;
+        let trainee = match phase {
+            Phase::Forward => &mut self.forward,
+            Phase::Reset => &mut self.reset,
+        };
+        let decay = trainee.agent.config().lr_decay;
+        if decay != LrDecay::Constant {
+            trainee.agent.set_lr_scale(decay.factor(steps, budget));
+        }
+        for b in &mut trainee.batches {
+            self.replay
+                .sample_into(phase, b, &mut self.rng)
+                .map_err(|e| e.0)?;
+        }
+        trainee.last = Some(trainee.agent.update(&trainee.batches));
+        self.schedule.paid(phase);
+        if phase == self.schedule.pacing() && self.snapshots.count_update() {
+            self.publish_snapshot()?;
+        }
+        Ok(())
+    }
+
+    /// Publishes the current networks as the next snapshot version.
+    pub fn publish_snapshot(&mut self) -> Result<(), String> {
+        let updates = self.forward.agent.updates() + self.reset.agent.updates();
+        let steps = self.counters().env_steps();
+        self.snapshots.publish(
+            self.forward.agent.params(),
+            self.reset.agent.params(),
+            updates,
+            steps,
+        )
+    }
+
+    fn publish_control(&mut self) -> Result<(), String> {
+        let c = self.schedule.control(&self.actors, self.stopping);
+        let same = self.last_control.is_some_and(|last| {
+            (c.state, c.allowance, c.env_step_cap) == (last.state, last.allowance, last.env_step_cap)
+        });
+        if same {
+            // A late or restarted reader gets the latest snapshot and control once the publisher
+            // looks for new connections.
+            self.snapshots.update_connections()?;
+            self.control
+                .update_connections()
+                .map_err(|e| format!("control connections: {e:?}"))?;
+            return Ok(());
+        }
+        self.send_control(c)
+    }
+
+    fn send_control(&mut self, mut c: RunControl) -> Result<(), String> {
+        self.generation += 1;
+        c.generation = self.generation;
+        self.control
+            .send_copy(c)
+            .map_err(|e| format!("cannot send the run control: {e:?}"))?;
+        self.last_control = Some(c);
+        Ok(())
+    }
+
+    /// Repeats the current control (a heartbeat that tells waiting actors the learner lives).
+    pub fn heartbeat(&mut self) -> Result<(), String> {
+        self.send_control(self.schedule.control(&self.actors, self.stopping))
+    }
+
+    /// Tells every actor to stop.
+    pub fn stop(&mut self) -> Result<(), String> {
+        self.stopping = true;
+        self.heartbeat()
+    }
+
+    /// The mean spread (standard deviation over the ensemble) of the reset critics' Q on up to
+    /// `n` recent entries of the replay.
+    pub fn reset_q_spread(&self, n: usize) -> Option<f64> {
+        let len = self.replay.len();
+        if len == 0 || !self.schedule.learns(Phase::Reset) {
+            return None;
+        }
+        let mut ensemble = QEnsemble::new(&self.layout.reset, self.reset.agent.params());
+        let (mut sum, mut count, mut q) = (0.0, 0, Vec::new());
+        for i in len.saturating_sub(n)..len {
+            let e = self.replay.get(i);
+            if e.has(flags::ABORT) {
+                continue;
+            }
+            ensemble.q_values_exact(e.obs, e.action, &mut q);
+            let mean = q.iter().map(|&v| f64::from(v)).sum::<f64>() / q.len() as f64;
+            let var = q.iter().map(|&v| (f64::from(v) - mean).powi(2)).sum::<f64>() / q.len() as f64;
+            sum += var.sqrt();
+            count += 1;
+        }
+        (count > 0).then(|| sum / f64::from(count))
+    }
+}
+
+/// What a checkpoint gives back to a learner.
+pub struct Resumed {
+    /// The forward agent.
+    pub forward: crate::ddpg::AgentState,
+    /// The reset agent.
+    pub reset: crate::ddpg::AgentState,
+    /// The replay.
+    pub replay: Replay,
+    /// The minibatch sampling stream.
+    pub rng: Rng,
+    /// The updates the forward and reset agents still owed.
+    pub owed: (f64, f64),
+    /// What each rank's processes took before.
+    pub per_rank: Vec<Counters>,
+    /// The version of the last snapshot published.
+    pub snapshot_version: u64,
+}

@@ -1,0 +1,219 @@
+//! The run directory of `lnt train`: the flags checked and the configuration resolved before
+//! anything is written, an earlier run's results refused (or cleared with `--overwrite`), a run to
+//! resume read back from its checkpoint.
+
+use super::Args;
+use super::report;
+use lnt_controller::Mode;
+use lnt_seeding as seeding;
+use lnt_shared::checkpoint::Checkpoint;
+use lnt_shared::cli::{Failure, utc_stamp};
+use lnt_shared::train_config::{Overrides, TrainConfig};
+use std::path::{Path, PathBuf};
+
+fn input(m: String) -> Failure {
+    Failure::Input(m)
+}
+
+fn runtime(m: String) -> Failure {
+    Failure::Runtime(m)
+}
+
+/// A run name from the run directory and this process: unique among the runs on the machine.
+fn run_name(dir: &Path) -> String {
+    let abs = std::fs::canonicalize(dir).unwrap_or_else(|_| dir.to_path_buf());
+    let h = abs
+        .to_string_lossy()
+        .bytes()
+        .fold(0u64, |h, b| seeding::derive(h, &[], u64::from(b)));
+    format!(
+        "lnt-{:012x}",
+        seeding::derive(h, &["run"], u64::from(std::process::id())) >> 16
+    )
+}
+
+/// Reads the checkpoint of the run to resume and its configuration (with a new run name and,
+/// given `--steps`, a larger budget).
+fn prepare_resume(args: &Args) -> Result<(TrainConfig, PathBuf, Option<Checkpoint>), Failure> {
+    let dir = args
+        .run_dir
+        .clone()
+        .expect("clap requires --run-dir with --resume");
+    let checkpoint = Checkpoint::open(&dir).map_err(input)?;
+    let mut config = checkpoint.manifest.config.clone();
+    if args.inline && !config.run.inline {
+        return Err(input(format!(
+            "the run in '{}' was made with actor processes; resume it without --inline",
+            dir.display()
+        )));
+    }
+    config.run.name = run_name(&dir);
+    if let Some(steps) = args.steps {
+        if steps <= checkpoint.manifest.env_steps as i64 {
+            return Err(input(format!(
+                "--steps {steps} is no more than the {} env steps the checkpoint has already taken",
+                checkpoint.manifest.env_steps
+            )));
+        }
+        config.run.steps = steps as u64;
+    } else {
+        let (f, r) = checkpoint.manifest.owed_updates;
+        if checkpoint.manifest.env_steps >= config.run.steps && f < 1.0 && r < 1.0 {
+            return Err(input(format!(
+                "the run in '{}' has finished its {} env steps and every update they paid for; pass a larger --steps to go on",
+                dir.display(),
+                config.run.steps
+            )));
+        }
+    }
+    config.validate().map_err(input)?;
+    let path = dir.join("config.toml");
+    std::fs::write(&path, config.to_toml())
+        .map_err(|e| runtime(format!("cannot write '{}': {e}", path.display())))?;
+    Ok((config, dir, Some(checkpoint)))
+}
+
+/// Checks the flags and resolves the configuration; prepares the run directory.
+pub fn prepare(args: &Args) -> Result<(TrainConfig, PathBuf, Option<Checkpoint>), Failure> {
+    if args.resume {
+        return prepare_resume(args);
+    }
+    let steps = match args.steps {
+        Some(s) if s <= 0 => {
+            return Err(input(format!(
+                "--steps must be a positive number of env steps, got {s}"
+            )));
+        }
+        s => s.map(|s| s as u64),
+    };
+    let overrides = Overrides {
+        env: args.env.clone(),
+        mode: args.mode,
+        actors: args.actors,
+        steps,
+        seed: args.seed,
+        q_min: args.q_min,
+        ensemble: args.ensemble,
+        abort_rule: args.abort_rule,
+        reset_attempts: args.reset_attempts,
+        inline: args.inline,
+        manual_resets: args.manual_resets,
+    };
+    // Check everything before touching the disk.
+    let resolve = |name: &str| {
+        TrainConfig::resolve(args.preset, &overrides, name).and_then(|c| c.with_settings(&args.settings))
+    };
+    resolve("check").map_err(input)?;
+    let dir = args.run_dir.clone().unwrap_or_else(|| {
+        let env = args
+            .env
+            .clone()
+            .unwrap_or_else(|| lnt_shared::train_config::DEFAULT_ENV.into());
+        let mode = args.mode.unwrap_or(Mode::Lnt);
+        PathBuf::from(format!("runs/train-{env}-{mode}-{}", utc_stamp()))
+    });
+    if dir.exists() && !dir.is_dir() {
+        return Err(input(format!(
+            "--run-dir '{}' is a file, not a directory",
+            dir.display()
+        )));
+    }
+    let held = RUN_FILES.iter().find(|f| dir.join(f).exists());
+    match held {
+        Some(f) if !args.overwrite => {
+            return Err(input(format!(
+                "run directory '{}' already holds a run (its {f}); pass --resume to go on with it, --overwrite to replace it, or choose another --run-dir",
+                dir.display()
+            )));
+        }
+        Some(_) => clear_run(&dir).map_err(runtime)?,
+        None => {}
+    }
+    std::fs::create_dir_all(&dir).map_err(|e| runtime(format!("cannot create '{}': {e}", dir.display())))?;
+    let config = resolve(&run_name(&dir)).map_err(input)?;
+    let path = dir.join("config.toml");
+    std::fs::write(&path, config.to_toml())
+        .map_err(|e| runtime(format!("cannot write '{}': {e}", path.display())))?;
+    Ok((config, dir, None))
+}
+
+/// A number of f32's range: clap would read `1e308` as infinity.
+pub(super) fn finite_f32(text: &str) -> Result<f32, String> {
+    let v: f64 = text.parse().map_err(|e| format!("{e}"))?;
+    if v.is_nan() || v.abs() > f64::from(f32::MAX) {
+        return Err(format!("{text} is not a finite number of f32's range"));
+    }
+    Ok(v as f32)
+}
+
+/// What a run leaves in its directory (besides `config.toml` and TensorBoard event files),
+/// the checkpoint's sides of an interrupted atomic swap included.
+const RUN_FILES: [&str; 7] = [
+    "summary.json",
+    "checkpoint",
+    "checkpoint.old",
+    "checkpoint.tmp",
+    "metrics.csv",
+    report::EVAL_PLOT,
+    report::HARD_RESET_PLOT,
+];
+
+/// Removes an earlier run's results from `dir` (`--overwrite`), so none mixes with the new run's.
+fn clear_run(dir: &Path) -> Result<(), String> {
+    let fail = |p: &Path, e: std::io::Error| format!("cannot remove '{}': {e}", p.display());
+    for f in RUN_FILES {
+        let p = dir.join(f);
+        let removed = if p.is_dir() {
+            std::fs::remove_dir_all(&p)
+        } else {
+            std::fs::remove_file(&p)
+        };
+        match removed {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => return Err(fail(&p, e)),
+            _ => {}
+        }
+    }
+    let entries = std::fs::read_dir(dir).map_err(|e| format!("cannot read '{}': {e}", dir.display()))?;
+    for entry in entries.flatten() {
+        if entry
+            .file_name()
+            .to_string_lossy()
+            .starts_with("events.out.tfevents.")
+        {
+            std::fs::remove_file(entry.path()).map_err(|e| fail(&entry.path(), e))?;
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn overwriting_clears_every_result_and_keeps_the_rest() {
+        let dir = std::env::temp_dir().join(format!("lnt-clear-run-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        for d in ["checkpoint", "checkpoint.old"] {
+            std::fs::create_dir_all(dir.join(d)).unwrap();
+            std::fs::write(dir.join(d).join("manifest.toml"), "x").unwrap();
+        }
+        for f in [
+            "metrics.csv",
+            report::EVAL_PLOT,
+            "events.out.tfevents.1.h.2.0",
+            "notes.txt",
+        ] {
+            std::fs::write(dir.join(f), "x").unwrap();
+        }
+        assert!(RUN_FILES.iter().any(|f| dir.join(f).exists()));
+        clear_run(&dir).unwrap();
+        assert!(
+            RUN_FILES.iter().all(|f| !dir.join(f).exists()),
+            "every result is gone"
+        );
+        assert!(!dir.join("events.out.tfevents.1.h.2.0").exists());
+        assert!(dir.join("notes.txt").exists(), "what is not a run's result stays");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
