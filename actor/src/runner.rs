@@ -8,8 +8,7 @@
 
 use crate::adder::Adder;
 use crate::operator_client::{OperatedEnv, OperatorClient, Pump, Unanswered};
-use crate::policies::SnapshotPolicies;
-use crate::snapshot_client::SnapshotClient;
+use crate::snapshot::{SnapshotClient, SnapshotPolicies};
 use iceoryx2::node::Node;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::service::Service;

@@ -1,7 +1,7 @@
 //! The actor's ports over iceoryx2's process-local transport.
 
 use crate::adder::Adder;
-use crate::snapshot_client::SnapshotClient;
+use crate::snapshot::SnapshotClient;
 use iceoryx2::prelude::*;
 use lnt_controller::Counters;
 use lnt_shared::ipc::messages::{BATCH_LEN, HardResetRequest, SnapshotHeader, TransitionRecord};

@@ -1,6 +1,8 @@
-//! The policies an actor runs, built from the learner's latest snapshot: the forward policy and
-//! the reset policy (each with its exploration noise) and the reset agent's Q-ensemble, which
-//! approves every forward action.
+//! The learner's snapshot at the actor (the variable client): [`SnapshotClient`] follows the
+//! latest one, refusing any whose layout differs from the one this actor was built for, and
+//! [`SnapshotPolicies`] are the networks built from it, which the controller asks: the forward
+//! policy and the reset policy (each with its exploration noise) and the reset agent's
+//! Q-ensemble, which approves every forward action (`docs/design/snapshot.md`).
 //!
 //! The abort check is armed once a snapshot's ensemble deems the initial state safe: its folded
 //! `Q(s₀, π_reset(s₀)) ≥ Q_min` (the paper's safety argument starts from a safe `s₀`, App. A).
@@ -8,10 +10,16 @@
 //! forward action, the reset agent would get no transition to learn from, and the forward agent
 //! would learn only that every action at the start ends the try.
 
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::service::Service;
+use iceoryx2::service::port_factory::publish_subscribe::PortFactory;
 use lnt_controller::{AbortRule, Policies};
 use lnt_nn::noise::ExplorationNoise;
 use lnt_nn::snapshot::SnapshotLayout;
 use lnt_nn::{PolicyNet, QEnsemble};
+use lnt_shared::cli::Failure;
+use lnt_shared::ipc::IpcError;
+use lnt_shared::ipc::messages::SnapshotHeader;
 
 /// The networks of one snapshot and the actor's noise processes.
 pub struct SnapshotPolicies {
@@ -132,5 +140,73 @@ impl Policies<Vec<f32>, Vec<f32>> for SnapshotPolicies {
             .q_values_for_abort(obs, action, self.rule, self.q_min, out);
         self.checks += 1;
         self.recomputed += u64::from(check.recomputed);
+    }
+}
+
+/// The latest snapshot received, copied out of shared memory.
+pub struct SnapshotClient<S: Service> {
+    subscriber: Subscriber<S, [f32], SnapshotHeader>,
+    layout_hash: u64,
+    floats: usize,
+    header: Option<SnapshotHeader>,
+    params: Vec<f32>,
+}
+
+impl<S: Service> SnapshotClient<S> {
+    /// Follows snapshots of `floats` parameters with the given layout hash.
+    pub fn new(
+        factory: &PortFactory<S, [f32], SnapshotHeader>,
+        layout_hash: u64,
+        floats: usize,
+    ) -> Result<Self, IpcError> {
+        let subscriber = factory
+            .subscriber_builder()
+            .create()
+            .map_err(|e| IpcError(format!("cannot subscribe to snapshots: {e:?}")))?;
+        Ok(SnapshotClient {
+            subscriber,
+            layout_hash,
+            floats,
+            header: None,
+            params: vec![0.0; floats],
+        })
+    }
+
+    /// Takes the newest snapshot waiting, if any; returns whether a new one arrived. A snapshot
+    /// of another layout is refused with [`Failure::Input`] (the processes were built or
+    /// configured differently); a failure to receive is [`Failure::Runtime`].
+    pub fn poll(&mut self) -> Result<bool, Failure> {
+        let mut fresh = false;
+        while let Some(sample) = self
+            .subscriber
+            .receive()
+            .map_err(|e| Failure::Runtime(format!("cannot receive a snapshot: {e:?}")))?
+        {
+            let h = *sample.user_header();
+            if h.layout_hash != self.layout_hash || sample.payload().len() != self.floats {
+                return Err(Failure::Input(format!(
+                    "snapshot {} has layout {:016x} with {} parameters, this process expects {:016x} with {} (another network size, ensemble or task?)",
+                    h.version,
+                    h.layout_hash,
+                    sample.payload().len(),
+                    self.layout_hash,
+                    self.floats
+                )));
+            }
+            self.params.copy_from_slice(sample.payload());
+            self.header = Some(h);
+            fresh = true;
+        }
+        Ok(fresh)
+    }
+
+    /// The header of the latest snapshot, once one has arrived.
+    pub fn header(&self) -> Option<&SnapshotHeader> {
+        self.header.as_ref()
+    }
+
+    /// The parameters of the latest snapshot (zeros before the first).
+    pub fn params(&self) -> &[f32] {
+        &self.params
     }
 }
