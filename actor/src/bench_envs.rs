@@ -45,7 +45,7 @@ pub fn run(args: &Args) -> Result<(), Failure> {
     };
     let mut envs = Vec::with_capacity(names.len());
     for name in &names {
-        let env = task::make(name, &TaskConfig::default()).map_err(|e| Failure::Input(e.to_string()))?;
+        let env = task::make(name, &TaskConfig::default())?;
         envs.push(env);
     }
     let mut out = serde_json::Map::new();

@@ -8,10 +8,12 @@
 //! - [`snapshot`]: the learner's latest parameter snapshot, and the policies and reset
 //!   Q-ensemble built from it.
 //! - [`operator_client`]: hard resets through the operator.
+//! - [`error`]: what can stop an actor.
 //! - [`bench_envs`]: random-action env steps per second of each continuous task.
 
 pub mod adder;
 pub mod bench_envs;
+pub mod error;
 pub mod operator_client;
 pub mod process;
 pub mod runner;

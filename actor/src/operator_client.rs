@@ -4,6 +4,7 @@
 //! stop, the actor gives up and says why. In an in-process run the operator lives in the same
 //! thread, so the wait serves it (a [`Pump`]) instead of sleeping.
 
+use crate::error::ActorError;
 use iceoryx2::node::Node;
 use iceoryx2::port::client::Client;
 use iceoryx2::service::Service;
@@ -23,12 +24,17 @@ pub enum Unanswered {
     /// The process was told to stop (SIGINT or SIGTERM) while it waited: a clean end.
     Stopped,
     /// The operator is gone, refused, or could not be reached.
-    Failed(IpcError),
+    Failed(ActorError),
 }
 
 /// What a wait for the operator's answer does instead of sleeping: serves the operator, when it
 /// lives in the waiting thread.
 pub type Pump = Box<dyn FnMut() -> Result<(), IpcError>>;
+
+/// A failure of the hard-reset service.
+fn failed(what: String) -> Unanswered {
+    Unanswered::Failed(ActorError::Ipc(IpcError(what)))
+}
 
 /// Asks the operator for hard resets.
 pub struct OperatorClient<S: Service> {
@@ -70,7 +76,7 @@ impl<S: Service> OperatorClient<S> {
         let pending = self
             .client
             .send_copy(req)
-            .map_err(|e| Unanswered::Failed(IpcError(format!("cannot send a hard-reset request: {e:?}"))))?;
+            .map_err(|e| failed(format!("cannot send a hard-reset request: {e:?}")))?;
         let (mut unconnected_since, mut pumped) = (None, 0);
         loop {
             // Asked before the answer is looked for: the operator answers, then lets go of the
@@ -78,30 +84,27 @@ impl<S: Service> OperatorClient<S> {
             let connected = pending.is_connected();
             let answer = pending
                 .receive()
-                .map_err(|e| Unanswered::Failed(IpcError(format!("hard-reset answer: {e:?}"))))?;
+                .map_err(|e| failed(format!("hard-reset answer: {e:?}")))?;
             if let Some(a) = answer {
                 if a.payload().done == 1 {
                     self.count += 1;
                     return Ok(());
                 }
-                return Err(Unanswered::Failed(IpcError(
-                    "the operator refused the hard reset".into(),
-                )));
+                return Err(failed("the operator refused the hard reset".into()));
             }
             // A request is not connected until the operator has seen it; only a lasting
             // disconnection means that it is gone.
             if connected {
                 unconnected_since = None;
             } else if unconnected_since.get_or_insert_with(Instant::now).elapsed() > OPERATOR_GRACE {
-                return Err(Unanswered::Failed(IpcError(
-                    "the learner is gone, and with it the operator: no one to hard reset the world".into(),
-                )));
+                let why = "no operator left to hard reset the world".to_string();
+                return Err(Unanswered::Failed(ActorError::LearnerGone(Some(why))));
             }
             // A pumped operator that can answer at once (the simulator) has answered by the next
             // look; one that waits for a person is looked at every millisecond.
             let pause = match &mut self.pump {
                 Some(pump) => {
-                    pump().map_err(Unanswered::Failed)?;
+                    pump().map_err(|e| Unanswered::Failed(e.into()))?;
                     pumped += 1;
                     if pumped == 1 {
                         Duration::ZERO

@@ -2,6 +2,7 @@
 //! configuration, steps its actor until the learner says stop (or a signal arrives), and exits
 //! cleanly, releasing its shared memory.
 
+use crate::error::ActorError;
 use crate::runner::{Actor, Progress};
 use iceoryx2::prelude::ipc;
 use lnt_shared::cli::Failure;
@@ -28,7 +29,7 @@ const SIGNAL_CHECK_EVERY: u32 = 64;
 /// Runs one actor process to the end.
 pub fn run(args: &Args) -> Result<(), Failure> {
     quiet_logs();
-    let config = TrainConfig::load(&args.run_dir).map_err(Failure::Input)?;
+    let config = TrainConfig::load(&args.run_dir)?;
     if args.rank as usize >= config.run.actors {
         return Err(Failure::Input(format!(
             "--rank {} is out of range: the run has {} actors (ranks 0 to {})",
@@ -37,11 +38,23 @@ pub fn run(args: &Args) -> Result<(), Failure> {
             config.run.actors - 1
         )));
     }
-    let run = RunName::new(&config.run.name).map_err(|e| Failure::Input(e.0))?;
-    let node = Rc::new(
-        node::<ipc::Service>(&run, &format!("actor-{}", args.rank)).map_err(|e| Failure::Runtime(e.0))?,
-    );
-    let mut actor = Actor::new(&node, &config, args.rank, std::process::id(), None)?;
+    let run = RunName::new(&config.run.name)?;
+    let node = Rc::new(node::<ipc::Service>(&run, &format!("actor-{}", args.rank))?);
+    let named = |e: ActorError| -> Failure {
+        // Whatever IPC call noticed it first, a dead learner is named as the cause.
+        let e = match e {
+            ActorError::Ipc(e) if !is_alive::<ipc::Service>(&run, "learner") => {
+                ActorError::LearnerGone(Some(e.0))
+            }
+            e => e,
+        };
+        match Failure::from(e) {
+            Failure::Input(m) => Failure::Input(format!("actor {}: {m}", args.rank)),
+            Failure::Runtime(m) => Failure::Runtime(format!("actor {}: {m}", args.rank)),
+            stopped => stopped,
+        }
+    };
+    let mut actor = Actor::new(&node, &config, args.rank, std::process::id(), None).map_err(named)?;
     let mut since_check = 0;
     let outcome = loop {
         since_check += 1;
@@ -59,19 +72,9 @@ pub fn run(args: &Args) -> Result<(), Failure> {
                 }
             }
             Ok(Progress::Stopped) => break Ok(()),
-            Err(Failure::Input(e)) => break Err(Failure::Input(format!("actor {}: {e}", args.rank))),
-            Err(Failure::Runtime(e)) => {
-                // Whatever IPC call noticed it first, a dead learner is named as the cause.
-                let e = if !e.contains("the learner is gone") && !is_alive::<ipc::Service>(&run, "learner") {
-                    format!("the learner is gone ({e})")
-                } else {
-                    e
-                };
-                break Err(Failure::Runtime(format!("actor {}: {e}", args.rank)));
-            }
-            Err(stopped @ Failure::Stopped(_)) => break Err(stopped),
+            Err(e) => break Err(named(e)),
         }
     };
-    let flushed = actor.finish();
+    let flushed = actor.finish().map_err(named);
     outcome.and(flushed)
 }

@@ -7,6 +7,7 @@
 //! run more than the learner's allowance ahead, which holds the ratio of updates to data.
 
 use crate::adder::Adder;
+use crate::error::ActorError;
 use crate::operator_client::{OperatedEnv, OperatorClient, Pump, Unanswered};
 use crate::snapshot::{SnapshotClient, SnapshotPolicies};
 use iceoryx2::node::Node;
@@ -17,9 +18,8 @@ use lnt_envs::task::{self, Task};
 use lnt_nn::noise::ExplorationNoise;
 use lnt_nn::snapshot::SnapshotLayout;
 use lnt_seeding as seeding;
-use lnt_shared::cli::Failure;
 use lnt_shared::ipc::messages::{RunControl, TransitionRecord};
-use lnt_shared::ipc::{RunName, is_alive, services};
+use lnt_shared::ipc::{IpcError, RunName, is_alive, services};
 use lnt_shared::train_config::TrainConfig;
 use std::rc::Rc;
 use std::time::{Duration, Instant};
@@ -66,26 +66,22 @@ impl<S: Service> Actor<S> {
         rank: u32,
         incarnation: u32,
         pump: Option<Pump>,
-    ) -> Result<Self, Failure> {
-        let run = RunName::new(&config.run.name).map_err(|e| Failure::Input(e.0))?;
+    ) -> Result<Self, ActorError> {
+        let run = RunName::new(&config.run.name).map_err(|e| ActorError::Input(e.to_string()))?;
         let limits = config.limits();
-        let env = task::make(&config.run.env, &config.task).map_err(|e| Failure::Input(e.to_string()))?;
+        let env = task::make(&config.run.env, &config.task).map_err(|e| ActorError::Input(e.to_string()))?;
         let (obs, act) = (env.observation_space().size(), env.action_space().size());
         let layout = config.snapshot_layout(obs, act);
-        let factory = services::hard_reset(node, &run, limits).map_err(|e| Failure::Runtime(e.0))?;
-        let client =
-            OperatorClient::new(node.clone(), &factory, rank, pump).map_err(|e| Failure::Runtime(e.0))?;
-        let transitions = services::transitions(node, &run, limits).map_err(|e| Failure::Runtime(e.0))?;
-        let adder =
-            Adder::new(&transitions, rank, incarnation, obs, act).map_err(|e| Failure::Runtime(e.0))?;
-        let snapshot = services::snapshot(node, &run, limits).map_err(|e| Failure::Runtime(e.0))?;
-        let snapshots = SnapshotClient::new(&snapshot, layout.hash(), layout.floats())
-            .map_err(|e| Failure::Runtime(e.0))?;
-        let control = services::control(node, &run, limits)
-            .map_err(|e| Failure::Runtime(e.0))?
+        let factory = services::hard_reset(node, &run, limits)?;
+        let client = OperatorClient::new(node.clone(), &factory, rank, pump)?;
+        let transitions = services::transitions(node, &run, limits)?;
+        let adder = Adder::new(&transitions, rank, incarnation, obs, act)?;
+        let snapshot = services::snapshot(node, &run, limits)?;
+        let snapshots = SnapshotClient::new(&snapshot, layout.hash(), layout.floats())?;
+        let control = services::control(node, &run, limits)?
             .subscriber_builder()
             .create()
-            .map_err(|e| Failure::Runtime(format!("cannot subscribe to the run control: {e:?}")))?;
+            .map_err(|e| IpcError(format!("cannot subscribe to the run control: {e:?}")))?;
         let root = config.run.seed;
         let rank64 = u64::from(rank);
         let noise = |what: &str, kind| {
@@ -97,8 +93,8 @@ impl<S: Service> Actor<S> {
         ));
         let env = OperatedEnv::new(env, Some(client));
         let env_seed = seeding::derive(root, &["actor", "env"], rank64);
-        let controller =
-            Controller::new(config.lnt.clone(), env, env_seed).map_err(|e| Failure::Input(e.0))?;
+        let controller = Controller::new(config.lnt.clone(), env, env_seed)
+            .map_err(|e| ActorError::Input(e.to_string()))?;
         let start = controller.obs().clone();
         Ok(Actor {
             rank,
@@ -146,12 +142,12 @@ impl<S: Service> Actor<S> {
         self.policies.as_ref().map_or((0, 0), SnapshotPolicies::checks)
     }
 
-    fn poll(&mut self) -> Result<(), Failure> {
+    fn poll(&mut self) -> Result<(), ActorError> {
         let t = Instant::now();
         while let Some(c) = self
             .control
             .receive()
-            .map_err(|e| Failure::Runtime(format!("run control: {e:?}")))?
+            .map_err(|e| IpcError(format!("run control: {e:?}")))?
         {
             self.latest = *c;
             self.heard = Instant::now();
@@ -183,7 +179,7 @@ impl<S: Service> Actor<S> {
     }
 
     /// Reads control and snapshots, then makes one decision if allowed.
-    pub fn step(&mut self) -> Result<Progress, Failure> {
+    pub fn step(&mut self) -> Result<Progress, ActorError> {
         self.poll()?;
         if self.latest.state == RunControl::STOP {
             return Ok(Progress::Stopped);
@@ -193,13 +189,11 @@ impl<S: Service> Actor<S> {
         let Some(policies) = self.policies.as_mut().filter(|_| allowed) else {
             // The learner may be waiting for exactly these records to pay for its next updates.
             if self.adder.unreported(self.controller.counters()) {
-                self.adder
-                    .flush(self.controller.counters())
-                    .map_err(|e| Failure::Runtime(e.0))?;
+                self.adder.flush(self.controller.counters())?;
             }
             if self.heard.elapsed() > LEARNER_SILENCE {
                 if !is_alive::<S>(&self.run, "learner") {
-                    return Err(Failure::Runtime("the learner is gone".into()));
+                    return Err(ActorError::LearnerGone(None));
                 }
                 self.heard = Instant::now();
             }
@@ -216,9 +210,7 @@ impl<S: Service> Actor<S> {
             .set_steps_left(cap.saturating_sub(env_steps));
         let tick = self.controller.step(policies);
         if let Some(record) = TransitionRecord::of_tick(&tick, policies.version()) {
-            self.adder
-                .add(record, self.controller.counters())
-                .map_err(|e| Failure::Runtime(e.0))?;
+            self.adder.add(record, self.controller.counters())?;
         }
         if tick.forward_end.is_some() || tick.reset_end.is_some() || tick.hard_reset.is_some() {
             policies.reset_noise();
@@ -226,15 +218,13 @@ impl<S: Service> Actor<S> {
         match self.controller.env_mut().take_failure() {
             None => {}
             Some(Unanswered::Stopped) => return Ok(Progress::Stopped),
-            Some(Unanswered::Failed(e)) => return Err(Failure::Runtime(e.0)),
+            Some(Unanswered::Failed(e)) => return Err(e),
         }
         Ok(Progress::Stepped)
     }
 
     /// Sends what is still batched, with the final counters.
-    pub fn finish(&mut self) -> Result<(), Failure> {
-        self.adder
-            .flush(self.controller.counters())
-            .map_err(|e| Failure::Runtime(e.0))
+    pub fn finish(&mut self) -> Result<(), ActorError> {
+        Ok(self.adder.flush(self.controller.counters())?)
     }
 }

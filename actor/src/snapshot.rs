@@ -10,6 +10,7 @@
 //! forward action, the reset agent would get no transition to learn from, and the forward agent
 //! would learn only that every action at the start ends the try.
 
+use crate::error::ActorError;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::service::Service;
 use iceoryx2::service::port_factory::publish_subscribe::PortFactory;
@@ -17,7 +18,6 @@ use lnt_controller::{AbortRule, Policies};
 use lnt_nn::noise::ExplorationNoise;
 use lnt_nn::snapshot::SnapshotLayout;
 use lnt_nn::{PolicyNet, QEnsemble};
-use lnt_shared::cli::Failure;
 use lnt_shared::ipc::IpcError;
 use lnt_shared::ipc::messages::SnapshotHeader;
 
@@ -173,18 +173,18 @@ impl<S: Service> SnapshotClient<S> {
     }
 
     /// Takes the newest snapshot waiting, if any; returns whether a new one arrived. A snapshot
-    /// of another layout is refused with [`Failure::Input`] (the processes were built or
-    /// configured differently); a failure to receive is [`Failure::Runtime`].
-    pub fn poll(&mut self) -> Result<bool, Failure> {
+    /// of another layout is refused with [`ActorError::Input`] (the processes were built or
+    /// configured differently).
+    pub fn poll(&mut self) -> Result<bool, ActorError> {
         let mut fresh = false;
         while let Some(sample) = self
             .subscriber
             .receive()
-            .map_err(|e| Failure::Runtime(format!("cannot receive a snapshot: {e:?}")))?
+            .map_err(|e| IpcError(format!("cannot receive a snapshot: {e:?}")))?
         {
             let h = *sample.user_header();
             if h.layout_hash != self.layout_hash || sample.payload().len() != self.floats {
-                return Err(Failure::Input(format!(
+                return Err(ActorError::Input(format!(
                     "snapshot {} has layout {:016x} with {} parameters, this process expects {:016x} with {} (another network size, ensemble or task?)",
                     h.version,
                     h.layout_hash,

@@ -1,6 +1,7 @@
 //! The actor's ports over iceoryx2's process-local transport.
 
 use crate::adder::Adder;
+use crate::error::ActorError;
 use crate::snapshot::SnapshotClient;
 use iceoryx2::prelude::*;
 use lnt_controller::Counters;
@@ -99,7 +100,10 @@ fn the_snapshot_client_takes_the_latest_and_refuses_another_layout() {
     );
     publish(2, 0xCD, 4);
     let e = client.poll().unwrap_err();
-    assert_eq!(e.exit_code(), 2, "a snapshot of another layout is bad input");
+    assert!(
+        matches!(e, ActorError::Input(_)),
+        "a snapshot of another layout is bad input"
+    );
     assert!(
         e.to_string().contains("layout") && e.to_string().contains("00000000000000cd"),
         "{e}"
@@ -171,7 +175,7 @@ fn hard_resets_wait_for_the_operator_and_fail_without_one() {
     );
     alone.reset(None);
     match alone.take_failure() {
-        Some(Unanswered::Failed(e)) => assert!(e.0.contains("operator"), "{e}"),
+        Some(Unanswered::Failed(e)) => assert!(e.to_string().contains("operator"), "{e}"),
         other => panic!("no operator, yet {other:?}"),
     }
     // After the process's last step no hard reset is asked for, so none can fail.

@@ -103,7 +103,7 @@ pub fn run(args: &Args) -> Result<(), Failure> {
         start_x: args.start_x,
         ..TaskConfig::default()
     };
-    let mut env = task::make(&args.env, &config).map_err(|e| Failure::Input(e.to_string()))?;
+    let mut env = task::make(&args.env, &config)?;
     let mut policy = Policy::of(args, env.as_ref())?;
     let wanted = frame_steps(args, gif);
     let run = simulate(env.as_mut(), args, &mut policy, &wanted);
@@ -178,9 +178,7 @@ impl Policy {
         }
         let obs = env.observation_space().size();
         let layout = c.snapshot_layout(obs, dim);
-        let snapshot = checkpoint
-            .snapshot(layout.hash(), layout.floats())
-            .map_err(Failure::Input)?;
+        let snapshot = checkpoint.snapshot(layout.hash(), layout.floats())?;
         Ok(Policy::Forward(
             PolicyNet::new(&layout.forward, layout.forward_actor(&snapshot)),
             dim,

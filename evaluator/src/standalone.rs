@@ -66,18 +66,16 @@ fn evaluator(config: &TrainConfig, layout: &SnapshotLayout, args: &Args) -> Resu
 }
 
 fn layout_of(config: &TrainConfig) -> Result<SnapshotLayout, Failure> {
-    let env = task::make(&config.run.env, &config.task).map_err(|e| Failure::Input(e.to_string()))?;
+    let env = task::make(&config.run.env, &config.task)?;
     let (obs, act) = (env.observation_space().size(), env.action_space().size());
     Ok(config.snapshot_layout(obs, act))
 }
 
 fn from_checkpoint(args: &Args, path: &std::path::Path) -> Result<(), Failure> {
-    let checkpoint = Checkpoint::open(path).map_err(Failure::Input)?;
+    let checkpoint = Checkpoint::open(path)?;
     let config = &checkpoint.manifest.config;
     let layout = layout_of(config)?;
-    let snapshot = checkpoint
-        .snapshot(layout.hash(), layout.floats())
-        .map_err(Failure::Input)?;
+    let snapshot = checkpoint.snapshot(layout.hash(), layout.floats())?;
     let mut evaluator = evaluator(config, &layout, args)?;
     let e = evaluator.evaluate(layout.forward_actor(&snapshot));
     let line = serde_json::json!({
@@ -96,11 +94,11 @@ fn from_checkpoint(args: &Args, path: &std::path::Path) -> Result<(), Failure> {
 
 fn live(args: &Args, run_dir: &std::path::Path) -> Result<(), Failure> {
     quiet_logs();
-    let config = TrainConfig::load(run_dir).map_err(Failure::Input)?;
+    let config = TrainConfig::load(run_dir)?;
     let layout = layout_of(&config)?;
-    let run = RunName::new(&config.run.name).map_err(|e| Failure::Input(e.0))?;
-    let node = node::<ipc::Service>(&run, "evaluator").map_err(|e| Failure::Runtime(e.0))?;
-    let factory = services::snapshot(&node, &run, config.limits()).map_err(|e| Failure::Runtime(e.0))?;
+    let run = RunName::new(&config.run.name)?;
+    let node = node::<ipc::Service>(&run, "evaluator")?;
+    let factory = services::snapshot(&node, &run, config.limits())?;
     let subscriber: Subscriber<ipc::Service, [f32], SnapshotHeader> =
         factory
             .subscriber_builder()

@@ -22,20 +22,12 @@ use lnt_seeding::Rng;
 use lnt_shared::ipc::messages::{MAX_ACT, MAX_OBS, TransitionRecord, flags};
 use rand::Rng as _;
 use serde::{Deserialize, Serialize};
-use std::fmt;
 use std::path::Path;
 
 /// Why a replay operation failed.
-#[derive(Clone, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("{0}")]
 pub struct ReplayError(pub String);
-
-impl fmt::Display for ReplayError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(&self.0)
-    }
-}
-
-impl std::error::Error for ReplayError {}
 
 /// One stored entry, as read back by [`Replay::get`].
 #[derive(Clone, Debug, PartialEq)]

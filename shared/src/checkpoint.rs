@@ -183,7 +183,11 @@ pub struct Checkpoint {
 impl Checkpoint {
     /// Opens the checkpoint at `path`: a checkpoint directory, or a run directory holding one
     /// (`<run>/checkpoint`). Every error names the problem.
-    pub fn open(path: &Path) -> Result<Self, String> {
+    pub fn open(path: &Path) -> Result<Self, CheckpointError> {
+        Self::open_text(path).map_err(CheckpointError)
+    }
+
+    fn open_text(path: &Path) -> Result<Self, String> {
         let candidates = [
             path.to_path_buf(),
             path.join("checkpoint"),
@@ -223,7 +227,11 @@ impl Checkpoint {
     }
 
     /// The path of a listed file, after checking its size and checksum.
-    pub fn verified_path(&self, name: &str) -> Result<PathBuf, String> {
+    pub fn verified_path(&self, name: &str) -> Result<PathBuf, CheckpointError> {
+        self.verified_path_text(name).map_err(CheckpointError)
+    }
+
+    fn verified_path_text(&self, name: &str) -> Result<PathBuf, String> {
         let entry = self
             .manifest
             .files
@@ -245,28 +253,29 @@ impl Checkpoint {
     }
 
     /// The bytes of a listed file, checked.
-    pub fn read(&self, name: &str) -> Result<Vec<u8>, String> {
+    pub fn read(&self, name: &str) -> Result<Vec<u8>, CheckpointError> {
         let path = self.verified_path(name)?;
-        fs::read(&path).map_err(|e| format!("checkpoint '{}': {name}: {e}", self.dir.display()))
+        fs::read(&path)
+            .map_err(|e| CheckpointError(format!("checkpoint '{}': {name}: {e}", self.dir.display())))
     }
 
     /// The parameter snapshot, checked against the layout the manifest's configuration implies.
-    pub fn snapshot(&self, expected_hash: u64, floats: usize) -> Result<Vec<f32>, String> {
+    pub fn snapshot(&self, expected_hash: u64, floats: usize) -> Result<Vec<f32>, CheckpointError> {
         if self.manifest.layout_hash != expected_hash {
-            return Err(format!(
+            return Err(CheckpointError(format!(
                 "checkpoint '{}' holds networks of layout {:016x}, its configuration implies {expected_hash:016x}",
                 self.dir.display(),
                 self.manifest.layout_hash
-            ));
+            )));
         }
         let bytes = self.read(SNAPSHOT_FILE)?;
         if bytes.len() != floats * 4 {
-            return Err(format!(
+            return Err(CheckpointError(format!(
                 "checkpoint '{}': {SNAPSHOT_FILE} has {} bytes, {floats} parameters need {}",
                 self.dir.display(),
                 bytes.len(),
                 floats * 4
-            ));
+            )));
         }
         Ok(bytes
             .chunks_exact(4)
@@ -274,6 +283,12 @@ impl Checkpoint {
             .collect())
     }
 }
+
+/// A checkpoint that cannot be read back: missing, corrupt, truncated, of another format or
+/// layout (bad input; the message names the file and the problem).
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("{0}")]
+pub struct CheckpointError(pub String);
 
 /// The little-endian bytes of a parameter vector (the [`SNAPSHOT_FILE`] format).
 pub fn f32_bytes(v: &[f32]) -> Vec<u8> {
@@ -328,15 +343,15 @@ mod tests {
         assert_eq!(c.snapshot(0xAB, 2).unwrap(), vec![2.0, -2.0]);
         assert_eq!(c.read("extra.bin").unwrap(), b"xyz");
         assert!(!sibling(&dir, ".tmp").exists() && !sibling(&dir, ".old").exists());
-        assert!(c.snapshot(0xCD, 2).unwrap_err().contains("layout"));
-        assert!(c.snapshot(0xAB, 3).unwrap_err().contains("parameters"));
+        assert!(c.snapshot(0xCD, 2).unwrap_err().0.contains("layout"));
+        assert!(c.snapshot(0xAB, 3).unwrap_err().0.contains("parameters"));
     }
 
     #[test]
     fn corrupt_missing_and_foreign_checkpoints_are_named() {
         let run = scratch("bad");
         let dir = run.join("checkpoint");
-        assert!(Checkpoint::open(&run).unwrap_err().contains("no checkpoint"));
+        assert!(Checkpoint::open(&run).unwrap_err().0.contains("no checkpoint"));
         let mut w = CheckpointWriter::begin(&dir).unwrap();
         w.add_bytes(SNAPSHOT_FILE, &f32_bytes(&[1.0, 2.0])).unwrap();
         w.commit(manifest()).unwrap();
@@ -344,11 +359,12 @@ mod tests {
         bytes[3] ^= 0x40;
         fs::write(dir.join(SNAPSHOT_FILE), &bytes).unwrap();
         let e = Checkpoint::open(&dir).unwrap().snapshot(0xAB, 2).unwrap_err();
-        assert!(e.contains("corrupt") && e.contains(SNAPSHOT_FILE), "{e}");
+        assert!(e.0.contains("corrupt") && e.0.contains(SNAPSHOT_FILE), "{e}");
         fs::write(dir.join("manifest.toml"), "format = 1\nnonsense = true\n").unwrap();
         assert!(
             Checkpoint::open(&dir)
                 .unwrap_err()
+                .0
                 .contains("not a checkpoint manifest")
         );
         let text = toml::to_string(&Manifest {
@@ -357,7 +373,7 @@ mod tests {
         })
         .unwrap();
         fs::write(dir.join("manifest.toml"), text).unwrap();
-        assert!(Checkpoint::open(&dir).unwrap_err().contains("format 99"));
+        assert!(Checkpoint::open(&dir).unwrap_err().0.contains("format 99"));
     }
 
     #[test]

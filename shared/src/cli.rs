@@ -38,6 +38,32 @@ impl fmt::Display for Failure {
 
 impl std::error::Error for Failure {}
 
+/// Bad input: exit code 2.
+macro_rules! input_errors {
+    ($($t:ty),*) => {$(
+        impl From<$t> for Failure {
+            fn from(e: $t) -> Self {
+                Failure::Input(e.to_string())
+            }
+        }
+    )*};
+}
+
+input_errors!(
+    crate::train_config::ConfigError,
+    crate::checkpoint::CheckpointError,
+    crate::ipc::BadRunName,
+    lnt_envs::task::TaskError,
+    lnt_controller::ConfigError
+);
+
+/// A failure of shared-memory communication while running: exit code 1.
+impl From<crate::ipc::IpcError> for Failure {
+    fn from(e: crate::ipc::IpcError) -> Self {
+        Failure::Runtime(e.0)
+    }
+}
+
 /// Prints `error: ...` for a failure and turns the result into the process's exit code.
 pub fn finish(result: Result<(), Failure>) -> ExitCode {
     match result {

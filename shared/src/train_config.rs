@@ -109,6 +109,11 @@ pub struct TrainConfig {
     pub learner: LearnerSection,
 }
 
+/// A configuration that cannot be used, with the setting and the value named (bad input).
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("{0}")]
+pub struct ConfigError(pub String);
+
 /// What a user may set on top of a preset (`None` keeps the preset's value).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Overrides {
@@ -146,7 +151,11 @@ impl TrainConfig {
     }
 
     /// The configuration of `preset` with `overrides`, for a run named `name`; checked.
-    pub fn resolve(preset: Preset, overrides: &Overrides, name: &str) -> Result<Self, String> {
+    pub fn resolve(preset: Preset, overrides: &Overrides, name: &str) -> Result<Self, ConfigError> {
+        Self::resolve_text(preset, overrides, name).map_err(ConfigError)
+    }
+
+    fn resolve_text(preset: Preset, overrides: &Overrides, name: &str) -> Result<Self, String> {
         let env = overrides.env.clone().unwrap_or_else(|| DEFAULT_ENV.to_string());
         let probe = task::make(&env, &TaskConfig::default()).map_err(|e| e.to_string())?;
         let episode = probe.episode_steps() as u32;
@@ -223,14 +232,18 @@ impl TrainConfig {
                 report_every_s: 2.0,
             },
         };
-        config.validate()?;
+        config.validate_text()?;
         Ok(config)
     }
 
     /// Checks everything, naming the first field that cannot work.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        self.validate_text().map_err(ConfigError)
+    }
+
+    fn validate_text(&self) -> Result<(), String> {
         let r = &self.run;
-        crate::ipc::RunName::new(&r.name).map_err(|e| e.0)?;
+        crate::ipc::RunName::new(&r.name).map_err(|e| e.to_string())?;
         let env = task::make(&r.env, &self.task).map_err(|e| e.to_string())?;
         if r.actors == 0 || r.actors > crate::ipc::messages::MAX_ACTORS {
             let most = crate::ipc::messages::MAX_ACTORS;
@@ -242,7 +255,7 @@ impl TrainConfig {
         if r.inline && r.manual_resets {
             return Err("manual resets need actor processes: drop --inline or --manual-resets".into());
         }
-        self.lnt.validate().map_err(|e| e.0)?;
+        self.lnt.validate().map_err(|e| e.to_string())?;
         if self.lnt.mode == Mode::Lnt && self.lnt.reset_steps as usize > env.episode_steps() * 10 {
             return Err(format!(
                 "reset_steps {} is far above the task's episode length",
@@ -297,7 +310,11 @@ impl TrainConfig {
     }
 
     /// Reads and checks `RUN_DIR/config.toml`.
-    pub fn load(run_dir: &Path) -> Result<Self, String> {
+    pub fn load(run_dir: &Path) -> Result<Self, ConfigError> {
+        Self::load_text(run_dir).map_err(ConfigError)
+    }
+
+    fn load_text(run_dir: &Path) -> Result<Self, String> {
         let path = run_dir.join("config.toml");
         let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
         let config: TrainConfig = toml::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
@@ -315,7 +332,11 @@ impl TrainConfig {
     /// Applies `key=value` settings (`lnt.q_min=20`, `reset.tau=0.005`, `learner.cadence="active"`):
     /// the value is TOML (a bare word is taken as a string), the key a path into the sections of
     /// this configuration. The result is checked; an unknown key or a wrong type is named.
-    pub fn with_settings(&self, settings: &[String]) -> Result<Self, String> {
+    pub fn with_settings(&self, settings: &[String]) -> Result<Self, ConfigError> {
+        self.with_settings_text(settings).map_err(ConfigError)
+    }
+
+    fn with_settings_text(&self, settings: &[String]) -> Result<Self, String> {
         let mut value = toml::Value::try_from(self).map_err(|e| e.to_string())?;
         let mut config = self.clone();
         for s in settings {
@@ -358,7 +379,7 @@ impl TrainConfig {
             config = TrainConfig::deserialize(value.clone())
                 .map_err(|e: toml::de::Error| format!("--set {s}: {}", e.message()))?;
         }
-        config.validate()?;
+        config.validate_text()?;
         Ok(config)
     }
 
@@ -371,163 +392,5 @@ impl TrainConfig {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::ddpg_config::LrDecay;
-
-    #[test]
-    fn presets_resolve_to_valid_configs_that_survive_a_round_trip() {
-        for preset in [Preset::Quick, Preset::Paper] {
-            let c = TrainConfig::resolve(preset, &Overrides::default(), "t").unwrap();
-            assert_eq!(c.run.env, DEFAULT_ENV);
-            assert_eq!(c.lnt.forward_steps, 100, "the pusher's episode length");
-            assert_eq!(c.lnt.reset_reward_min, 0.7);
-            let back: TrainConfig = toml::from_str(&c.to_toml()).unwrap();
-            assert_eq!(back, c);
-        }
-        let paper = TrainConfig::resolve(Preset::Paper, &Overrides::default(), "t").unwrap();
-        assert_eq!(
-            (paper.reset.critics, paper.lnt.q_min, paper.lnt.abort_rule),
-            (20, 10.0, AbortRule::Min)
-        );
-        assert_eq!(
-            (paper.forward.td_target, paper.forward.policy_delay),
-            (TdTarget::Own, 1)
-        );
-        let quick = TrainConfig::resolve(Preset::Quick, &Overrides::default(), "t").unwrap();
-        assert_eq!(
-            (quick.forward.td_target, quick.forward.policy_delay),
-            (TdTarget::Min, 2)
-        );
-        assert_eq!(
-            quick.reset.td_target,
-            TdTarget::Own,
-            "the ensemble's critics stay independent"
-        );
-        assert_eq!(
-            (quick.forward.lr_decay, quick.reset.lr_decay),
-            (LrDecay::Constant, LrDecay::Constant)
-        );
-    }
-
-    #[test]
-    fn overrides_apply_and_bad_values_are_named() {
-        let o = Overrides {
-            env: Some("cliff_cheetah".into()),
-            ensemble: Some(7),
-            q_min: Some(20.0),
-            steps: Some(5_000),
-            ..Overrides::default()
-        };
-        let c = TrainConfig::resolve(Preset::Quick, &o, "t").unwrap();
-        assert_eq!(
-            (c.reset.critics, c.lnt.q_min, c.run.steps, c.lnt.forward_steps),
-            (7, 20.0, 5_000, 500)
-        );
-        let bad = |o: Overrides, needle: &str| {
-            let e = TrainConfig::resolve(Preset::Quick, &o, "t").unwrap_err();
-            assert!(e.contains(needle), "{e}");
-        };
-        bad(
-            Overrides {
-                env: Some("hopper".into()),
-                ..Overrides::default()
-            },
-            "unknown task 'hopper'",
-        );
-        bad(
-            Overrides {
-                steps: Some(0),
-                ..Overrides::default()
-            },
-            "steps",
-        );
-        bad(
-            Overrides {
-                actors: Some(0),
-                ..Overrides::default()
-            },
-            "actors",
-        );
-        bad(
-            Overrides {
-                ensemble: Some(0),
-                ..Overrides::default()
-            },
-            "reset agent: critics",
-        );
-        bad(
-            Overrides {
-                q_min: Some(f32::NAN),
-                ..Overrides::default()
-            },
-            "q_min",
-        );
-        bad(
-            Overrides {
-                inline: true,
-                manual_resets: true,
-                ..Overrides::default()
-            },
-            "manual resets",
-        );
-        assert!(TrainConfig::resolve(Preset::Quick, &Overrides::default(), "Bad Name").is_err());
-    }
-
-    #[test]
-    fn settings_reach_any_field_and_are_checked() {
-        let c = TrainConfig::resolve(Preset::Quick, &Overrides::default(), "t").unwrap();
-        let set = |v: &[&str]| c.with_settings(&v.iter().map(|s| s.to_string()).collect::<Vec<_>>());
-        let d = set(&[
-            "reset.tau=0.005",
-            "lnt.q_min=20",
-            "learner.cadence=active",
-            "task.episode_steps=50",
-        ])
-        .unwrap();
-        assert_eq!(
-            (d.reset.tau, d.lnt.q_min, d.task.episode_steps),
-            (0.005, 20.0, Some(50))
-        );
-        assert_eq!(d.learner.cadence, Cadence::Active);
-        assert!(set(&["reset.taw=0.1"]).unwrap_err().contains("taw"));
-        assert!(set(&["nope.tau=0.1"]).unwrap_err().contains("nope"));
-        assert!(set(&["reset.tau"]).unwrap_err().contains("KEY=VALUE"));
-        assert!(
-            set(&["reset.tau=2.0"]).unwrap_err().contains("tau"),
-            "checked after setting"
-        );
-        let wrong = set(&["lnt.q_min=20", "reset.critics=many"]).unwrap_err();
-        assert!(
-            wrong.contains("reset.critics=many"),
-            "the setting is named: {wrong}"
-        );
-        let section = set(&["forward=1"]).unwrap_err();
-        assert!(section.contains("is a section"), "{section}");
-        for flagged in ["run.inline=false", "run.preset=\"paper\"", "run.env=\"pusher\""] {
-            let e = set(&[flagged]).unwrap_err();
-            assert!(e.contains("set by its flags"), "{flagged}: {e}");
-        }
-        assert_eq!(set(&["run.name=\"other\""]).unwrap().run.name, "other");
-        let slack = set(&["learner.step_slack=0"]).unwrap_err();
-        assert!(slack.contains("step_slack"), "{slack}");
-        let unreachable = set(&["lnt.q_min=101"]).unwrap_err();
-        assert!(unreachable.contains("can never be met"), "{unreachable}");
-        assert!(set(&["lnt.q_min=99.5"]).is_ok());
-        let huge = set(&["reset.hidden1=10000000"]).unwrap_err();
-        assert!(
-            huge.contains("GB of memory") && huge.contains("reset agent"),
-            "{huge}"
-        );
-    }
-
-    #[test]
-    fn unknown_fields_in_a_config_file_are_refused() {
-        let c = TrainConfig::resolve(Preset::Quick, &Overrides::default(), "t").unwrap();
-        let text = c
-            .to_toml()
-            .replace("[learner]", "[learner]\nupdate_per_step = 2.0");
-        let e = toml::from_str::<TrainConfig>(&text).unwrap_err().to_string();
-        assert!(e.contains("update_per_step"), "{e}");
-    }
-}
+#[path = "train_config_tests.rs"]
+mod tests;

@@ -21,12 +21,12 @@ use super::actor::{self, ActorWork};
 use super::adam::{Adam, MemberState};
 use super::batch::Minibatch;
 use super::critic::{self, CriticWork};
+use super::smoothing::{smooth, smoothing_stream};
 use lnt_nn::infer::{PolicyNet, Scratch, actor_action};
 use lnt_nn::layout::{AgentLayout, MemberLayout, NetDims};
 use lnt_seeding as seeding;
 use lnt_shared::ddpg_config::{ActorObjective, DdpgConfig, TdTarget};
-use rand::{Rng as _, SeedableRng as _};
-use rand_distr::{Distribution, StandardNormal};
+use rand::Rng as _;
 use rayon::prelude::*;
 
 /// What one update measured.
@@ -448,150 +448,10 @@ impl Ddpg {
     }
 }
 
-/// Everything that makes an agent what it is (for checkpoints): its parameters, targets, Adam
-/// moments and update count. The work buffers are rebuilt.
-#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct AgentState {
-    /// The layout the vectors follow.
-    pub layout: AgentLayout,
-    /// Online parameters.
-    pub params: Vec<f32>,
-    /// Target parameters.
-    pub target: Vec<f32>,
-    /// Adam's first moments.
-    pub m: Vec<f32>,
-    /// Adam's second moments.
-    pub v: Vec<f32>,
-    /// Updates done.
-    pub updates: u64,
-}
-
-impl Ddpg {
-    /// The agent's state, for a checkpoint.
-    pub fn state(&self) -> AgentState {
-        AgentState {
-            layout: self.layout,
-            params: self.params.clone(),
-            target: self.target.clone(),
-            m: self.m.clone(),
-            v: self.v.clone(),
-            updates: self.updates,
-        }
-    }
-
-    /// Takes over a saved state; refuses one of another layout.
-    pub fn restore(&mut self, state: AgentState) -> Result<(), String> {
-        let n = self.layout.len();
-        if state.layout != self.layout
-            || [&state.params, &state.target, &state.m, &state.v]
-                .iter()
-                .any(|v| v.len() != n)
-        {
-            return Err(format!(
-                "the saved agent has layout {:016x}, this one {:016x} (other network sizes or critics?)",
-                state.layout.hash(),
-                self.layout.hash()
-            ));
-        }
-        self.params = state.params;
-        self.target = state.target;
-        self.m = state.m;
-        self.v = state.v;
-        self.updates = state.updates;
-        Ok(())
-    }
-}
-
-/// TD3's target policy smoothing: adds `clip(N(0, σ²), ±clip)` to every target action (drawn
-/// from `stream`, so an update's noise follows from the seed and the update count) and keeps the
-/// action in the actor's range [−1, 1].
-fn smooth(actions: &mut [f32], sigma: f32, clip: f32, stream: u64) {
-    let mut noise = smoothing_noise(sigma, clip, stream);
-    for a in actions {
-        *a = (*a + noise()).clamp(-1.0, 1.0);
-    }
-}
-
-/// The clipped Gaussian draws of [`smooth`], in order.
-pub(super) fn smoothing_noise(sigma: f32, clip: f32, stream: u64) -> impl FnMut() -> f32 {
-    let mut rng = seeding::Rng::seed_from_u64(stream);
-    move || {
-        let n: f32 = StandardNormal.sample(&mut rng);
-        (sigma * n).clamp(-clip, clip)
-    }
-}
-
-/// The stream of an update's target noise: `update` of the agent seeded `seed`, and with
-/// per-critic minibatches, `critic`'s own.
-pub(super) fn smoothing_stream(seed: u64, update: u64, critic: Option<usize>) -> u64 {
-    let shared = seeding::derive(seed, &["ddpg", "target-noise"], update);
-    match critic {
-        Some(k) => seeding::derive(shared, &["critic"], k as u64),
-        None => shared,
-    }
-}
+#[path = "agent_state.rs"]
+mod state;
+pub use state::AgentState;
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn small(policy_delay: u32) -> DdpgConfig {
-        DdpgConfig {
-            critics: 3,
-            hidden1: 24,
-            hidden2: 16,
-            batch_size: 8,
-            policy_delay,
-            ..DdpgConfig::default()
-        }
-    }
-
-    #[test]
-    fn a_delayed_actor_learns_every_policy_delay_updates() {
-        let cfg = small(2);
-        let mut rng = seeding::rng(7, &["agent", "delay"], 0);
-        let mut agent = Ddpg::new(&cfg, 4, 2, 11).unwrap();
-        let actor_len = agent.layout().actor.len;
-        for t in 1..=4u64 {
-            let before = agent.params()[..actor_len].to_vec();
-            let before_target = agent.target_params()[..actor_len].to_vec();
-            let critic_before = agent.params()[actor_len..].to_vec();
-            agent.update(&[Minibatch::random(cfg.batch_size, 4, 2, &mut rng)]);
-            let moved = agent.params()[..actor_len] != before[..];
-            let target_moved = agent.target_params()[..actor_len] != before_target[..];
-            assert_eq!((moved, target_moved), (t % 2 == 0, t % 2 == 0), "update {t}");
-            assert_ne!(
-                agent.params()[actor_len..],
-                critic_before[..],
-                "critics learn at {t}"
-            );
-        }
-    }
-
-    #[test]
-    fn the_learning_rate_scale_sizes_every_step() {
-        let cfg = small(1);
-        let mut rng = seeding::rng(7, &["agent", "lr"], 0);
-        let batch = Minibatch::random(cfg.batch_size, 4, 2, &mut rng);
-        let fresh = Ddpg::new(&cfg, 4, 2, 11).unwrap();
-        let step = |scale: f32| {
-            let mut a = fresh.clone();
-            a.set_lr_scale(scale);
-            a.update(std::slice::from_ref(&batch));
-            let moved: Vec<f32> = a
-                .params()
-                .iter()
-                .zip(fresh.params())
-                .map(|(x, y)| x - y)
-                .collect();
-            moved.iter().map(|d| d * d).sum::<f32>().sqrt()
-        };
-        let (full, half, none) = (step(1.0), step(0.5), step(0.0));
-        assert!(full > 0.0 && none == 0.0, "{full} {none}");
-        // Adam's first step moves every parameter by about its learning rate.
-        assert!(
-            (half / full - 0.5).abs() < 0.01,
-            "half the rate, half the step: {half} / {full}"
-        );
-    }
-}
+#[path = "agent_tests.rs"]
+mod tests;

@@ -3,8 +3,8 @@
 //! (for every actor objective, shared and per-critic minibatches, small and paper sizes).
 //! The f32 gradients must agree to a relative error below 1e-3 per tensor.
 
-use super::agent::{smoothing_noise, smoothing_stream};
 use super::dense::{bias_tanh, gemm, tanh_backward, view, view_mut, weight_grads};
+use super::smoothing::{smoothing_noise, smoothing_stream};
 use super::{ActorObjective, Ddpg, DdpgConfig, Minibatch};
 use lnt_nn::layout::{Dense, MemberLayout};
 use lnt_seeding as seeding;

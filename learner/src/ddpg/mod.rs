@@ -5,6 +5,7 @@
 //! - [`dense`]: feature-major layers on faer.
 //! - [`adam`]: Adam fused with the Polyak update of the targets.
 //! - [`batch`]: the minibatch the networks read.
+//! - [`smoothing`]: TD3's target policy smoothing.
 //! - [`solo`]: a plain single-agent DDPG loop on an env (no Leave No Trace).
 
 pub mod actor;
@@ -13,6 +14,7 @@ pub mod agent;
 pub mod batch;
 pub mod critic;
 pub mod dense;
+pub mod smoothing;
 pub mod solo;
 
 #[cfg(test)]

@@ -33,7 +33,7 @@ where
         act_dim,
         seeding::derive(seed, &["solo", "agent"], 0),
     )?;
-    let mut replay = Replay::new(obs_dim, act_dim, config.replay_capacity).map_err(|e| e.0)?;
+    let mut replay = Replay::new(obs_dim, act_dim, config.replay_capacity).map_err(|e| e.to_string())?;
     let mut noise = ExplorationNoise::new(config.noise, act_dim, seeding::rng(seed, &["solo", "noise"], 0));
     let mut rng = seeding::rng(seed, &["solo", "sample"], 0);
     let mut batches = vec![Minibatch::new(config.batch_size, obs_dim, act_dim); config.minibatches()];
@@ -64,11 +64,13 @@ where
         };
         replay
             .push(&TransitionRecord::executed(&transition, agent.updates()))
-            .map_err(|e| e.0)?;
+            .map_err(|e| e.to_string())?;
         obs = transition.next_obs;
         if t + 1 >= config.warmup_steps && replay.len() >= config.batch_size {
             for b in &mut batches {
-                replay.sample_into(Phase::Forward, b, &mut rng).map_err(|e| e.0)?;
+                replay
+                    .sample_into(Phase::Forward, b, &mut rng)
+                    .map_err(|e| e.to_string())?;
             }
             agent.update(&batches);
         }

@@ -2,12 +2,15 @@
 //! `lnt_shared::checkpoint`): the parameter snapshot the evaluator reads, both agents with their
 //! targets and optimizer moments, the replay, the learner's sampling stream, and the counters.
 
+use super::error::TrainError;
 use super::learner::{Learner, Resumed};
 use super::report::HistoryPoint;
 use crate::ddpg::AgentState;
 use crate::replay::Replay;
 use iceoryx2::service::Service;
-use lnt_shared::checkpoint::{Checkpoint, CheckpointWriter, Manifest, SNAPSHOT_FILE, f32_bytes};
+use lnt_shared::checkpoint::{
+    Checkpoint, CheckpointError, CheckpointWriter, Manifest, SNAPSHOT_FILE, f32_bytes,
+};
 use std::path::Path;
 
 /// The agents' files.
@@ -16,8 +19,9 @@ const RESET_FILE: &str = "reset.bin";
 const REPLAY_FILE: &str = "replay.bin";
 const RNG_FILE: &str = "rng.bin";
 
-fn encode(state: &AgentState) -> Result<Vec<u8>, String> {
-    bincode::serde::encode_to_vec(state, bincode::config::standard()).map_err(|e| e.to_string())
+fn encode<T: serde::Serialize>(value: &T) -> Result<Vec<u8>, TrainError> {
+    bincode::serde::encode_to_vec(value, bincode::config::standard())
+        .map_err(|e| TrainError::Io(format!("cannot encode the checkpoint: {e}")))
 }
 
 /// Writes `run_dir/checkpoint` atomically.
@@ -27,9 +31,11 @@ pub fn write<S: Service>(
     eval_history: &[(u64, f64)],
     history: &[HistoryPoint],
     wall_s: f64,
-) -> Result<(), String> {
+) -> Result<(), TrainError> {
     let dir = run_dir.join("checkpoint");
-    let err = |e: std::io::Error| format!("cannot write the checkpoint in '{}': {e}", dir.display());
+    let err = |e: std::io::Error| {
+        TrainError::Io(format!("cannot write the checkpoint in '{}': {e}", dir.display()))
+    };
     let layout = *learner.layout();
     let (forward, reset) = learner.agents();
     let mut snapshot = vec![0.0; layout.floats()];
@@ -39,10 +45,8 @@ pub fn write<S: Service>(
     w.add_bytes(FORWARD_FILE, &encode(&forward.state())?)
         .map_err(err)?;
     w.add_bytes(RESET_FILE, &encode(&reset.state())?).map_err(err)?;
-    let rng = bincode::serde::encode_to_vec(learner.rng(), bincode::config::standard())
-        .map_err(|e| e.to_string())?;
-    w.add_bytes(RNG_FILE, &rng).map_err(err)?;
-    learner.replay().save(&w.path(REPLAY_FILE)).map_err(|e| e.0)?;
+    w.add_bytes(RNG_FILE, &encode(learner.rng())?).map_err(err)?;
+    learner.replay().save(&w.path(REPLAY_FILE))?;
     w.add_written(REPLAY_FILE).map_err(err)?;
     let (fu, ru) = learner.updates();
     w.commit(Manifest {
@@ -76,22 +80,26 @@ pub fn write<S: Service>(
 
 /// Restores both agents, the replay and the counts of `checkpoint` into `learner` (whose
 /// configuration must describe the same networks).
-pub fn restore<S: Service>(checkpoint: &Checkpoint, learner: &mut Learner<S>) -> Result<(), String> {
+pub fn restore<S: Service>(checkpoint: &Checkpoint, learner: &mut Learner<S>) -> Result<(), TrainError> {
     if checkpoint.manifest.layout_hash != learner.layout().hash() {
-        return Err(format!(
+        return Err(CheckpointError(format!(
             "checkpoint '{}' holds networks of another layout than this run's configuration",
             checkpoint.dir.display()
-        ));
+        ))
+        .into());
     }
-    fn decode<T: serde::de::DeserializeOwned>(checkpoint: &Checkpoint, name: &str) -> Result<T, String> {
+    fn decode<T: serde::de::DeserializeOwned>(
+        checkpoint: &Checkpoint,
+        name: &str,
+    ) -> Result<T, CheckpointError> {
         let bytes = checkpoint.read(name)?;
         bincode::serde::decode_from_slice(&bytes, bincode::config::standard())
             .map(|(s, _)| s)
             .map_err(|e| {
-                format!(
+                CheckpointError(format!(
                     "checkpoint '{}': {name} does not decode: {e}",
                     checkpoint.dir.display()
-                )
+                ))
             })
     }
     let (obs, act) = learner.replay().dims();
@@ -99,7 +107,8 @@ pub fn restore<S: Service>(checkpoint: &Checkpoint, learner: &mut Learner<S>) ->
     learner.resume(Resumed {
         forward: decode::<AgentState>(checkpoint, FORWARD_FILE)?,
         reset: decode::<AgentState>(checkpoint, RESET_FILE)?,
-        replay: Replay::load(&checkpoint.verified_path(REPLAY_FILE)?, obs, act).map_err(|e| e.0)?,
+        replay: Replay::load(&checkpoint.verified_path(REPLAY_FILE)?, obs, act)
+            .map_err(|e| CheckpointError(e.0))?,
         rng: decode(checkpoint, RNG_FILE)?,
         owed: m.owed_updates,
         per_rank: m.actor_counters.clone(),

@@ -7,6 +7,7 @@
 //! resets go through the same operator service as an actor process's: while one waits for an
 //! answer, it serves the operator itself (`lnt_actor::operator_client::Pump`).
 
+use super::error::TrainError;
 use super::learner::Learner;
 use super::report::TrainSummary;
 use super::session::Session;
@@ -58,8 +59,8 @@ impl<S: Service> Actors<S> {
 }
 
 /// Serves the operator, then lets the learner poll. Returns whether either did anything.
-fn round<S: Service>(learner: &mut Learner<S>, operator: &RefCell<Operator<S>>) -> Result<bool, String> {
-    operator.borrow_mut().serve().map_err(|e| e.0)?;
+fn round<S: Service>(learner: &mut Learner<S>, operator: &RefCell<Operator<S>>) -> Result<bool, TrainError> {
+    operator.borrow_mut().serve()?;
     learner.poll()
 }
 
@@ -70,7 +71,7 @@ pub struct Ending {
     /// A signal stopped it before the budget.
     pub signalled: bool,
     /// A failure while serving that stopped it early, after its checkpoint was saved.
-    pub failed: Option<String>,
+    pub failed: Option<TrainError>,
 }
 
 /// Runs the loop to the end. An in-process actor's failure ends the run at once; a failure to
@@ -83,7 +84,6 @@ pub fn drive<S: Service>(
     mut session: Session,
     mut actors: Actors<S>,
 ) -> Result<Ending, Failure> {
-    let runtime = Failure::Runtime;
     let (mut signalled, mut failed, mut idle) = (false, None, 0);
     while !learner.done() {
         if node.wait(Duration::ZERO).is_err() {
@@ -98,7 +98,7 @@ pub fn drive<S: Service>(
                 break;
             }
         };
-        session.tick(learner).map_err(runtime)?;
+        session.tick(learner)?;
         match &actors {
             Actors::Processes { .. } => {
                 if !busy && node.wait(Duration::from_micros(200)).is_err() {
@@ -113,12 +113,12 @@ pub fn drive<S: Service>(
                 if idle > 3 {
                     let stalled =
                         "the in-process run stalled: no actor may step and the learner has nothing to do";
-                    return Err(runtime(stalled.into()));
+                    return Err(Failure::Runtime(stalled.into()));
                 }
             }
         }
     }
-    learner.stop().map_err(runtime)?;
+    learner.stop()?;
     // The actors flush their last transitions when told to stop; take them before the end.
     match &mut actors {
         Actors::Inline(actors) => {
@@ -150,9 +150,7 @@ pub fn drive<S: Service>(
             }
         }
     }
-    let summary = session
-        .finish(learner, signalled || failed.is_some())
-        .map_err(runtime)?;
+    let summary = session.finish(learner, signalled || failed.is_some())?;
     Ok(Ending {
         summary,
         signalled,

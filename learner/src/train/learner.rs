@@ -6,6 +6,7 @@
 //! an in-process run, actors stepped beside it.
 
 use super::actors::{self, ActorView};
+use super::error::TrainError;
 use super::schedule::{Eligible, UpdateSchedule};
 use super::snapshots::SnapshotPublisher;
 use crate::ddpg::{Ddpg, Minibatch, UpdateStats};
@@ -20,9 +21,10 @@ use lnt_envs::task;
 use lnt_nn::QEnsemble;
 use lnt_nn::snapshot::SnapshotLayout;
 use lnt_seeding::{self as seeding, Rng};
+use lnt_shared::checkpoint::CheckpointError;
 use lnt_shared::ddpg_config::LrDecay;
 use lnt_shared::ipc::messages::{RunControl, TransitionBatch, TransitionRecord, flags};
-use lnt_shared::ipc::{RunName, services};
+use lnt_shared::ipc::{IpcError, RunName, services};
 use lnt_shared::train_config::TrainConfig;
 
 /// One agent with the minibatches it reads.
@@ -80,33 +82,33 @@ const UPDATE_ROUNDS_PER_POLL: usize = 4;
 impl<S: Service> Learner<S> {
     /// The learner of the run `config` describes; it publishes the first snapshot (the fresh
     /// networks) and the first run control at once.
-    pub fn new(node: &Node<S>, config: &TrainConfig) -> Result<Self, String> {
-        let run = RunName::new(&config.run.name).map_err(|e| e.0)?;
+    pub fn new(node: &Node<S>, config: &TrainConfig) -> Result<Self, TrainError> {
+        let run = RunName::new(&config.run.name)?;
         let limits = config.limits();
-        let probe = task::make(&config.run.env, &config.task).map_err(|e| e.to_string())?;
+        let probe = task::make(&config.run.env, &config.task)?;
         let (obs, act) = (probe.observation_space().size(), probe.action_space().size());
         let layout = config.snapshot_layout(obs, act);
         let root = config.run.seed;
-        let agent = |c, name| Ddpg::new(c, obs, act, seeding::derive(root, &["learner", name], 0));
+        let agent = |c, name| {
+            Ddpg::new(c, obs, act, seeding::derive(root, &["learner", name], 0)).map_err(TrainError::Agent)
+        };
         let forward = agent(&config.forward, "forward")?;
         let reset = agent(&config.reset, "reset")?;
         let capacity = config.forward.replay_capacity.max(config.reset.replay_capacity);
-        let replay = Replay::new(obs, act, capacity).map_err(|e| e.0)?;
-        let transitions = services::transitions(node, &run, limits)
-            .map_err(|e| e.0)?
+        let replay = Replay::new(obs, act, capacity)?;
+        let transitions = services::transitions(node, &run, limits)?
             .subscriber_builder()
             .create()
-            .map_err(|e| format!("cannot subscribe to transitions: {e:?}"))?;
+            .map_err(|e| IpcError(format!("cannot subscribe to transitions: {e:?}")))?;
         let snapshots = SnapshotPublisher::new(
-            &services::snapshot(node, &run, limits).map_err(|e| e.0)?,
+            &services::snapshot(node, &run, limits)?,
             layout,
             config.learner.snapshot_every,
         )?;
-        let control = services::control(node, &run, limits)
-            .map_err(|e| e.0)?
+        let control = services::control(node, &run, limits)?
             .publisher_builder()
             .create()
-            .map_err(|e| format!("cannot publish the run control: {e:?}"))?;
+            .map_err(|e| IpcError(format!("cannot publish the run control: {e:?}")))?;
         let mut learner = Learner {
             config: config.clone(),
             layout,
@@ -197,16 +199,25 @@ impl<S: Service> Learner<S> {
     /// Continues from a checkpoint: both agents, the replay, the sampling stream, the updates
     /// still owed, what each rank's earlier processes took, and the last snapshot's version
     /// (the current networks are published as the next).
-    pub fn resume(&mut self, saved: Resumed) -> Result<(), String> {
+    pub fn resume(&mut self, saved: Resumed) -> Result<(), TrainError> {
         if saved.per_rank.len() != self.actors.len() {
-            return Err(format!(
+            return Err(CheckpointError(format!(
                 "the checkpoint has {} actor ranks, the run {}",
                 saved.per_rank.len(),
                 self.actors.len()
-            ));
+            ))
+            .into());
         }
-        self.forward.agent.restore(saved.forward)?;
-        self.reset.agent.restore(saved.reset)?;
+        let refused =
+            |agent: &str, e: String| CheckpointError(format!("the checkpoint's {agent} agent: {e}"));
+        self.forward
+            .agent
+            .restore(saved.forward)
+            .map_err(|e| refused("forward", e))?;
+        self.reset
+            .agent
+            .restore(saved.reset)
+            .map_err(|e| refused("reset", e))?;
         self.replay = saved.replay;
         self.rng = saved.rng;
         for (view, c) in self.actors.iter_mut().zip(&saved.per_rank) {
@@ -270,20 +281,18 @@ impl<S: Service> Learner<S> {
     }
 
     /// Takes every batch that has arrived. Returns whether there was any.
-    pub fn receive(&mut self) -> Result<bool, String> {
+    pub fn receive(&mut self) -> Result<bool, TrainError> {
         let mut took = false;
         while let Some(batch) = self
             .transitions
             .receive()
-            .map_err(|e| format!("transitions: {e:?}"))?
+            .map_err(|e| IpcError(format!("transitions: {e:?}")))?
         {
             took = true;
             let n = self.actors.len();
             let Some(view) = self.actors.get_mut(batch.actor as usize) else {
-                return Err(format!(
-                    "a transition batch from actor {}, the run has {n}",
-                    batch.actor
-                ));
+                let e = format!("a transition batch from actor {}, the run has {n}", batch.actor);
+                return Err(IpcError(e).into());
             };
             view.take(&batch);
             self.ingest(&batch.records[..batch.len as usize]);
@@ -293,7 +302,7 @@ impl<S: Service> Learner<S> {
 
     /// Does up to a few rounds of the updates owed (a round: one update of each agent that owes
     /// one). Returns how many rounds it did.
-    pub fn train(&mut self) -> Result<usize, String> {
+    pub fn train(&mut self) -> Result<usize, TrainError> {
         let mut rounds = 0;
         while rounds < UPDATE_ROUNDS_PER_POLL {
             let eligible = self.eligible();
@@ -315,14 +324,14 @@ impl<S: Service> Learner<S> {
 
     /// One round over the ports: take the data, do the updates it paid for, tell the actors how
     /// far they may go. Returns whether it did anything (took data or updated).
-    pub fn poll(&mut self) -> Result<bool, String> {
+    pub fn poll(&mut self) -> Result<bool, TrainError> {
         let took = self.receive()?;
         let rounds = self.train()?;
         self.publish_control()?;
         Ok(took || rounds > 0)
     }
 
-    fn update(&mut self, phase: Phase) -> Result<(), String> {
+    fn update(&mut self, phase: Phase) -> Result<(), TrainError> {
         let steps = self.counters().env_steps();
         let budget = self.config.run.steps;
         let trainee = match phase {
@@ -334,9 +343,7 @@ impl<S: Service> Learner<S> {
             trainee.agent.set_lr_scale(decay.factor(steps, budget));
         }
         for b in &mut trainee.batches {
-            self.replay
-                .sample_into(phase, b, &mut self.rng)
-                .map_err(|e| e.0)?;
+            self.replay.sample_into(phase, b, &mut self.rng)?;
         }
         trainee.last = Some(trainee.agent.update(&trainee.batches));
         self.schedule.paid(phase);
@@ -347,18 +354,14 @@ impl<S: Service> Learner<S> {
     }
 
     /// Publishes the current networks as the next snapshot version.
-    pub fn publish_snapshot(&mut self) -> Result<(), String> {
+    pub fn publish_snapshot(&mut self) -> Result<(), TrainError> {
         let updates = self.forward.agent.updates() + self.reset.agent.updates();
         let steps = self.counters().env_steps();
-        self.snapshots.publish(
-            self.forward.agent.params(),
-            self.reset.agent.params(),
-            updates,
-            steps,
-        )
+        let (forward, reset) = (self.forward.agent.params(), self.reset.agent.params());
+        Ok(self.snapshots.publish(forward, reset, updates, steps)?)
     }
 
-    fn publish_control(&mut self) -> Result<(), String> {
+    fn publish_control(&mut self) -> Result<(), TrainError> {
         let c = self.schedule.control(&self.actors, self.stopping);
         let same = self.last_control.is_some_and(|last| {
             (c.state, c.allowance, c.env_step_cap) == (last.state, last.allowance, last.env_step_cap)
@@ -369,29 +372,29 @@ impl<S: Service> Learner<S> {
             self.snapshots.update_connections()?;
             self.control
                 .update_connections()
-                .map_err(|e| format!("control connections: {e:?}"))?;
+                .map_err(|e| IpcError(format!("control connections: {e:?}")))?;
             return Ok(());
         }
         self.send_control(c)
     }
 
-    fn send_control(&mut self, mut c: RunControl) -> Result<(), String> {
+    fn send_control(&mut self, mut c: RunControl) -> Result<(), TrainError> {
         self.generation += 1;
         c.generation = self.generation;
         self.control
             .send_copy(c)
-            .map_err(|e| format!("cannot send the run control: {e:?}"))?;
+            .map_err(|e| IpcError(format!("cannot send the run control: {e:?}")))?;
         self.last_control = Some(c);
         Ok(())
     }
 
     /// Repeats the current control (a heartbeat that tells waiting actors the learner lives).
-    pub fn heartbeat(&mut self) -> Result<(), String> {
+    pub fn heartbeat(&mut self) -> Result<(), TrainError> {
         self.send_control(self.schedule.control(&self.actors, self.stopping))
     }
 
     /// Tells every actor to stop.
-    pub fn stop(&mut self) -> Result<(), String> {
+    pub fn stop(&mut self) -> Result<(), TrainError> {
         self.stopping = true;
         self.heartbeat()
     }

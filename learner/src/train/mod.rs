@@ -12,7 +12,9 @@
 //! - [`actors`]: what the learner knows of each actor rank.
 //! - [`snapshots`]: the snapshot publisher.
 //! - [`driver`]: the one loop of a run.
-//! - [`session`]: evaluations, metrics, checkpoints, progress, summary.
+//! - [`session`]: what is due around the learner: evaluations, metrics, heartbeats,
+//!   checkpoints, and at the end the summary.
+//! - [`progress`]: the progress display.
 //! - [`eval_worker`]: the evaluator thread.
 //! - [`checkpointing`]: writing and restoring a checkpoint.
 //! - [`report`]: `summary.json` and the figures.
@@ -20,8 +22,10 @@
 pub mod actors;
 pub mod checkpointing;
 pub mod driver;
+pub mod error;
 pub mod eval_worker;
 pub mod learner;
+pub mod progress;
 pub mod report;
 pub mod run_dir;
 pub mod schedule;
@@ -111,10 +115,6 @@ pub struct Args {
     pub launch_file: Option<PathBuf>,
 }
 
-fn input(m: String) -> Failure {
-    Failure::Input(m)
-}
-
 fn runtime(m: String) -> Failure {
     Failure::Runtime(m)
 }
@@ -123,9 +123,9 @@ fn runtime(m: String) -> Failure {
 pub fn run(args: &Args) -> Result<(), Failure> {
     quiet_logs();
     let (config, dir, resumed) = run_dir::prepare(args)?;
-    let run = RunName::new(&config.run.name).map_err(|e| input(e.0))?;
+    let run = RunName::new(&config.run.name)?;
     let ending = if config.run.inline {
-        let node = Rc::new(node::<local::Service>(&run, "learner").map_err(|e| runtime(e.0))?);
+        let node = Rc::new(node::<local::Service>(&run, "learner")?);
         let (mut learner, operator) = start(&node, &config, resumed.as_ref())?;
         let actors = (0..config.run.actors as u32)
             .map(|rank| {
@@ -137,7 +137,7 @@ pub fn run(args: &Args) -> Result<(), Failure> {
         let session = open_session(&dir, &learner, resumed.as_ref())?;
         driver::drive(&node, &mut learner, &operator, session, Actors::Inline(actors))?
     } else {
-        let node = node::<ipc::Service>(&run, "learner").map_err(|e| runtime(e.0))?;
+        let node = node::<ipc::Service>(&run, "learner")?;
         let (mut learner, operator) = start(&node, &config, resumed.as_ref())?;
         let session = open_session(&dir, &learner, resumed.as_ref())?;
         announce(&config, &dir, args.launch_file.as_deref())?;
@@ -162,12 +162,12 @@ fn start<S: Service>(
     } else {
         OperatorMode::Simulator
     };
-    let run = RunName::new(&config.run.name).map_err(|e| input(e.0))?;
-    let factory = services::hard_reset(node, &run, config.limits()).map_err(|e| runtime(e.0))?;
-    let operator = Operator::new(&factory, mode).map_err(|e| runtime(e.0))?;
-    let mut learner = Learner::new(node, config).map_err(runtime)?;
+    let run = RunName::new(&config.run.name)?;
+    let factory = services::hard_reset(node, &run, config.limits())?;
+    let operator = Operator::new(&factory, mode)?;
+    let mut learner = Learner::new(node, config)?;
     if let Some(c) = resumed {
-        checkpointing::restore(c, &mut learner).map_err(input)?;
+        checkpointing::restore(c, &mut learner)?;
     }
     Ok((learner, Rc::new(RefCell::new(operator))))
 }
@@ -177,7 +177,7 @@ fn open_session<S: Service>(
     learner: &Learner<S>,
     resumed: Option<&Checkpoint>,
 ) -> Result<Session, Failure> {
-    Session::start(dir, learner, resumed.map(|c| &c.manifest)).map_err(runtime)
+    Ok(Session::start(dir, learner, resumed.map(|c| &c.manifest))?)
 }
 
 /// Says that the learner is ready: in the launch file the deploy script waits for, or to the
@@ -249,8 +249,8 @@ pub struct CleanupArgs {
 /// a node cleans up every dead node's resources).
 pub fn cleanup(args: &CleanupArgs) -> Result<(), Failure> {
     quiet_logs();
-    let run = RunName::new(&args.run_name).map_err(|e| input(e.0))?;
-    let node = node::<ipc::Service>(&run, "cleanup").map_err(|e| runtime(e.0))?;
+    let run = RunName::new(&args.run_name)?;
+    let node = node::<ipc::Service>(&run, "cleanup")?;
     let _ = node.try_cleanup_dead_nodes();
     Ok(())
 }

@@ -1,6 +1,9 @@
 //! The end of a training run: `summary.json` and the paper-style figures (evaluation reward and
 //! cumulative hard resets against env steps).
 
+use super::error::TrainError;
+use super::learner::Learner;
+use iceoryx2::service::Service;
 use lnt_controller::Mode;
 use lnt_evaluator::font::{FONT, ensure_font};
 use plotters::coord::types::RangedCoordf64;
@@ -77,6 +80,70 @@ pub struct TrainSummary {
     pub actor_ipc_fraction: f64,
     /// Whether the run was interrupted before its budget.
     pub interrupted: bool,
+}
+
+impl TrainSummary {
+    /// The summary of a run that took `learner` this far, with its evaluations and history.
+    pub fn of<S: Service>(
+        learner: &Learner<S>,
+        eval_history: &[(u64, f64)],
+        history: &[HistoryPoint],
+        wall_s: f64,
+        interrupted: bool,
+    ) -> Self {
+        let n = learner.counters();
+        let (fu, ru) = learner.updates();
+        let c = learner.config();
+        let (ipc, busy) = learner
+            .actors()
+            .iter()
+            .fold((0.0, 0.0), |(i, b), a| (i + a.ipc_s, b + a.busy_s));
+        TrainSummary {
+            env: c.run.env.clone(),
+            mode: c.lnt.mode,
+            seed: c.run.seed,
+            actors: c.run.actors,
+            inline: c.run.inline,
+            total_env_steps: n.env_steps(),
+            forward_steps: n.forward_steps,
+            reset_steps: n.reset_steps,
+            hard_resets: n.hard_resets,
+            early_aborts: n.early_aborts,
+            status_quo_hard_resets: n.status_quo_hard_resets,
+            irreversible_entries: n.irreversible_entries,
+            reset_success_rate: n.reset_success_rate(),
+            final_eval_reward: eval_history.last().map(|e| e.1),
+            best_eval_reward: eval_history.iter().map(|e| e.1).reduce(f64::max),
+            eval_history: eval_history.to_vec(),
+            hard_reset_history: history.to_vec(),
+            learner_updates: fu + ru,
+            refused_transitions: learner.records().1,
+            dropped_batches: learner.actors().iter().map(|a| a.dropped).sum(),
+            actor_processes: if c.run.inline {
+                0
+            } else {
+                learner.actors().iter().map(|a| u64::from(a.processes)).sum()
+            },
+            wall_s,
+            env_steps_per_s: n.env_steps() as f64 / wall_s.max(1e-9),
+            updates_per_s: (fu + ru) as f64 / wall_s.max(1e-9),
+            actor_ipc_fraction: if busy > 0.0 { ipc / busy } else { 0.0 },
+            interrupted,
+        }
+    }
+
+    /// Writes `summary.json` into `dir`, and draws the figures (a figure that cannot be drawn,
+    /// for want of a font, is a warning).
+    pub fn write(&self, dir: &Path) -> Result<(), TrainError> {
+        let json = serde_json::to_string_pretty(self).expect("a summary serializes");
+        let path = dir.join("summary.json");
+        std::fs::write(&path, json)
+            .map_err(|e| TrainError::Io(format!("cannot write '{}': {e}", path.display())))?;
+        if let Err(e) = plots(dir, self) {
+            eprintln!("warning: the figures were not drawn: {e}");
+        }
+        Ok(())
+    }
 }
 
 impl TrainSummary {

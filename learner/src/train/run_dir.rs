@@ -39,7 +39,7 @@ fn prepare_resume(args: &Args) -> Result<(TrainConfig, PathBuf, Option<Checkpoin
         .run_dir
         .clone()
         .expect("clap requires --run-dir with --resume");
-    let checkpoint = Checkpoint::open(&dir).map_err(input)?;
+    let checkpoint = Checkpoint::open(&dir)?;
     let mut config = checkpoint.manifest.config.clone();
     if args.inline && !config.run.inline {
         return Err(input(format!(
@@ -66,7 +66,7 @@ fn prepare_resume(args: &Args) -> Result<(TrainConfig, PathBuf, Option<Checkpoin
             )));
         }
     }
-    config.validate().map_err(input)?;
+    config.validate()?;
     let path = dir.join("config.toml");
     std::fs::write(&path, config.to_toml())
         .map_err(|e| runtime(format!("cannot write '{}': {e}", path.display())))?;
@@ -103,7 +103,7 @@ pub fn prepare(args: &Args) -> Result<(TrainConfig, PathBuf, Option<Checkpoint>)
     let resolve = |name: &str| {
         TrainConfig::resolve(args.preset, &overrides, name).and_then(|c| c.with_settings(&args.settings))
     };
-    resolve("check").map_err(input)?;
+    resolve("check")?;
     let dir = args.run_dir.clone().unwrap_or_else(|| {
         let env = args
             .env
@@ -130,7 +130,7 @@ pub fn prepare(args: &Args) -> Result<(TrainConfig, PathBuf, Option<Checkpoint>)
         None => {}
     }
     std::fs::create_dir_all(&dir).map_err(|e| runtime(format!("cannot create '{}': {e}", dir.display())))?;
-    let config = resolve(&run_name(&dir)).map_err(input)?;
+    let config = resolve(&run_name(&dir))?;
     let path = dir.join("config.toml");
     std::fs::write(&path, config.to_toml())
         .map_err(|e| runtime(format!("cannot write '{}': {e}", path.display())))?;

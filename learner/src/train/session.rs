@@ -3,22 +3,20 @@
 //! checkpoints, the progress display, and at the end `summary.json` and the figures.
 
 use super::checkpointing;
+use super::error::TrainError;
 use super::eval_worker::EvalWorker;
 use super::learner::Learner;
-use super::report::{self, HistoryPoint, TrainSummary};
+use super::progress::ProgressDisplay;
+use super::report::{HistoryPoint, TrainSummary};
 use crate::metrics::{MetricsRow, MetricsSink};
 use iceoryx2::service::Service;
-use indicatif::{ProgressBar, ProgressStyle};
 use lnt_seeding as seeding;
 use lnt_shared::checkpoint::Manifest;
-use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 /// Seconds between heartbeats to the actors.
 const HEARTBEAT: Duration = Duration::from_secs(1);
-/// Seconds between two plain progress lines when standard error is not a terminal.
-const PLAIN_LINE_EVERY: Duration = Duration::from_secs(15);
 
 /// The run's bookkeeping.
 pub struct Session {
@@ -30,10 +28,9 @@ pub struct Session {
     history: Vec<HistoryPoint>,
     next_eval: u64,
     last_report: (Instant, u64, u64),
-    last_line: Instant,
     last_heartbeat: Instant,
     last_checkpoint: Instant,
-    progress: Option<ProgressBar>,
+    progress: ProgressDisplay,
 }
 
 impl Session {
@@ -43,10 +40,11 @@ impl Session {
         run_dir: &Path,
         learner: &Learner<S>,
         resumed: Option<&Manifest>,
-    ) -> Result<Self, String> {
+    ) -> Result<Self, TrainError> {
         let c = learner.config();
-        let metrics = MetricsSink::open(run_dir, resumed.map(|m| m.env_steps))
-            .map_err(|e| format!("cannot open the metrics in '{}': {e}", run_dir.display()))?;
+        let metrics = MetricsSink::open(run_dir, resumed.map(|m| m.env_steps)).map_err(|e| {
+            TrainError::Io(format!("cannot open the metrics in '{}': {e}", run_dir.display()))
+        })?;
         let eval_seed = seeding::derive(c.run.seed, &["evaluator"], 0);
         let evals = EvalWorker::start(
             &c.run.env,
@@ -54,16 +52,9 @@ impl Session {
             learner.layout().forward,
             c.learner.eval_steps,
             eval_seed,
-        )?;
-        let progress = std::io::stderr().is_terminal().then(|| {
-            let bar = ProgressBar::new(c.run.steps);
-            let style = ProgressStyle::with_template(
-                "{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} env steps {msg}",
-            )
-            .expect("a valid template");
-            bar.set_style(style);
-            bar
-        });
+        )
+        .map_err(TrainError::Io)?;
+        let progress = ProgressDisplay::new(c.run.steps);
         let now = Instant::now();
         let every = c.learner.eval_every;
         let (eval_history, history, offset) = match resumed {
@@ -94,7 +85,6 @@ impl Session {
             history,
             next_eval: (steps / every + 1) * every,
             last_report: (now, 0, 0),
-            last_line: now,
             last_heartbeat: now,
             last_checkpoint: now,
             progress,
@@ -129,7 +119,7 @@ impl Session {
     }
 
     /// Everything due after one poll of the learner: evaluations, reports, heartbeats, checkpoints.
-    pub fn tick<S: Service>(&mut self, learner: &mut Learner<S>) -> Result<(), String> {
+    pub fn tick<S: Service>(&mut self, learner: &mut Learner<S>) -> Result<(), TrainError> {
         let steps = learner.counters().env_steps();
         // The evaluation at the budget waits for the end, after the updates the last steps
         // paid for, so that the final evaluation scores the policy the run saves.
@@ -161,7 +151,7 @@ impl Session {
         Ok(())
     }
 
-    fn report<S: Service>(&mut self, learner: &mut Learner<S>, eval: Option<f64>) -> Result<(), String> {
+    fn report<S: Service>(&mut self, learner: &mut Learner<S>, eval: Option<f64>) -> Result<(), TrainError> {
         let now = Instant::now();
         let n = learner.counters();
         let (fu, ru) = learner.updates();
@@ -187,7 +177,7 @@ impl Session {
         };
         self.metrics
             .write(&row)
-            .map_err(|e| format!("cannot write metrics: {e}"))?;
+            .map_err(|e| TrainError::Io(format!("cannot write metrics: {e}")))?;
         self.last_report = (now, n.env_steps(), fu + ru);
         let last_eval = self.eval_history.last().map(|e| e.1);
         let msg = format!(
@@ -199,22 +189,8 @@ impl Session {
             row.env_steps_per_s,
             row.updates_per_s
         );
-        match &self.progress {
-            Some(bar) => {
-                bar.set_position(learner.work());
-                bar.set_message(msg);
-            }
-            None if now.duration_since(self.last_line) >= PLAIN_LINE_EVERY => {
-                self.last_line = now;
-                eprintln!(
-                    "[{:>6.0} s] {}/{} env steps {msg}",
-                    self.wall_s(),
-                    n.env_steps(),
-                    learner.config().run.steps
-                );
-            }
-            None => {}
-        }
+        let wall_s = self.wall_s();
+        self.progress.show(n.env_steps(), learner.work(), wall_s, &msg);
         Ok(())
     }
 
@@ -223,7 +199,7 @@ impl Session {
         mut self,
         learner: &mut Learner<S>,
         interrupted: bool,
-    ) -> Result<TrainSummary, String> {
+    ) -> Result<TrainSummary, TrainError> {
         let steps = learner.counters().env_steps();
         if self.history.last().is_none_or(|h| h.env_steps != steps) {
             self.request_eval(learner);
@@ -234,54 +210,9 @@ impl Session {
         let wall_s = self.wall_s();
         checkpointing::write(&self.run_dir, learner, &self.eval_history, &self.history, wall_s)?;
         self.report(learner, self.eval_history.last().map(|e| e.1))?;
-        if let Some(bar) = &self.progress {
-            bar.finish_and_clear();
-        }
-        let n = learner.counters();
-        let (fu, ru) = learner.updates();
-        let c = learner.config();
-        let (ipc, busy) = learner
-            .actors()
-            .iter()
-            .fold((0.0, 0.0), |(i, b), a| (i + a.ipc_s, b + a.busy_s));
-        let summary = TrainSummary {
-            env: c.run.env.clone(),
-            mode: c.lnt.mode,
-            seed: c.run.seed,
-            actors: c.run.actors,
-            inline: c.run.inline,
-            total_env_steps: n.env_steps(),
-            forward_steps: n.forward_steps,
-            reset_steps: n.reset_steps,
-            hard_resets: n.hard_resets,
-            early_aborts: n.early_aborts,
-            status_quo_hard_resets: n.status_quo_hard_resets,
-            irreversible_entries: n.irreversible_entries,
-            reset_success_rate: n.reset_success_rate(),
-            final_eval_reward: self.eval_history.last().map(|e| e.1),
-            best_eval_reward: self.eval_history.iter().map(|e| e.1).reduce(f64::max),
-            eval_history: self.eval_history.clone(),
-            hard_reset_history: self.history.clone(),
-            learner_updates: fu + ru,
-            refused_transitions: learner.records().1,
-            dropped_batches: learner.actors().iter().map(|a| a.dropped).sum(),
-            actor_processes: if c.run.inline {
-                0
-            } else {
-                learner.actors().iter().map(|a| u64::from(a.processes)).sum()
-            },
-            wall_s,
-            env_steps_per_s: n.env_steps() as f64 / wall_s.max(1e-9),
-            updates_per_s: (fu + ru) as f64 / wall_s.max(1e-9),
-            actor_ipc_fraction: if busy > 0.0 { ipc / busy } else { 0.0 },
-            interrupted,
-        };
-        let json = serde_json::to_string_pretty(&summary).expect("a summary serializes");
-        let path = self.run_dir.join("summary.json");
-        std::fs::write(&path, json).map_err(|e| format!("cannot write '{}': {e}", path.display()))?;
-        if let Err(e) = report::plots(&self.run_dir, &summary) {
-            eprintln!("warning: the figures were not drawn: {e}");
-        }
+        self.progress.finish();
+        let summary = TrainSummary::of(learner, &self.eval_history, &self.history, wall_s, interrupted);
+        summary.write(&self.run_dir)?;
         Ok(summary)
     }
 }

@@ -8,6 +8,7 @@ use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::service::Service;
 use iceoryx2::service::port_factory::publish_subscribe::PortFactory;
 use lnt_nn::snapshot::SnapshotLayout;
+use lnt_shared::ipc::IpcError;
 use lnt_shared::ipc::messages::SnapshotHeader;
 
 /// Publishes the learner's snapshots and keeps the latest.
@@ -26,13 +27,13 @@ impl<S: Service> SnapshotPublisher<S> {
         factory: &PortFactory<S, [f32], SnapshotHeader>,
         layout: SnapshotLayout,
         every: u64,
-    ) -> Result<Self, String> {
+    ) -> Result<Self, IpcError> {
         let publisher = factory
             .publisher_builder()
             .initial_max_slice_len(layout.floats())
             .max_loaned_samples(1)
             .create()
-            .map_err(|e| format!("cannot publish snapshots: {e:?}"))?;
+            .map_err(|e| IpcError(format!("cannot publish snapshots: {e:?}")))?;
         Ok(SnapshotPublisher {
             publisher,
             layout,
@@ -67,14 +68,14 @@ impl<S: Service> SnapshotPublisher<S> {
         reset: &[f32],
         learner_updates: u64,
         env_steps: u64,
-    ) -> Result<(), String> {
+    ) -> Result<(), IpcError> {
         self.layout.write(forward, reset, &mut self.latest);
         self.version += 1;
         self.since = 0;
         let mut sample = self
             .publisher
             .loan_slice_uninit(self.latest.len())
-            .map_err(|e| format!("cannot loan a snapshot: {e:?}"))?;
+            .map_err(|e| IpcError(format!("cannot loan a snapshot: {e:?}")))?;
         *sample.user_header_mut() = SnapshotHeader {
             version: self.version,
             learner_updates,
@@ -85,15 +86,15 @@ impl<S: Service> SnapshotPublisher<S> {
         sample
             .write_from_slice(&self.latest)
             .send()
-            .map_err(|e| format!("cannot send a snapshot: {e:?}"))?;
+            .map_err(|e| IpcError(format!("cannot send a snapshot: {e:?}")))?;
         Ok(())
     }
 
     /// Hands the latest snapshot to readers that connected since the last look (a late or
     /// restarted actor gets it at once).
-    pub fn update_connections(&self) -> Result<(), String> {
+    pub fn update_connections(&self) -> Result<(), IpcError> {
         self.publisher
             .update_connections()
-            .map_err(|e| format!("snapshot connections: {e:?}"))
+            .map_err(|e| IpcError(format!("snapshot connections: {e:?}")))
     }
 }

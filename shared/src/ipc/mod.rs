@@ -11,7 +11,6 @@ pub mod services;
 use iceoryx2::node::{Node, NodeBuilder, NodeState, NodeView};
 use iceoryx2::prelude::{CallbackProgression, Config, NodeName};
 use iceoryx2::service::Service;
-use std::fmt;
 
 /// Makes iceoryx2 log only errors (it warns, harmlessly, that no config file was loaded), unless
 /// `IOX2_LOG_LEVEL` says otherwise. Call once at the start of a process.
@@ -20,16 +19,14 @@ pub fn quiet_logs() {
 }
 
 /// A failure of shared-memory communication, named.
-#[derive(Clone, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("{0}")]
 pub struct IpcError(pub String);
 
-impl fmt::Display for IpcError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(&self.0)
-    }
-}
-
-impl std::error::Error for IpcError {}
+/// A run name that breaks the naming rule (bad input).
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("run name '{0}' must be 1 to 40 characters of a-z, 0-9, '-' and '_'")]
+pub struct BadRunName(pub String);
 
 /// The name of a run: lower-case letters, digits, `-` and `_`, 1 to 40 characters.
 #[derive(Clone, Debug, PartialEq, Eq, Hash)]
@@ -37,7 +34,7 @@ pub struct RunName(String);
 
 impl RunName {
     /// Checks `name`.
-    pub fn new(name: &str) -> Result<Self, IpcError> {
+    pub fn new(name: &str) -> Result<Self, BadRunName> {
         let ok = !name.is_empty()
             && name.len() <= 40
             && name
@@ -46,9 +43,7 @@ impl RunName {
         if ok {
             Ok(RunName(name.to_string()))
         } else {
-            Err(IpcError(format!(
-                "run name '{name}' must be 1 to 40 characters of a-z, 0-9, '-' and '_'"
-            )))
+            Err(BadRunName(name.to_string()))
         }
     }
 

@@ -25,7 +25,7 @@ fn run_names_are_checked() {
     assert!(RunName::new("pusher-lnt_3").is_ok());
     for bad in ["", "Pusher", "a/b", "x y", &"a".repeat(41)] {
         let e = RunName::new(bad).unwrap_err();
-        assert!(e.0.contains("run name"), "{e}");
+        assert!(e.to_string().contains("run name") && e.0 == bad, "{e}");
     }
 }
 

@@ -1,0 +1,158 @@
+use super::*;
+use crate::ddpg_config::LrDecay;
+
+#[test]
+fn presets_resolve_to_valid_configs_that_survive_a_round_trip() {
+    for preset in [Preset::Quick, Preset::Paper] {
+        let c = TrainConfig::resolve(preset, &Overrides::default(), "t").unwrap();
+        assert_eq!(c.run.env, DEFAULT_ENV);
+        assert_eq!(c.lnt.forward_steps, 100, "the pusher's episode length");
+        assert_eq!(c.lnt.reset_reward_min, 0.7);
+        let back: TrainConfig = toml::from_str(&c.to_toml()).unwrap();
+        assert_eq!(back, c);
+    }
+    let paper = TrainConfig::resolve(Preset::Paper, &Overrides::default(), "t").unwrap();
+    assert_eq!(
+        (paper.reset.critics, paper.lnt.q_min, paper.lnt.abort_rule),
+        (20, 10.0, AbortRule::Min)
+    );
+    assert_eq!(
+        (paper.forward.td_target, paper.forward.policy_delay),
+        (TdTarget::Own, 1)
+    );
+    let quick = TrainConfig::resolve(Preset::Quick, &Overrides::default(), "t").unwrap();
+    assert_eq!(
+        (quick.forward.td_target, quick.forward.policy_delay),
+        (TdTarget::Min, 2)
+    );
+    assert_eq!(
+        quick.reset.td_target,
+        TdTarget::Own,
+        "the ensemble's critics stay independent"
+    );
+    assert_eq!(
+        (quick.forward.lr_decay, quick.reset.lr_decay),
+        (LrDecay::Constant, LrDecay::Constant)
+    );
+}
+
+#[test]
+fn overrides_apply_and_bad_values_are_named() {
+    let o = Overrides {
+        env: Some("cliff_cheetah".into()),
+        ensemble: Some(7),
+        q_min: Some(20.0),
+        steps: Some(5_000),
+        ..Overrides::default()
+    };
+    let c = TrainConfig::resolve(Preset::Quick, &o, "t").unwrap();
+    assert_eq!(
+        (c.reset.critics, c.lnt.q_min, c.run.steps, c.lnt.forward_steps),
+        (7, 20.0, 5_000, 500)
+    );
+    let bad = |o: Overrides, needle: &str| {
+        let e = TrainConfig::resolve(Preset::Quick, &o, "t").unwrap_err();
+        assert!(e.0.contains(needle), "{e}");
+    };
+    bad(
+        Overrides {
+            env: Some("hopper".into()),
+            ..Overrides::default()
+        },
+        "unknown task 'hopper'",
+    );
+    bad(
+        Overrides {
+            steps: Some(0),
+            ..Overrides::default()
+        },
+        "steps",
+    );
+    bad(
+        Overrides {
+            actors: Some(0),
+            ..Overrides::default()
+        },
+        "actors",
+    );
+    bad(
+        Overrides {
+            ensemble: Some(0),
+            ..Overrides::default()
+        },
+        "reset agent: critics",
+    );
+    bad(
+        Overrides {
+            q_min: Some(f32::NAN),
+            ..Overrides::default()
+        },
+        "q_min",
+    );
+    bad(
+        Overrides {
+            inline: true,
+            manual_resets: true,
+            ..Overrides::default()
+        },
+        "manual resets",
+    );
+    assert!(TrainConfig::resolve(Preset::Quick, &Overrides::default(), "Bad Name").is_err());
+}
+
+#[test]
+fn settings_reach_any_field_and_are_checked() {
+    let c = TrainConfig::resolve(Preset::Quick, &Overrides::default(), "t").unwrap();
+    let set = |v: &[&str]| c.with_settings(&v.iter().map(|s| s.to_string()).collect::<Vec<_>>());
+    let d = set(&[
+        "reset.tau=0.005",
+        "lnt.q_min=20",
+        "learner.cadence=active",
+        "task.episode_steps=50",
+    ])
+    .unwrap();
+    assert_eq!(
+        (d.reset.tau, d.lnt.q_min, d.task.episode_steps),
+        (0.005, 20.0, Some(50))
+    );
+    assert_eq!(d.learner.cadence, Cadence::Active);
+    assert!(set(&["reset.taw=0.1"]).unwrap_err().0.contains("taw"));
+    assert!(set(&["nope.tau=0.1"]).unwrap_err().0.contains("nope"));
+    assert!(set(&["reset.tau"]).unwrap_err().0.contains("KEY=VALUE"));
+    assert!(
+        set(&["reset.tau=2.0"]).unwrap_err().0.contains("tau"),
+        "checked after setting"
+    );
+    let wrong = set(&["lnt.q_min=20", "reset.critics=many"]).unwrap_err();
+    assert!(
+        wrong.0.contains("reset.critics=many"),
+        "the setting is named: {wrong}"
+    );
+    let section = set(&["forward=1"]).unwrap_err();
+    assert!(section.0.contains("is a section"), "{section}");
+    for flagged in ["run.inline=false", "run.preset=\"paper\"", "run.env=\"pusher\""] {
+        let e = set(&[flagged]).unwrap_err();
+        assert!(e.0.contains("set by its flags"), "{flagged}: {e}");
+    }
+    assert_eq!(set(&["run.name=\"other\""]).unwrap().run.name, "other");
+    let slack = set(&["learner.step_slack=0"]).unwrap_err();
+    assert!(slack.0.contains("step_slack"), "{slack}");
+    let unreachable = set(&["lnt.q_min=101"]).unwrap_err();
+    assert!(unreachable.0.contains("can never be met"), "{unreachable}");
+    assert!(set(&["lnt.q_min=99.5"]).is_ok());
+    let huge = set(&["reset.hidden1=10000000"]).unwrap_err();
+    assert!(
+        huge.0.contains("GB of memory") && huge.0.contains("reset agent"),
+        "{huge}"
+    );
+}
+
+#[test]
+fn unknown_fields_in_a_config_file_are_refused() {
+    let c = TrainConfig::resolve(Preset::Quick, &Overrides::default(), "t").unwrap();
+    let text = c
+        .to_toml()
+        .replace("[learner]", "[learner]\nupdate_per_step = 2.0");
+    let e = toml::from_str::<TrainConfig>(&text).unwrap_err().to_string();
+    assert!(e.contains("update_per_step"), "{e}");
+}
