@@ -157,3 +157,77 @@ pub fn drive<S: Service>(
         failed,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::operator::OperatorMode;
+    use iceoryx2::prelude::local;
+    use lnt_controller::Mode;
+    use lnt_shared::ipc::{node, quiet_logs, services};
+    use lnt_shared::train_config::{Overrides, Preset, TrainConfig};
+    use std::rc::Rc;
+
+    #[test]
+    fn in_process_hard_resets_go_through_the_operator_service() {
+        quiet_logs();
+        let overrides = Overrides {
+            mode: Some(Mode::StatusQuo),
+            steps: Some(700),
+            actors: Some(2),
+            inline: true,
+            ..Overrides::default()
+        };
+        let config = TrainConfig::resolve(Preset::Quick, &overrides, "driver-operator").unwrap();
+        let run = RunName::new(&config.run.name).unwrap();
+        let node = Rc::new(node::<local::Service>(&run, "learner").unwrap());
+        let factory = services::hard_reset(&*node, &run, config.limits()).unwrap();
+        let operator: SharedOperator<local::Service> = Rc::new(RefCell::new(
+            Operator::new(&factory, OperatorMode::Simulator).unwrap(),
+        ));
+        let mut learner = Learner::new(&*node, &config).unwrap();
+        let actors = (0..2)
+            .map(|rank| {
+                let op = operator.clone();
+                Actor::new(
+                    &node,
+                    &config,
+                    rank,
+                    0,
+                    Some(Box::new(move || op.borrow_mut().serve())),
+                )
+                .unwrap()
+            })
+            .collect();
+        let mut actors = Actors::Inline(actors);
+        assert_eq!(
+            operator.borrow().served(),
+            2,
+            "each actor's world is placed through it"
+        );
+        while !learner.budget_spent() {
+            actors.turn().unwrap();
+            round(&mut learner, &operator).unwrap();
+        }
+        learner.stop().unwrap();
+        let Actors::Inline(mut actors) = actors else {
+            unreachable!()
+        };
+        for actor in &mut actors {
+            while actor.step().unwrap() != Progress::Stopped {}
+            actor.finish().unwrap();
+        }
+        round(&mut learner, &operator).unwrap();
+        let hard_resets = learner.counters().hard_resets;
+        assert!(
+            hard_resets >= 6,
+            "the status quo resets after every episode: {hard_resets}"
+        );
+        // A hard reset after an actor's last env step is not asked for (no one would act there).
+        let served = operator.borrow().served();
+        assert!(
+            (hard_resets.saturating_sub(2)..=hard_resets).contains(&(served - 2)),
+            "{served} answered for {hard_resets} hard resets and 2 placements"
+        );
+    }
+}
