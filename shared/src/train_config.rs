@@ -50,7 +50,7 @@ pub enum Cadence {
 pub struct RunSection {
     /// The run's name: it names its shared-memory services (`lnt/<name>/...`).
     pub name: String,
-    /// The task (`shared::envs::task::TASKS`).
+    /// The task (`lnt_envs::task::TASKS`).
     pub env: String,
     /// The defaults this run started from.
     pub preset: Preset,

@@ -1,5 +1,5 @@
-//! `lnt-controller`: Leave No Trace's Algorithm 1 for one env: a forward policy that does the task, a reset policy that undoes it, and early
-//! aborts decided by the reset policy's Q-ensemble.
+//! `lnt-controller`: Leave No Trace's Algorithm 1 for one env: a forward policy that does the
+//! task, a reset policy that undoes it, and early aborts decided by the reset policy's Q-ensemble.
 //!
 //! - [`config`]: the knobs of Algorithm 1 (modes, time limits, abort rule and `Q_min`, the hard
 //!   reset rule, how the forward agent learns from an abort).

@@ -1,7 +1,6 @@
 //! `lnt-envs`: the environments of lnt. Each implements [`env::Env`].
 //!
-//! - [`env`]: the Gymnasium-shaped environment trait, with both rewards and ground truth.
-//!
+//! - [`env`](mod@env): the Gymnasium-shaped environment trait, with both rewards and ground truth.
 //! - [`gridworld`]: the didactic gridworld of the paper's §5, with absorbing cells, built from an
 //!   ASCII [`grid_layout`].
 //! - The paper's five continuous tasks on rapier, made by name with [`task::make`]:

@@ -1,4 +1,4 @@
-//! Every random stream of a run is derived from one root seed.
+//! `lnt-seeding`: every random stream of a run is derived from one root seed.
 //!
 //! A stream is named by a path of labels and numbers (`derive(root, &["actor", "env"], rank)`),
 //! hashed with SplitMix64, so adding a stream never shifts the others, and an in-process run
