@@ -1,0 +1,265 @@
+//! `lnt-gym`: a Gymnasium environment as an lnt task, stepped from Python inside this process.
+//!
+//! The interpreter is embedded (PyO3): it is the libpython this binary links, and the packages
+//! come from the user's virtual environment ([`GymSpec::venv`]), whose `site-packages` is added
+//! to its path. The Python side
+//! (`bridge.py`, compiled into the binary) holds the env and the user's Leave No Trace hooks and
+//! does one call per step, so lnt crosses into Python once per env step (see
+//! `docs/design/gymnasium.md`).
+//!
+//! A [`GymTask`] is an [`Env`] whose observations and actions are `Vec<f32>`, actions in
+//! [-1, 1]^d mapped onto the env's action box. A failure in Python while stepping (the user's hook
+//! raised, the env broke) cannot be returned through [`Env::step`]: the step reports a broken
+//! state (`needs_hard_reset`), and the error waits in [`GymTask::take_failure`].
+
+use lnt_envs::env::{Env, GroundTruth, Reset, Space, Step};
+use pyo3::prelude::*;
+use pyo3::types::PyBytes;
+use std::ffi::CString;
+use std::path::{Path, PathBuf};
+
+/// The Python side, compiled in.
+const BRIDGE: &str = include_str!("bridge.py");
+
+/// Why a Gymnasium env cannot be made or stepped; the message is Python's, with what lnt was
+/// doing.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("{0}")]
+pub struct GymError(pub String);
+
+/// Which env, and the user's hooks.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct GymSpec {
+    /// A Gymnasium id (`Pusher-v5`), or `module:callable` for a user's constructor (a module
+    /// name or a `.py` path before the last colon).
+    pub target: String,
+    /// The hooks module (a `.py` path or a module name), if any.
+    pub hooks: Option<String>,
+    /// Whether the run needs `reset_reward` (Leave No Trace does; the status quo does not).
+    pub needs_reset_reward: bool,
+    /// The virtual environment whose packages the interpreter uses: `LNT_GYM_VENV`, else an
+    /// activated `VIRTUAL_ENV`, else none (the interpreter's own packages).
+    pub venv: Option<PathBuf>,
+}
+
+impl GymSpec {
+    /// The spec of an lnt env name `gym:TARGET`, or `None` if the name is not a Gymnasium one.
+    pub fn parse(name: &str, hooks: Option<&str>, needs_reset_reward: bool) -> Option<Self> {
+        let target = name.strip_prefix("gym:")?;
+        Some(GymSpec {
+            target: target.to_string(),
+            hooks: hooks.map(str::to_string),
+            needs_reset_reward,
+            venv: std::env::var_os("LNT_GYM_VENV")
+                .or_else(|| std::env::var_os("VIRTUAL_ENV"))
+                .map(PathBuf::from),
+        })
+    }
+}
+
+/// Adds a virtual environment's packages to the embedded interpreter's path.
+fn add_venv(py: Python<'_>, venv: &Path) -> PyResult<()> {
+    let code = c"
+import os, site, sys
+def add(venv):
+    lib = os.path.join(venv, 'lib')
+    want = 'python%d.%d' % sys.version_info[:2]
+    found = sorted(d for d in os.listdir(lib) if d.startswith('python')) if os.path.isdir(lib) else []
+    if want not in found:
+        raise RuntimeError('the virtual environment %s has %s, this lnt embeds %s: make the venv with that Python' % (venv, found or 'no Python', want))
+    site.addsitedir(os.path.join(lib, want, 'site-packages'))
+";
+    let m = PyModule::from_code(py, code, c"lnt_venv.py", c"lnt_venv")?;
+    m.getattr("add")?.call1((venv.to_string_lossy().into_owned(),))?;
+    Ok(())
+}
+
+fn error(py: Python<'_>, doing: &str, e: PyErr) -> GymError {
+    let detail = e.value(py).to_string();
+    let kind = e
+        .get_type(py)
+        .name()
+        .map_or_else(|_| "error".into(), |n| n.to_string());
+    let hint = if kind == "ModuleNotFoundError" {
+        " (install the Python side with `deploy/gym-venv DIR` and name it with LNT_GYM_VENV=DIR, or activate the venv)"
+    } else {
+        ""
+    };
+    GymError(format!("{doing}: {kind}: {detail}{hint}"))
+}
+
+/// A Gymnasium env under lnt's [`Env`] contract.
+pub struct GymTask {
+    bridge: Py<PyAny>,
+    name: String,
+    observation: Space,
+    action: Space,
+    episode_steps: usize,
+    control_dt: f32,
+    action_bytes: Vec<u8>,
+    last_obs: Vec<f32>,
+    failure: Option<GymError>,
+}
+
+/// Floats from little-endian bytes.
+fn floats(bytes: &[u8]) -> Vec<f32> {
+    bytes
+        .chunks_exact(4)
+        .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+        .collect()
+}
+
+impl GymTask {
+    /// Makes the env of `spec`, checking its spaces and the hooks it needs.
+    pub fn new(spec: &GymSpec) -> Result<Self, GymError> {
+        Python::attach(|py| {
+            if let Some(venv) = &spec.venv {
+                add_venv(py, venv).map_err(|e| error(py, "cannot use the virtual environment", e))?;
+            }
+            let code = CString::new(BRIDGE).expect("the bridge has no NUL byte");
+            let module = PyModule::from_code(py, &code, c"lnt_gym_bridge.py", c"lnt_gym_bridge")
+                .map_err(|e| error(py, "cannot load lnt's Gymnasium bridge", e))?;
+            let doing = format!("cannot make the Gymnasium env '{}'", spec.target);
+            let bridge = module
+                .getattr("Bridge")
+                .and_then(|b| {
+                    b.call1((
+                        spec.target.as_str(),
+                        spec.hooks.as_deref(),
+                        spec.needs_reset_reward,
+                    ))
+                })
+                .map_err(|e| error(py, &doing, e))?;
+            let (obs, act, steps, dt): (usize, usize, usize, f64) = bridge
+                .call_method0("shape")
+                .and_then(|s| s.extract())
+                .map_err(|e| error(py, &doing, e))?;
+            Ok(GymTask {
+                bridge: bridge.unbind(),
+                name: format!("gym:{}", spec.target),
+                observation: Space::uniform_box(obs, f32::NEG_INFINITY, f32::INFINITY),
+                action: Space::uniform_box(act, -1.0, 1.0),
+                episode_steps: steps,
+                control_dt: dt as f32,
+                action_bytes: Vec::with_capacity(4 * act),
+                last_obs: vec![0.0; obs],
+                failure: None,
+            })
+        })
+    }
+
+    /// The name, `gym:TARGET`.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// The env's own episode length (`max_episode_steps`), 0 if it has none.
+    pub fn episode_steps(&self) -> usize {
+        self.episode_steps
+    }
+
+    /// Simulated seconds per step (the env's `dt`), 0 if it does not say.
+    pub fn control_dt(&self) -> f32 {
+        self.control_dt
+    }
+
+    /// A failure in Python since the last look, once.
+    pub fn take_failure(&mut self) -> Option<GymError> {
+        self.failure.take()
+    }
+
+    /// A broken step: the state stays, the env must be reset, the error is kept.
+    fn broken(&mut self, e: GymError) -> Step<Vec<f32>> {
+        self.failure.get_or_insert(e);
+        Step {
+            obs: self.last_obs.clone(),
+            reward_forward: 0.0,
+            reward_reset: 0.0,
+            terminated: false,
+            truncated: true,
+            truth: GroundTruth {
+                irreversible: false,
+                needs_hard_reset: true,
+            },
+        }
+    }
+}
+
+impl Env for GymTask {
+    type Obs = Vec<f32>;
+    type Action = Vec<f32>;
+
+    fn observation_space(&self) -> &Space {
+        &self.observation
+    }
+
+    fn action_space(&self) -> &Space {
+        &self.action
+    }
+
+    fn reset(&mut self, seed: Option<u64>) -> Reset<Vec<f32>> {
+        let out = Python::attach(|py| -> Result<(Vec<u8>, f32, bool), GymError> {
+            self.bridge
+                .bind(py)
+                .call_method1("reset", (seed,))
+                .and_then(|r| r.extract())
+                .map_err(|e| error(py, "the Gymnasium env's reset failed", e))
+        });
+        match out {
+            Ok((obs, reward_reset, irreversible)) => {
+                self.last_obs = floats(&obs);
+                Reset {
+                    obs: self.last_obs.clone(),
+                    reward_reset,
+                    truth: GroundTruth {
+                        irreversible,
+                        needs_hard_reset: false,
+                    },
+                }
+            }
+            Err(e) => {
+                self.failure.get_or_insert(e);
+                Reset {
+                    obs: self.last_obs.clone(),
+                    reward_reset: 0.0,
+                    truth: GroundTruth::default(),
+                }
+            }
+        }
+    }
+
+    fn step(&mut self, action: &Vec<f32>) -> Step<Vec<f32>> {
+        self.action_bytes.clear();
+        self.action_bytes
+            .extend(action.iter().flat_map(|a| a.clamp(-1.0, 1.0).to_le_bytes()));
+        type Out = (Vec<u8>, f32, f32, bool, bool, bool);
+        let out = Python::attach(|py| -> Result<Out, GymError> {
+            let bytes = PyBytes::new(py, &self.action_bytes);
+            self.bridge
+                .bind(py)
+                .call_method1("step", (bytes,))
+                .and_then(|r| r.extract())
+                .map_err(|e| error(py, "the Gymnasium env's step failed", e))
+        });
+        match out {
+            Ok((obs, reward_forward, reward_reset, terminated, truncated, irreversible)) => {
+                self.last_obs = floats(&obs);
+                Step {
+                    obs: self.last_obs.clone(),
+                    reward_forward,
+                    reward_reset,
+                    terminated,
+                    truncated,
+                    truth: GroundTruth {
+                        irreversible,
+                        needs_hard_reset: false,
+                    },
+                }
+            }
+            Err(e) => self.broken(e),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests;
