@@ -231,3 +231,104 @@ fn an_actor_never_outlives_a_dead_learner() {
     assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
     assert!(stderr(&out).contains("the learner is gone"), "{}", stderr(&out));
 }
+
+#[test]
+fn a_signal_in_the_first_moments_leaves_nothing_behind() {
+    use std::os::unix::process::CommandExt;
+    bin("lnt-learner");
+    // Before the learner is ready it cannot take SIGINT (a background job starts with it
+    // ignored); the supervisor passes it on again once it is. Whenever the signal lands, the run
+    // ends and no process of it is left.
+    for (i, (signal, whole_group, after_ms)) in [
+        ("-INT", true, 20),
+        ("-INT", false, 20),
+        ("-INT", true, 60),
+        ("-TERM", false, 30),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let dir = scratch(&format!("early-signal-{i}"));
+        let d = dir.to_str().unwrap();
+        let mut child = Command::new(lnt_tests::root().join("deploy/lnt"))
+            .args(train_args(d, &["--steps", "100000"]))
+            .env("LNT_SKIP_BUILD", "1")
+            .process_group(0)
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("deploy/lnt starts");
+        std::thread::sleep(Duration::from_millis(after_ms));
+        let target = if whole_group {
+            format!("-{}", child.id())
+        } else {
+            child.id().to_string()
+        };
+        send_signal(signal, &target);
+        let started = Instant::now();
+        let status = loop {
+            if let Some(status) = child.try_wait().expect("deploy/lnt can be waited for") {
+                break status;
+            }
+            if started.elapsed() > Duration::from_secs(60) {
+                send_signal("-KILL", &format!("-{}", child.id()));
+                let _ = child.wait();
+                panic!("{signal} after {after_ms} ms: the run did not end within 60 s");
+            }
+            std::thread::sleep(Duration::from_millis(50));
+        };
+        // A signal that lands before the script could trap it ends the script by the signal
+        // itself, before any learner was started.
+        let code = status.code();
+        assert!(
+            code == Some(130) || code.is_none(),
+            "{signal} after {after_ms} ms: {code:?}"
+        );
+        std::thread::sleep(Duration::from_millis(300));
+        assert!(
+            processes_of(&dir).is_empty(),
+            "{signal} after {after_ms} ms: no process is left: {:?}",
+            processes_of(&dir)
+        );
+    }
+}
+
+#[test]
+fn a_killed_learner_ends_the_run_with_code_1_and_says_so() {
+    bin("lnt-learner");
+    let dir = scratch("killed-learner");
+    let d = dir.to_str().unwrap();
+    let child = Command::new(lnt_tests::root().join("deploy/lnt"))
+        .args(train_args(d, &["--steps", "100000"]))
+        .env("LNT_SKIP_BUILD", "1")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("deploy/lnt starts");
+    let started = Instant::now();
+    let learner = loop {
+        let listed = processes_of(&dir);
+        if listed.iter().any(|l| l.contains("lnt-actor")) {
+            let line = listed
+                .iter()
+                .find(|l| l.contains("lnt-learner"))
+                .expect("a learner")
+                .clone();
+            break line.split_whitespace().next().unwrap().to_string();
+        }
+        assert!(
+            started.elapsed() < Duration::from_secs(60),
+            "the actor never started"
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    };
+    send_signal("-9", &learner);
+    let out = child.wait_with_output().expect("deploy/lnt ends");
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("killed by signal 9") && err.contains("--resume"),
+        "{err}"
+    );
+    assert!(processes_of(&dir).is_empty(), "{:?}", processes_of(&dir));
+}
