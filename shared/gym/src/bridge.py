@@ -1,9 +1,9 @@
 """The Python side of lnt's Gymnasium bridge.
 
 One Gymnasium env with Box observation and action spaces, the user's Leave No Trace hooks, and the
-conversions between them and lnt's tasks, so that lnt crosses into Python once per step. lnt's
-actions lie in [-1, 1]^d and are mapped onto the env's action box; observations leave as float32
-bytes.
+conversions between them and lnt's tasks, so that lnt crosses into Python once per step. lnt maps
+its actions in [-1, 1]^d onto the env's action box itself and hands them over as float64 bytes;
+observations leave as float32 bytes.
 
 The hooks module (a file path or an importable module) may define:
 - reset_reward(obs) -> float in [0, 1]: r_r, required for Leave No Trace;
@@ -58,7 +58,7 @@ class Bridge:
         low, high = self.env.action_space.low.astype(np.float64), self.env.action_space.high.astype(np.float64)
         if not (np.all(np.isfinite(low)) and np.all(np.isfinite(high))):
             raise HookError(f"the env's action space {self.env.action_space} is unbounded")
-        self.center, self.half = (high + low) / 2, (high - low) / 2
+        self.low, self.high = low, high
         self.hooks = load_module(hooks) if hooks else None
         get = lambda name: getattr(self.hooks, name, None) if self.hooks else None
         self.reset_reward = get("reset_reward")
@@ -74,6 +74,10 @@ class Bridge:
             if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
                 raise HookError(f"REWARD_RANGE must be two finite numbers, low < high; got {self.reward_range}")
             self.reward_range = (lo, hi)
+
+    def bounds(self):
+        """The action box: (low, high), lists of floats."""
+        return self.low.tolist(), self.high.tolist()
 
     def shape(self):
         """(observation size, action size, episode steps or 0, seconds per step or 0)."""
@@ -94,7 +98,7 @@ class Bridge:
         return obs.astype(np.float32).tobytes(), rr, irreversible
 
     def step(self, action):
-        a = self.center + self.half * np.frombuffer(action, dtype=np.float32).astype(np.float64)
+        a = np.frombuffer(action, dtype=np.float64)
         obs, reward, terminated, truncated, _ = self.env.step(a)
         obs = np.asarray(obs, dtype=np.float64)
         if self.forward_reward is not None:

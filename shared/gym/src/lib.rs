@@ -8,7 +8,8 @@
 //! `docs/design/gymnasium.md`).
 //!
 //! A [`GymTask`] is an [`Env`] whose observations and actions are `Vec<f32>`, actions in
-//! [-1, 1]^d mapped onto the env's action box. A failure in Python while stepping (the user's hook
+//! [-1, 1]^d mapped onto the env's action box (here, in Rust: numpy's small-array overhead made
+//! the map a third of the bridge's cost in Python). A failure in Python while stepping (the user's hook
 //! raised, the env broke) cannot be returned through [`Env::step`]: the step reports a broken
 //! state (`needs_hard_reset`), and the error waits in [`GymTask::take_failure`].
 
@@ -96,6 +97,8 @@ pub struct GymTask {
     action: Space,
     episode_steps: usize,
     control_dt: f32,
+    /// The action box's centre and half-width per dimension.
+    action_map: Vec<(f64, f64)>,
     action_bytes: Vec<u8>,
     last_obs: Vec<f32>,
     failure: Option<GymError>,
@@ -134,6 +137,15 @@ impl GymTask {
                 .call_method0("shape")
                 .and_then(|s| s.extract())
                 .map_err(|e| error(py, &doing, e))?;
+            let (low, high): (Vec<f64>, Vec<f64>) = bridge
+                .call_method0("bounds")
+                .and_then(|s| s.extract())
+                .map_err(|e| error(py, &doing, e))?;
+            let action_map = low
+                .iter()
+                .zip(&high)
+                .map(|(l, h)| ((h + l) / 2.0, (h - l) / 2.0))
+                .collect();
             Ok(GymTask {
                 bridge: bridge.unbind(),
                 name: format!("gym:{}", spec.target),
@@ -141,7 +153,8 @@ impl GymTask {
                 action: Space::uniform_box(act, -1.0, 1.0),
                 episode_steps: steps,
                 control_dt: dt as f32,
-                action_bytes: Vec::with_capacity(4 * act),
+                action_map,
+                action_bytes: Vec::with_capacity(8 * act),
                 last_obs: vec![0.0; obs],
                 failure: None,
             })
@@ -230,8 +243,11 @@ impl Env for GymTask {
 
     fn step(&mut self, action: &Vec<f32>) -> Step<Vec<f32>> {
         self.action_bytes.clear();
-        self.action_bytes
-            .extend(action.iter().flat_map(|a| a.clamp(-1.0, 1.0).to_le_bytes()));
+        let mapped = action
+            .iter()
+            .zip(&self.action_map)
+            .map(|(a, (centre, half))| centre + half * f64::from(a.clamp(-1.0, 1.0)));
+        self.action_bytes.extend(mapped.flat_map(f64::to_le_bytes));
         type Out = (Vec<u8>, f32, f32, bool, bool, bool);
         let out = Python::attach(|py| -> Result<Out, GymError> {
             let bytes = PyBytes::new(py, &self.action_bytes);
