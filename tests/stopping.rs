@@ -2,8 +2,8 @@
 //! dead learner, SIGINT and SIGTERM, and `--resume` from the checkpoint.
 
 use lnt_tests::{
-    SHORT, bin, deploy, processes_of, ready_learner, refused, run, scratch, send_signal, stderr, stdout,
-    summary, train_args,
+    SHORT, bin, deploy, processes_of, ready_learner, refused, run, scratch, send_signal, spawn_deploy,
+    stderr, stdout, summary, train_args,
 };
 use serde_json::Value;
 use std::path::Path;
@@ -15,13 +15,7 @@ fn a_killed_actor_is_restarted_and_training_goes_on() {
     let dir = scratch("restart");
     let d = dir.to_str().unwrap();
     bin("lnt-learner");
-    let child = Command::new(lnt_tests::root().join("deploy/lnt"))
-        .args(train_args(d, &["--steps", "4000", "--actors", "1"]))
-        .env("LNT_SKIP_BUILD", "1")
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("deploy/lnt starts");
+    let child = spawn_deploy(&train_args(d, &["--steps", "4000", "--actors", "1"]), false);
     let started = Instant::now();
     let victim = loop {
         assert!(
@@ -153,20 +147,12 @@ fn an_interrupted_run_resumes_to_the_updates_of_one_that_was_not() {
 
 #[test]
 fn a_signal_stops_every_process_and_keeps_the_checkpoint() {
-    use std::os::unix::process::CommandExt;
     bin("lnt-learner");
     // Ctrl-C reaches the whole process group; a service manager sends SIGTERM to the script.
     for (signal, whole_group) in [("-INT", true), ("-TERM", false)] {
         let dir = scratch(&format!("signal{signal}"));
         let d = dir.to_str().unwrap();
-        let child = Command::new(lnt_tests::root().join("deploy/lnt"))
-            .args(train_args(d, &["--steps", "100000", "--actors", "2"]))
-            .env("LNT_SKIP_BUILD", "1")
-            .process_group(0)
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .expect("deploy/lnt starts");
+        let child = spawn_deploy(&train_args(d, &["--steps", "100000", "--actors", "2"]), true);
         let started = Instant::now();
         while processes_of(&dir)
             .iter()
@@ -234,7 +220,6 @@ fn an_actor_never_outlives_a_dead_learner() {
 
 #[test]
 fn a_signal_in_the_first_moments_leaves_nothing_behind() {
-    use std::os::unix::process::CommandExt;
     bin("lnt-learner");
     // Before the learner is ready it cannot take SIGINT (a background job starts with it
     // ignored); the supervisor passes it on again once it is. Whenever the signal lands, the run
@@ -250,14 +235,7 @@ fn a_signal_in_the_first_moments_leaves_nothing_behind() {
     {
         let dir = scratch(&format!("early-signal-{i}"));
         let d = dir.to_str().unwrap();
-        let mut child = Command::new(lnt_tests::root().join("deploy/lnt"))
-            .args(train_args(d, &["--steps", "100000"]))
-            .env("LNT_SKIP_BUILD", "1")
-            .process_group(0)
-            .stdout(Stdio::null())
-            .stderr(Stdio::null())
-            .spawn()
-            .expect("deploy/lnt starts");
+        let mut child = spawn_deploy(&train_args(d, &["--steps", "100000"]), true);
         std::thread::sleep(Duration::from_millis(after_ms));
         let target = if whole_group {
             format!("-{}", child.id())
@@ -298,13 +276,7 @@ fn a_killed_learner_ends_the_run_with_code_1_and_says_so() {
     bin("lnt-learner");
     let dir = scratch("killed-learner");
     let d = dir.to_str().unwrap();
-    let child = Command::new(lnt_tests::root().join("deploy/lnt"))
-        .args(train_args(d, &["--steps", "100000"]))
-        .env("LNT_SKIP_BUILD", "1")
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("deploy/lnt starts");
+    let child = spawn_deploy(&train_args(d, &["--steps", "100000"]), false);
     let started = Instant::now();
     let learner = loop {
         let listed = processes_of(&dir);

@@ -116,6 +116,21 @@ pub fn processes_of(dir: &Path) -> Vec<String> {
         .collect()
 }
 
+/// `deploy/lnt ARGS` started in the background with the built binaries, its output piped; with
+/// `own_group`, in a process group of its own (the group a terminal's Ctrl-C reaches).
+pub fn spawn_deploy(args: &[&str], own_group: bool) -> std::process::Child {
+    use std::os::unix::process::CommandExt;
+    let mut c = Command::new(root().join("deploy/lnt"));
+    c.args(args)
+        .env("LNT_SKIP_BUILD", "1")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped());
+    if own_group {
+        c.process_group(0);
+    }
+    c.spawn().expect("deploy/lnt starts")
+}
+
 /// `train --run-dir DIR --overwrite`, the [`SHORT`] settings, then `extra`.
 pub fn train_args<'a>(dir: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
     let mut a = vec!["train", "--run-dir", dir, "--overwrite"];

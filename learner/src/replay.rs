@@ -376,7 +376,7 @@ mod legacy {
         pub(super) policy_version: Vec<u64>,
     }
 
-    fn fnv1a(bytes: &[u8]) -> u64 {
+    pub(super) fn fnv1a(bytes: &[u8]) -> u64 {
         bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, b| {
             (h ^ u64::from(*b)).wrapping_mul(0x0000_0100_0000_01b3)
         })

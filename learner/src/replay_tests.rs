@@ -189,9 +189,7 @@ fn legacy_file(flags: Vec<u8>, format: u32) -> Vec<u8> {
         policy_version: (0..n as u64).collect(),
     };
     let payload = bincode::serde::encode_to_vec(&old, bincode::config::standard()).unwrap();
-    let sum = payload.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
-        (h ^ u64::from(*b)).wrapping_mul(0x0000_0100_0000_01b3)
-    });
+    let sum = legacy::fnv1a(&payload);
     let mut bytes = b"LNTRPLY\0".to_vec();
     bytes.extend_from_slice(&format.to_le_bytes());
     bytes.extend_from_slice(&(payload.len() as u64).to_le_bytes());

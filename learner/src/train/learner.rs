@@ -332,15 +332,21 @@ impl<S: Service> Learner<S> {
     }
 
     fn update(&mut self, phase: Phase) -> Result<(), TrainError> {
-        let steps = self.counters().env_steps();
-        let budget = self.config.run.steps;
+        let trainee = match phase {
+            Phase::Forward => &self.forward,
+            Phase::Reset => &self.reset,
+        };
+        // The actors' counters are summed only for a decaying rate (the quick preset's is
+        // constant), off the update's path otherwise.
+        let decay = trainee.agent.config().lr_decay;
+        let lr_scale = (decay != LrDecay::Constant)
+            .then(|| decay.factor(self.counters().env_steps(), self.config.run.steps));
         let trainee = match phase {
             Phase::Forward => &mut self.forward,
             Phase::Reset => &mut self.reset,
         };
-        let decay = trainee.agent.config().lr_decay;
-        if decay != LrDecay::Constant {
-            trainee.agent.set_lr_scale(decay.factor(steps, budget));
+        if let Some(scale) = lr_scale {
+            trainee.agent.set_lr_scale(scale);
         }
         for b in &mut trainee.batches {
             self.replay.sample_into(phase, b, &mut self.rng)?;

@@ -45,6 +45,7 @@ use lnt_shared::checkpoint::Checkpoint;
 use lnt_shared::cli::{Failure, program_name, say};
 use lnt_shared::ipc::{RunName, node, quiet_logs, services};
 use lnt_shared::train_config::{Preset, TrainConfig};
+use run_dir::runtime;
 use session::Session;
 use std::cell::RefCell;
 use std::path::{Path, PathBuf};
@@ -113,10 +114,6 @@ pub struct Args {
     /// Where to say that the learner is ready (used by deploy/lnt, which then starts the actors).
     #[arg(long, hide = true)]
     pub launch_file: Option<PathBuf>,
-}
-
-fn runtime(m: String) -> Failure {
-    Failure::Runtime(m)
 }
 
 /// `lnt-learner train`.

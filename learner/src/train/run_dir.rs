@@ -11,11 +11,11 @@ use lnt_shared::cli::{Failure, utc_stamp};
 use lnt_shared::train_config::{Overrides, TrainConfig};
 use std::path::{Path, PathBuf};
 
-fn input(m: String) -> Failure {
+pub(super) fn input(m: String) -> Failure {
     Failure::Input(m)
 }
 
-fn runtime(m: String) -> Failure {
+pub(super) fn runtime(m: String) -> Failure {
     Failure::Runtime(m)
 }
 
