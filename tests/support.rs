@@ -183,3 +183,43 @@ pub fn send_signal(signal: &str, target: &str) {
     let sent = Command::new("kill").args([signal, "--", target]).status();
     assert!(sent.is_ok_and(|s| s.success()), "kill {signal} {target} failed");
 }
+
+/// Asserts that a finished run of `deploy/lnt train` (`out`, its summary `s`) ran `steps` env
+/// steps in `actors` actor processes, none restarted, trained, and evaluated at least 3 times.
+pub fn assert_trained(s: &Value, out: &Output, steps: u64, actors: u64) {
+    assert!(out.status.success(), "train failed: {}", stderr(out));
+    assert_eq!(s["total_env_steps"], steps, "{s}");
+    assert_eq!(
+        s["actor_processes"],
+        actors,
+        "every actor sent transitions, and none was restarted: {}",
+        stderr(out)
+    );
+    assert!(
+        s["learner_updates"].as_u64().unwrap() > 100,
+        "the learner trained: {s}"
+    );
+    let evals = s["eval_history"].as_array().unwrap();
+    assert!(evals.len() >= 3, "the evaluator reported: {s}");
+    assert!(
+        evals
+            .iter()
+            .all(|e| (0.0..=1.0).contains(&e[1].as_f64().unwrap()))
+    );
+}
+
+/// Asserts that no process of the run in `dir` and no shared-memory file made since `before`
+/// is left.
+pub fn assert_nothing_left(dir: &Path, before: &BTreeSet<String>) {
+    assert!(
+        processes_of(dir).is_empty(),
+        "no process is left: {:?}",
+        processes_of(dir)
+    );
+    let left: Vec<String> = shm_files()
+        .difference(before)
+        .filter(|f| !f.ends_with(".global_mgmt"))
+        .cloned()
+        .collect();
+    assert!(left.is_empty(), "shared memory left behind: {left:?}");
+}

@@ -2,8 +2,8 @@
 //! talking over iceoryx2 shared memory; the in-process mode; the standalone evaluator; bad input.
 
 use lnt_tests::{
-    SHORT, bin, deploy, processes_of, ready_learner, refused, run, scratch, shm_files, stderr, stdout,
-    summary, train_args,
+    SHORT, assert_nothing_left, assert_trained, bin, deploy, ready_learner, refused, run, scratch, shm_files,
+    stderr, stdout, summary, train_args,
 };
 use serde_json::Value;
 use std::path::Path;
@@ -16,27 +16,9 @@ fn two_actor_processes_train_evaluate_and_leave_nothing_behind() {
     let d = dir.to_str().unwrap();
     let before = shm_files();
     let out = deploy(&train_args(d, &["--steps", "1500", "--actors", "2"]));
-    assert!(out.status.success(), "train failed: {}", stderr(&out));
     let s = summary(&dir);
-    assert_eq!(s["total_env_steps"], 1500, "{s}");
+    assert_trained(&s, &out, 1500, 2);
     assert_eq!(s["actors"], 2);
-    assert_eq!(
-        s["actor_processes"],
-        2,
-        "both actors sent transitions, and neither was restarted: {}",
-        stderr(&out)
-    );
-    assert!(
-        s["learner_updates"].as_u64().unwrap() > 100,
-        "the learner trained: {s}"
-    );
-    let evals = s["eval_history"].as_array().unwrap();
-    assert!(evals.len() >= 3, "the evaluator reported: {s}");
-    assert!(
-        evals
-            .iter()
-            .all(|e| (0.0..=1.0).contains(&e[1].as_f64().unwrap()))
-    );
     assert_eq!(s["refused_transitions"], 0);
     for f in [
         "config.toml",
@@ -55,17 +37,7 @@ fn two_actor_processes_train_evaluate_and_leave_nothing_behind() {
             .to_string_lossy()
             .starts_with("events.out.tfevents")
     }));
-    assert!(
-        processes_of(&dir).is_empty(),
-        "no process is left: {:?}",
-        processes_of(&dir)
-    );
-    let left: Vec<String> = shm_files()
-        .difference(&before)
-        .filter(|f| !f.ends_with(".global_mgmt"))
-        .cloned()
-        .collect();
-    assert!(left.is_empty(), "shared memory left behind: {left:?}");
+    assert_nothing_left(&dir, &before);
 
     let eval = deploy(&["eval", "--checkpoint", d, "--steps", "300"]);
     assert!(eval.status.success(), "{}", stderr(&eval));

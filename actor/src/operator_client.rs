@@ -156,6 +156,11 @@ impl<E, S: Service> OperatedEnv<E, S> {
         &self.inner
     }
 
+    /// The wrapped env, mutably.
+    pub fn inner_mut(&mut self) -> &mut E {
+        &mut self.inner
+    }
+
     /// A request that went unanswered, once.
     pub fn take_failure(&mut self) -> Option<Unanswered> {
         self.failure.take()

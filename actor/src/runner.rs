@@ -14,7 +14,7 @@ use iceoryx2::node::Node;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::service::Service;
 use lnt_controller::{Controller, Counters};
-use lnt_envs::task::{self, Task};
+use lnt_envs::task::Task;
 use lnt_nn::noise::ExplorationNoise;
 use lnt_nn::snapshot::SnapshotLayout;
 use lnt_seeding as seeding;
@@ -69,7 +69,7 @@ impl<S: Service> Actor<S> {
     ) -> Result<Self, ActorError> {
         let run = RunName::new(&config.run.name).map_err(|e| ActorError::Input(e.to_string()))?;
         let limits = config.limits();
-        let env = task::make(&config.run.env, &config.task).map_err(|e| ActorError::Input(e.to_string()))?;
+        let env = config.make_env().map_err(|e| ActorError::Input(e.to_string()))?;
         let (obs, act) = (env.observation_space().size(), env.action_space().size());
         let layout = config.snapshot_layout(obs, act);
         let factory = services::hard_reset(node, &run, limits)?;
@@ -95,6 +95,10 @@ impl<S: Service> Actor<S> {
         let env_seed = seeding::derive(root, &["actor", "env"], rank64);
         let controller = Controller::new(config.lnt.clone(), env, env_seed)
             .map_err(|e| ActorError::Input(e.to_string()))?;
+        let mut controller = controller;
+        if let Some(e) = controller.env_mut().inner_mut().take_failure() {
+            return Err(ActorError::Input(e));
+        }
         let start = controller.obs().clone();
         Ok(Actor {
             rank,
@@ -209,6 +213,11 @@ impl<S: Service> Actor<S> {
             .env_mut()
             .set_steps_left(cap.saturating_sub(env_steps));
         let tick = self.controller.step(policies);
+        // A Gymnasium env whose Python failed (a hook raised, returned a value out of range):
+        // the user's code is wrong, and nothing of the broken step is sent.
+        if let Some(e) = self.controller.env_mut().inner_mut().take_failure() {
+            return Err(ActorError::Input(e));
+        }
         if let Some(record) = TransitionRecord::of_tick(&tick, policies.version()) {
             self.adder.add(record, self.controller.counters())?;
         }

@@ -3,7 +3,7 @@
 //! hard reset every episode length; the result is the average forward reward per step. The
 //! evaluation env never touches training: it is its own instance with its own seed.
 
-use lnt_envs::task::{self, Task, TaskConfig};
+use lnt_envs::task::{Task, TaskConfig};
 use lnt_nn::PolicyNet;
 use lnt_nn::layout::AgentLayout;
 use serde::{Deserialize, Serialize};
@@ -47,7 +47,7 @@ pub fn evaluate(
         irreversible += u64::from(step.truth.irreversible);
         obs = step.obs;
         t += 1;
-        if step.truth.needs_hard_reset {
+        if step.terminated || step.truth.needs_hard_reset {
             t = episode_steps;
         }
     }
@@ -77,7 +77,8 @@ impl Evaluator {
         steps: u64,
         seed: u64,
     ) -> Result<Self, String> {
-        let env = task::make(task, config).map_err(|e| e.to_string())?;
+        // The evaluation runs the forward policy only: a Gymnasium env needs no reset reward.
+        let env = lnt_shared::tasks::make(task, config, false).map_err(|e| e.to_string())?;
         Ok(Evaluator {
             env,
             layout,
@@ -86,17 +87,22 @@ impl Evaluator {
         })
     }
 
-    /// Evaluates the actor parameters `actor`.
-    pub fn evaluate(&mut self, actor: &[f32]) -> Evaluation {
+    /// Evaluates the actor parameters `actor`; an error if the env failed outside lnt (a
+    /// Gymnasium env's Python raised).
+    pub fn evaluate(&mut self, actor: &[f32]) -> Result<Evaluation, String> {
         let episode = self.env.episode_steps();
-        evaluate(
+        let e = evaluate(
             self.env.as_mut(),
             &self.layout,
             actor,
             self.steps,
             episode,
             self.seed,
-        )
+        );
+        match self.env.take_failure() {
+            Some(failure) => Err(format!("the evaluation failed: {failure}")),
+            None => Ok(e),
+        }
     }
 }
 
@@ -127,12 +133,12 @@ mod tests {
             .map(|i| ((i * 7919) % 200) as f32 / 1000.0 - 0.1)
             .collect();
         let mut a = Evaluator::new("pusher", &TaskConfig::default(), layout, 250, 3).unwrap();
-        let first = a.evaluate(&actor);
+        let first = a.evaluate(&actor).unwrap();
         assert_eq!(first.episodes, 3, "100-step episodes: 0, 100, 200");
         assert!((0.0..=1.0).contains(&first.reward_per_step));
-        assert_eq!(a.evaluate(&actor), first, "the same start states every time");
+        assert_eq!(a.evaluate(&actor), Ok(first), "the same start states every time");
         let other: Vec<f32> = actor.iter().map(|v| -v).collect();
-        assert_ne!(a.evaluate(&other).reward_per_step, first.reward_per_step);
+        assert_ne!(a.evaluate(&other).unwrap().reward_per_step, first.reward_per_step);
         assert!(Evaluator::new("hopper", &TaskConfig::default(), layout, 10, 0).is_err());
     }
 }

@@ -99,6 +99,12 @@ pub fn run(args: &Args) -> Result<(), Failure> {
             folder.display()
         )));
     }
+    if lnt_shared::tasks::is_gym(&args.env) {
+        return Err(Failure::Input(format!(
+            "render draws lnt's own tasks; {} is a Gymnasium env, which lnt cannot draw (use its render_mode in Python)",
+            args.env
+        )));
+    }
     let config = TaskConfig {
         start_x: args.start_x,
         ..TaskConfig::default()
@@ -204,7 +210,7 @@ fn simulate(env: &mut dyn Task, args: &Args, policy: &mut Policy, wanted: &[usiz
     let mut frames = Vec::with_capacity(wanted.len());
     let mut next = wanted.iter().peekable();
     let caption = |env: &dyn Task, step: usize, rf: Option<f32>, rr: f32, irr: bool| {
-        let scene = env.scene();
+        let scene = env.scene().expect("lnt's own tasks draw themselves");
         let rf = rf.map_or("  -  ".to_string(), |r| format!("{r:.2}"));
         let mut text = format!("{} t={step} r_f={rf} r_r={rr:.2}", env.name());
         if rr > lnt_envs::spec::RESET_THRESHOLD {

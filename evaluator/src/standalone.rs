@@ -5,7 +5,6 @@
 use crate::protocol::Evaluator;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::ipc;
-use lnt_envs::task;
 use lnt_nn::snapshot::SnapshotLayout;
 use lnt_seeding as seeding;
 use lnt_shared::checkpoint::Checkpoint;
@@ -66,7 +65,7 @@ fn evaluator(config: &TrainConfig, layout: &SnapshotLayout, args: &Args) -> Resu
 }
 
 fn layout_of(config: &TrainConfig) -> Result<SnapshotLayout, Failure> {
-    let env = task::make(&config.run.env, &config.task)?;
+    let env = config.make_env()?;
     let (obs, act) = (env.observation_space().size(), env.action_space().size());
     Ok(config.snapshot_layout(obs, act))
 }
@@ -77,7 +76,9 @@ fn from_checkpoint(args: &Args, path: &std::path::Path) -> Result<(), Failure> {
     let layout = layout_of(config)?;
     let snapshot = checkpoint.snapshot(layout.hash(), layout.floats())?;
     let mut evaluator = evaluator(config, &layout, args)?;
-    let e = evaluator.evaluate(layout.forward_actor(&snapshot));
+    let e = evaluator
+        .evaluate(layout.forward_actor(&snapshot))
+        .map_err(Failure::Input)?;
     let line = serde_json::json!({
         "checkpoint": checkpoint.dir.display().to_string(),
         "env": config.run.env,
@@ -137,7 +138,9 @@ fn live(args: &Args, run_dir: &std::path::Path) -> Result<(), Failure> {
             latest = Some(h);
         }
         if let Some(h) = latest {
-            let e = evaluator.evaluate(layout.forward_actor(&params));
+            let e = evaluator
+                .evaluate(layout.forward_actor(&params))
+                .map_err(Failure::Input)?;
             let line = serde_json::json!({
                 "snapshot_version": h.version,
                 "trained_env_steps": h.env_steps,

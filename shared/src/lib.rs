@@ -18,4 +18,5 @@ pub mod cli;
 pub mod ddpg_config;
 pub mod footprint;
 pub mod ipc;
+pub mod tasks;
 pub mod train_config;

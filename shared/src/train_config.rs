@@ -4,9 +4,10 @@
 
 use crate::ddpg_config::{DdpgConfig, TdTarget};
 use crate::footprint;
+use crate::tasks;
 use lnt_controller::{AbortRecord, AbortRule, LntConfig, Mode};
 use lnt_envs::spec::RESET_THRESHOLD;
-use lnt_envs::task::{self, TaskConfig};
+use lnt_envs::task::{Task, TaskConfig, TaskError};
 use lnt_nn::noise::NoiseKind;
 use lnt_nn::snapshot::SnapshotLayout;
 use serde::{Deserialize, Serialize};
@@ -50,7 +51,7 @@ pub enum Cadence {
 pub struct RunSection {
     /// The run's name: it names its shared-memory services (`lnt/<name>/...`).
     pub name: String,
-    /// The task (`lnt_envs::task::TASKS`).
+    /// The task (`lnt_envs::task::TASKS`, or `gym:ID` / `gym:module:callable`).
     pub env: String,
     /// The defaults this run started from.
     pub preset: Preset,
@@ -139,12 +140,30 @@ pub struct Overrides {
     pub inline: bool,
     /// Hard resets by a person.
     pub manual_resets: bool,
+    /// A Gymnasium env's hooks module (made absolute here when it is a `.py` path).
+    pub gym_hooks: Option<String>,
+}
+
+/// A hooks module as the actors will load it: a `.py` path made absolute (they may start in
+/// another directory), checked to exist; a module name as it is.
+fn absolute_module(hooks: &str) -> Result<String, String> {
+    if !hooks.ends_with(".py") {
+        return Ok(hooks.to_string());
+    }
+    std::fs::canonicalize(hooks)
+        .map(|p| p.to_string_lossy().into_owned())
+        .map_err(|e| format!("--gym-hooks '{hooks}': {e}"))
 }
 
 /// The default task of `deploy/lnt train`.
 pub const DEFAULT_ENV: &str = "pusher";
 
 impl TrainConfig {
+    /// The run's env, as every process of the run makes it.
+    pub fn make_env(&self) -> Result<Box<dyn Task>, TaskError> {
+        tasks::make(&self.run.env, &self.task, self.lnt.mode == Mode::Lnt)
+    }
+
     /// The layout of the snapshots the learner publishes, for a task of `obs` × `act` dimensions.
     pub fn snapshot_layout(&self, obs: usize, act: usize) -> SnapshotLayout {
         SnapshotLayout::new(self.forward.layout(obs, act), self.reset.layout(obs, act))
@@ -157,7 +176,12 @@ impl TrainConfig {
 
     fn resolve_text(preset: Preset, overrides: &Overrides, name: &str) -> Result<Self, String> {
         let env = overrides.env.clone().unwrap_or_else(|| DEFAULT_ENV.to_string());
-        let probe = task::make(&env, &TaskConfig::default()).map_err(|e| e.to_string())?;
+        let mode = overrides.mode.unwrap_or(Mode::Lnt);
+        let task = TaskConfig {
+            gym_hooks: overrides.gym_hooks.as_deref().map(absolute_module).transpose()?,
+            ..TaskConfig::default()
+        };
+        let probe = tasks::probe(&env, &task, mode == Mode::Lnt).map_err(|e| e.to_string())?;
         let episode = probe.episode_steps() as u32;
         let (quick, noise) = (preset == Preset::Quick, NoiseKind::kim());
         // Quick runs move the targets 5× faster (τ = 0.005, the common DDPG/TD3 value): with
@@ -198,9 +222,9 @@ impl TrainConfig {
                 inline: overrides.inline,
                 manual_resets: overrides.manual_resets,
             },
-            task: TaskConfig::default(),
+            task,
             lnt: LntConfig {
-                mode: overrides.mode.unwrap_or(Mode::Lnt),
+                mode,
                 forward_steps: episode,
                 reset_steps: episode,
                 abort_rule: overrides.abort_rule.unwrap_or(AbortRule::Min),
@@ -244,7 +268,7 @@ impl TrainConfig {
     fn validate_text(&self) -> Result<(), String> {
         let r = &self.run;
         crate::ipc::RunName::new(&r.name).map_err(|e| e.to_string())?;
-        let env = task::make(&r.env, &self.task).map_err(|e| e.to_string())?;
+        let env = self.make_env().map_err(|e| e.to_string())?;
         if r.actors == 0 || r.actors > crate::ipc::messages::MAX_ACTORS {
             let most = crate::ipc::messages::MAX_ACTORS;
             return Err(format!("actors must be between 1 and {most}, got {}", r.actors));

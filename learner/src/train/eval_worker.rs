@@ -11,7 +11,7 @@ use std::thread::JoinHandle;
 /// The thread and its two channels.
 pub struct EvalWorker {
     requests: Option<Sender<(u64, Vec<f32>)>>,
-    results: Receiver<(u64, Evaluation)>,
+    results: Receiver<(u64, Result<Evaluation, String>)>,
     thread: Option<JoinHandle<()>>,
     pending: usize,
 }
@@ -55,20 +55,21 @@ impl EvalWorker {
         }
     }
 
-    /// The evaluations finished since the last call, in the order requested.
-    pub fn finished(&mut self) -> Vec<(u64, Evaluation)> {
+    /// The evaluations finished since the last call, in the order requested; an error if one
+    /// failed (the env's Python raised).
+    pub fn finished(&mut self) -> Result<Vec<(u64, Evaluation)>, String> {
         let done: Vec<_> = self.results.try_iter().collect();
         self.pending -= done.len();
-        done
+        done.into_iter().map(|(at, e)| e.map(|e| (at, e))).collect()
     }
 
     /// Waits for every requested evaluation and stops the thread.
-    pub fn drain(mut self) -> Vec<(u64, Evaluation)> {
+    pub fn drain(mut self) -> Result<Vec<(u64, Evaluation)>, String> {
         self.requests = None;
         let done: Vec<_> = self.results.iter().collect();
         if let Some(t) = self.thread.take() {
             let _ = t.join();
         }
-        done
+        done.into_iter().map(|(at, e)| e.map(|e| (at, e))).collect()
     }
 }

@@ -17,7 +17,6 @@ use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::service::Service;
 use lnt_controller::{Counters, Phase};
-use lnt_envs::task;
 use lnt_nn::QEnsemble;
 use lnt_nn::snapshot::SnapshotLayout;
 use lnt_seeding::{self as seeding, Rng};
@@ -85,7 +84,7 @@ impl<S: Service> Learner<S> {
     pub fn new(node: &Node<S>, config: &TrainConfig) -> Result<Self, TrainError> {
         let run = RunName::new(&config.run.name)?;
         let limits = config.limits();
-        let probe = task::make(&config.run.env, &config.task)?;
+        let probe = config.make_env()?;
         let (obs, act) = (probe.observation_space().size(), probe.action_space().size());
         let layout = config.snapshot_layout(obs, act);
         let root = config.run.seed;

@@ -54,9 +54,16 @@ use std::rc::Rc;
 /// Flags of `deploy/lnt train`.
 #[derive(clap::Args, Debug, Clone)]
 pub struct Args {
-    /// The task: cliff_cheetah, cliff_walker, pusher, ball_in_cup or peg_insertion [default: pusher].
+    /// The task: cliff_cheetah, cliff_walker, pusher, ball_in_cup or peg_insertion, or a
+    /// Gymnasium env: gym:ID (gym:Pusher-v5) or gym:MODULE:CALLABLE (a constructor in a module
+    /// or a .py file) [default: pusher].
     #[arg(long)]
     pub env: Option<String>,
+    /// A Gymnasium env's Leave No Trace hooks: a .py file or a module defining reset_reward(obs)
+    /// (for --mode lnt), REWARD_RANGE or forward_reward(obs, action, reward), and optionally
+    /// irreversible(obs) and ENV_KWARGS (docs/design/gymnasium.md).
+    #[arg(long, value_name = "MODULE")]
+    pub gym_hooks: Option<String>,
     /// The protocol: lnt, status-quo (a hard reset after every forward episode, the episodic
     /// baseline) or forward-only (never a reset) [default: lnt].
     #[arg(long)]
@@ -98,7 +105,7 @@ pub struct Args {
     /// Go on with the run in --run-dir from its checkpoint: its configuration, both agents, the
     /// replay, the counters and the history. Only --steps (a larger budget) may change;
     /// --inline may be repeated for a run made with it.
-    #[arg(long, requires = "run_dir", conflicts_with_all = ["env", "mode", "actors", "seed", "q_min", "ensemble", "abort_rule", "reset_attempts", "settings", "manual_resets"])]
+    #[arg(long, requires = "run_dir", conflicts_with_all = ["env", "gym_hooks", "mode", "actors", "seed", "q_min", "ensemble", "abort_rule", "reset_attempts", "settings", "manual_resets"])]
     pub resume: bool,
     /// Run the actors inside this process, deterministically (the same seed gives the same
     /// summary, timings aside).

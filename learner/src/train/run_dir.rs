@@ -98,6 +98,7 @@ pub fn prepare(args: &Args) -> Result<(TrainConfig, PathBuf, Option<Checkpoint>)
         reset_attempts: args.reset_attempts,
         inline: args.inline,
         manual_resets: args.manual_resets,
+        gym_hooks: args.gym_hooks.clone(),
     };
     // Check everything before touching the disk.
     let resolve = |name: &str| {
@@ -110,6 +111,17 @@ pub fn prepare(args: &Args) -> Result<(TrainConfig, PathBuf, Option<Checkpoint>)
             .clone()
             .unwrap_or_else(|| lnt_shared::train_config::DEFAULT_ENV.into());
         let mode = args.mode.unwrap_or(Mode::Lnt);
+        // A Gymnasium target may hold ':' and '/' (gym:envs/mine.py:make): one folder name.
+        let env: String = env
+            .chars()
+            .map(|c| {
+                if c.is_ascii_alphanumeric() || "-_.".contains(c) {
+                    c
+                } else {
+                    '_'
+                }
+            })
+            .collect();
         PathBuf::from(format!("runs/train-{env}-{mode}-{}", utc_stamp()))
     });
     if dir.exists() && !dir.is_dir() {

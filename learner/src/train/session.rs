@@ -111,11 +111,14 @@ impl Session {
         }
     }
 
-    fn collect(&mut self) -> Option<f64> {
-        let done = self.evals.as_mut().map(EvalWorker::finished).unwrap_or_default();
+    fn collect(&mut self) -> Result<Option<f64>, TrainError> {
+        let done = match self.evals.as_mut() {
+            Some(w) => w.finished().map_err(eval_failed)?,
+            None => Vec::new(),
+        };
         self.eval_history
             .extend(done.iter().map(|(at, e)| (*at, e.reward_per_step)));
-        done.last().map(|(_, e)| e.reward_per_step)
+        Ok(done.last().map(|(_, e)| e.reward_per_step))
     }
 
     /// Everything due after one poll of the learner: evaluations, reports, heartbeats, checkpoints.
@@ -128,7 +131,7 @@ impl Session {
             let every = learner.config().learner.eval_every;
             self.next_eval = (steps / every + 1) * every;
         }
-        let fresh = self.collect();
+        let fresh = self.collect()?;
         let now = Instant::now();
         if now.duration_since(self.last_heartbeat) >= HEARTBEAT {
             self.last_heartbeat = now;
@@ -204,7 +207,10 @@ impl Session {
         if self.history.last().is_none_or(|h| h.env_steps != steps) {
             self.request_eval(learner);
         }
-        let done = self.evals.take().map(EvalWorker::drain).unwrap_or_default();
+        let done = match self.evals.take() {
+            Some(w) => w.drain().map_err(eval_failed)?,
+            None => Vec::new(),
+        };
         self.eval_history
             .extend(done.iter().map(|(at, e)| (*at, e.reward_per_step)));
         let wall_s = self.wall_s();
@@ -215,4 +221,9 @@ impl Session {
         summary.write(&self.run_dir)?;
         Ok(summary)
     }
+}
+
+/// An evaluation that failed in the env's Python: the user's env or hooks are wrong.
+fn eval_failed(e: String) -> TrainError {
+    TrainError::Task(lnt_envs::task::TaskError::Unavailable(e))
 }

@@ -21,16 +21,22 @@ pub const TASKS: [&str; 5] = [
 /// A continuous task: an [`Env`] with observations and actions in `Vec<f32>` (actions in
 /// [-1, 1]^d) that also knows its name, its episode length and how to draw its state.
 pub trait Task: Env<Obs = Vec<f32>, Action = Vec<f32>> + Send {
-    /// The registry name (`cliff_cheetah`, ...).
-    fn name(&self) -> &'static str;
+    /// The registry name (`cliff_cheetah`, ..., `gym:Pusher-v5`).
+    fn name(&self) -> &str;
     /// The episode length T (steps) for forward and reset episodes. The env never truncates by
     /// itself: the caller (the LNT controller) enforces T, since a reset episode can start
     /// mid-way through the env's life.
     fn episode_steps(&self) -> usize;
     /// Simulated seconds per step.
     fn control_dt(&self) -> f32;
-    /// The current state as shapes, for a picture.
-    fn scene(&self) -> Scene;
+    /// The current state as shapes, for a picture; `None` for a task lnt cannot draw (a
+    /// Gymnasium env).
+    fn scene(&self) -> Option<Scene>;
+    /// A failure outside lnt's code since the last look (a Gymnasium env's Python raised), once.
+    /// The step that met it reported a broken state; the run cannot go on.
+    fn take_failure(&mut self) -> Option<String> {
+        None
+    }
 }
 
 /// Options of every task, as they come from a config file or the command line.
@@ -45,6 +51,9 @@ pub struct TaskConfig {
     /// Cliff tasks only: moves the start pose to this x (m), e.g. near the edge to watch a fall.
     /// The reset reward still measures the distance from x = 0.
     pub start_x: Option<f64>,
+    /// Gymnasium envs only (`gym:...`): the Python module of the user's Leave No Trace hooks (a
+    /// `.py` path, absolute once resolved, or an importable module name).
+    pub gym_hooks: Option<String>,
 }
 
 /// Why [`make`] refused.
@@ -54,15 +63,21 @@ pub enum TaskError {
     Unknown(String),
     /// The config is invalid; the message names the field and the value.
     BadConfig(String),
+    /// The env could not be made (a Gymnasium env: Python's error, with what lnt was doing).
+    Unavailable(String),
 }
 
 impl fmt::Display for TaskError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             TaskError::Unknown(name) => {
-                write!(f, "unknown task '{name}' (expected one of: {})", TASKS.join(", "))
+                write!(
+                    f,
+                    "unknown task '{name}' (expected one of: {}, or gym:ID for a Gymnasium env)",
+                    TASKS.join(", ")
+                )
             }
-            TaskError::BadConfig(m) => f.write_str(m),
+            TaskError::BadConfig(m) | TaskError::Unavailable(m) => f.write_str(m),
         }
     }
 }
@@ -101,6 +116,11 @@ impl TaskConfig {
         if !(scale.is_finite() && (0.0..=100.0).contains(&scale)) {
             return Err(TaskError::BadConfig(format!(
                 "{task}: init_noise_scale must be a finite number in [0, 100], got {scale}"
+            )));
+        }
+        if self.gym_hooks.is_some() {
+            return Err(TaskError::BadConfig(format!(
+                "{task}: gym_hooks (--gym-hooks) applies only to Gymnasium envs (gym:ID)"
             )));
         }
         let start_x = match self.start_x {
@@ -301,7 +321,7 @@ impl<M: Model> Env for TaskEnv<M> {
 }
 
 impl<M: Model> Task for TaskEnv<M> {
-    fn name(&self) -> &'static str {
+    fn name(&self) -> &str {
         M::NAME
     }
 
@@ -313,7 +333,7 @@ impl<M: Model> Task for TaskEnv<M> {
         self.model.control_dt()
     }
 
-    fn scene(&self) -> Scene {
-        self.model.scene()
+    fn scene(&self) -> Option<Scene> {
+        Some(self.model.scene())
     }
 }

@@ -9,7 +9,12 @@ The hooks module (a file path or an importable module) may define:
 - reset_reward(obs) -> float in [0, 1]: r_r, required for Leave No Trace;
 - irreversible(obs) -> bool: ground truth, counted like lnt's own tasks' (default: never);
 - forward_reward(obs, action, reward) -> float in [0, 1], or REWARD_RANGE = (low, high), which
-  rescales the env's reward linearly and clips it to [0, 1] (one of the two is required).
+  rescales the env's reward linearly and clips it to [0, 1] (one of the two is required);
+- ENV_KWARGS = {...}: keyword arguments of gym.make (an env id only).
+
+The env's TimeLimit wrapper is taken off (its limit becomes lnt's episode length T): under Leave
+No Trace a forward episode begins where a reset ended, not at env.reset, and the controller
+enforces T for both kinds of episode.
 """
 
 import importlib
@@ -47,11 +52,24 @@ class Bridge:
     def __init__(self, target, hooks, need_reset_reward):
         import gymnasium as gym
 
+        self.hooks = load_module(hooks) if hooks else None
+        get = lambda name: getattr(self.hooks, name, None) if self.hooks else None
+        kwargs = get("ENV_KWARGS") or {}
+        if not isinstance(kwargs, dict):
+            raise HookError(f"ENV_KWARGS must be a dict of gym.make's keyword arguments, got {kwargs!r}")
         if ":" in target:
+            if kwargs:
+                raise HookError("ENV_KWARGS applies to an env id; a constructor (module:callable) takes none")
             module, callable_name = target.rsplit(":", 1)
-            self.env = getattr(load_module(module), callable_name)()
+            make = getattr(load_module(module), callable_name, None)
+            if make is None:
+                raise HookError(f"the module '{module}' has no '{callable_name}'")
+            self.env = make()
+            if not isinstance(self.env, gym.Env):
+                raise HookError(f"{target} returned {type(self.env).__name__}, not a gymnasium.Env")
         else:
-            self.env = gym.make(target)
+            self.env = gym.make(target, **kwargs)
+        self.max_steps = self._take_off_time_limit(gym)
         for what, space in (("observation", self.env.observation_space), ("action", self.env.action_space)):
             if not isinstance(space, gym.spaces.Box) or len(space.shape) != 1:
                 raise HookError(f"the env's {what} space is {space}; lnt needs a one-dimensional Box")
@@ -59,8 +77,6 @@ class Bridge:
         if not (np.all(np.isfinite(low)) and np.all(np.isfinite(high))):
             raise HookError(f"the env's action space {self.env.action_space} is unbounded")
         self.low, self.high = low, high
-        self.hooks = load_module(hooks) if hooks else None
-        get = lambda name: getattr(self.hooks, name, None) if self.hooks else None
         self.reset_reward = get("reset_reward")
         self.irreversible = get("irreversible")
         self.forward_reward = get("forward_reward")
@@ -75,16 +91,31 @@ class Bridge:
                 raise HookError(f"REWARD_RANGE must be two finite numbers, low < high; got {self.reward_range}")
             self.reward_range = (lo, hi)
 
+    def _take_off_time_limit(self, gym):
+        """Removes every TimeLimit wrapper from the env's chain; returns the smallest limit, or 0."""
+        limits, parent, env = [], None, self.env
+        while isinstance(env, gym.Wrapper):
+            if isinstance(env, gym.wrappers.TimeLimit):
+                limits.append(int(env._max_episode_steps))
+                if parent is None:
+                    self.env = env.env
+                else:
+                    parent.env = env.env
+            else:
+                parent = env
+            env = env.env
+        if not limits and self.env.spec is not None and self.env.spec.max_episode_steps:
+            limits.append(int(self.env.spec.max_episode_steps))
+        return min(limits) if limits else 0
+
     def bounds(self):
         """The action box: (low, high), lists of floats."""
         return self.low.tolist(), self.high.tolist()
 
     def shape(self):
         """(observation size, action size, episode steps or 0, seconds per step or 0)."""
-        spec = self.env.spec
-        steps = spec.max_episode_steps if spec is not None and spec.max_episode_steps else 0
         dt = float(getattr(self.env.unwrapped, "dt", 0.0) or 0.0)
-        return self.env.observation_space.shape[0], self.env.action_space.shape[0], steps, dt
+        return self.env.observation_space.shape[0], self.env.action_space.shape[0], self.max_steps, dt
 
     def _state(self, obs):
         rr = unit("reset_reward", self.reset_reward(obs)) if self.reset_reward else 0.0

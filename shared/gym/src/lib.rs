@@ -14,6 +14,8 @@
 //! state (`needs_hard_reset`), and the error waits in [`GymTask::take_failure`].
 
 use lnt_envs::env::{Env, GroundTruth, Reset, Space, Step};
+use lnt_envs::scene::Scene;
+use lnt_envs::task::Task;
 use pyo3::prelude::*;
 use pyo3::types::PyBytes;
 use std::ffi::CString;
@@ -39,7 +41,8 @@ pub struct GymSpec {
     /// Whether the run needs `reset_reward` (Leave No Trace does; the status quo does not).
     pub needs_reset_reward: bool,
     /// The virtual environment whose packages the interpreter uses: `LNT_GYM_VENV`, else an
-    /// activated `VIRTUAL_ENV`, else none (the interpreter's own packages).
+    /// activated `VIRTUAL_ENV`, else the `.venv-gym` of the checkout the binary was built in,
+    /// else none (the interpreter's own packages).
     pub venv: Option<PathBuf>,
 }
 
@@ -53,9 +56,22 @@ impl GymSpec {
             needs_reset_reward,
             venv: std::env::var_os("LNT_GYM_VENV")
                 .or_else(|| std::env::var_os("VIRTUAL_ENV"))
-                .map(PathBuf::from),
+                .map(PathBuf::from)
+                .or_else(checkout_venv),
         })
     }
+}
+
+/// The `.venv-gym` (made by `deploy/gym-venv`) of the checkout this binary was built in: the
+/// first folder above the executable that holds one (`target/release/lnt-actor` is three
+/// levels below it, a test binary in `target/release/deps/` four).
+fn checkout_venv() -> Option<PathBuf> {
+    let exe = std::env::current_exe().ok()?;
+    exe.ancestors()
+        .skip(1)
+        .take(6)
+        .map(|dir| dir.join(".venv-gym"))
+        .find(|venv| venv.join("bin/python").exists())
 }
 
 /// Adds a virtual environment's packages to the embedded interpreter's path.
@@ -81,7 +97,11 @@ fn error(py: Python<'_>, doing: &str, e: PyErr) -> GymError {
         .get_type(py)
         .name()
         .map_or_else(|_| "error".into(), |n| n.to_string());
-    let hint = if kind == "ModuleNotFoundError" {
+    let packages = ["gymnasium", "numpy", "mujoco"];
+    let missing_package = packages
+        .iter()
+        .any(|p| detail.contains(&format!("No module named '{p}")));
+    let hint = if kind == "ModuleNotFoundError" && missing_package {
         " (install the Python side with `deploy/gym-venv DIR` and name it with LNT_GYM_VENV=DIR, or activate the venv)"
     } else {
         ""
@@ -96,6 +116,7 @@ pub struct GymTask {
     observation: Space,
     action: Space,
     episode_steps: usize,
+    own_episode_steps: usize,
     control_dt: f32,
     /// The action box's centre and half-width per dimension.
     action_map: Vec<(f64, f64)>,
@@ -152,6 +173,7 @@ impl GymTask {
                 observation: Space::uniform_box(obs, f32::NEG_INFINITY, f32::INFINITY),
                 action: Space::uniform_box(act, -1.0, 1.0),
                 episode_steps: steps,
+                own_episode_steps: steps,
                 control_dt: dt as f32,
                 action_map,
                 action_bytes: Vec::with_capacity(8 * act),
@@ -161,23 +183,18 @@ impl GymTask {
         })
     }
 
-    /// The name, `gym:TARGET`.
-    pub fn name(&self) -> &str {
-        &self.name
+    /// The env's own episode length (its TimeLimit's, taken off), 0 if it has none.
+    pub fn own_episode_steps(&self) -> usize {
+        self.own_episode_steps
     }
 
-    /// The env's own episode length (`max_episode_steps`), 0 if it has none.
-    pub fn episode_steps(&self) -> usize {
-        self.episode_steps
-    }
-
-    /// Simulated seconds per step (the env's `dt`), 0 if it does not say.
-    pub fn control_dt(&self) -> f32 {
-        self.control_dt
+    /// Sets lnt's episode length T (the env's own by default).
+    pub fn set_episode_steps(&mut self, steps: usize) {
+        self.episode_steps = steps;
     }
 
     /// A failure in Python since the last look, once.
-    pub fn take_failure(&mut self) -> Option<GymError> {
+    pub fn take_gym_failure(&mut self) -> Option<GymError> {
         self.failure.take()
     }
 
@@ -211,16 +228,17 @@ impl Env for GymTask {
     }
 
     fn reset(&mut self, seed: Option<u64>) -> Reset<Vec<f32>> {
-        let out = Python::attach(|py| -> Result<(Vec<u8>, f32, bool), GymError> {
-            self.bridge
-                .bind(py)
-                .call_method1("reset", (seed,))
-                .and_then(|r| r.extract())
-                .map_err(|e| error(py, "the Gymnasium env's reset failed", e))
+        let out = Python::attach(|py| -> Result<(Vec<f32>, f32, bool), GymError> {
+            let r = self.bridge.bind(py).call_method1("reset", (seed,));
+            r.and_then(|r| {
+                let (obs, rr, irr): (Bound<'_, PyBytes>, f32, bool) = r.extract()?;
+                Ok((floats(obs.as_bytes()), rr, irr))
+            })
+            .map_err(|e| error(py, "the Gymnasium env's reset failed", e))
         });
         match out {
             Ok((obs, reward_reset, irreversible)) => {
-                self.last_obs = floats(&obs);
+                self.last_obs = obs;
                 Reset {
                     obs: self.last_obs.clone(),
                     reward_reset,
@@ -248,18 +266,22 @@ impl Env for GymTask {
             .zip(&self.action_map)
             .map(|(a, (centre, half))| centre + half * f64::from(a.clamp(-1.0, 1.0)));
         self.action_bytes.extend(mapped.flat_map(f64::to_le_bytes));
-        type Out = (Vec<u8>, f32, f32, bool, bool, bool);
+        type Out = (Vec<f32>, f32, f32, bool, bool, bool);
         let out = Python::attach(|py| -> Result<Out, GymError> {
             let bytes = PyBytes::new(py, &self.action_bytes);
-            self.bridge
-                .bind(py)
-                .call_method1("step", (bytes,))
-                .and_then(|r| r.extract())
-                .map_err(|e| error(py, "the Gymnasium env's step failed", e))
+            let r = self.bridge.bind(py).call_method1("step", (bytes,));
+            // The observation is read straight from Python's bytes (a Vec<u8> extraction
+            // would go through the sequence protocol, one byte at a time).
+            r.and_then(|r| {
+                let (obs, rf, rr, te, tr, irr): (Bound<'_, PyBytes>, f32, f32, bool, bool, bool) =
+                    r.extract()?;
+                Ok((floats(obs.as_bytes()), rf, rr, te, tr, irr))
+            })
+            .map_err(|e| error(py, "the Gymnasium env's step failed", e))
         });
         match out {
             Ok((obs, reward_forward, reward_reset, terminated, truncated, irreversible)) => {
-                self.last_obs = floats(&obs);
+                self.last_obs = obs;
                 Step {
                     obs: self.last_obs.clone(),
                     reward_forward,
@@ -274,6 +296,30 @@ impl Env for GymTask {
             }
             Err(e) => self.broken(e),
         }
+    }
+}
+
+/// lnt's episode length and the failure slot; a Gymnasium env has no picture lnt can draw.
+impl Task for GymTask {
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    fn episode_steps(&self) -> usize {
+        self.episode_steps
+    }
+
+    /// The env's `dt`, 0 if it does not say.
+    fn control_dt(&self) -> f32 {
+        self.control_dt
+    }
+
+    fn scene(&self) -> Option<Scene> {
+        None
+    }
+
+    fn take_failure(&mut self) -> Option<String> {
+        self.failure.take().map(|e| e.0)
     }
 }
 

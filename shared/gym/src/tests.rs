@@ -1,15 +1,13 @@
 //! These tests step real Gymnasium envs: the Python side must be installed, by `deploy/gym-venv`
-//! (which `.ci/run` runs) into the repository's `.venv-gym`, or named by `LNT_GYM_VENV` or an
-//! activated `VIRTUAL_ENV`.
+//! (which `.ci/run` runs) into the repository's `.venv-gym` (found above the test binary), or
+//! named by `LNT_GYM_VENV` or an activated `VIRTUAL_ENV`.
 
 use super::*;
+use lnt_envs::task::Task;
 
-/// The spec of `name`, with the repository's `.venv-gym` where no venv is named.
+/// The spec of `name` (its venv: the repository's `.venv-gym` where no venv is named).
 fn spec(name: &str, hooks: Option<&str>, needs_reset_reward: bool) -> GymSpec {
-    let mut s = GymSpec::parse(name, hooks, needs_reset_reward).expect("a gym name");
-    let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../.venv-gym");
-    s.venv = s.venv.or(Some(repo));
-    s
+    GymSpec::parse(name, hooks, needs_reset_reward).expect("a gym name")
 }
 
 /// A hooks file in a fresh directory.
@@ -54,8 +52,18 @@ fn pusher_steps_with_both_rewards_and_resets_by_seed() {
         assert!((0.0..=1.0).contains(&s.reward_forward) && (0.0..=1.0).contains(&s.reward_reset));
         assert_eq!(s.obs.len(), 23);
         assert!(!s.truth.needs_hard_reset);
+        assert!(!s.truncated, "the env's TimeLimit is off: lnt enforces T");
     }
     assert!(env.take_failure().is_none());
+}
+
+#[test]
+fn env_kwargs_reach_gym_make() {
+    let text =
+        "REWARD_RANGE = (-1.0, 10.0)\nENV_KWARGS = {'exclude_current_positions_from_observation': False}\n";
+    let env = GymTask::new(&spec("gym:HalfCheetah-v5", Some(&hooks("kwargs", text)), false)).unwrap();
+    assert_eq!(env.observation_space().size(), 18, "x is in the observation");
+    assert_eq!(env.episode_steps(), 1000);
 }
 
 #[test]
@@ -102,7 +110,7 @@ fn a_hook_out_of_range_or_raising_is_reported_and_the_step_is_broken() {
         "REWARD_RANGE = (-4.0, 0.0)\ndef reset_reward(obs):\n    return 2.0 if obs[0] > -100 else 0.0\n";
     let mut env = pusher(text, "out-of-range").unwrap();
     env.reset(Some(0));
-    let e = env.take_failure().expect("the reset reward 2.0 is refused").0;
+    let e = env.take_failure().expect("the reset reward 2.0 is refused");
     assert!(e.contains("reset_reward returned 2"), "{e}");
     let raising = "REWARD_RANGE = (-4.0, 0.0)\ncalls = [0]\ndef reset_reward(obs):\n    calls[0] += 1\n    if calls[0] > 1:\n        raise ValueError('no puck')\n    return 0.5\n";
     let mut env = pusher(raising, "raising").unwrap();
@@ -110,6 +118,6 @@ fn a_hook_out_of_range_or_raising_is_reported_and_the_step_is_broken() {
     assert!(env.take_failure().is_none());
     let s = env.step(&vec![0.0; 7]);
     assert!(s.truth.needs_hard_reset && s.truncated);
-    let e = env.take_failure().unwrap().0;
+    let e = env.take_failure().unwrap();
     assert!(e.contains("ValueError") && e.contains("no puck"), "{e}");
 }

@@ -1,0 +1,86 @@
+"""Stable-Baselines3's TD3 on a Gymnasium env with lnt's forward-agent settings, for
+`deploy/lnt bench learn`: the deterministic policy's episodic return every EVAL_EVERY env steps,
+and the training env steps per second (evaluations excluded), as JSON lines on stdout.
+
+    python sb3_td3.py ENV STEPS SEED EVAL_EVERY EVAL_EPISODES THREADS
+"""
+
+import json
+import sys
+import time
+
+import gymnasium as gym
+import numpy as np
+import torch
+from stable_baselines3 import TD3
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.noise import NormalActionNoise
+
+
+def episode_return(model, env, seed):
+    obs, _ = env.reset(seed=seed)
+    total, done = 0.0, False
+    while not done:
+        action, _ = model.predict(obs, deterministic=True)
+        obs, reward, terminated, truncated, _ = env.step(action)
+        total += float(reward)
+        done = terminated or truncated
+    return total
+
+
+class Evaluations(BaseCallback):
+    """Evaluates at every EVAL_EVERY env steps and keeps the time it took out of the training time."""
+
+    def __init__(self, env_id, every, episodes, seed):
+        super().__init__()
+        self.env = gym.make(env_id)
+        self.every, self.episodes, self.seed = every, episodes, seed
+        self.eval_seconds = 0.0
+
+    def _on_step(self):
+        if self.num_timesteps % self.every == 0:
+            t = time.perf_counter()
+            returns = [episode_return(self.model, self.env, 10_000 + self.seed * 100 + i) for i in range(self.episodes)]
+            self.eval_seconds += time.perf_counter() - t
+            print(json.dumps({"env_steps": self.num_timesteps, "return": float(np.mean(returns)), "returns": returns}), flush=True)
+        return True
+
+
+def main():
+    env_id, steps, seed, every, episodes, threads = sys.argv[1], *map(int, sys.argv[2:7])
+    torch.set_num_threads(threads)
+    env = gym.make(env_id)
+    act = env.action_space.shape[0]
+    model = TD3(
+        "MlpPolicy",
+        env,
+        learning_rate=1e-3,
+        buffer_size=500_000,
+        learning_starts=1000,
+        batch_size=64,
+        tau=0.005,
+        gamma=0.99,
+        train_freq=1,
+        gradient_steps=1,
+        action_noise=NormalActionNoise(np.zeros(act), 0.1 * np.ones(act)),
+        policy_delay=2,
+        target_policy_noise=0.2,
+        target_noise_clip=0.5,
+        policy_kwargs=dict(net_arch=[400, 300]),
+        device="cpu",
+        seed=seed,
+        verbose=0,
+    )
+    callback = Evaluations(env_id, every, episodes, seed)
+    t = time.perf_counter()
+    model.learn(steps, callback=callback)
+    wall = time.perf_counter() - t
+    train = wall - callback.eval_seconds
+    print(json.dumps({
+        "done": True, "env_steps": steps, "train_s": train, "steps_per_s": steps / train,
+        "torch": torch.__version__, "threads": torch.get_num_threads(),
+    }), flush=True)
+
+
+if __name__ == "__main__":
+    main()
