@@ -160,20 +160,23 @@ impl<S: Service> Actor<S> {
         // Only the reads count as IPC; building the networks from a snapshot is the actor's work.
         self.adder.add_ipc_time(t.elapsed());
         if fresh {
-            let version = self.snapshots.header().map_or(0, |h| h.version);
+            let (version, updates) = self
+                .snapshots
+                .header()
+                .map_or((0, 0), |h| (h.version, h.learner_updates));
             match &mut self.policies {
-                Some(p) => p.load(self.snapshots.params(), version),
+                Some(p) => p.load(self.snapshots.params(), version, updates),
                 None => {
                     let noise = self.noise.take().expect("noise is set until the first snapshot");
                     let check = (self.config.lnt.abort_rule, self.config.lnt.q_min);
                     let start = self.start.clone();
                     let p = SnapshotPolicies::new(
                         self.layout,
-                        self.snapshots.params(),
-                        version,
+                        (self.snapshots.params(), version, updates),
                         noise,
                         check,
                         start,
+                        (self.config.forward.random_warmup, self.config.reset.random_warmup),
                     );
                     self.policies = Some(p);
                 }

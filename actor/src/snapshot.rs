@@ -36,18 +36,23 @@ pub struct SnapshotPolicies {
     recomputed: u64,
     start: Vec<f32>,
     armed_at: Option<u64>,
+    /// Which agents act uniformly at random while the snapshot is untrained (forward, reset).
+    random_warmup: (bool, bool),
+    untrained: bool,
 }
 
 impl SnapshotPolicies {
-    /// The policies of `snapshot` (version `version`), exploring with the given noise processes;
-    /// abort checks fold by `rule` against `q_min` once armed at the initial observation `start`.
+    /// The policies of `snapshot` (version `version`, taken after `learner_updates` updates),
+    /// exploring with the given noise processes; abort checks fold by `rule` against `q_min` once
+    /// armed at the initial observation `start`. The agents `random_warmup` names (forward,
+    /// reset) act uniformly at random until a snapshot of a trained learner arrives.
     pub fn new(
         layout: SnapshotLayout,
-        snapshot: &[f32],
-        version: u64,
+        (snapshot, version, learner_updates): (&[f32], u64, u64),
         noise: (ExplorationNoise, ExplorationNoise),
         (rule, q_min): (AbortRule, f32),
         start: Vec<f32>,
+        random_warmup: (bool, bool),
     ) -> Self {
         let reset_arena = layout.reset_arena(snapshot);
         let mut p = SnapshotPolicies {
@@ -64,6 +69,8 @@ impl SnapshotPolicies {
             recomputed: 0,
             start,
             armed_at: None,
+            random_warmup,
+            untrained: learner_updates == 0,
         };
         p.try_to_arm();
         p
@@ -88,9 +95,11 @@ impl SnapshotPolicies {
         self.armed_at
     }
 
-    /// Takes the networks of a newer snapshot; the noise processes go on.
-    pub fn load(&mut self, snapshot: &[f32], version: u64) {
+    /// Takes the networks of a newer snapshot (after `learner_updates` updates); the noise
+    /// processes go on.
+    pub fn load(&mut self, snapshot: &[f32], version: u64, learner_updates: u64) {
         let l = self.layout;
+        self.untrained = learner_updates == 0;
         self.forward = PolicyNet::new(&l.forward, l.forward_actor(snapshot));
         self.reset = PolicyNet::new(&l.reset, l.reset_arena(snapshot));
         self.ensemble = QEnsemble::new(&l.reset, l.reset_arena(snapshot));
@@ -118,15 +127,23 @@ impl SnapshotPolicies {
 impl Policies<Vec<f32>, Vec<f32>> for SnapshotPolicies {
     fn forward_action(&mut self, obs: &Vec<f32>) -> Vec<f32> {
         let mut a = vec![0.0; self.layout.forward.dims.act];
-        self.forward.act(obs, &mut a);
-        self.forward_noise.perturb(&mut a);
+        if self.untrained && self.random_warmup.0 {
+            self.forward_noise.uniform(&mut a);
+        } else {
+            self.forward.act(obs, &mut a);
+            self.forward_noise.perturb(&mut a);
+        }
         a
     }
 
     fn reset_action(&mut self, obs: &Vec<f32>) -> Vec<f32> {
         let mut a = vec![0.0; self.layout.reset.dims.act];
-        self.reset.act(obs, &mut a);
-        self.reset_noise.perturb(&mut a);
+        if self.untrained && self.random_warmup.1 {
+            self.reset_noise.uniform(&mut a);
+        } else {
+            self.reset.act(obs, &mut a);
+            self.reset_noise.perturb(&mut a);
+        }
         a
     }
 

@@ -213,3 +213,47 @@ fn an_operator_that_answers_at_once_is_never_taken_for_gone() {
     }
     operator.join().unwrap();
 }
+
+#[test]
+fn a_random_warm_up_acts_uniformly_until_the_learner_has_trained() {
+    use crate::snapshot::SnapshotPolicies;
+    use lnt_controller::{AbortRule, Policies};
+    use lnt_nn::noise::{ExplorationNoise, NoiseKind};
+    use lnt_shared::ddpg_config::DdpgConfig;
+    let small = DdpgConfig {
+        hidden1: 8,
+        hidden2: 4,
+        critics: 1,
+        ..DdpgConfig::default()
+    };
+    let layout = lnt_nn::snapshot::SnapshotLayout::new(small.layout(3, 2), small.layout(3, 2));
+    // All-zero parameters: the fresh policy's action is exactly 0 in every dimension.
+    let params = vec![0.0; layout.floats()];
+    let noise = |i| ExplorationNoise::new(NoiseKind::None, 2, lnt_seeding::rng(1, &["t"], i));
+    let mut p = SnapshotPolicies::new(
+        layout,
+        (&params, 1, 0),
+        (noise(0), noise(1)),
+        (AbortRule::None, 0.0),
+        vec![0.0; 3],
+        (true, false),
+    );
+    let obs = vec![0.0; 3];
+    let warm: Vec<Vec<f32>> = (0..50).map(|_| p.forward_action(&obs)).collect();
+    assert!(warm.iter().flatten().all(|a| (-1.0..=1.0).contains(a)));
+    assert!(
+        warm.iter().flatten().any(|a| a.abs() > 0.5),
+        "uniform, not the policy's 0"
+    );
+    assert_eq!(
+        p.reset_action(&obs),
+        vec![0.0; 2],
+        "the reset agent has no warm-up here"
+    );
+    p.load(&params, 2, 50);
+    assert_eq!(
+        p.forward_action(&obs),
+        vec![0.0; 2],
+        "a trained snapshot's policy acts"
+    );
+}

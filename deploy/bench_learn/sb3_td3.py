@@ -2,7 +2,9 @@
 `deploy/lnt bench learn`: the deterministic policy's episodic return every EVAL_EVERY env steps,
 and the training env steps per second (evaluations excluded), as JSON lines on stdout.
 
-    python sb3_td3.py ENV STEPS SEED EVAL_EVERY EVAL_EPISODES THREADS
+    python sb3_td3.py ENV STEPS SEED EVAL_EVERY EVAL_EPISODES THREADS [ACTIVATION]
+
+ACTIVATION is SB3's hidden nonlinearity, relu (its default) or tanh (lnt's and the paper's).
 """
 
 import json
@@ -48,6 +50,7 @@ class Evaluations(BaseCallback):
 
 def main():
     env_id, steps, seed, every, episodes, threads = sys.argv[1], *map(int, sys.argv[2:7])
+    activation = {"relu": torch.nn.ReLU, "tanh": torch.nn.Tanh}[sys.argv[7] if len(sys.argv) > 7 else "relu"]
     torch.set_num_threads(threads)
     env = gym.make(env_id)
     act = env.action_space.shape[0]
@@ -66,7 +69,7 @@ def main():
         policy_delay=2,
         target_policy_noise=0.2,
         target_noise_clip=0.5,
-        policy_kwargs=dict(net_arch=[400, 300]),
+        policy_kwargs=dict(net_arch=[400, 300], activation_fn=activation),
         device="cpu",
         seed=seed,
         verbose=0,

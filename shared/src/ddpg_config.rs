@@ -107,6 +107,9 @@ pub struct DdpgConfig {
     pub policy_delay: u32,
     /// How the learning rates change over the run's env-step budget (default: constant).
     pub lr_decay: LrDecay,
+    /// Until the learner's first update, this agent's actions are uniform in [-1, 1] instead of
+    /// its fresh policy's with noise (TD3's and Stable-Baselines3's start; default off).
+    pub random_warmup: bool,
 }
 
 impl Default for DdpgConfig {
@@ -135,6 +138,7 @@ impl Default for DdpgConfig {
             target_noise_clip: 0.5,
             policy_delay: 1,
             lr_decay: LrDecay::Constant,
+            random_warmup: false,
         }
     }
 }

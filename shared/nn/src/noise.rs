@@ -1,6 +1,7 @@
 //! Exploration noise added to the policy's action (DDPG, Lillicrap et al. 2015).
 
 use lnt_seeding::Rng;
+use rand::Rng as _;
 use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 
@@ -101,6 +102,14 @@ impl ExplorationNoise {
             NoiseKind::None => self.state.fill(0.0),
         }
         &self.state
+    }
+
+    /// Replaces `action` by one drawn uniformly from `[-1, 1]^d` (a random warm-up; the
+    /// process's own state is left as it is).
+    pub fn uniform(&mut self, action: &mut [f32]) {
+        for a in action.iter_mut() {
+            *a = self.rng.random_range(-1.0..=1.0);
+        }
     }
 
     /// Adds the next noise vector to `action` and clips it to `[-1, 1]`.
