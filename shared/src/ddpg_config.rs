@@ -4,7 +4,7 @@
 //! experiment configs the fields below quote.
 
 use lnt_nn::noise::NoiseKind;
-use lnt_nn::{AgentLayout, NetDims};
+use lnt_nn::{Activation, AgentLayout, NetDims};
 use serde::{Deserialize, Serialize};
 
 /// How the actor's objective combines the `K` critics.
@@ -110,6 +110,10 @@ pub struct DdpgConfig {
     /// Until the learner's first update, this agent's actions are uniform in [-1, 1] instead of
     /// its fresh policy's with noise (TD3's and Stable-Baselines3's start; default off).
     pub random_warmup: bool,
+    /// The nonlinearity after the hidden layers of the actor and the critics: `tanh` (the
+    /// paper's, the default) or `relu`. The reset agent must keep tanh: the abort check's int8
+    /// copy of its critics and the margin around `Q_min` are derived for tanh.
+    pub activation: Activation,
 }
 
 impl Default for DdpgConfig {
@@ -139,6 +143,7 @@ impl Default for DdpgConfig {
             policy_delay: 1,
             lr_decay: LrDecay::Constant,
             random_warmup: false,
+            activation: Activation::Tanh,
         }
     }
 }
@@ -152,7 +157,7 @@ impl DdpgConfig {
             hidden1: self.hidden1,
             hidden2: self.hidden2,
         };
-        AgentLayout::new(dims, self.critics)
+        AgentLayout::with_activation(dims, self.critics, self.activation)
     }
 
     /// KIM's reset agent: the defaults with minibatches of 256.

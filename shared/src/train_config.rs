@@ -290,6 +290,11 @@ impl TrainConfig {
             .validate()
             .map_err(|e| format!("forward agent: {e}"))?;
         self.reset.validate().map_err(|e| format!("reset agent: {e}"))?;
+        if self.reset.activation != lnt_nn::Activation::Tanh {
+            return Err(
+                "reset agent: activation must be tanh (the abort check's int8 critics and their margin are derived for tanh); relu applies to the forward agent".into(),
+            );
+        }
         let (obs, act) = (env.observation_space().size(), env.action_space().size());
         let capacity = self.forward.replay_capacity.max(self.reset.replay_capacity);
         footprint::check(

@@ -116,6 +116,18 @@ fn settings_reach_any_field_and_are_checked() {
         (0.005, 20.0, Some(50))
     );
     assert_eq!(d.learner.cadence, Cadence::Active);
+    let relu = set(&["forward.activation=relu", "forward.random_warmup=true"]).unwrap();
+    assert_eq!(relu.forward.activation, lnt_nn::Activation::Relu);
+    assert!(relu.forward.random_warmup && !relu.reset.random_warmup);
+    assert_ne!(relu.snapshot_layout(4, 2).hash(), c.snapshot_layout(4, 2).hash());
+    let e = set(&["reset.activation=relu"]).unwrap_err().0;
+    assert!(e.contains("reset agent: activation must be tanh"), "{e}");
+    assert!(
+        set(&["forward.activation=sigmoid"])
+            .unwrap_err()
+            .0
+            .contains("sigmoid")
+    );
     assert!(set(&["reset.taw=0.1"]).unwrap_err().0.contains("taw"));
     assert!(set(&["nope.tau=0.1"]).unwrap_err().0.contains("nope"));
     assert!(set(&["reset.tau"]).unwrap_err().0.contains("KEY=VALUE"));

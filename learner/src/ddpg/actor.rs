@@ -1,8 +1,8 @@
-//! The actor, batched: `π(s) = tanh(W3·tanh(W2·tanh(W1·s + b1) + b2) + b3)`, its forward pass
-//! and its backward pass to the weights.
+//! The actor, batched: `π(s) = tanh(W3·f(W2·f(W1·s + b1) + b2) + b3)` with the hidden
+//! activation `f` (tanh or ReLU), its forward pass and its backward pass to the weights.
 
-use super::dense::{bias_tanh, gemm, input_grad, layer_grads, tanh_backward, view, view_mut};
-use lnt_nn::layout::MemberLayout;
+use super::dense::{activation_backward, bias_activate, gemm, input_grad, layer_grads, view, view_mut};
+use lnt_nn::layout::{Activation, MemberLayout};
 
 /// Preallocated activations and gradients of the actor for batches of up to `capacity`.
 #[derive(Clone, Debug)]
@@ -42,7 +42,7 @@ pub fn forward(layout: &MemberLayout, p: &[f32], obs: &[f32], b: usize, w: &mut 
         w.capacity
     );
     let [l1, l2, l3] = &layout.layers;
-    let layer = |l: &lnt_nn::Dense, x: &[f32], y: &mut [f32]| {
+    let layer = |l: &lnt_nn::Dense, x: &[f32], y: &mut [f32], f: Activation| {
         let wv = view(&p[l.weight_range()], l.outputs, l.inputs, l.outputs);
         gemm(
             view_mut(y, l.outputs, b, l.outputs),
@@ -50,11 +50,11 @@ pub fn forward(layout: &MemberLayout, p: &[f32], obs: &[f32], b: usize, w: &mut 
             view(x, l.inputs, b, l.inputs),
             false,
         );
-        bias_tanh(y, l.outputs, b, &p[l.bias_range()]);
+        bias_activate(y, l.outputs, b, &p[l.bias_range()], f);
     };
-    layer(l1, obs, &mut w.h1);
-    layer(l2, &w.h1, &mut w.h2);
-    layer(l3, &w.h2, &mut w.action);
+    layer(l1, obs, &mut w.h1, layout.hidden);
+    layer(l2, &w.h1, &mut w.h2, layout.hidden);
+    layer(l3, &w.h2, &mut w.action, Activation::Tanh);
 }
 
 /// Backward pass to the weights, after [`forward`] on the same `obs`: writes `∂L/∂θ` into `g`
@@ -71,15 +71,15 @@ pub fn backward(
     let [l1, l2, l3] = &layout.layers;
     let (h1, h2, act) = (l1.outputs, l2.outputs, l3.outputs);
     w.dz3[..act * b].copy_from_slice(&da[..act * b]);
-    tanh_backward(&mut w.dz3, act, &w.action, act, act, b);
+    activation_backward(&mut w.dz3, act, &w.action, act, act, b, Activation::Tanh);
     layer_grads(l3, g, &w.dz3, view(&w.h2, h2, b, h2));
     input_grad(&mut w.dz2, &p[l3.weight_range()], act, h2, &w.dz3, b);
-    tanh_backward(&mut w.dz2, h2, &w.h2, h2, h2, b);
+    activation_backward(&mut w.dz2, h2, &w.h2, h2, h2, b, layout.hidden);
     // The two largest products of the pass are independent: run them side by side.
     rayon::join(
         || layer_grads(l2, g, &w.dz2, view(&w.h1, h1, b, h1)),
         || input_grad(&mut w.dz1, &p[l2.weight_range()], h2, h1, &w.dz2, b),
     );
-    tanh_backward(&mut w.dz1, h1, &w.h1, h1, h1, b);
+    activation_backward(&mut w.dz1, h1, &w.h1, h1, h1, b, layout.hidden);
     layer_grads(l1, g, &w.dz1, view(obs, l1.inputs, b, l1.inputs));
 }

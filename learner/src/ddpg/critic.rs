@@ -1,4 +1,5 @@
-//! One critic, batched: `Q(s, a) = w3·tanh(W2·[tanh(W1·s + b1); a] + b2) + b3`, its forward
+//! One critic, batched: `Q(s, a) = w3·f(W2·[f(W1·s + b1); a] + b2) + b3` with the hidden
+//! activation `f` (tanh or ReLU), its forward
 //! pass, its backward pass to the weights, and its backward pass to the action (for the actor).
 //!
 //! The first layer writes straight into rows `0..h1` of the `(h1 + act) × B` input buffer of the
@@ -6,7 +7,7 @@
 //! `h1` rows of the second layer's input gradient are formed for the weights, only the `act`
 //! rows for the actor.
 
-use super::dense::{bias_tanh, gemm, input_grad, layer_grads, tanh_backward, view, view_mut};
+use super::dense::{activation_backward, bias_activate, gemm, input_grad, layer_grads, view, view_mut};
 use lnt_nn::kernels::{dot, wide};
 use lnt_nn::layout::MemberLayout;
 
@@ -63,30 +64,34 @@ pub fn forward(layout: &MemberLayout, p: &[f32], obs: &[f32], action: &[f32], b:
         view(obs, l1.inputs, b, l1.inputs),
         false,
     );
-    bias_tanh(&mut w.x2, ld, b, &p[l1.bias_range()]);
+    bias_activate(&mut w.x2, ld, b, &p[l1.bias_range()], layout.hidden);
     for c in 0..b {
         w.x2[c * ld + h1..(c + 1) * ld].copy_from_slice(&action[c * act..(c + 1) * act]);
     }
     let w2 = view(&p[l2.weight_range()], h2, ld, h2);
     gemm(view_mut(&mut w.h2, h2, b, h2), w2, view(&w.x2, ld, b, ld), false);
-    bias_tanh(&mut w.h2, h2, b, &p[l2.bias_range()]);
+    bias_activate(&mut w.h2, h2, b, &p[l2.bias_range()], layout.hidden);
     let w3 = &p[l3.weight_range()];
     for c in 0..b {
         w.q[c] = dot(w3, &w.h2[c * h2..(c + 1) * h2]) + p[l3.bias];
     }
 }
 
-/// `dz2 = (w3 ⊗ dq) ⊙ (1 − h2²)`, and the output layer's gradients into `g` when given.
+/// `dz2 = (w3 ⊗ dq) ⊙ f'(h2)`, and the output layer's gradients into `g` when given.
 fn head_backward(layout: &MemberLayout, p: &[f32], dq: &[f32], w: &mut CriticWork, g: Option<&mut [f32]>) {
     let [_, l2, l3] = &layout.layers;
     let h2 = l2.outputs;
+    let b = dq.len();
     wide(|| {
         let w3 = &p[l3.weight_range()];
-        for ((dz, y), dq) in w.dz2.chunks_exact_mut(h2).zip(w.h2.chunks_exact(h2)).zip(dq) {
-            for ((d, v), y) in dz.iter_mut().zip(w3).zip(y) {
-                *d = v * dq * (1.0 - y * y);
+        for (dz, dq) in w.dz2.chunks_exact_mut(h2).zip(dq) {
+            for (d, v) in dz.iter_mut().zip(w3) {
+                *d = v * dq;
             }
         }
+    });
+    activation_backward(&mut w.dz2, h2, &w.h2, h2, h2, b, layout.hidden);
+    wide(|| {
         if let Some(g) = g {
             let gw3 = &mut g[l3.weight_range()];
             gw3.fill(0.0);
@@ -117,7 +122,7 @@ pub fn backward(
     layer_grads(l2, g, &w.dz2, view(&w.x2, ld, b, ld));
     // dH1 = W2[:, ..h1]ᵀ · dZ2, then through tanh.
     input_grad(&mut w.dz1, &p[l2.weight_range()], h2, h1, &w.dz2, b);
-    tanh_backward(&mut w.dz1, h1, &w.x2, ld, h1, b);
+    activation_backward(&mut w.dz1, h1, &w.x2, ld, h1, b, layout.hidden);
     layer_grads(l1, g, &w.dz1, view(obs, l1.inputs, b, l1.inputs));
 }
 

@@ -6,9 +6,9 @@
 
 use faer::linalg::matmul::matmul;
 use faer::{Accum, MatMut, MatRef, Par};
-use lnt_nn::Dense;
 use lnt_nn::kernels::wide;
 use lnt_nn::tanh::tanh;
+use lnt_nn::{Activation, Dense};
 
 /// An `m × n` column-major view of `data` with column stride `stride`.
 pub fn view(data: &[f32], m: usize, n: usize, stride: usize) -> MatRef<'_, f32> {
@@ -28,34 +28,56 @@ pub fn gemm(dst: MatMut<'_, f32>, lhs: MatRef<'_, f32>, rhs: MatRef<'_, f32>, ac
     matmul(dst, accum, lhs, rhs, 1.0, Par::Seq);
 }
 
-/// Adds `bias` to the first `bias.len()` rows of every column and applies tanh, in place.
-pub fn bias_tanh(data: &mut [f32], stride: usize, cols: usize, bias: &[f32]) {
+/// Adds `bias` to the first `bias.len()` rows of every column and applies `f`, in place.
+pub fn bias_activate(data: &mut [f32], stride: usize, cols: usize, bias: &[f32], f: Activation) {
     wide(|| {
         for c in 0..cols {
             let col = &mut data[c * stride..c * stride + bias.len()];
-            for (x, b) in col.iter_mut().zip(bias) {
-                *x = tanh(*x + *b);
+            match f {
+                Activation::Tanh => {
+                    for (x, b) in col.iter_mut().zip(bias) {
+                        *x = tanh(*x + *b);
+                    }
+                }
+                Activation::Relu => {
+                    for (x, b) in col.iter_mut().zip(bias) {
+                        *x = (*x + *b).max(0.0);
+                    }
+                }
             }
         }
     })
 }
 
-/// Multiplies the first `rows` rows of every column of `grad` by `1 − y²`, where `y` is the
-/// saved tanh output (with its own column stride): the backward pass through tanh.
-pub fn tanh_backward(
+/// Multiplies the first `rows` rows of every column of `grad` by `f`'s slope at `y`, the saved
+/// output of `f` (with its own column stride): the backward pass through the activation
+/// (`1 − y²` for tanh, `[y > 0]` for ReLU).
+pub fn activation_backward(
     grad: &mut [f32],
     grad_stride: usize,
     y: &[f32],
     y_stride: usize,
     rows: usize,
     cols: usize,
+    f: Activation,
 ) {
     wide(|| {
         for c in 0..cols {
             let g = &mut grad[c * grad_stride..c * grad_stride + rows];
             let y = &y[c * y_stride..c * y_stride + rows];
-            for (g, y) in g.iter_mut().zip(y) {
-                *g *= 1.0 - y * y;
+            match f {
+                Activation::Tanh => {
+                    for (g, y) in g.iter_mut().zip(y) {
+                        *g *= 1.0 - y * y;
+                    }
+                }
+                Activation::Relu => {
+                    for (g, y) in g.iter_mut().zip(y) {
+                        if *y <= 0.0 {
+                            *g = 0.0;
+                        }
+                    }
+                }
             }
         }
     })
@@ -140,12 +162,12 @@ mod tests {
     #[test]
     fn bias_and_tanh_helpers_touch_only_their_rows() {
         let mut d = [0.0f32, 0.0, 7.0, 1.0, -1.0, 7.0];
-        bias_tanh(&mut d, 3, 2, &[0.5, 0.0]);
+        bias_activate(&mut d, 3, 2, &[0.5, 0.0], Activation::Tanh);
         assert_eq!(d[2], 7.0);
         assert_eq!(d[5], 7.0);
         assert!((d[0] - 0.5f32.tanh()).abs() < 1e-6);
         let mut g = [1.0f32, 1.0, 1.0, 1.0];
-        tanh_backward(&mut g, 2, &d, 3, 2, 2);
+        activation_backward(&mut g, 2, &d, 3, 2, 2, Activation::Tanh);
         assert!((g[2] - (1.0 - d[3] * d[3])).abs() < 1e-7);
         let mut db = [9.0f32; 2];
         bias_grad(&mut db, &[1.0, 2.0, 3.0, 4.0], 2, 2);

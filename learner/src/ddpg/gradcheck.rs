@@ -1,37 +1,49 @@
-//! Finite-difference gradient checks against an f64 reference with the exact tanh: one layer on
-//! its own, then the whole critic loss and the whole actor objective as the update computes them
-//! (for every actor objective, shared and per-critic minibatches, small and paper sizes).
+//! Finite-difference gradient checks against an f64 reference with the exact tanh (or ReLU): one
+//! layer on its own, then the whole critic loss and the whole actor objective as the update
+//! computes them (for every actor objective, shared and per-critic minibatches, both hidden
+//! activations, small and paper sizes).
 //! The f32 gradients must agree to a relative error below 1e-3 per tensor.
 
-use super::dense::{bias_tanh, gemm, tanh_backward, view, view_mut, weight_grads};
+use super::dense::{activation_backward, bias_activate, gemm, view, view_mut, weight_grads};
 use super::smoothing::{smoothing_noise, smoothing_stream};
 use super::{ActorObjective, Ddpg, DdpgConfig, Minibatch};
-use lnt_nn::layout::{Dense, MemberLayout};
+use lnt_nn::layout::{Activation, Dense, MemberLayout};
 use lnt_seeding as seeding;
 use lnt_shared::ddpg_config::TdTarget;
 use rand::Rng as _;
 
-fn layer(l: &Dense, p: &[f64], x: &[f64], tanh: bool) -> Vec<f64> {
+fn layer(l: &Dense, p: &[f64], x: &[f64], f: Option<Activation>) -> Vec<f64> {
     (0..l.outputs)
         .map(|i| {
             let z = p[l.bias + i]
                 + (0..l.inputs)
                     .map(|j| p[l.weight + i + j * l.outputs] * x[j])
                     .sum::<f64>();
-            if tanh { z.tanh() } else { z }
+            match f {
+                Some(Activation::Tanh) => z.tanh(),
+                Some(Activation::Relu) => z.max(0.0),
+                None => z,
+            }
         })
         .collect()
 }
 
 fn actor_ref(m: &MemberLayout, p: &[f64], obs: &[f64]) -> Vec<f64> {
-    let h1 = layer(&m.layers[0], p, obs, true);
-    layer(&m.layers[2], p, &layer(&m.layers[1], p, &h1, true), true)
+    let h = Some(m.hidden);
+    let h1 = layer(&m.layers[0], p, obs, h);
+    layer(
+        &m.layers[2],
+        p,
+        &layer(&m.layers[1], p, &h1, h),
+        Some(Activation::Tanh),
+    )
 }
 
 fn critic_ref(m: &MemberLayout, p: &[f64], obs: &[f64], act: &[f64]) -> f64 {
-    let mut x2 = layer(&m.layers[0], p, obs, true);
+    let h = Some(m.hidden);
+    let mut x2 = layer(&m.layers[0], p, obs, h);
     x2.extend_from_slice(act);
-    layer(&m.layers[2], p, &layer(&m.layers[1], p, &x2, true), false)[0]
+    layer(&m.layers[2], p, &layer(&m.layers[1], p, &x2, h), None)[0]
 }
 
 fn to64(x: &[f32]) -> Vec<f64> {
@@ -121,9 +133,9 @@ fn one_tanh_layer_gives_its_weight_bias_and_input_gradients() {
         view(&x, inputs, b, inputs),
         false,
     );
-    bias_tanh(&mut y, outputs, b, &p[48..53]);
+    bias_activate(&mut y, outputs, b, &p[48..53], Activation::Tanh);
     let mut dz = c.clone();
-    tanh_backward(&mut dz, outputs, &y, outputs, outputs, b);
+    activation_backward(&mut dz, outputs, &y, outputs, outputs, b, Activation::Tanh);
     let mut g = vec![0.0f32; 64];
     let (gw, gb) = g.split_at_mut(48);
     weight_grads(&mut gw[..35], &mut gb[..5], &dz, view(&x, inputs, b, inputs));
@@ -138,7 +150,7 @@ fn one_tanh_layer_gives_its_weight_bias_and_input_gradients() {
     let loss = |p: &[f64], x: &[f64]| -> f64 {
         (0..b)
             .map(|s| {
-                let ys = layer(&l, p, &x[s * inputs..(s + 1) * inputs], true);
+                let ys = layer(&l, p, &x[s * inputs..(s + 1) * inputs], Some(Activation::Tanh));
                 ys.iter()
                     .zip(&c[s * outputs..])
                     .map(|(y, c)| y * f64::from(*c))
@@ -332,6 +344,22 @@ fn critic_gradients_with_td3_targets() {
         ..small(ActorObjective::Mean, true)
     };
     check_update(&per_critic, 4, 2, None);
+}
+
+#[test]
+fn critic_and_actor_gradients_with_relu_hidden_layers() {
+    let relu = DdpgConfig {
+        activation: Activation::Relu,
+        ..small(ActorObjective::Mean, false)
+    };
+    check_update(&relu, 5, 3, None);
+    let td3 = DdpgConfig {
+        td_target: TdTarget::Min,
+        target_noise: 0.2,
+        policy_delay: 2,
+        ..relu
+    };
+    check_update(&td3, 4, 2, None);
 }
 
 #[test]

@@ -1,12 +1,34 @@
 //! What the bridge costs per step: `cargo run --release -p lnt-gym --example bridge_cost -- [ID]
-//! [STEPS] [HOOKS.py]` steps a Gymnasium env through [`lnt_gym::GymTask`] and, alternately, in
-//! a plain Python loop of `env.step` in the same embedded interpreter, and prints steps/s of each.
+//! [STEPS] [HOOKS.py]` steps a Gymnasium env three ways, alternated, and prints µs a step of
+//! each (medians of 5 rounds):
+//! - `bridge_us`: [`lnt_gym::GymTask::step`] from Rust, everything a step of an actor pays;
+//! - `python_side_us`: the bridge's Python half (`Bridge.step`, hooks included) in a Python loop;
+//! - `env_us`: `env.step` of the same env (its TimeLimit off, as under lnt) in a Python loop.
+//!
+//! `bridge_us - env_us` is what the bridge adds to the env's own step; `bridge_us -
+//! python_side_us` is the crossing from Rust and back.
 
 use lnt_envs::env::Env;
 use lnt_gym::{GymSpec, GymTask};
 use pyo3::prelude::*;
-use std::ffi::CString;
 use std::time::Instant;
+
+const LOOPS: &std::ffi::CStr = c"
+import time
+import numpy as np
+def bridge_loop(bridge, n):
+    a = np.zeros(bridge.low.shape[0]).tobytes()
+    t = time.perf_counter()
+    for _ in range(n):
+        bridge.step(a)
+    return (time.perf_counter() - t) / n
+def env_loop(bridge, n):
+    a = np.zeros(bridge.low.shape[0])
+    t = time.perf_counter()
+    for _ in range(n):
+        bridge.env.step(a)
+    return (time.perf_counter() - t) / n
+";
 
 fn main() {
     let mut args = std::env::args().skip(1);
@@ -17,38 +39,37 @@ fn main() {
     let hooks = args.next();
     let spec = GymSpec::parse(&format!("gym:{id}"), hooks.as_deref(), false).expect("a gym name");
     let mut task = GymTask::new(&spec).unwrap_or_else(|e| panic!("{e}"));
-    let act = task.action_space().size();
-    let plain = CString::new(format!(
-        "import gymnasium as gym, numpy as np, time\nenv = gym.make('{id}')\nenv.reset(seed=0)\na = np.zeros({act})\ndef run(n):\n    t = time.perf_counter()\n    for _ in range(n):\n        _, _, te, tr, _ = env.step(a)\n        if te or tr:\n            env.reset()\n    return n / (time.perf_counter() - t)\n"
-    ))
-    .expect("no NUL");
-    let plain =
-        Python::attach(|py| PyModule::from_code(py, &plain, c"plain.py", c"plain").map(|m| m.unbind()))
+    let loops =
+        Python::attach(|py| PyModule::from_code(py, LOOPS, c"loops.py", c"loops").map(|m| m.unbind()))
             .unwrap_or_else(|e| panic!("{e}"));
-    task.reset(Some(0));
-    let zeros = vec![0.0f32; act];
-    let (mut bridge, mut python) = (Vec::new(), Vec::new());
-    for _ in 0..3 {
+    let python = |name: &str, task: &GymTask| -> f64 {
+        Python::attach(|py| {
+            let f = loops.bind(py).getattr(name)?;
+            f.call1((task.python_side().bind(py), steps))?.extract::<f64>()
+        })
+        .unwrap_or_else(|e: PyErr| panic!("{e}"))
+    };
+    let zeros = vec![0.0f32; task.action_space().size()];
+    let (mut bridge, mut inside, mut env) = (Vec::new(), Vec::new(), Vec::new());
+    for _ in 0..5 {
+        task.reset(Some(0));
         let t = Instant::now();
         for _ in 0..steps {
-            let s = task.step(&zeros);
-            if s.terminated || s.truncated {
-                task.reset(None);
-            }
+            task.step(&zeros);
         }
-        bridge.push(steps as f64 / t.elapsed().as_secs_f64());
-        let rate: f64 = Python::attach(|py| plain.bind(py).getattr("run")?.call1((steps,))?.extract())
-            .unwrap_or_else(|e: PyErr| panic!("{e}"));
-        python.push(rate);
+        bridge.push(t.elapsed().as_secs_f64() / steps as f64);
+        task.reset(Some(0));
+        inside.push(python("bridge_loop", &task));
+        task.reset(Some(0));
+        env.push(python("env_loop", &task));
     }
     let median = |v: &mut Vec<f64>| {
         v.sort_by(f64::total_cmp);
-        v[v.len() / 2]
+        v[v.len() / 2] * 1e6
     };
-    let (b, p) = (median(&mut bridge), median(&mut python));
+    let (b, i, e) = (median(&mut bridge), median(&mut inside), median(&mut env));
     println!(
-        "{{\"env\":\"{id}\",\"steps\":{steps},\"bridge_steps_per_s\":{b:.0},\"python_steps_per_s\":{p:.0},\"bridge_us\":{:.1},\"python_us\":{:.1}}}",
-        1e6 / b,
-        1e6 / p
+        "{{\"env\":\"{id}\",\"steps\":{steps},\"bridge_us\":{b:.1},\"python_side_us\":{i:.1},\"env_us\":{e:.1},\"added_us\":{:.1}}}",
+        b - e
     );
 }

@@ -193,6 +193,11 @@ impl GymTask {
         self.episode_steps = steps;
     }
 
+    /// The Python side (`bridge.py`'s `Bridge`), for measurements that call it from Python.
+    pub fn python_side(&self) -> &Py<PyAny> {
+        &self.bridge
+    }
+
     /// A failure in Python since the last look, once.
     pub fn take_gym_failure(&mut self) -> Option<GymError> {
         self.failure.take()

@@ -2,7 +2,7 @@
 //! member's slice of an agent arena ([`super::layout`]).
 
 use super::kernels::{dot, gemv, wide};
-use super::layout::{AgentLayout, Dense, MemberLayout, NetDims};
+use super::layout::{Activation, AgentLayout, Dense, MemberLayout, NetDims};
 use super::tanh::tanh_in_place;
 
 /// Buffers for one batch-1 forward pass (allocate once, reuse every call).
@@ -24,20 +24,23 @@ impl Scratch {
     }
 }
 
-/// `y = tanh(W·x + b)` for one layer of `params`.
-fn dense_tanh(layer: &Dense, params: &[f32], x: &[f32], y: &mut [f32]) {
+/// `y = f(W·x + b)` for one layer of `params`.
+fn dense(layer: &Dense, params: &[f32], x: &[f32], y: &mut [f32], f: Activation) {
     y.copy_from_slice(&params[layer.bias_range()]);
     gemv(y, &params[layer.weight_range()], x);
-    wide(|| tanh_in_place(y));
+    match f {
+        Activation::Tanh => wide(|| tanh_in_place(y)),
+        Activation::Relu => y.iter_mut().for_each(|v| *v = v.max(0.0)),
+    }
 }
 
 /// The actor's action for `obs`, written into `out` (`act` values in `[-1, 1]`). `params` is the
 /// actor's slice of the arena.
 pub fn actor_action(layout: &MemberLayout, params: &[f32], obs: &[f32], out: &mut [f32], s: &mut Scratch) {
     let [l1, l2, l3] = &layout.layers;
-    dense_tanh(l1, params, obs, &mut s.h1);
-    dense_tanh(l2, params, &s.h1, &mut s.h2);
-    dense_tanh(l3, params, &s.h2, out);
+    dense(l1, params, obs, &mut s.h1, layout.hidden);
+    dense(l2, params, &s.h1, &mut s.h2, layout.hidden);
+    dense(l3, params, &s.h2, out, Activation::Tanh);
 }
 
 /// One critic's `Q(obs, action)`. `params` is the critic's slice of the arena.
@@ -51,9 +54,9 @@ pub fn critic_value(
     let [l1, l2, l3] = &layout.layers;
     let h1 = l1.outputs;
     let (x_h1, x_act) = s.x2.split_at_mut(h1);
-    dense_tanh(l1, params, obs, x_h1);
+    dense(l1, params, obs, x_h1, layout.hidden);
     x_act.copy_from_slice(action);
-    dense_tanh(l2, params, &s.x2, &mut s.h2);
+    dense(l2, params, &s.x2, &mut s.h2, layout.hidden);
     dot(&params[l3.weight_range()], &s.h2) + params[l3.bias]
 }
 
@@ -92,32 +95,43 @@ mod tests {
             .collect()
     }
 
-    /// A naive f64 forward pass of layer `l` with exact tanh.
-    fn layer_f64(l: &Dense, p: &[f32], x: &[f64], act: bool) -> Vec<f64> {
+    /// A naive f64 forward pass of layer `l` with the exact activation `f` (or none).
+    fn layer_f64(l: &Dense, p: &[f32], x: &[f64], f: Option<Activation>) -> Vec<f64> {
         (0..l.outputs)
             .map(|i| {
                 let z = f64::from(p[l.bias + i])
                     + (0..l.inputs)
                         .map(|j| f64::from(p[l.weight + i + j * l.outputs]) * x[j])
                         .sum::<f64>();
-                if act { z.tanh() } else { z }
+                match f {
+                    Some(Activation::Tanh) => z.tanh(),
+                    Some(Activation::Relu) => z.max(0.0),
+                    None => z,
+                }
             })
             .collect()
     }
 
     #[test]
     fn actor_and_critic_match_a_naive_f64_forward_pass() {
+        for hidden in [Activation::Tanh, Activation::Relu] {
+            forward_passes_match(hidden);
+        }
+    }
+
+    fn forward_passes_match(hidden: Activation) {
         let dims = NetDims {
             obs: 5,
             act: 3,
             hidden1: 33,
             hidden2: 19,
         };
-        let layout = AgentLayout::new(dims, 2);
+        let layout = AgentLayout::with_activation(dims, 2, hidden);
         let p = arena(&layout);
         let obs = [0.3f32, -1.2, 0.5, 2.0, -0.1];
         let act = [0.2f32, -0.9, 0.6];
         let mut s = Scratch::new(dims);
+        let h = Some(hidden);
 
         let ap = layout.actor_params(&p);
         let mut out = [0.0f32; 3];
@@ -127,11 +141,11 @@ mod tests {
         let want = layer_f64(
             l3,
             ap,
-            &layer_f64(l2, ap, &layer_f64(l1, ap, &x, true), true),
-            true,
+            &layer_f64(l2, ap, &layer_f64(l1, ap, &x, h), h),
+            Some(Activation::Tanh),
         );
         for (a, b) in out.iter().zip(&want) {
-            assert!((f64::from(*a) - b).abs() < 2e-6, "{a} vs {b}");
+            assert!((f64::from(*a) - b).abs() < 2e-6, "{hidden:?}: {a} vs {b}");
         }
         let mut pol = PolicyNet::new(&layout, &p);
         let mut out2 = [0.0f32; 3];
@@ -141,9 +155,9 @@ mod tests {
         let cp = layout.critic_params(&p, 1);
         let q = critic_value(&layout.critic, cp, &obs, &act, &mut s);
         let [l1, l2, l3] = &layout.critic.layers;
-        let mut x2 = layer_f64(l1, cp, &x, true);
+        let mut x2 = layer_f64(l1, cp, &x, h);
         x2.extend(act.iter().map(|v| f64::from(*v)));
-        let want = layer_f64(l3, cp, &layer_f64(l2, cp, &x2, true), false)[0];
+        let want = layer_f64(l3, cp, &layer_f64(l2, cp, &x2, h), None)[0];
         assert!((f64::from(q) - want).abs() < 2e-6, "{q} vs {want}");
     }
 }

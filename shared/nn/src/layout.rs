@@ -6,9 +6,12 @@
 //! weight (an `outputs × inputs` matrix, column-major) then its bias. Every tensor starts on a
 //! multiple of [`ALIGN`] floats (a 64-byte line), the padding between them is zero.
 //!
-//! - Actor: `obs → h1 → h2 → act`, tanh after every layer.
-//! - Critic: `obs → h1` (tanh), then `[h1; act] → h2` (tanh; the action joins as the last
-//!   `act` inputs), then `h2 → 1` (linear).
+//! - Actor: `obs → h1 → h2 → act`, the hidden [`Activation`] after the first two layers, tanh
+//!   after the last (actions in [-1, 1]).
+//! - Critic: `obs → h1` (hidden activation), then `[h1; act] → h2` (hidden activation; the action
+//!   joins as the last `act` inputs), then `h2 → 1` (linear).
+//!
+//! The hidden activation is tanh (the paper's, App. F.3) unless an agent's layout says ReLU.
 
 use serde::{Deserialize, Serialize};
 
@@ -69,6 +72,41 @@ impl Dense {
     }
 }
 
+/// The nonlinearity after each hidden layer.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Activation {
+    /// `tanh(z)` (the paper's).
+    #[default]
+    Tanh,
+    /// `max(z, 0)` (Stable-Baselines3's and most TD3 code's).
+    Relu,
+}
+
+impl Activation {
+    /// The activation of `z`.
+    pub fn apply(self, z: f32) -> f32 {
+        match self {
+            Activation::Tanh => crate::tanh::tanh(z),
+            Activation::Relu => z.max(0.0),
+        }
+    }
+
+    /// Its derivative, from the activation's output `y`.
+    pub fn slope(self, y: f32) -> f32 {
+        match self {
+            Activation::Tanh => 1.0 - y * y,
+            Activation::Relu => {
+                if y > 0.0 {
+                    1.0
+                } else {
+                    0.0
+                }
+            }
+        }
+    }
+}
+
 /// The three layers of one member (an actor or a critic) and its padded length.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub struct MemberLayout {
@@ -76,6 +114,8 @@ pub struct MemberLayout {
     pub layers: [Dense; 3],
     /// Floats taken by the member, padding included (a multiple of [`ALIGN`]).
     pub len: usize,
+    /// The nonlinearity after the hidden layers (the first two).
+    pub hidden: Activation,
 }
 
 impl MemberLayout {
@@ -92,7 +132,11 @@ impl MemberLayout {
                 bias,
             }
         });
-        MemberLayout { layers, len: at }
+        MemberLayout {
+            layers,
+            len: at,
+            hidden: Activation::Tanh,
+        }
     }
 
     /// The actor: `obs → h1 → h2 → act`.
@@ -125,14 +169,25 @@ pub struct AgentLayout {
 }
 
 impl AgentLayout {
-    /// The layout of an actor and `critics` critics of sizes `dims`.
+    /// The layout of an actor and `critics` critics of sizes `dims`, tanh after hidden layers.
     pub fn new(dims: NetDims, critics: usize) -> Self {
+        Self::with_activation(dims, critics, Activation::Tanh)
+    }
+
+    /// The same with `hidden` after every hidden layer of the actor and the critics.
+    pub fn with_activation(dims: NetDims, critics: usize, hidden: Activation) -> Self {
+        let with = |m: MemberLayout| MemberLayout { hidden, ..m };
         AgentLayout {
             dims,
             critics,
-            actor: MemberLayout::actor(dims),
-            critic: MemberLayout::critic(dims),
+            actor: with(MemberLayout::actor(dims)),
+            critic: with(MemberLayout::critic(dims)),
         }
+    }
+
+    /// The hidden layers' activation (actor and critics share it).
+    pub fn hidden(&self) -> Activation {
+        self.actor.hidden
     }
 
     /// Floats in the whole arena.
@@ -172,7 +227,12 @@ impl AgentLayout {
                 h = h.wrapping_mul(0x0000_0100_0000_01b3);
             }
         };
-        for b in b"lnt-agent-arena-v1 tanh,tanh,tanh|tanh,tanh,linear" {
+        // The tanh layout keeps the fingerprint it had before ReLU existed.
+        let shape: &[u8] = match self.hidden() {
+            Activation::Tanh => b"lnt-agent-arena-v1 tanh,tanh,tanh|tanh,tanh,linear",
+            Activation::Relu => b"lnt-agent-arena-v1 relu,relu,tanh|relu,relu,linear",
+        };
+        for b in shape {
             eat(u64::from(*b));
         }
         let d = self.dims;
@@ -227,6 +287,9 @@ mod tests {
         let a = AgentLayout::new(NetDims::paper(20, 6), 20);
         assert_eq!(a.hash(), AgentLayout::new(NetDims::paper(20, 6), 20).hash());
         assert_ne!(a.hash(), AgentLayout::new(NetDims::paper(20, 6), 19).hash());
+        let relu = AgentLayout::with_activation(NetDims::paper(20, 6), 20, Activation::Relu);
+        assert_ne!(a.hash(), relu.hash(), "the activation is part of the fingerprint");
+        assert_eq!(relu.len(), a.len());
         assert_ne!(a.hash(), AgentLayout::new(NetDims::paper(20, 5), 20).hash());
         assert_ne!(a.hash(), AgentLayout::new(NetDims::paper(21, 6), 20).hash());
         let narrow = NetDims {
