@@ -4,7 +4,7 @@
 //! experiment configs the fields below quote.
 
 use lnt_nn::noise::NoiseKind;
-use lnt_nn::{Activation, AgentLayout, NetDims};
+use lnt_nn::{ActionAt, Activation, AgentLayout, NetDims};
 use serde::{Deserialize, Serialize};
 
 /// How the actor's objective combines the `K` critics.
@@ -114,6 +114,10 @@ pub struct DdpgConfig {
     /// paper's, the default) or `relu`. The reset agent must keep tanh: the abort check's int8
     /// copy of its critics and the margin around `Q_min` are derived for tanh.
     pub activation: Activation,
+    /// Where the critics take the action: `layer2` (beside the first layer's output: DDPG's and
+    /// the paper's, the default) or `layer1` (with the observation: TD3's and
+    /// Stable-Baselines3's). The reset agent must keep `layer2`, as for `activation`.
+    pub critic_action_at: ActionAt,
 }
 
 impl Default for DdpgConfig {
@@ -144,6 +148,7 @@ impl Default for DdpgConfig {
             lr_decay: LrDecay::Constant,
             random_warmup: false,
             activation: Activation::Tanh,
+            critic_action_at: ActionAt::Layer2,
         }
     }
 }
@@ -157,7 +162,7 @@ impl DdpgConfig {
             hidden1: self.hidden1,
             hidden2: self.hidden2,
         };
-        AgentLayout::with_activation(dims, self.critics, self.activation)
+        AgentLayout::with_networks(dims, self.critics, self.activation, self.critic_action_at)
     }
 
     /// KIM's reset agent: the defaults with minibatches of 256.

@@ -290,9 +290,11 @@ impl TrainConfig {
             .validate()
             .map_err(|e| format!("forward agent: {e}"))?;
         self.reset.validate().map_err(|e| format!("reset agent: {e}"))?;
-        if self.reset.activation != lnt_nn::Activation::Tanh {
+        if self.reset.activation != lnt_nn::Activation::Tanh
+            || self.reset.critic_action_at != lnt_nn::ActionAt::Layer2
+        {
             return Err(
-                "reset agent: activation must be tanh (the abort check's int8 critics and their margin are derived for tanh); relu applies to the forward agent".into(),
+                "reset agent: activation must be tanh and critic_action_at layer2 (the abort check's int8 critics and their margin are derived for the paper's critics); the other networks apply to the forward agent".into(),
             );
         }
         let (obs, act) = (env.observation_space().size(), env.action_space().size());

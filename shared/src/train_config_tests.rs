@@ -122,6 +122,14 @@ fn settings_reach_any_field_and_are_checked() {
     assert_ne!(relu.snapshot_layout(4, 2).hash(), c.snapshot_layout(4, 2).hash());
     let e = set(&["reset.activation=relu"]).unwrap_err().0;
     assert!(e.contains("reset agent: activation must be tanh"), "{e}");
+    let first = set(&["forward.critic_action_at=layer1"]).unwrap();
+    assert_ne!(first.snapshot_layout(4, 2).hash(), c.snapshot_layout(4, 2).hash());
+    assert!(
+        set(&["reset.critic_action_at=layer1"])
+            .unwrap_err()
+            .0
+            .contains("reset agent")
+    );
     assert!(
         set(&["forward.activation=sigmoid"])
             .unwrap_err()

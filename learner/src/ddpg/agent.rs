@@ -121,7 +121,7 @@ impl Ddpg {
         }
         let b = config.batch_size;
         let slot = CriticSlot {
-            work: CriticWork::new(&layout.critic, b),
+            work: CriticWork::new(&layout.critic, layout.dims.act, b),
             y: vec![0.0; b],
             dq: vec![0.0; b],
             loss: 0.0,

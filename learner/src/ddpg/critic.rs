@@ -5,16 +5,22 @@
 //! The first layer writes straight into rows `0..h1` of the `(h1 + act) × B` input buffer of the
 //! second layer and the actions are copied under it, so there is no concatenation. Only the
 //! `h1` rows of the second layer's input gradient are formed for the weights, only the `act`
-//! rows for the actor.
+//! rows for the actor. A critic that takes the action at layer 1 (`ActionAt::Layer1`) copies
+//! observations and actions into one `(obs + act) × B` input instead, and its gradient at the
+//! action comes from the first layer.
 
 use super::dense::{activation_backward, bias_activate, gemm, input_grad, layer_grads, view, view_mut};
 use lnt_nn::kernels::{dot, wide};
-use lnt_nn::layout::MemberLayout;
+use lnt_nn::layout::{ActionAt, MemberLayout};
 
 /// Preallocated activations and gradients of one critic for batches of up to `capacity`.
 #[derive(Clone, Debug)]
 pub struct CriticWork {
     capacity: usize,
+    /// The action size.
+    act: usize,
+    /// `(obs + act) × B`: the first layer's input, for a critic with the action at layer 1.
+    x1: Vec<f32>,
     /// `(h1 + act) × B`: tanh of layer 1, then the action.
     pub x2: Vec<f32>,
     /// `h2 × B`: tanh of layer 2.
@@ -30,12 +36,17 @@ pub struct CriticWork {
 }
 
 impl CriticWork {
-    /// Buffers for a critic of `layout` and batches of up to `capacity`.
-    pub fn new(layout: &MemberLayout, capacity: usize) -> Self {
+    /// Buffers for a critic of `layout` taking `act` actions, for batches of up to `capacity`.
+    pub fn new(layout: &MemberLayout, act: usize, capacity: usize) -> Self {
         let [l1, l2, _] = &layout.layers;
-        let act = l2.inputs - l1.outputs;
+        let x1 = match layout.action_at {
+            ActionAt::Layer1 => l1.inputs * capacity,
+            ActionAt::Layer2 => 0,
+        };
         CriticWork {
             capacity,
+            act,
+            x1: vec![0.0; x1],
             x2: vec![0.0; l2.inputs * capacity],
             h2: vec![0.0; l2.outputs * capacity],
             q: vec![0.0; capacity],
@@ -55,18 +66,30 @@ pub fn forward(layout: &MemberLayout, p: &[f32], obs: &[f32], action: &[f32], b:
         w.capacity
     );
     let [l1, l2, l3] = &layout.layers;
-    let (h1, ld, h2) = (l1.outputs, l2.inputs, l2.outputs);
-    let act = ld - h1;
+    let (h1, ld, h2, act) = (l1.outputs, l2.inputs, l2.outputs, w.act);
     let w1 = view(&p[l1.weight_range()], h1, l1.inputs, h1);
+    let input = match layout.action_at {
+        ActionAt::Layer2 => obs,
+        ActionAt::Layer1 => {
+            let (n, o) = (l1.inputs, l1.inputs - act);
+            for c in 0..b {
+                w.x1[c * n..c * n + o].copy_from_slice(&obs[c * o..(c + 1) * o]);
+                w.x1[c * n + o..(c + 1) * n].copy_from_slice(&action[c * act..(c + 1) * act]);
+            }
+            &w.x1[..n * b]
+        }
+    };
     gemm(
         view_mut(&mut w.x2, h1, b, ld),
         w1,
-        view(obs, l1.inputs, b, l1.inputs),
+        view(input, l1.inputs, b, l1.inputs),
         false,
     );
     bias_activate(&mut w.x2, ld, b, &p[l1.bias_range()], layout.hidden);
-    for c in 0..b {
-        w.x2[c * ld + h1..(c + 1) * ld].copy_from_slice(&action[c * act..(c + 1) * act]);
+    if layout.action_at == ActionAt::Layer2 {
+        for c in 0..b {
+            w.x2[c * ld + h1..(c + 1) * ld].copy_from_slice(&action[c * act..(c + 1) * act]);
+        }
     }
     let w2 = view(&p[l2.weight_range()], h2, ld, h2);
     gemm(view_mut(&mut w.h2, h2, b, h2), w2, view(&w.x2, ld, b, ld), false);
@@ -123,16 +146,28 @@ pub fn backward(
     // dH1 = W2[:, ..h1]ᵀ · dZ2, then through tanh.
     input_grad(&mut w.dz1, &p[l2.weight_range()], h2, h1, &w.dz2, b);
     activation_backward(&mut w.dz1, h1, &w.x2, ld, h1, b, layout.hidden);
-    layer_grads(l1, g, &w.dz1, view(obs, l1.inputs, b, l1.inputs));
+    let input = match layout.action_at {
+        ActionAt::Layer2 => obs,
+        ActionAt::Layer1 => &w.x1[..l1.inputs * b],
+    };
+    layer_grads(l1, g, &w.dz1, view(input, l1.inputs, b, l1.inputs));
 }
 
 /// Backward pass to the action, after [`forward`]: writes `∂L/∂a` (`act × b`) into `w.da`
 /// given `dq = ∂L/∂q` for each sample.
 pub fn backward_to_action(layout: &MemberLayout, p: &[f32], dq: &[f32], w: &mut CriticWork) {
     let [l1, l2, _] = &layout.layers;
-    let (h1, h2) = (l1.outputs, l2.outputs);
-    let act = l2.inputs - h1;
+    let (h1, h2, act) = (l1.outputs, l2.outputs, w.act);
     let b = dq.len();
     head_backward(layout, p, dq, w, None);
-    input_grad(&mut w.da, &p[l2.weight_range()][h1 * h2..], h2, act, &w.dz2, b);
+    match layout.action_at {
+        ActionAt::Layer2 => input_grad(&mut w.da, &p[l2.weight_range()][h1 * h2..], h2, act, &w.dz2, b),
+        ActionAt::Layer1 => {
+            // Back through layer 2 and the first activation, then the action's columns of W1.
+            input_grad(&mut w.dz1, &p[l2.weight_range()], h2, h1, &w.dz2, b);
+            activation_backward(&mut w.dz1, h1, &w.x2, h1, h1, b, layout.hidden);
+            let obs = l1.inputs - act;
+            input_grad(&mut w.da, &p[l1.weight_range()][obs * h1..], h1, act, &w.dz1, b);
+        }
+    }
 }

@@ -7,7 +7,7 @@
 use super::dense::{activation_backward, bias_activate, gemm, view, view_mut, weight_grads};
 use super::smoothing::{smoothing_noise, smoothing_stream};
 use super::{ActorObjective, Ddpg, DdpgConfig, Minibatch};
-use lnt_nn::layout::{Activation, Dense, MemberLayout};
+use lnt_nn::layout::{ActionAt, Activation, Dense, MemberLayout};
 use lnt_seeding as seeding;
 use lnt_shared::ddpg_config::TdTarget;
 use rand::Rng as _;
@@ -41,9 +41,18 @@ fn actor_ref(m: &MemberLayout, p: &[f64], obs: &[f64]) -> Vec<f64> {
 
 fn critic_ref(m: &MemberLayout, p: &[f64], obs: &[f64], act: &[f64]) -> f64 {
     let h = Some(m.hidden);
-    let mut x2 = layer(&m.layers[0], p, obs, h);
-    x2.extend_from_slice(act);
-    layer(&m.layers[2], p, &layer(&m.layers[1], p, &x2, h), None)[0]
+    let h2 = match m.action_at {
+        ActionAt::Layer2 => {
+            let mut x2 = layer(&m.layers[0], p, obs, h);
+            x2.extend_from_slice(act);
+            layer(&m.layers[1], p, &x2, h)
+        }
+        ActionAt::Layer1 => {
+            let x1: Vec<f64> = obs.iter().chain(act).copied().collect();
+            layer(&m.layers[1], p, &layer(&m.layers[0], p, &x1, h), h)
+        }
+    };
+    layer(&m.layers[2], p, &h2, None)[0]
 }
 
 fn to64(x: &[f32]) -> Vec<f64> {
@@ -360,6 +369,25 @@ fn critic_and_actor_gradients_with_relu_hidden_layers() {
         ..relu
     };
     check_update(&td3, 4, 2, None);
+}
+
+#[test]
+fn critic_and_actor_gradients_with_the_action_at_the_critics_first_layer() {
+    for activation in [Activation::Tanh, Activation::Relu] {
+        let first = DdpgConfig {
+            activation,
+            critic_action_at: ActionAt::Layer1,
+            td_target: TdTarget::Min,
+            target_noise: 0.2,
+            ..small(ActorObjective::Mean, false)
+        };
+        check_update(&first, 5, 3, None);
+    }
+    let per_critic = DdpgConfig {
+        critic_action_at: ActionAt::Layer1,
+        ..small(ActorObjective::Min, true)
+    };
+    check_update(&per_critic, 4, 2, None);
 }
 
 #[test]

@@ -6,28 +6,30 @@
 //! - `env_us`: `env.step` of the same env (its TimeLimit off, as under lnt) in a Python loop.
 //!
 //! `bridge_us - env_us` is what the bridge adds to the env's own step; `bridge_us -
-//! python_side_us` is the crossing from Rust and back.
+//! python_side_us` is the crossing from Rust and back. Times are the thread's CPU time
+//! (`time.thread_time`), so another process on the machine changes them little.
 
 use lnt_envs::env::Env;
 use lnt_gym::{GymSpec, GymTask};
 use pyo3::prelude::*;
-use std::time::Instant;
 
 const LOOPS: &std::ffi::CStr = c"
 import time
 import numpy as np
+def clock():
+    return time.thread_time()
 def bridge_loop(bridge, n):
     a = np.zeros(bridge.low.shape[0]).tobytes()
-    t = time.perf_counter()
+    t = time.thread_time()
     for _ in range(n):
         bridge.step(a)
-    return (time.perf_counter() - t) / n
+    return (time.thread_time() - t) / n
 def env_loop(bridge, n):
     a = np.zeros(bridge.low.shape[0])
-    t = time.perf_counter()
+    t = time.thread_time()
     for _ in range(n):
         bridge.env.step(a)
-    return (time.perf_counter() - t) / n
+    return (time.thread_time() - t) / n
 ";
 
 fn main() {
@@ -42,6 +44,10 @@ fn main() {
     let loops =
         Python::attach(|py| PyModule::from_code(py, LOOPS, c"loops.py", c"loops").map(|m| m.unbind()))
             .unwrap_or_else(|e| panic!("{e}"));
+    let clock = || -> f64 {
+        Python::attach(|py| loops.bind(py).getattr("clock")?.call0()?.extract::<f64>())
+            .unwrap_or_else(|e: PyErr| panic!("{e}"))
+    };
     let python = |name: &str, task: &GymTask| -> f64 {
         Python::attach(|py| {
             let f = loops.bind(py).getattr(name)?;
@@ -53,11 +59,11 @@ fn main() {
     let (mut bridge, mut inside, mut env) = (Vec::new(), Vec::new(), Vec::new());
     for _ in 0..5 {
         task.reset(Some(0));
-        let t = Instant::now();
+        let t = clock();
         for _ in 0..steps {
             task.step(&zeros);
         }
-        bridge.push(t.elapsed().as_secs_f64() / steps as f64);
+        bridge.push((clock() - t) / steps as f64);
         task.reset(Some(0));
         inside.push(python("bridge_loop", &task));
         task.reset(Some(0));

@@ -16,7 +16,7 @@
 use super::infer::{Scratch, critic_value};
 use super::int8::{QuadMatrix, quantize_vector};
 use super::kernels::{dot, gemv, wide};
-use super::layout::{ALIGN, Activation, AgentLayout, MemberLayout, NetDims};
+use super::layout::{ALIGN, ActionAt, Activation, AgentLayout, MemberLayout, NetDims};
 use super::margin::{CriticMargin, F32_UNIT};
 use super::tanh::tanh_in_place;
 use lnt_controller::AbortRule;
@@ -229,10 +229,9 @@ impl QEnsemble {
     /// The critics of the agent arena `arena` (laid out by `layout`), with their int8 copy.
     /// Evaluates the critics one after the other; see [`QEnsemble::set_parallel`].
     pub fn new(layout: &AgentLayout, arena: &[f32]) -> Self {
-        assert_eq!(
-            layout.hidden(),
-            Activation::Tanh,
-            "the int8 ensemble and its margin are for tanh critics (DdpgConfig::validate refuses a ReLU reset agent)"
+        assert!(
+            layout.hidden() == Activation::Tanh && layout.critic.action_at == ActionAt::Layer2,
+            "the int8 ensemble and its margin are for the paper's critics (the reset agent's configuration is checked for it)"
         );
         let quantized = Quantized::new(layout, arena);
         let slot = quantized.slot();

@@ -2,12 +2,13 @@
 //! member's slice of an agent arena ([`super::layout`]).
 
 use super::kernels::{dot, gemv, wide};
-use super::layout::{Activation, AgentLayout, Dense, MemberLayout, NetDims};
+use super::layout::{ActionAt, Activation, AgentLayout, Dense, MemberLayout, NetDims};
 use super::tanh::tanh_in_place;
 
 /// Buffers for one batch-1 forward pass (allocate once, reuse every call).
 #[derive(Clone, Debug)]
 pub struct Scratch {
+    x1: Vec<f32>,
     h1: Vec<f32>,
     x2: Vec<f32>,
     h2: Vec<f32>,
@@ -17,6 +18,7 @@ impl Scratch {
     /// Buffers for networks of sizes `dims`.
     pub fn new(dims: NetDims) -> Self {
         Scratch {
+            x1: vec![0.0; dims.obs + dims.act],
             h1: vec![0.0; dims.hidden1],
             x2: vec![0.0; dims.hidden1 + dims.act],
             h2: vec![0.0; dims.hidden2],
@@ -52,11 +54,21 @@ pub fn critic_value(
     s: &mut Scratch,
 ) -> f32 {
     let [l1, l2, l3] = &layout.layers;
-    let h1 = l1.outputs;
-    let (x_h1, x_act) = s.x2.split_at_mut(h1);
-    dense(l1, params, obs, x_h1, layout.hidden);
-    x_act.copy_from_slice(action);
-    dense(l2, params, &s.x2, &mut s.h2, layout.hidden);
+    match layout.action_at {
+        ActionAt::Layer2 => {
+            let (x_h1, x_act) = s.x2.split_at_mut(l1.outputs);
+            dense(l1, params, obs, x_h1, layout.hidden);
+            x_act.copy_from_slice(action);
+            dense(l2, params, &s.x2, &mut s.h2, layout.hidden);
+        }
+        ActionAt::Layer1 => {
+            let (x_obs, x_act) = s.x1.split_at_mut(obs.len());
+            x_obs.copy_from_slice(obs);
+            x_act.copy_from_slice(action);
+            dense(l1, params, &s.x1, &mut s.h1, layout.hidden);
+            dense(l2, params, &s.h1, &mut s.h2, layout.hidden);
+        }
+    }
     dot(&params[l3.weight_range()], &s.h2) + params[l3.bias]
 }
 
@@ -115,18 +127,20 @@ mod tests {
     #[test]
     fn actor_and_critic_match_a_naive_f64_forward_pass() {
         for hidden in [Activation::Tanh, Activation::Relu] {
-            forward_passes_match(hidden);
+            for action_at in [ActionAt::Layer2, ActionAt::Layer1] {
+                forward_passes_match(hidden, action_at);
+            }
         }
     }
 
-    fn forward_passes_match(hidden: Activation) {
+    fn forward_passes_match(hidden: Activation, action_at: ActionAt) {
         let dims = NetDims {
             obs: 5,
             act: 3,
             hidden1: 33,
             hidden2: 19,
         };
-        let layout = AgentLayout::with_activation(dims, 2, hidden);
+        let layout = AgentLayout::with_networks(dims, 2, hidden, action_at);
         let p = arena(&layout);
         let obs = [0.3f32, -1.2, 0.5, 2.0, -0.1];
         let act = [0.2f32, -0.9, 0.6];
@@ -155,9 +169,19 @@ mod tests {
         let cp = layout.critic_params(&p, 1);
         let q = critic_value(&layout.critic, cp, &obs, &act, &mut s);
         let [l1, l2, l3] = &layout.critic.layers;
-        let mut x2 = layer_f64(l1, cp, &x, h);
-        x2.extend(act.iter().map(|v| f64::from(*v)));
-        let want = layer_f64(l3, cp, &layer_f64(l2, cp, &x2, h), None)[0];
+        let a64 = act.iter().map(|v| f64::from(*v));
+        let h2 = match action_at {
+            ActionAt::Layer2 => {
+                let mut x2 = layer_f64(l1, cp, &x, h);
+                x2.extend(a64);
+                layer_f64(l2, cp, &x2, h)
+            }
+            ActionAt::Layer1 => {
+                let x1: Vec<f64> = x.iter().copied().chain(a64).collect();
+                layer_f64(l2, cp, &layer_f64(l1, cp, &x1, h), h)
+            }
+        };
+        let want = layer_f64(l3, cp, &h2, None)[0];
         assert!((f64::from(q) - want).abs() < 2e-6, "{q} vs {want}");
     }
 }

@@ -9,9 +9,11 @@
 //! - Actor: `obs → h1 → h2 → act`, the hidden [`Activation`] after the first two layers, tanh
 //!   after the last (actions in [-1, 1]).
 //! - Critic: `obs → h1` (hidden activation), then `[h1; act] → h2` (hidden activation; the action
-//!   joins as the last `act` inputs), then `h2 → 1` (linear).
+//!   joins as the last `act` inputs), then `h2 → 1` (linear): the paper's critic (App. F.3) and
+//!   DDPG's. With the action at layer 1 ([`ActionAt::Layer1`], TD3's and Stable-Baselines3's):
+//!   `[obs; act] → h1 → h2 → 1`.
 //!
-//! The hidden activation is tanh (the paper's, App. F.3) unless an agent's layout says ReLU.
+//! The hidden activation is tanh (the paper's) unless an agent's layout says ReLU.
 
 use serde::{Deserialize, Serialize};
 
@@ -107,6 +109,17 @@ impl Activation {
     }
 }
 
+/// Where a critic takes the action.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ActionAt {
+    /// With the observation, into the first layer (TD3's, Stable-Baselines3's).
+    Layer1,
+    /// Beside the first layer's output, into the second (DDPG's, the paper's).
+    #[default]
+    Layer2,
+}
+
 /// The three layers of one member (an actor or a critic) and its padded length.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub struct MemberLayout {
@@ -116,6 +129,8 @@ pub struct MemberLayout {
     pub len: usize,
     /// The nonlinearity after the hidden layers (the first two).
     pub hidden: Activation,
+    /// A critic's: where the action enters (an actor's is [`ActionAt::Layer2`] and unused).
+    pub action_at: ActionAt,
 }
 
 impl MemberLayout {
@@ -136,6 +151,7 @@ impl MemberLayout {
             layers,
             len: at,
             hidden: Activation::Tanh,
+            action_at: ActionAt::Layer2,
         }
     }
 
@@ -147,6 +163,14 @@ impl MemberLayout {
     /// A critic: `obs → h1`, `[h1; act] → h2`, `h2 → 1`.
     pub fn critic(d: NetDims) -> Self {
         Self::new([(d.obs, d.hidden1), (d.hidden1 + d.act, d.hidden2), (d.hidden2, 1)])
+    }
+
+    /// A critic that takes the action at layer 1: `[obs; act] → h1`, `h1 → h2`, `h2 → 1`.
+    pub fn critic_action_first(d: NetDims) -> Self {
+        MemberLayout {
+            action_at: ActionAt::Layer1,
+            ..Self::new([(d.obs + d.act, d.hidden1), (d.hidden1, d.hidden2), (d.hidden2, 1)])
+        }
     }
 
     /// Parameters that are not padding.
@@ -169,19 +193,29 @@ pub struct AgentLayout {
 }
 
 impl AgentLayout {
-    /// The layout of an actor and `critics` critics of sizes `dims`, tanh after hidden layers.
+    /// The layout of an actor and `critics` critics of sizes `dims`: the paper's networks (tanh
+    /// after hidden layers, the action at the critics' layer 2).
     pub fn new(dims: NetDims, critics: usize) -> Self {
         Self::with_activation(dims, critics, Activation::Tanh)
     }
 
     /// The same with `hidden` after every hidden layer of the actor and the critics.
     pub fn with_activation(dims: NetDims, critics: usize, hidden: Activation) -> Self {
+        Self::with_networks(dims, critics, hidden, ActionAt::Layer2)
+    }
+
+    /// The same with `hidden` after every hidden layer and the critics' action at `action_at`.
+    pub fn with_networks(dims: NetDims, critics: usize, hidden: Activation, action_at: ActionAt) -> Self {
+        let critic = match action_at {
+            ActionAt::Layer1 => MemberLayout::critic_action_first(dims),
+            ActionAt::Layer2 => MemberLayout::critic(dims),
+        };
         let with = |m: MemberLayout| MemberLayout { hidden, ..m };
         AgentLayout {
             dims,
             critics,
             actor: with(MemberLayout::actor(dims)),
-            critic: with(MemberLayout::critic(dims)),
+            critic: with(critic),
         }
     }
 
@@ -228,9 +262,11 @@ impl AgentLayout {
             }
         };
         // The tanh layout keeps the fingerprint it had before ReLU existed.
-        let shape: &[u8] = match self.hidden() {
-            Activation::Tanh => b"lnt-agent-arena-v1 tanh,tanh,tanh|tanh,tanh,linear",
-            Activation::Relu => b"lnt-agent-arena-v1 relu,relu,tanh|relu,relu,linear",
+        let shape: &[u8] = match (self.hidden(), self.critic.action_at) {
+            (Activation::Tanh, ActionAt::Layer2) => b"lnt-agent-arena-v1 tanh,tanh,tanh|tanh,tanh,linear",
+            (Activation::Relu, ActionAt::Layer2) => b"lnt-agent-arena-v1 relu,relu,tanh|relu,relu,linear",
+            (Activation::Tanh, ActionAt::Layer1) => b"lnt-agent-arena-v1 tanh,tanh,tanh|a1 tanh,tanh,linear",
+            (Activation::Relu, ActionAt::Layer1) => b"lnt-agent-arena-v1 relu,relu,tanh|a1 relu,relu,linear",
         };
         for b in shape {
             eat(u64::from(*b));
@@ -290,6 +326,9 @@ mod tests {
         let relu = AgentLayout::with_activation(NetDims::paper(20, 6), 20, Activation::Relu);
         assert_ne!(a.hash(), relu.hash(), "the activation is part of the fingerprint");
         assert_eq!(relu.len(), a.len());
+        let first = AgentLayout::with_networks(NetDims::paper(20, 6), 20, Activation::Relu, ActionAt::Layer1);
+        assert_ne!(first.hash(), relu.hash(), "where the action enters is part of it");
+        assert_eq!(first.critic.layers[0].inputs, 26);
         assert_ne!(a.hash(), AgentLayout::new(NetDims::paper(20, 5), 20).hash());
         assert_ne!(a.hash(), AgentLayout::new(NetDims::paper(21, 6), 20).hash());
         let narrow = NetDims {

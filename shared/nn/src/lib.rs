@@ -26,4 +26,4 @@ pub mod tanh;
 
 pub use ensemble::{AbortCheck, QEnsemble};
 pub use infer::{PolicyNet, Scratch, actor_action, critic_value};
-pub use layout::{Activation, AgentLayout, Dense, MemberLayout, NetDims};
+pub use layout::{ActionAt, Activation, AgentLayout, Dense, MemberLayout, NetDims};
