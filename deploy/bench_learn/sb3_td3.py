@@ -2,9 +2,11 @@
 `deploy/lnt bench learn`: the deterministic policy's episodic return every EVAL_EVERY env steps,
 and the training env steps per second (evaluations excluded), as JSON lines on stdout.
 
-    python sb3_td3.py ENV STEPS SEED EVAL_EVERY EVAL_EPISODES THREADS [ACTIVATION]
+    python sb3_td3.py ENV STEPS SEED EVAL_EVERY EVAL_EPISODES THREADS [ACTIVATION [LOW HIGH]]
 
 ACTIVATION is SB3's hidden nonlinearity, relu (its default) or tanh (lnt's and the paper's).
+LOW HIGH rescale the training reward to [0, 1] as lnt's REWARD_RANGE does (clipped); the
+evaluation's returns stay the env's own.
 """
 
 import json
@@ -53,6 +55,9 @@ def main():
     activation = {"relu": torch.nn.ReLU, "tanh": torch.nn.Tanh}[sys.argv[7] if len(sys.argv) > 7 else "relu"]
     torch.set_num_threads(threads)
     env = gym.make(env_id)
+    if len(sys.argv) > 9:
+        low, high = float(sys.argv[8]), float(sys.argv[9])
+        env = gym.wrappers.TransformReward(env, lambda r: min(1.0, max(0.0, (r - low) / (high - low))))
     act = env.action_space.shape[0]
     model = TD3(
         "MlpPolicy",

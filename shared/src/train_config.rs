@@ -184,6 +184,19 @@ impl TrainConfig {
         let probe = tasks::probe(&env, &task, mode == Mode::Lnt).map_err(|e| e.to_string())?;
         let episode = probe.episode_steps() as u32;
         let (quick, noise) = (preset == Preset::Quick, NoiseKind::kim());
+        // Ball in cup's catch needs a swing: around a still policy, KIM's noise (σ 0.2, a
+        // stationary deviation of 0.38) never put the ball in the cup in 100k steps, and the
+        // status quo never learned to catch; σ 0.5 swings it in within a third of the episodes
+        // and the status quo learns (`docs/results.md`, "Ball in cup").
+        let forward_noise = if env == lnt_envs::ball_in_cup::NAME {
+            NoiseKind::OrnsteinUhlenbeck {
+                theta: 0.15,
+                sigma: 0.5,
+                dt: 1.0,
+            }
+        } else {
+            noise
+        };
         // Quick runs move the targets 5× faster (τ = 0.005, the common DDPG/TD3 value): with
         // KIM's 0.001 the reset critics need tens of thousands of updates to value the start
         // state above Q_min, longer than a quick run lasts.
@@ -195,7 +208,7 @@ impl TrainConfig {
         // The paper preset keeps DDPG; the reset agent keeps independent critics, the ensemble.
         let forward = DdpgConfig {
             critics: if quick { 2 } else { 20 },
-            noise,
+            noise: forward_noise,
             tau,
             td_target: if quick { TdTarget::Min } else { TdTarget::Own },
             target_noise: if quick { 0.2 } else { 0.0 },

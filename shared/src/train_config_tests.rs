@@ -50,6 +50,23 @@ fn overrides_apply_and_bad_values_are_named() {
         (c.reset.critics, c.lnt.q_min, c.run.steps, c.lnt.forward_steps),
         (7, 20.0, 5_000, 500)
     );
+    let cup = TrainConfig::resolve(
+        Preset::Quick,
+        &Overrides {
+            env: Some("ball_in_cup".into()),
+            ..Overrides::default()
+        },
+        "t",
+    )
+    .unwrap();
+    assert!(
+        matches!(cup.forward.noise, NoiseKind::OrnsteinUhlenbeck { sigma, .. } if sigma == 0.5),
+        "ball in cup's forward agent explores with the swing it needs"
+    );
+    assert_eq!(
+        (cup.reset.noise, c.forward.noise),
+        (NoiseKind::kim(), NoiseKind::kim())
+    );
     let bad = |o: Overrides, needle: &str| {
         let e = TrainConfig::resolve(Preset::Quick, &o, "t").unwrap_err();
         assert!(e.0.contains(needle), "{e}");

@@ -10,7 +10,9 @@ The hooks module (a file path or an importable module) may define:
 - irreversible(obs) -> bool: ground truth, counted like lnt's own tasks' (default: never);
 - forward_reward(obs, action, reward) -> float in [0, 1], or REWARD_RANGE = (low, high), which
   rescales the env's reward linearly and clips it to [0, 1] (one of the two is required);
-- ENV_KWARGS = {...}: keyword arguments of gym.make (an env id only).
+- ENV_KWARGS = {...}: keyword arguments of gym.make (an env id only);
+- hard_reset(env, seed) -> obs: what a hard reset does (default: env.reset(seed=seed), seed None
+  after the first), for an env whose reset needs more (a robot driver's homing, say).
 
 The env's TimeLimit wrapper is taken off (its limit becomes lnt's episode length T): under Leave
 No Trace a forward episode begins where a reset ended, not at env.reset, and the controller
@@ -80,6 +82,7 @@ class Bridge:
         self.reset_reward = get("reset_reward")
         self.irreversible = get("irreversible")
         self.forward_reward = get("forward_reward")
+        self.hard_reset = get("hard_reset")
         self.reward_range = get("REWARD_RANGE")
         if need_reset_reward and self.reset_reward is None:
             raise HookError("Leave No Trace needs reset_reward(obs) in the hooks module (--gym-hooks)")
@@ -123,7 +126,10 @@ class Bridge:
         return rr, irreversible
 
     def reset(self, seed):
-        obs, _ = self.env.reset(seed=seed)
+        if self.hard_reset is not None:
+            obs = self.hard_reset(self.env, seed)
+        else:
+            obs, _ = self.env.reset(seed=seed)
         obs = np.asarray(obs, dtype=np.float64)
         rr, irreversible = self._state(obs)
         return obs.astype(np.float32).tobytes(), rr, irreversible

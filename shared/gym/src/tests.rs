@@ -58,6 +58,15 @@ fn pusher_steps_with_both_rewards_and_resets_by_seed() {
 }
 
 #[test]
+fn a_hard_reset_hook_replaces_env_reset() {
+    let text = "REWARD_RANGE = (-4.0, 0.0)\nseeds = []\ndef hard_reset(env, seed):\n    seeds.append(seed)\n    obs, _ = env.reset(seed=seed)\n    obs[17] = 0.5\n    return obs\n";
+    let mut env = GymTask::new(&spec("gym:Pusher-v5", Some(&hooks("hard-reset", text)), false)).unwrap();
+    assert_eq!(env.reset(Some(7)).obs[17], 0.5, "the hook's observation");
+    assert_eq!(env.reset(None).obs[17], 0.5);
+    assert!(env.take_failure().is_none());
+}
+
+#[test]
 fn env_kwargs_reach_gym_make() {
     let text =
         "REWARD_RANGE = (-1.0, 10.0)\nENV_KWARGS = {'exclude_current_positions_from_observation': False}\n";
