@@ -118,6 +118,11 @@ pub struct DdpgConfig {
     /// the paper's, the default) or `layer1` (with the observation: TD3's and
     /// Stable-Baselines3's). The reset agent must keep `layer2`, as for `activation`.
     pub critic_action_at: ActionAt,
+    /// The agent learns on `r − reward_shift` (its TD targets and their clip range move with it;
+    /// default 0). A reward rescaled into [0, 1] from an env's range `(low, high)` around 0
+    /// learns best with the shift that maps the env's 0 back to 0, `−low/(high − low)`: critics
+    /// start at 0 and then fit only what the actions change, not an offset of `shift/(1 − γ)`.
+    pub reward_shift: f32,
 }
 
 impl Default for DdpgConfig {
@@ -149,6 +154,7 @@ impl Default for DdpgConfig {
             random_warmup: false,
             activation: Activation::Tanh,
             critic_action_at: ActionAt::Layer2,
+            reward_shift: 0.0,
         }
     }
 }
@@ -173,10 +179,11 @@ impl DdpgConfig {
         }
     }
 
-    /// The TD-target range `[r_min/(1−γ), r_max/(1−γ)]`.
+    /// The TD-target range `[(r_min − shift)/(1−γ), (r_max − shift)/(1−γ)]`.
     pub fn td_range(&self) -> (f32, f32) {
         let scale = 1.0 / (1.0 - self.gamma);
-        (self.reward_range.0 * scale, self.reward_range.1 * scale)
+        let (lo, hi) = self.reward_range;
+        ((lo - self.reward_shift) * scale, (hi - self.reward_shift) * scale)
     }
 
     /// How many minibatches one update takes: `K` with per-critic batches, else 1.
@@ -242,6 +249,9 @@ impl DdpgConfig {
         positive("target_noise_clip", self.target_noise_clip)?;
         if self.policy_delay == 0 {
             return Err("policy_delay must be at least 1".into());
+        }
+        if !self.reward_shift.is_finite() {
+            return Err(format!("reward_shift must be finite, got {}", self.reward_shift));
         }
         let (lo, hi) = self.reward_range;
         if !(lo.is_finite() && hi.is_finite() && lo <= hi) {

@@ -303,6 +303,11 @@ impl TrainConfig {
             .validate()
             .map_err(|e| format!("forward agent: {e}"))?;
         self.reset.validate().map_err(|e| format!("reset agent: {e}"))?;
+        if self.reset.reward_shift != 0.0 {
+            return Err(
+                "reset agent: reward_shift must be 0 (Q_min is a value of the reset reward itself)".into(),
+            );
+        }
         if self.reset.activation != lnt_nn::Activation::Tanh
             || self.reset.critic_action_at != lnt_nn::ActionAt::Layer2
         {

@@ -147,6 +147,15 @@ fn settings_reach_any_field_and_are_checked() {
             .0
             .contains("reset agent")
     );
+    let shifted = set(&["forward.reward_shift=0.25"]).unwrap();
+    let (lo, hi) = shifted.forward.td_range();
+    assert!((lo + 25.0).abs() < 1e-3 && (hi - 75.0).abs() < 1e-3, "{lo} {hi}");
+    assert!(
+        set(&["reset.reward_shift=0.25"])
+            .unwrap_err()
+            .0
+            .contains("reward_shift")
+    );
     assert!(
         set(&["forward.activation=sigmoid"])
             .unwrap_err()

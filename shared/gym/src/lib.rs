@@ -112,6 +112,8 @@ fn error(py: Python<'_>, doing: &str, e: PyErr) -> GymError {
 /// A Gymnasium env under lnt's [`Env`] contract.
 pub struct GymTask {
     bridge: Py<PyAny>,
+    /// `bridge.step`, looked up once.
+    step_fn: Py<PyAny>,
     name: String,
     observation: Space,
     action: Space,
@@ -168,6 +170,7 @@ impl GymTask {
                 .map(|(l, h)| ((h + l) / 2.0, (h - l) / 2.0))
                 .collect();
             Ok(GymTask {
+                step_fn: bridge.getattr("step").map_err(|e| error(py, &doing, e))?.unbind(),
                 bridge: bridge.unbind(),
                 name: format!("gym:{}", spec.target),
                 observation: Space::uniform_box(obs, f32::NEG_INFINITY, f32::INFINITY),
@@ -274,7 +277,7 @@ impl Env for GymTask {
         type Out = (Vec<f32>, f32, f32, bool, bool, bool);
         let out = Python::attach(|py| -> Result<Out, GymError> {
             let bytes = PyBytes::new(py, &self.action_bytes);
-            let r = self.bridge.bind(py).call_method1("step", (bytes,));
+            let r = self.step_fn.bind(py).call1((bytes,));
             // The observation is read straight from Python's bytes (a Vec<u8> extraction
             // would go through the sequence protocol, one byte at a time).
             r.and_then(|r| {
