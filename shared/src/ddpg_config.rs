@@ -118,11 +118,15 @@ pub struct DdpgConfig {
     /// the paper's, the default) or `layer1` (with the observation: TD3's and
     /// Stable-Baselines3's). The reset agent must keep `layer2`, as for `activation`.
     pub critic_action_at: ActionAt,
-    /// The agent learns on `r − reward_shift` (its TD targets and their clip range move with it;
-    /// default 0). A reward rescaled into [0, 1] from an env's range `(low, high)` around 0
-    /// learns best with the shift that maps the env's 0 back to 0, `−low/(high − low)`: critics
-    /// start at 0 and then fit only what the actions change, not an offset of `shift/(1 − γ)`.
+    /// The agent learns on `(r − reward_shift)·reward_scale` (its TD targets and their clip
+    /// range follow; defaults 0 and 1). A reward rescaled into [0, 1] from an env's range
+    /// `(low, high)` is the env's own again with shift `−low/(high − low)` and scale
+    /// `high − low`. The scale matters: Adam's steps are the same size in parameter space
+    /// whatever the targets' scale, so targets 20× smaller make the critic's learning rate 20×
+    /// larger relative to them.
     pub reward_shift: f32,
+    /// See [`DdpgConfig::reward_shift`].
+    pub reward_scale: f32,
 }
 
 impl Default for DdpgConfig {
@@ -155,6 +159,7 @@ impl Default for DdpgConfig {
             activation: Activation::Tanh,
             critic_action_at: ActionAt::Layer2,
             reward_shift: 0.0,
+            reward_scale: 1.0,
         }
     }
 }
@@ -179,11 +184,16 @@ impl DdpgConfig {
         }
     }
 
-    /// The TD-target range `[(r_min − shift)/(1−γ), (r_max − shift)/(1−γ)]`.
+    /// The TD-target range `[(r_min − shift)·scale/(1−γ), (r_max − shift)·scale/(1−γ)]`.
     pub fn td_range(&self) -> (f32, f32) {
-        let scale = 1.0 / (1.0 - self.gamma);
+        let scale = self.reward_scale / (1.0 - self.gamma);
         let (lo, hi) = self.reward_range;
         ((lo - self.reward_shift) * scale, (hi - self.reward_shift) * scale)
+    }
+
+    /// The reward the agent learns on, for a reward `r` from the replay.
+    pub fn learned_reward(&self, r: f32) -> f32 {
+        (r - self.reward_shift) * self.reward_scale
     }
 
     /// How many minibatches one update takes: `K` with per-critic batches, else 1.
@@ -252,6 +262,12 @@ impl DdpgConfig {
         }
         if !self.reward_shift.is_finite() {
             return Err(format!("reward_shift must be finite, got {}", self.reward_shift));
+        }
+        if !(self.reward_scale.is_finite() && self.reward_scale > 0.0) {
+            return Err(format!(
+                "reward_scale must be a positive number, got {}",
+                self.reward_scale
+            ));
         }
         let (lo, hi) = self.reward_range;
         if !(lo.is_finite() && hi.is_finite() && lo <= hi) {

@@ -185,9 +185,9 @@ impl TrainConfig {
         let episode = probe.episode_steps() as u32;
         let (quick, noise) = (preset == Preset::Quick, NoiseKind::kim());
         // Ball in cup's catch needs a swing: around a still policy, KIM's noise (σ 0.2, a
-        // stationary deviation of 0.38) never put the ball in the cup in 100k steps, and the
-        // status quo never learned to catch; σ 0.5 swings it in within a third of the episodes
-        // and the status quo learns (`docs/results.md`, "Ball in cup").
+        // stationary deviation of 0.38) puts the ball in the cup in 2% of the episodes and the
+        // status quo never learned to catch; σ 0.5 in 29%, and the status quo learns
+        // (`docs/results.md`, "Ball in cup").
         let forward_noise = if env == lnt_envs::ball_in_cup::NAME {
             NoiseKind::OrnsteinUhlenbeck {
                 theta: 0.15,

@@ -147,9 +147,16 @@ fn settings_reach_any_field_and_are_checked() {
             .0
             .contains("reset agent")
     );
-    let shifted = set(&["forward.reward_shift=0.25"]).unwrap();
+    let shifted = set(&["forward.reward_shift=0.25", "forward.reward_scale=20"]).unwrap();
     let (lo, hi) = shifted.forward.td_range();
-    assert!((lo + 25.0).abs() < 1e-3 && (hi - 75.0).abs() < 1e-3, "{lo} {hi}");
+    assert!((lo + 500.0).abs() < 0.1 && (hi - 1500.0).abs() < 0.1, "{lo} {hi}");
+    assert!((shifted.forward.learned_reward(0.25 + 0.05) - 1.0).abs() < 1e-5);
+    assert!(
+        set(&["forward.reward_scale=0"])
+            .unwrap_err()
+            .0
+            .contains("reward_scale")
+    );
     assert!(
         set(&["reset.reward_shift=0.25"])
             .unwrap_err()

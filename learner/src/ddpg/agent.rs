@@ -216,7 +216,7 @@ impl Ddpg {
         } else {
             (f32::NEG_INFINITY, f32::INFINITY)
         };
-        let (gamma, shift) = (cfg.gamma, cfg.reward_shift);
+        let gamma = cfg.gamma;
         let critic_adam = Adam {
             lr: cfg.critic_lr * self.lr_scale,
             beta1: cfg.adam_beta1,
@@ -286,7 +286,8 @@ impl Ddpg {
                         });
                     for i in 0..b {
                         let q = slots.iter().map(|s| s.y[i]).fold(f32::INFINITY, f32::min);
-                        let y = (mb.reward[i] - shift + gamma * mb.bootstrap[i] * q).clamp(td_lo, td_hi);
+                        let r = cfg.learned_reward(mb.reward[i]);
+                        let y = (r + gamma * mb.bootstrap[i] * q).clamp(td_lo, td_hi);
                         for slot in slots.iter_mut() {
                             slot.y[i] = y;
                         }
@@ -327,7 +328,8 @@ impl Ddpg {
                                 &mut slot.work,
                             );
                             for i in 0..b {
-                                let y = mb.reward[i] - shift + gamma * mb.bootstrap[i] * slot.work.q[i];
+                                let r = cfg.learned_reward(mb.reward[i]);
+                                let y = r + gamma * mb.bootstrap[i] * slot.work.q[i];
                                 slot.y[i] = y.clamp(td_lo, td_hi);
                             }
                         }

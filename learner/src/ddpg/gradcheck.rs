@@ -246,7 +246,7 @@ fn check_update(cfg: &DdpgConfig, obs: usize, act: usize, per_tensor: Option<usi
                         .map(|j| target_q(k, j, i, &a2[i]))
                         .fold(f64::INFINITY, f64::min),
                 };
-                (f64::from(mb.reward[i]) - f64::from(cfg.reward_shift)
+                ((f64::from(mb.reward[i]) - f64::from(cfg.reward_shift)) * f64::from(cfg.reward_scale)
                     + f64::from(cfg.gamma) * f64::from(mb.bootstrap[i]) * q2)
                     .clamp(f64::from(lo), f64::from(hi))
             })
@@ -387,6 +387,7 @@ fn critic_and_actor_gradients_with_the_action_at_the_critics_first_layer() {
     let per_critic = DdpgConfig {
         critic_action_at: ActionAt::Layer1,
         reward_shift: 0.25,
+        reward_scale: 20.0,
         ..small(ActorObjective::Min, true)
     };
     check_update(&per_critic, 4, 2, None);
