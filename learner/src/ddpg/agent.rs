@@ -23,7 +23,7 @@ use super::batch::Minibatch;
 use super::critic::{self, CriticWork};
 use super::smoothing::{smooth, smoothing_stream};
 use lnt_nn::infer::{PolicyNet, Scratch, actor_action};
-use lnt_nn::layout::{AgentLayout, MemberLayout, NetDims};
+use lnt_nn::layout::{AgentLayout, MemberLayout};
 use lnt_seeding as seeding;
 use lnt_shared::ddpg_config::{ActorObjective, DdpgConfig, TdTarget};
 use rand::Rng as _;
@@ -98,13 +98,7 @@ impl Ddpg {
                 "observation and action sizes must be at least 1, got {obs_dim} and {act_dim}"
             ));
         }
-        let dims = NetDims {
-            obs: obs_dim,
-            act: act_dim,
-            hidden1: config.hidden1,
-            hidden2: config.hidden2,
-        };
-        let layout = AgentLayout::new(dims, config.critics);
+        let layout = config.layout(obs_dim, act_dim);
         let mut params = vec![0.0f32; layout.len()];
         let (actor_p, critics_p) = params.split_at_mut(layout.actor.len);
         init_member(
@@ -145,7 +139,7 @@ impl Ddpg {
             slots: vec![slot; config.critics],
             q_all: vec![0.0; config.critics * b],
             da: vec![0.0; act_dim * b],
-            scratch: Scratch::new(dims),
+            scratch: Scratch::new(layout.dims),
             layout,
         })
     }

@@ -63,13 +63,13 @@ fn col(x: &[f32], i: usize, n: usize) -> Vec<f64> {
     to64(&x[i * n..(i + 1) * n])
 }
 
-/// Central differences of `f` at `p` for `coords`.
-fn fd(f: &dyn Fn(&[f64]) -> f64, p: &[f64], coords: &[usize]) -> Vec<f64> {
+/// Central differences of `f` at `p` for `coords`, with steps `step·(1 + |p_i|)`.
+fn fd(f: &dyn Fn(&[f64]) -> f64, p: &[f64], coords: &[usize], step: f64) -> Vec<f64> {
     let mut q = p.to_vec();
     coords
         .iter()
         .map(|&i| {
-            let h = 1e-5 * (1.0 + p[i].abs());
+            let h = step * (1.0 + p[i].abs());
             q[i] = p[i] + h;
             let up = f(&q);
             q[i] = p[i] - h;
@@ -169,11 +169,11 @@ fn one_tanh_layer_gives_its_weight_bias_and_input_gradients() {
     };
     let (p64, x64) = (to64(&p), to64(&x));
     let coords: Vec<usize> = (0..35).collect();
-    agree("W", &g, &coords, &fd(&|q| loss(q, &x64), &p64, &coords));
+    agree("W", &g, &coords, &fd(&|q| loss(q, &x64), &p64, &coords, 1e-5));
     let coords: Vec<usize> = (48..53).collect();
-    agree("b", &g, &coords, &fd(&|q| loss(q, &x64), &p64, &coords));
+    agree("b", &g, &coords, &fd(&|q| loss(q, &x64), &p64, &coords, 1e-5));
     let coords: Vec<usize> = (0..inputs * b).collect();
-    agree("x", &dx, &coords, &fd(&|q| loss(&p64, q), &x64, &coords));
+    agree("x", &dx, &coords, &fd(&|q| loss(&p64, q), &x64, &coords, 1e-5));
 }
 
 /// Runs a few updates, then one more, and checks its gradients: each critic's TD loss (targets
@@ -196,6 +196,17 @@ fn check_update(cfg: &DdpgConfig, obs: usize, act: usize, per_tensor: Option<usi
     let before = agent.clone();
     agent.update(&batches);
     let layout = *agent.layout();
+    assert_eq!(
+        layout,
+        cfg.layout(obs, act),
+        "the agent has the networks its configuration names"
+    );
+    // A ReLU unit near its kink would flip inside a step of 1e-5; smooth tanh networks keep
+    // the larger step, which rounds less.
+    let step = match cfg.activation {
+        Activation::Relu => 1e-7,
+        Activation::Tanh => 1e-5,
+    };
     let (m_a, m_c) = (layout.actor, layout.critic);
     let (p0, t0, p1) = (
         to64(before.params()),
@@ -270,7 +281,7 @@ fn check_update(cfg: &DdpgConfig, obs: usize, act: usize, per_tensor: Option<usi
                 &format!("critic {k} {name}"),
                 g,
                 &coords,
-                &fd(&loss, &p0, &coords),
+                &fd(&loss, &p0, &coords, step),
             );
         }
     }
@@ -300,7 +311,7 @@ fn check_update(cfg: &DdpgConfig, obs: usize, act: usize, per_tensor: Option<usi
             &format!("actor {name}"),
             g,
             &coords,
-            &fd(&objective, &p0, &coords),
+            &fd(&objective, &p0, &coords, step),
         );
     }
 }

@@ -157,6 +157,45 @@ mod tests {
         int8_margin_holds_on_trained_critics(&run.agent);
     }
 
+    #[test]
+    fn ddpg_with_relu_and_the_action_at_layer_1_learns_the_point_mass() {
+        let cfg = DdpgConfig {
+            activation: lnt_nn::Activation::Relu,
+            critic_action_at: lnt_nn::ActionAt::Layer1,
+            ..config()
+        };
+        for (name, cfg) in [
+            (
+                "relu",
+                DdpgConfig {
+                    critic_action_at: lnt_nn::ActionAt::Layer2,
+                    ..cfg.clone()
+                },
+            ),
+            (
+                "layer1",
+                DdpgConfig {
+                    activation: lnt_nn::Activation::Tanh,
+                    ..cfg.clone()
+                },
+            ),
+            ("both", cfg),
+        ] {
+            let mut env = PointMass::new(1);
+            let run = train(&mut env, &cfg, 3000, 42).unwrap();
+            let learned = evaluate(&mut run.agent.policy(), &mut env, 10, 5);
+            let best = optimal_return(&mut env, 10, 5);
+            println!("{name}: learned {learned}, optimal {best}");
+            // ReLU at these small sizes and 3000 steps learns less far than tanh (35-38 of
+            // 47.7, the first episode about 20): the test asks that it learns.
+            let want = if name == "layer1" { 0.97 } else { 0.7 };
+            assert!(
+                learned >= want * best,
+                "{name}: learned {learned}, optimal {best}"
+            );
+        }
+    }
+
     /// The int8 ensemble of a trained agent stays within its margin of the f32 one, and the
     /// abort decisions agree, around the values the critics actually take.
     fn int8_margin_holds_on_trained_critics(agent: &Ddpg) {
