@@ -64,7 +64,9 @@ def mean_sd(xs):
 lnt, sb3 = lnt_curves(), sb3_curves()
 lines = [f"# lnt TD3 against Stable-Baselines3 TD3 on {env_id}", ""]
 if lnt and sb3:
-    grid = [at for at, _ in next(iter(sb3.values()))]
+    # The SB3 grid, as far as every lnt run got (an interrupted run stops early).
+    reach = min(c[-1][0] for c in lnt.values())
+    grid = [at for at, _ in next(iter(sb3.values())) if at <= reach + 2000]
     lines += [
         f"Deterministic policy's episodic return (mean ± sd over seeds; lnt seeds {sorted(lnt)}, SB3 seeds {sorted(sb3)}).",
         "",

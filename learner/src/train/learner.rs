@@ -93,6 +93,11 @@ impl<S: Service> Learner<S> {
         };
         let forward = agent(&config.forward, "forward")?;
         let reset = agent(&config.reset, "reset")?;
+        // The snapshot's layout is what actors and the evaluator read the arenas by.
+        assert!(
+            *forward.layout() == layout.forward && *reset.layout() == layout.reset,
+            "the agents' networks are the snapshot layout's"
+        );
         let capacity = config.forward.replay_capacity.max(config.reset.replay_capacity);
         let replay = Replay::new(obs, act, capacity)?;
         let transitions = services::transitions(node, &run, limits)?
