@@ -93,9 +93,8 @@ impl<S: Service> Actor<S> {
         ));
         let env = OperatedEnv::new(env, Some(client));
         let env_seed = seeding::derive(root, &["actor", "env"], rank64);
-        let controller = Controller::new(config.lnt.clone(), env, env_seed)
+        let mut controller = Controller::new(config.lnt.clone(), env, env_seed)
             .map_err(|e| ActorError::Input(e.to_string()))?;
-        let mut controller = controller;
         if let Some(e) = controller.env_mut().inner_mut().take_failure() {
             return Err(ActorError::Input(e));
         }

@@ -201,11 +201,6 @@ impl GymTask {
         &self.bridge
     }
 
-    /// A failure in Python since the last look, once.
-    pub fn take_gym_failure(&mut self) -> Option<GymError> {
-        self.failure.take()
-    }
-
     /// A broken step: the state stays, the env must be reset, the error is kept.
     fn broken(&mut self, e: GymError) -> Step<Vec<f32>> {
         self.failure.get_or_insert(e);
