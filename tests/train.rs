@@ -47,6 +47,41 @@ fn two_actor_processes_train_evaluate_and_leave_nothing_behind() {
         (Some(300), Some(1500))
     );
     assert!((0.0..=1.0).contains(&line["reward_per_step"].as_f64().unwrap()));
+
+    // The same evaluation, step by step: pusher's 12 observations and 3 actions, 100-step
+    // episodes, and the rewards that make the reported mean.
+    let trace = dir.join("trace.csv");
+    let t = trace.to_str().unwrap();
+    let traced = deploy(&["eval", "--checkpoint", d, "--steps", "300", "--trace", t]);
+    assert!(traced.status.success(), "{}", stderr(&traced));
+    let text = std::fs::read_to_string(&trace).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(header.len(), 4 + 12 + 3);
+    assert_eq!(
+        &header[..5],
+        ["episode", "t", "reward_forward", "irreversible", "obs0"]
+    );
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), 300);
+    assert_eq!(
+        (rows[99][0], rows[99][1], rows[100][0], rows[100][1]),
+        (0.0, 99.0, 1.0, 0.0)
+    );
+    let mean = rows.iter().map(|r| r[2]).sum::<f64>() / 300.0;
+    let reported = line["reward_per_step"].as_f64().unwrap();
+    assert!((mean - reported).abs() < 1e-5, "{mean} against {reported}");
+    refused(
+        &deploy(&["eval", "--checkpoint", d, "--steps", "300", "--trace", t]),
+        &["trace.csv", "exists"],
+    );
+    assert_eq!(
+        std::fs::read_to_string(&trace).unwrap(),
+        text,
+        "the trace is kept"
+    );
 }
 
 fn inline_summary(tag: &str, seed: &str) -> Value {

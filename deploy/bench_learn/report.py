@@ -3,11 +3,14 @@
     python report.py OUT ENV_ID
 
 lnt evaluates on the rescaled forward reward in [0, 1] (REWARD_RANGE of the hooks,
-shared/gym/examples/half_cheetah_reward.py); its mean reward per step r over 1000-step episodes
+shared/gym/examples/env_reward.py); its mean reward per step r over 1000-step episodes
 is the episodic return 1000 * (low + (high - low) * r), exact while no step's reward leaves the
-range.
+range and no episode terminates early. The final policies' returns, episode lengths and forward
+speeds come from each lnt run's final_trace.csv (the evaluation of its checkpoint, step by step)
+and SB3's last evaluation: right for envs that terminate too.
 """
 
+import csv
 import glob
 import importlib.util
 import json
@@ -20,9 +23,10 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
+
 out, env_id = sys.argv[1], sys.argv[2]
 root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-spec = importlib.util.spec_from_file_location("hooks", os.path.join(root, "shared/gym/examples/half_cheetah_reward.py"))
+spec = importlib.util.spec_from_file_location("hooks", os.path.join(root, "shared/gym/examples/env_reward.py"))
 hooks = importlib.util.module_from_spec(spec)
 spec.loader.exec_module(hooks)
 low, high = hooks.REWARD_RANGE
@@ -111,5 +115,66 @@ if speed_lnt and speed_sb3:
         f"| {a:.0f} ({', '.join(f'{x:.0f}' for x in speed_lnt)}) | {b:.0f} ({', '.join(f'{x:.0f}' for x in speed_sb3)}) | {a / b:.2f} |",
         "",
     ]
+
+
+def speed_column(env_id):
+    """The observation index of qvel[0] (forward speed), checked against the simulator; or None."""
+    try:
+        import gymnasium as gym
+        import numpy as np
+
+        env = gym.make(env_id)
+        env.reset(seed=0)
+        env.step(env.action_space.sample())
+        u = env.unwrapped
+        col = env.observation_space.shape[0] - u.model.nv
+        ok = col >= 0 and np.isclose(u._get_obs()[col], u.data.qvel[0])
+        return col if ok else None
+    except Exception:
+        return None
+
+
+def lnt_final():
+    """Per seed: (return per episode, mean episode steps, mean forward speed or None)."""
+    col, finals = speed_column(env_id), {}
+    for f in sorted(glob.glob(os.path.join(out, "lnt-seed*/final_trace.csv"))):
+        rows = list(csv.DictReader(open(f, newline="")))
+        episodes = {}
+        for r in rows:
+            episodes.setdefault(r["episode"], []).append(low + (high - low) * float(r["reward_forward"]))
+        speed = statistics.mean(float(r[f"obs{col}"]) for r in rows) if col is not None else None
+        finals[seed_of(os.path.dirname(f))] = (
+            statistics.mean(sum(e) for e in episodes.values()),
+            statistics.mean(len(e) for e in episodes.values()),
+            speed,
+        )
+    return finals
+
+
+def sb3_final():
+    finals = {}
+    for f in sorted(glob.glob(os.path.join(out, "sb3-seed*.jsonl"))):
+        lines = [json.loads(l) for l in open(f) if l.strip()]
+        evals = [l for l in lines if "return" in l]
+        if any(l.get("done") for l in lines) and evals and "episode_steps" in evals[-1]:
+            e = evals[-1]
+            finals[seed_of(f)] = (e["return"], statistics.mean(e["episode_steps"]), e.get("x_velocity"))
+    return finals
+
+
+final = (lnt_final(), sb3_final())
+if any(final):
+    lines += [
+        "The final policies (lnt: its checkpoint's evaluation, traced; SB3: its last evaluation), mean over seeds:",
+        "",
+        "| learner | seeds | return per episode | episode steps | forward speed (m/s) |",
+        "|---|---|---:|---:|---:|",
+    ]
+    for name, f in zip(("lnt TD3", "SB3 TD3"), final):
+        if not f:
+            continue
+        ret, length, speed = (statistics.mean(v[i] for v in f.values()) if all(v[i] is not None for v in f.values()) else None for i in range(3))
+        lines.append(f"| {name} | {sorted(f)} | {ret:.0f} | {length:.0f} | {'–' if speed is None else f'{speed:.2f}'} |")
+    lines.append("")
 open(os.path.join(out, "table.md"), "w").write("\n".join(lines) + "\n")
 print("\n".join(lines))

@@ -1,6 +1,8 @@
 """Stable-Baselines3's TD3 on a Gymnasium env with lnt's forward-agent settings, for
 `deploy/lnt bench learn`: the deterministic policy's episodic return every EVAL_EVERY env steps,
-and the training env steps per second (evaluations excluded), as JSON lines on stdout.
+and the training env steps per second (evaluations excluded), as JSON lines on stdout. An
+evaluation's line also has its episodes' lengths and, when the env's info has it, the mean
+x_velocity over their steps.
 
     python sb3_td3.py ENV STEPS SEED EVAL_EVERY EVAL_EPISODES THREADS [ACTIVATION [LOW HIGH]]
 
@@ -21,15 +23,18 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.noise import NormalActionNoise
 
 
-def episode_return(model, env, seed):
+def episode(model, env, seed):
+    """The deterministic policy's episode: (return, steps, the sum of info's x_velocity or None)."""
     obs, _ = env.reset(seed=seed)
-    total, done = 0.0, False
+    total, steps, speed, done = 0.0, 0, 0.0, False
     while not done:
         action, _ = model.predict(obs, deterministic=True)
-        obs, reward, terminated, truncated, _ = env.step(action)
+        obs, reward, terminated, truncated, info = env.step(action)
         total += float(reward)
+        steps += 1
+        speed = speed + info["x_velocity"] if speed is not None and "x_velocity" in info else None
         done = terminated or truncated
-    return total
+    return total, steps, speed
 
 
 class Evaluations(BaseCallback):
@@ -44,9 +49,14 @@ class Evaluations(BaseCallback):
     def _on_step(self):
         if self.num_timesteps % self.every == 0:
             t = time.perf_counter()
-            returns = [episode_return(self.model, self.env, 10_000 + self.seed * 100 + i) for i in range(self.episodes)]
+            runs = [episode(self.model, self.env, 10_000 + self.seed * 100 + i) for i in range(self.episodes)]
             self.eval_seconds += time.perf_counter() - t
-            print(json.dumps({"env_steps": self.num_timesteps, "return": float(np.mean(returns)), "returns": returns}), flush=True)
+            returns = [r for r, _, _ in runs]
+            line = {"env_steps": self.num_timesteps, "return": float(np.mean(returns)), "returns": returns,
+                    "episode_steps": [n for _, n, _ in runs]}
+            if all(v is not None for _, _, v in runs):
+                line["x_velocity"] = sum(v for _, _, v in runs) / sum(n for _, n, _ in runs)
+            print(json.dumps(line), flush=True)
         return True
 
 

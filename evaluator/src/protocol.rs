@@ -21,15 +21,32 @@ pub struct Evaluation {
     pub irreversible_steps: u64,
 }
 
+/// One step of an evaluation, as [`evaluate`] shows it to its observer.
+#[derive(Clone, Copy, Debug)]
+pub struct TracedStep<'a> {
+    /// The episode (0 for the first).
+    pub episode: u64,
+    /// The step within the episode (0 for the first).
+    pub t: usize,
+    /// The observation the action was taken in.
+    pub obs: &'a [f32],
+    /// The policy's action.
+    pub action: &'a [f32],
+    /// The forward reward of the step.
+    pub reward_forward: f32,
+    /// Whether the step ended in an irreversible state.
+    pub irreversible: bool,
+}
+
 /// Evaluates the policy `actor` (the actor parameters of an agent of layout `layout`) on `env`
-/// for `steps` steps, its episodes `episode_steps` long, from a start seeded by `seed`.
+/// for `steps` steps, its episodes `episode_steps` long, from a start seeded by `seed`;
+/// `observe` sees every step.
 pub fn evaluate(
     env: &mut dyn Task,
     layout: &AgentLayout,
     actor: &[f32],
-    steps: u64,
-    episode_steps: usize,
-    seed: u64,
+    (steps, episode_steps, seed): (u64, usize, u64),
+    mut observe: impl FnMut(&TracedStep<'_>),
 ) -> Evaluation {
     let mut policy = PolicyNet::new(layout, actor);
     let mut action = vec![0.0; layout.dims.act];
@@ -43,6 +60,14 @@ pub fn evaluate(
         }
         policy.act(&obs, &mut action);
         let step = env.step(&action);
+        observe(&TracedStep {
+            episode: episodes - 1,
+            t,
+            obs: &obs,
+            action: &action,
+            reward_forward: step.reward_forward,
+            irreversible: step.truth.irreversible,
+        });
         sum += f64::from(step.reward_forward);
         irreversible += u64::from(step.truth.irreversible);
         obs = step.obs;
@@ -90,14 +115,22 @@ impl Evaluator {
     /// Evaluates the actor parameters `actor`; an error if the env failed outside lnt (a
     /// Gymnasium env's Python raised).
     pub fn evaluate(&mut self, actor: &[f32]) -> Result<Evaluation, String> {
+        self.evaluate_observed(actor, |_| {})
+    }
+
+    /// [`Evaluator::evaluate`], with `observe` seeing every step.
+    pub fn evaluate_observed(
+        &mut self,
+        actor: &[f32],
+        observe: impl FnMut(&TracedStep<'_>),
+    ) -> Result<Evaluation, String> {
         let episode = self.env.episode_steps();
         let e = evaluate(
             self.env.as_mut(),
             &self.layout,
             actor,
-            self.steps,
-            episode,
-            self.seed,
+            (self.steps, episode, self.seed),
+            observe,
         );
         match self.env.take_failure() {
             Some(failure) => Err(format!("the evaluation failed: {failure}")),

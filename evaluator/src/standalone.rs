@@ -2,7 +2,7 @@
 //! the saved forward policy once; with `--live` it follows a running learner's snapshots and
 //! evaluates each new one. Either way it prints one JSON line per evaluation.
 
-use crate::protocol::Evaluator;
+use crate::protocol::{Evaluator, TracedStep};
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::ipc;
 use lnt_nn::snapshot::SnapshotLayout;
@@ -35,6 +35,10 @@ pub struct Args {
     /// With --live: stop after this many evaluations (default: when the learner ends).
     #[arg(long)]
     pub evaluations: Option<u64>,
+    /// With --checkpoint: write every step of the evaluation to this new CSV file (episode, t,
+    /// reward_forward, irreversible, the observation the action was taken in, the action).
+    #[arg(long, value_name = "FILE.csv")]
+    pub trace: Option<PathBuf>,
 }
 
 /// `lnt-evaluator eval`.
@@ -47,6 +51,11 @@ pub fn run(args: &Args) -> Result<(), Failure> {
     if args.checkpoint.is_some() && args.evaluations.is_some() {
         return Err(Failure::Input(
             "--evaluations counts the snapshots of --live; a checkpoint is evaluated once".into(),
+        ));
+    }
+    if args.live.is_some() && args.trace.is_some() {
+        return Err(Failure::Input(
+            "--trace records the one evaluation of --checkpoint, not those of --live".into(),
         ));
     }
     match (&args.checkpoint, &args.live) {
@@ -76,9 +85,18 @@ fn from_checkpoint(args: &Args, path: &std::path::Path) -> Result<(), Failure> {
     let layout = layout_of(config)?;
     let snapshot = checkpoint.snapshot(layout.hash(), layout.floats())?;
     let mut evaluator = evaluator(config, &layout, args)?;
-    let e = evaluator
-        .evaluate(layout.forward_actor(&snapshot))
-        .map_err(Failure::Input)?;
+    let actor = layout.forward_actor(&snapshot);
+    let e = match &args.trace {
+        None => evaluator.evaluate(actor).map_err(Failure::Input)?,
+        Some(file) => {
+            let mut trace = Trace::create(file, layout.forward.dims.obs, layout.forward.dims.act)?;
+            let e = evaluator
+                .evaluate_observed(actor, |step| trace.write(step))
+                .map_err(Failure::Input)?;
+            trace.finish()?;
+            e
+        }
+    };
     let line = serde_json::json!({
         "checkpoint": checkpoint.dir.display().to_string(),
         "env": config.run.env,
@@ -91,6 +109,82 @@ fn from_checkpoint(args: &Args, path: &std::path::Path) -> Result<(), Failure> {
     });
     say(&format!("{line}\n"));
     Ok(())
+}
+
+/// The CSV file of `--trace`: a header, then a line per step; the first write error is kept.
+struct Trace {
+    path: PathBuf,
+    out: std::io::BufWriter<std::fs::File>,
+    failed: Option<std::io::Error>,
+}
+
+impl Trace {
+    /// Creates `path`, which must not exist (a trace never replaces a file).
+    fn create(path: &std::path::Path, obs: usize, act: usize) -> Result<Self, Failure> {
+        let file = std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(path)
+            .map_err(|e| {
+                Failure::Input(if e.kind() == std::io::ErrorKind::AlreadyExists {
+                    format!(
+                        "the trace '{}' exists: name a new file (a trace replaces none)",
+                        path.display()
+                    )
+                } else {
+                    format!("cannot create the trace '{}': {e}", path.display())
+                })
+            })?;
+        let mut trace = Trace {
+            path: path.to_path_buf(),
+            out: std::io::BufWriter::new(file),
+            failed: None,
+        };
+        let columns: Vec<String> = ["episode", "t", "reward_forward", "irreversible"]
+            .into_iter()
+            .map(str::to_string)
+            .chain((0..obs).map(|i| format!("obs{i}")))
+            .chain((0..act).map(|i| format!("action{i}")))
+            .collect();
+        trace.line(&columns.join(","));
+        Ok(trace)
+    }
+
+    fn line(&mut self, text: &str) {
+        use std::io::Write as _;
+        if self.failed.is_none()
+            && let Err(e) = writeln!(self.out, "{text}")
+        {
+            self.failed = Some(e);
+        }
+    }
+
+    fn write(&mut self, step: &TracedStep<'_>) {
+        use std::fmt::Write as _;
+        let mut text = format!(
+            "{},{},{},{}",
+            step.episode,
+            step.t,
+            step.reward_forward,
+            u8::from(step.irreversible)
+        );
+        for v in step.obs.iter().chain(step.action) {
+            let _ = write!(text, ",{v}");
+        }
+        self.line(&text);
+    }
+
+    fn finish(mut self) -> Result<(), Failure> {
+        use std::io::Write as _;
+        let flushed = self.out.flush();
+        match self.failed.take().map_or(flushed, Err) {
+            Ok(()) => Ok(()),
+            Err(e) => Err(Failure::Runtime(format!(
+                "cannot write the trace '{}': {e}",
+                self.path.display()
+            ))),
+        }
+    }
 }
 
 fn live(args: &Args, run_dir: &std::path::Path) -> Result<(), Failure> {
