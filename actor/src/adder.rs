@@ -7,6 +7,7 @@ use iceoryx2::service::port_factory::publish_subscribe::PortFactory;
 use lnt_controller::Counters;
 use lnt_shared::ipc::IpcError;
 use lnt_shared::ipc::messages::{BATCH_LEN, MAX_ACT, MAX_OBS, TransitionBatch, TransitionRecord};
+use lnt_shared::profile;
 use std::time::{Duration, Instant};
 
 /// Batches and sends one actor's transitions.
@@ -70,6 +71,7 @@ impl<S: Service> Adder<S> {
 
     /// Sends what is batched (possibly nothing but the counters).
     pub fn flush(&mut self, counters: &Counters) -> Result<(), IpcError> {
+        let _s = profile::scope("actor", "send transitions");
         let t = Instant::now();
         self.batch.counters = *counters;
         self.batch.ipc_seconds = self.ipc.as_secs_f64();

@@ -12,6 +12,7 @@ use iceoryx2::service::port_factory::request_response::PortFactory;
 use lnt_envs::env::{Env, Reset, Space, Step};
 use lnt_shared::ipc::IpcError;
 use lnt_shared::ipc::messages::{HardResetRequest, HardResetResponse};
+use lnt_shared::profile;
 use std::rc::Rc;
 use std::time::{Duration, Instant};
 
@@ -194,6 +195,7 @@ impl<E: Env, S: Service> Env for OperatedEnv<E, S> {
         {
             self.failure = Some(e);
         }
+        let _s = profile::scope("actor", "env reset");
         self.inner.reset(seed)
     }
 
@@ -201,6 +203,7 @@ impl<E: Env, S: Service> Env for OperatedEnv<E, S> {
         if let Some(left) = &mut self.steps_left {
             *left = left.saturating_sub(1);
         }
+        let _s = profile::scope("actor", "env step");
         self.inner.step(action)
     }
 }

@@ -7,6 +7,7 @@ use crate::runner::{Actor, Progress};
 use iceoryx2::prelude::ipc;
 use lnt_shared::cli::Failure;
 use lnt_shared::ipc::{RunName, is_alive, node, quiet_logs};
+use lnt_shared::profile;
 use lnt_shared::train_config::TrainConfig;
 use std::path::PathBuf;
 use std::rc::Rc;
@@ -21,6 +22,10 @@ pub struct Args {
     /// This actor's rank, from 0 to the run's actors − 1 (it seeds the actor's random streams).
     #[arg(long)]
     pub rank: u32,
+    /// Time where the actor's time goes; its table is printed at the end and written to
+    /// RUN_DIR/profile/actor-<rank>.json.
+    #[arg(long)]
+    pub profile: bool,
 }
 
 /// Decisions between two checks for a termination signal.
@@ -55,6 +60,7 @@ pub fn run(args: &Args) -> Result<(), Failure> {
         }
     };
     let mut actor = Actor::new(&node, &config, args.rank, std::process::id(), None).map_err(named)?;
+    let span = args.profile.then(profile::enable);
     let mut since_check = 0;
     let outcome = loop {
         since_check += 1;
@@ -76,5 +82,9 @@ pub fn run(args: &Args) -> Result<(), Failure> {
         }
     };
     let flushed = actor.finish().map_err(named);
+    if let Some(span) = span {
+        let report = profile::Report::take(&span);
+        profile::save(&report, &args.run_dir, &format!("actor-{}", args.rank)).map_err(Failure::Runtime)?;
+    }
     outcome.and(flushed)
 }

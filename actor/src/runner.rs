@@ -20,6 +20,7 @@ use lnt_nn::snapshot::SnapshotLayout;
 use lnt_seeding as seeding;
 use lnt_shared::ipc::messages::{RunControl, TransitionRecord};
 use lnt_shared::ipc::{IpcError, RunName, is_alive, services};
+use lnt_shared::profile;
 use lnt_shared::train_config::TrainConfig;
 use std::rc::Rc;
 use std::time::{Duration, Instant};
@@ -146,6 +147,7 @@ impl<S: Service> Actor<S> {
     }
 
     fn poll(&mut self) -> Result<(), ActorError> {
+        let _s = profile::scope("actor", "poll control and snapshots");
         let t = Instant::now();
         while let Some(c) = self
             .control
@@ -214,7 +216,7 @@ impl<S: Service> Actor<S> {
         self.controller
             .env_mut()
             .set_steps_left(cap.saturating_sub(env_steps));
-        let tick = self.controller.step(policies);
+        let tick = profile::timed("actor", "controller step", || self.controller.step(policies));
         // A Gymnasium env whose Python failed (a hook raised, returned a value out of range):
         // the user's code is wrong, and nothing of the broken step is sent.
         if let Some(e) = self.controller.env_mut().inner_mut().take_failure() {

@@ -20,6 +20,7 @@ use lnt_nn::snapshot::SnapshotLayout;
 use lnt_nn::{PolicyNet, QEnsemble};
 use lnt_shared::ipc::IpcError;
 use lnt_shared::ipc::messages::SnapshotHeader;
+use lnt_shared::profile;
 
 /// The networks of one snapshot and the actor's noise processes.
 pub struct SnapshotPolicies {
@@ -130,6 +131,7 @@ impl Policies<Vec<f32>, Vec<f32>> for SnapshotPolicies {
         if self.untrained && self.random_warmup.0 {
             self.forward_noise.uniform(&mut a);
         } else {
+            let _s = profile::scope("actor", "forward policy");
             self.forward.act(obs, &mut a);
             self.forward_noise.perturb(&mut a);
         }
@@ -141,6 +143,7 @@ impl Policies<Vec<f32>, Vec<f32>> for SnapshotPolicies {
         if self.untrained && self.random_warmup.1 {
             self.reset_noise.uniform(&mut a);
         } else {
+            let _s = profile::scope("actor", "reset policy");
             self.reset.act(obs, &mut a);
             self.reset_noise.perturb(&mut a);
         }
@@ -152,6 +155,7 @@ impl Policies<Vec<f32>, Vec<f32>> for SnapshotPolicies {
     }
 
     fn reset_q_values(&mut self, obs: &Vec<f32>, action: &Vec<f32>, out: &mut Vec<f32>) {
+        let _s = profile::scope("actor", "abort check");
         let check = self
             .ensemble
             .q_values_for_abort(obs, action, self.rule, self.q_min, out);

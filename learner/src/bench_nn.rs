@@ -204,7 +204,15 @@ pub fn run(args: &Args) -> Result<(), Failure> {
             policy.act(o, &mut action);
         }));
     }
+    // What an actor pays for each new snapshot: the int8 copy of the ensemble and its margins.
+    let mut load = Vec::new();
+    for _ in 0..args.rounds {
+        let t = std::time::Instant::now();
+        std::hint::black_box(QEnsemble::new(&layout, agent.params()));
+        load.push(t.elapsed().as_secs_f64());
+    }
     let [gemm, update, update_256, abort, abort_seq, abort_f32, actor] = samples.map(median);
+    let load = median(load);
     let gemm_peak = 2.0 * (n as f64).powi(3) / gemm / 1e9;
     let update_gflops = 2.0 * update_macs_per_sample(&layout) as f64 * args.batch as f64 / update / 1e9;
     let line = serde_json::json!({
@@ -218,6 +226,7 @@ pub fn run(args: &Args) -> Result<(), Failure> {
         "abort_check_f32_1thread_us": abort_f32 * 1e6,
         "abort_checks_recomputed": recomputed,
         "actor_forward_us": actor * 1e6,
+        "ensemble_load_ms": load * 1e3,
         "k": args.k,
         "batch": args.batch,
         "threads": args.threads,

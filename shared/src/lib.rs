@@ -8,6 +8,7 @@
 //! - [`checkpoint`]: checkpoints written atomically, and the policy read back from one.
 //! - [`footprint`]: the memory a configuration needs, checked before anything is allocated.
 //! - [`cli`]: how every binary reports a failure and exits.
+//! - [`profile`]: where a process's time goes (`--profile`).
 //!
 //! What the contracts are made of lives in crates of its own beside this one: `lnt-seeding`
 //! (every random stream from one root seed), `lnt-envs` (the tasks), `lnt-controller` (Algorithm
@@ -18,5 +19,6 @@ pub mod cli;
 pub mod ddpg_config;
 pub mod footprint;
 pub mod ipc;
+pub mod profile;
 pub mod tasks;
 pub mod train_config;

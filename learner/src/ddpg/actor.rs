@@ -3,6 +3,10 @@
 
 use super::dense::{activation_backward, bias_activate, gemm, input_grad, layer_grads, view, view_mut};
 use lnt_nn::layout::{Activation, MemberLayout};
+use lnt_shared::profile;
+
+/// The profile group of the layers' scopes.
+const G: &str = "network layers";
 
 /// Preallocated activations and gradients of the actor for batches of up to `capacity`.
 #[derive(Clone, Debug)]
@@ -52,9 +56,15 @@ pub fn forward(layout: &MemberLayout, p: &[f32], obs: &[f32], b: usize, w: &mut 
         );
         bias_activate(y, l.outputs, b, &p[l.bias_range()], f);
     };
-    layer(l1, obs, &mut w.h1, layout.hidden);
-    layer(l2, &w.h1, &mut w.h2, layout.hidden);
-    layer(l3, &w.h2, &mut w.action, Activation::Tanh);
+    profile::timed(G, "actor layer 1 forward", || {
+        layer(l1, obs, &mut w.h1, layout.hidden)
+    });
+    profile::timed(G, "actor layer 2 forward", || {
+        layer(l2, &w.h1, &mut w.h2, layout.hidden)
+    });
+    profile::timed(G, "actor output forward", || {
+        layer(l3, &w.h2, &mut w.action, Activation::Tanh)
+    });
 }
 
 /// Backward pass to the weights, after [`forward`] on the same `obs`: writes `∂L/∂θ` into `g`
@@ -68,6 +78,7 @@ pub fn backward(
     w: &mut ActorWork,
     g: &mut [f32],
 ) {
+    let _s = profile::scope(G, "actor backward");
     let [l1, l2, l3] = &layout.layers;
     let (h1, h2, act) = (l1.outputs, l2.outputs, l3.outputs);
     w.dz3[..act * b].copy_from_slice(&da[..act * b]);

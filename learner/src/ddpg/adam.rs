@@ -37,6 +37,7 @@ impl Adam {
     /// `m ← β1·m + (1−β1)·g`, `v ← β2·v + (1−β2)·g²`,
     /// `θ ← θ − lr/(1−β1ᵗ) · m / (√v/√(1−β2ᵗ) + ε)`.
     pub fn step(&self, t: u64, tau: f32, s: MemberState<'_>) {
+        let _s = lnt_shared::profile::scope("network layers", "adam and target update");
         let n = s.params.len();
         assert!(s.grads.len() == n && s.m.len() == n && s.v.len() == n && s.target.len() == n);
         let t = t.min(i32::MAX as u64) as i32;

@@ -26,6 +26,7 @@ use lnt_nn::infer::{PolicyNet, Scratch, actor_action};
 use lnt_nn::layout::{AgentLayout, MemberLayout};
 use lnt_seeding as seeding;
 use lnt_shared::ddpg_config::{ActorObjective, DdpgConfig, TdTarget};
+use lnt_shared::profile;
 use rand::Rng as _;
 use rayon::prelude::*;
 
@@ -69,6 +70,8 @@ pub struct Ddpg {
     q_all: Vec<f32>,
     da: Vec<f32>,
     scratch: Scratch,
+    /// The group of this agent's scopes in a profile.
+    profile_group: &'static str,
 }
 
 /// Fills a member's parameters: hidden layers `U(±1/√fan_in)` (weights and biases, as PyTorch's
@@ -141,6 +144,7 @@ impl Ddpg {
             da: vec![0.0; act_dim * b],
             scratch: Scratch::new(layout.dims),
             layout,
+            profile_group: "agent",
         })
     }
 
@@ -174,6 +178,11 @@ impl Ddpg {
     /// rates).
     pub fn set_lr_scale(&mut self, scale: f32) {
         self.lr_scale = scale.clamp(0.0, 1.0);
+    }
+
+    /// Names the agent in a profile (`forward agent`, `reset agent`).
+    pub fn set_profile_group(&mut self, group: &'static str) {
+        self.profile_group = group;
     }
 
     /// Updates done so far.
@@ -240,9 +249,16 @@ impl Ddpg {
         let smoothing =
             (cfg.target_noise > 0.0).then_some((cfg.target_noise, cfg.target_noise_clip, self.seed));
         let min_target = cfg.td_target == TdTarget::Min;
+        let group = self.profile_group;
+        let step1 = profile::scope(group, "critic updates (with the actor's forward pass beside)");
         rayon::join(
-            || actor::forward(&layout.actor, actor_p_ro, &actor_batch.obs, b, actor_work),
             || {
+                profile::timed(group, "actor forward", || {
+                    actor::forward(&layout.actor, actor_p_ro, &actor_batch.obs, b, actor_work)
+                })
+            },
+            || {
+                let targets = profile::scope(group, "targets: target actor, target critics");
                 if batches.len() == 1 {
                     actor::forward(
                         &layout.actor,
@@ -287,6 +303,7 @@ impl Ddpg {
                         }
                     }
                 }
+                drop(targets);
                 critics_p
                     .par_chunks_mut(cl)
                     .zip(critics_g.par_chunks_mut(cl))
@@ -327,6 +344,7 @@ impl Ddpg {
                                 slot.y[i] = y.clamp(td_lo, td_hi);
                             }
                         }
+                        let _s = profile::scope(group, "critic: forward, backward, adam");
                         critic::forward(&layout.critic, p, &mb.obs, &mb.action, b, &mut slot.work);
                         let mut loss = 0.0f32;
                         for i in 0..b {
@@ -350,6 +368,7 @@ impl Ddpg {
                     });
             },
         );
+        drop(step1);
         let critic_loss: f32 = self.slots.iter().map(|s| s.loss).sum();
         let k_n = cfg.critics;
         if !t.is_multiple_of(u64::from(cfg.policy_delay)) {
@@ -360,6 +379,7 @@ impl Ddpg {
         }
 
         // Step 2: the actor against the updated critics.
+        let _step2 = profile::scope(group, "actor update");
         let objective = cfg.actor_objective;
         let active = |k: usize| !matches!(objective, ActorObjective::Single(i) if i != k);
         let action: &[f32] = &self.actor_work.action;

@@ -11,6 +11,10 @@
 
 use super::dense::{activation_backward, bias_activate, gemm, input_grad, layer_grads, view, view_mut};
 use lnt_nn::kernels::{dot, wide};
+use lnt_shared::profile;
+
+/// The profile group of the layers' scopes.
+const G: &str = "network layers";
 use lnt_nn::layout::{ActionAt, MemberLayout};
 
 /// Preallocated activations and gradients of one critic for batches of up to `capacity`.
@@ -67,6 +71,7 @@ pub fn forward(layout: &MemberLayout, p: &[f32], obs: &[f32], action: &[f32], b:
     );
     let [l1, l2, l3] = &layout.layers;
     let (h1, ld, h2, act) = (l1.outputs, l2.inputs, l2.outputs, w.act);
+    let s = profile::scope(G, "critic layer 1 forward");
     let w1 = view(&p[l1.weight_range()], h1, l1.inputs, h1);
     let input = match layout.action_at {
         ActionAt::Layer2 => obs,
@@ -91,9 +96,13 @@ pub fn forward(layout: &MemberLayout, p: &[f32], obs: &[f32], action: &[f32], b:
             w.x2[c * ld + h1..(c + 1) * ld].copy_from_slice(&action[c * act..(c + 1) * act]);
         }
     }
+    drop(s);
+    let s = profile::scope(G, "critic layer 2 forward");
     let w2 = view(&p[l2.weight_range()], h2, ld, h2);
     gemm(view_mut(&mut w.h2, h2, b, h2), w2, view(&w.x2, ld, b, ld), false);
     bias_activate(&mut w.h2, h2, b, &p[l2.bias_range()], layout.hidden);
+    drop(s);
+    let _s = profile::scope(G, "critic output forward");
     let w3 = &p[l3.weight_range()];
     for c in 0..b {
         w.q[c] = dot(w3, &w.h2[c * h2..(c + 1) * h2]) + p[l3.bias];
@@ -105,6 +114,7 @@ fn head_backward(layout: &MemberLayout, p: &[f32], dq: &[f32], w: &mut CriticWor
     let [_, l2, l3] = &layout.layers;
     let h2 = l2.outputs;
     let b = dq.len();
+    let _s = profile::scope(G, "critic output backward");
     wide(|| {
         let w3 = &p[l3.weight_range()];
         for (dz, dq) in w.dz2.chunks_exact_mut(h2).zip(dq) {
@@ -142,10 +152,15 @@ pub fn backward(
     let (h1, ld, h2) = (l1.outputs, l2.inputs, l2.outputs);
     let b = dq.len();
     head_backward(layout, p, dq, w, Some(&mut *g));
+    let s = profile::scope(G, "critic layer 2 backward: weights");
     layer_grads(l2, g, &w.dz2, view(&w.x2, ld, b, ld));
+    drop(s);
     // dH1 = W2[:, ..h1]ᵀ · dZ2, then through tanh.
+    let s = profile::scope(G, "critic layer 2 backward: input");
     input_grad(&mut w.dz1, &p[l2.weight_range()], h2, h1, &w.dz2, b);
     activation_backward(&mut w.dz1, h1, &w.x2, ld, h1, b, layout.hidden);
+    drop(s);
+    let _s = profile::scope(G, "critic layer 1 backward");
     let input = match layout.action_at {
         ActionAt::Layer2 => obs,
         ActionAt::Layer1 => &w.x1[..l1.inputs * b],
@@ -160,6 +175,7 @@ pub fn backward_to_action(layout: &MemberLayout, p: &[f32], dq: &[f32], w: &mut 
     let (h1, h2, act) = (l1.outputs, l2.outputs, w.act);
     let b = dq.len();
     head_backward(layout, p, dq, w, None);
+    let _s = profile::scope(G, "critic backward to the action");
     match layout.action_at {
         ActionAt::Layer2 => input_grad(&mut w.da, &p[l2.weight_range()][h1 * h2..], h2, act, &w.dz2, b),
         ActionAt::Layer1 => {

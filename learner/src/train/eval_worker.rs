@@ -5,6 +5,7 @@
 use lnt_envs::task::TaskConfig;
 use lnt_evaluator::protocol::{Evaluation, Evaluator};
 use lnt_nn::layout::AgentLayout;
+use lnt_shared::profile;
 use std::sync::mpsc::{Receiver, Sender, channel};
 use std::thread::JoinHandle;
 
@@ -32,7 +33,8 @@ impl EvalWorker {
             .name("lnt-evaluator".into())
             .spawn(move || {
                 for (at, actor) in req_rx {
-                    if res_tx.send((at, evaluator.evaluate(&actor))).is_err() {
+                    let e = profile::timed("evaluator", "evaluate", || evaluator.evaluate(&actor));
+                    if res_tx.send((at, e)).is_err() {
                         break;
                     }
                 }

@@ -17,13 +17,14 @@ use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::service::Service;
 use lnt_controller::{Counters, Phase};
-use lnt_nn::QEnsemble;
 use lnt_nn::snapshot::SnapshotLayout;
+use lnt_nn::{Scratch, critic_value};
 use lnt_seeding::{self as seeding, Rng};
 use lnt_shared::checkpoint::CheckpointError;
 use lnt_shared::ddpg_config::LrDecay;
 use lnt_shared::ipc::messages::{RunControl, TransitionBatch, TransitionRecord, flags};
 use lnt_shared::ipc::{IpcError, RunName, services};
+use lnt_shared::profile;
 use lnt_shared::train_config::TrainConfig;
 
 /// One agent with the minibatches it reads.
@@ -91,8 +92,10 @@ impl<S: Service> Learner<S> {
         let agent = |c, name| {
             Ddpg::new(c, obs, act, seeding::derive(root, &["learner", name], 0)).map_err(TrainError::Agent)
         };
-        let forward = agent(&config.forward, "forward")?;
-        let reset = agent(&config.reset, "reset")?;
+        let mut forward = agent(&config.forward, "forward")?;
+        let mut reset = agent(&config.reset, "reset")?;
+        forward.set_profile_group("forward agent");
+        reset.set_profile_group("reset agent");
         // The snapshot's layout is what actors and the evaluator read the arenas by.
         assert!(
             *forward.layout() == layout.forward && *reset.layout() == layout.reset,
@@ -329,9 +332,9 @@ impl<S: Service> Learner<S> {
     /// One round over the ports: take the data, do the updates it paid for, tell the actors how
     /// far they may go. Returns whether it did anything (took data or updated).
     pub fn poll(&mut self) -> Result<bool, TrainError> {
-        let took = self.receive()?;
+        let took = profile::timed("learner", "receive transitions", || self.receive())?;
         let rounds = self.train()?;
-        self.publish_control()?;
+        profile::timed("learner", "run control", || self.publish_control())?;
         Ok(took || rounds > 0)
     }
 
@@ -352,10 +355,18 @@ impl<S: Service> Learner<S> {
         if let Some(scale) = lr_scale {
             trainee.agent.set_lr_scale(scale);
         }
+        let (sample, update) = match phase {
+            Phase::Forward => ("sample forward minibatch", "update forward agent"),
+            Phase::Reset => ("sample reset minibatch", "update reset agent"),
+        };
+        let _s = profile::scope("learner", sample);
         for b in &mut trainee.batches {
             self.replay.sample_into(phase, b, &mut self.rng)?;
         }
+        drop(_s);
+        let _s = profile::scope("learner", update);
         trainee.last = Some(trainee.agent.update(&trainee.batches));
+        drop(_s);
         self.schedule.paid(phase);
         if phase == self.schedule.pacing() && self.snapshots.count_update() {
             self.publish_snapshot()?;
@@ -365,6 +376,7 @@ impl<S: Service> Learner<S> {
 
     /// Publishes the current networks as the next snapshot version.
     pub fn publish_snapshot(&mut self) -> Result<(), TrainError> {
+        let _s = profile::scope("learner", "publish snapshot");
         let updates = self.forward.agent.updates() + self.reset.agent.updates();
         let steps = self.counters().env_steps();
         let (forward, reset) = (self.forward.agent.params(), self.reset.agent.params());
@@ -416,14 +428,27 @@ impl<S: Service> Learner<S> {
         if len == 0 || !self.schedule.learns(Phase::Reset) {
             return None;
         }
-        let mut ensemble = QEnsemble::new(&self.layout.reset, self.reset.agent.params());
+        // The f32 critics straight from the arena: the int8 copy an actor's ensemble builds
+        // would cost more than the values.
+        let layout = &self.layout.reset;
+        let params = self.reset.agent.params();
+        let mut scratch = Scratch::new(layout.dims);
         let (mut sum, mut count, mut q) = (0.0, 0, Vec::new());
         for i in len.saturating_sub(n)..len {
             let e = self.replay.get(i);
             if e.has(flags::ABORT) {
                 continue;
             }
-            ensemble.q_values_exact(e.obs, e.action, &mut q);
+            q.clear();
+            q.extend((0..layout.critics).map(|k| {
+                critic_value(
+                    &layout.critic,
+                    layout.critic_params(params, k),
+                    e.obs,
+                    e.action,
+                    &mut scratch,
+                )
+            }));
             let mean = q.iter().map(|&v| f64::from(v)).sum::<f64>() / q.len() as f64;
             let var = q.iter().map(|&v| (f64::from(v) - mean).powi(2)).sum::<f64>() / q.len() as f64;
             sum += var.sqrt();

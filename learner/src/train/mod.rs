@@ -44,6 +44,7 @@ use lnt_controller::{AbortRule, Mode};
 use lnt_shared::checkpoint::Checkpoint;
 use lnt_shared::cli::{Failure, program_name, say};
 use lnt_shared::ipc::{RunName, node, quiet_logs, services};
+use lnt_shared::profile;
 use lnt_shared::train_config::{Preset, TrainConfig};
 use run_dir::runtime;
 use session::Session;
@@ -118,6 +119,11 @@ pub struct Args {
     /// `--set reset.tau=0.005 --set learner.cadence=active`; see the run's config.toml for all.
     #[arg(long = "set", value_name = "SECTION.KEY=VALUE")]
     pub settings: Vec<String>,
+    /// Time where the run's time goes (the updates by agent and by layer, the minibatch gather,
+    /// the actors' steps, snapshots, evaluation) and how busy each core is: every process prints
+    /// its table when it ends and writes it to RUN_DIR/profile/<process>.json.
+    #[arg(long)]
+    pub profile: bool,
     /// Where to say that the learner is ready (used by deploy/lnt, which then starts the actors).
     #[arg(long, hide = true)]
     pub launch_file: Option<PathBuf>,
@@ -139,19 +145,33 @@ pub fn run(args: &Args) -> Result<(), Failure> {
             })
             .collect::<Result<Vec<_>, _>>()?;
         let session = open_session(&dir, &learner, resumed.as_ref())?;
-        driver::drive(&node, &mut learner, &operator, session, Actors::Inline(actors))?
+        let span = args.profile.then(profile::enable);
+        let ending = driver::drive(&node, &mut learner, &operator, session, Actors::Inline(actors))?;
+        save_profile(span, &dir)?;
+        ending
     } else {
         let node = node::<ipc::Service>(&run, "learner")?;
         let (mut learner, operator) = start(&node, &config, resumed.as_ref())?;
         let session = open_session(&dir, &learner, resumed.as_ref())?;
-        announce(&config, &dir, args.launch_file.as_deref())?;
+        announce(&config, &dir, args.launch_file.as_deref(), args.profile)?;
         let actors = Actors::Processes {
             run,
             ranks: config.run.actors,
         };
-        driver::drive(&node, &mut learner, &operator, session, actors)?
+        let span = args.profile.then(profile::enable);
+        let ending = driver::drive(&node, &mut learner, &operator, session, actors)?;
+        save_profile(span, &dir)?;
+        ending
     };
     finish(&config, &dir, ending)
+}
+
+/// The learner's profile of the span from `span` on, if it was profiled.
+fn save_profile(span: Option<profile::Span>, dir: &Path) -> Result<(), Failure> {
+    match span {
+        Some(span) => profile::save(&profile::Report::take(&span), dir, "learner").map_err(runtime),
+        None => Ok(()),
+    }
 }
 
 /// The learner and the hard-reset operator of a run, the learner restored from the checkpoint
@@ -186,20 +206,22 @@ fn open_session<S: Service>(
 
 /// Says that the learner is ready: in the launch file the deploy script waits for, or to the
 /// person who starts the actors by hand.
-fn announce(config: &TrainConfig, dir: &Path, launch: Option<&Path>) -> Result<(), Failure> {
+fn announce(config: &TrainConfig, dir: &Path, launch: Option<&Path>, profile: bool) -> Result<(), Failure> {
     let Some(path) = launch else {
         eprintln!(
-            "learner ready: start {} actor(s) with `lnt-actor run --run-dir {} --rank R`",
+            "learner ready: start {} actor(s) with `lnt-actor run --run-dir {} --rank R{}`",
             config.run.actors,
-            dir.display()
+            dir.display(),
+            if profile { " --profile" } else { "" }
         );
         return Ok(());
     };
     let text = format!(
-        "run_dir={}\nrun_name={}\nactors={}\nready=1\n",
+        "run_dir={}\nrun_name={}\nactors={}\nprofile={}\nready=1\n",
         dir.display(),
         config.run.name,
-        config.run.actors
+        config.run.actors,
+        u8::from(profile)
     );
     std::fs::write(path, text).map_err(|e| runtime(format!("cannot write '{}': {e}", path.display())))
 }

@@ -12,6 +12,7 @@ use crate::metrics::{MetricsRow, MetricsSink};
 use iceoryx2::service::Service;
 use lnt_seeding as seeding;
 use lnt_shared::checkpoint::Manifest;
+use lnt_shared::profile;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
@@ -127,7 +128,7 @@ impl Session {
         // The evaluation at the budget waits for the end, after the updates the last steps
         // paid for, so that the final evaluation scores the policy the run saves.
         if steps >= self.next_eval && steps < learner.config().run.steps {
-            self.request_eval(learner);
+            profile::timed("learner", "request evaluation", || self.request_eval(learner));
             let every = learner.config().learner.eval_every;
             self.next_eval = (steps / every + 1) * every;
         }
@@ -139,10 +140,11 @@ impl Session {
         }
         let every = Duration::from_secs_f64(learner.config().learner.report_every_s);
         if fresh.is_some() || now.duration_since(self.last_report.0) >= every {
-            self.report(learner, fresh)?;
+            profile::timed("learner", "metrics", || self.report(learner, fresh))?;
         }
         if now.duration_since(self.last_checkpoint).as_secs() >= learner.config().learner.checkpoint_every_s {
             self.last_checkpoint = now;
+            let _s = profile::scope("learner", "checkpoint");
             checkpointing::write(
                 &self.run_dir,
                 learner,

@@ -23,14 +23,15 @@
 //!          + 2T·(Σ_j G_j + Σ_i |w3_i|) + 2λ·√(h2+1)·2⁻²⁴·(Σ_i |w3_i| + |b3|)
 //! ```
 //!
-//! `v`, `x2` and `c` come from the int8 pass itself; `σ1` and `σ2` from 40 power iterations,
-//! taken ×1.2 (power iteration approaches them from below). `T` is the rational tanh's [`MAX_ABS_ERROR`] and
+//! `v`, `x2` and `c` come from the int8 pass itself; `σ2` from 40 power iterations, taken ×1.2
+//! (power iteration approaches it from below), and `σ1 ≤ σ2` (the h1 block is a set of `W2`'s
+//! columns) is bounded by it. `T` is the rational tanh's [`MAX_ABS_ERROR`] and
 //! `G_j = Σ_i |w3_i|·|W2_ij|` (the exact tanh is 1-Lipschitz), the factor 1.01 covers the f32
 //! rounding inside the layers, 1.1 the second-order terms, the last term the f32 rounding of the
 //! output dot product. The tests check `|Q_int8 − Q_f32| ≤ margin` on fresh and large-weight
 //! networks and print how close the largest error comes.
 
-use super::kernels::gemv_acc;
+use super::kernels::{dot, gemv_acc};
 use super::layout::MemberLayout;
 use super::tanh::MAX_ABS_ERROR;
 
@@ -44,7 +45,7 @@ pub const F32_UNIT: f64 = 1.0 / 16_777_216.0;
 pub struct CriticMargin {
     /// `s2_i²` for every row `i` of layer 2.
     scale2_sq: Vec<f32>,
-    /// `max_j s1_j² · (1.2·σ1)²`.
+    /// `max_j s1_j² · (1.2·σ2)²` (which bounds `max_j s1_j² · σ1²`).
     layer1: f64,
     /// `(1.2·σ2)²`.
     input2: f64,
@@ -67,8 +68,8 @@ fn spectral_norm2(a: &[f32], m: usize, n: usize) -> f64 {
         gemv_acc(&mut y, a, &x);
         sigma2 = y.iter().map(|v| f64::from(*v).powi(2)).sum();
         // x ← aᵀ·y
-        for (j, xj) in x.iter_mut().enumerate() {
-            *xj = a[j * m..(j + 1) * m].iter().zip(&y).map(|(w, v)| w * v).sum();
+        for (xj, col) in x.iter_mut().zip(a.chunks_exact(m)) {
+            *xj = dot(col, &y);
         }
     }
     1.44 * sigma2
@@ -90,10 +91,12 @@ impl CriticMargin {
         let s1_max2 = scale1.iter().map(|s| f64::from(*s).powi(2)).fold(0.0, f64::max);
         let w3_abs: f64 = w3.iter().map(|w| f64::from(w.abs())).sum();
         let out_rounding = 2.0 * LAMBDA * ((h2 + 1) as f64).sqrt() * F32_UNIT;
+        let sigma2_sq = spectral_norm2(w2, h2, l2.inputs);
         CriticMargin {
             scale2_sq: scale2.iter().map(|s| s * s).collect(),
-            layer1: s1_max2 * spectral_norm2(&w2[..h1 * h2], h2, h1),
-            input2: spectral_norm2(w2, h2, l2.inputs),
+            // σ1 ≤ σ2 (the h1 block is a set of W2's columns): one power iteration serves both.
+            layer1: s1_max2 * sigma2_sq,
+            input2: sigma2_sq,
             fixed: 2.0 * f64::from(MAX_ABS_ERROR) * (g_sum + w3_abs)
                 + out_rounding * (w3_abs + f64::from(params[l3.bias].abs())),
         }
