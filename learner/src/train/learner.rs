@@ -318,11 +318,15 @@ impl<S: Service> Learner<S> {
             if !f && !r {
                 break;
             }
-            if f {
-                self.update(Phase::Forward)?;
-            }
-            if r {
-                self.update(Phase::Reset)?;
+            if f && r && self.schedule.pacing() == Phase::Reset {
+                self.update_both()?;
+            } else {
+                if f {
+                    self.update(Phase::Forward)?;
+                }
+                if r {
+                    self.update(Phase::Reset)?;
+                }
             }
             rounds += 1;
         }
@@ -338,7 +342,8 @@ impl<S: Service> Learner<S> {
         Ok(took || rounds > 0)
     }
 
-    fn update(&mut self, phase: Phase) -> Result<(), TrainError> {
+    /// Sets the agent's learning rate for the step and samples its minibatches.
+    fn prepare(&mut self, phase: Phase) -> Result<(), TrainError> {
         let trainee = match phase {
             Phase::Forward => &self.forward,
             Phase::Reset => &self.reset,
@@ -355,23 +360,52 @@ impl<S: Service> Learner<S> {
         if let Some(scale) = lr_scale {
             trainee.agent.set_lr_scale(scale);
         }
-        let (sample, update) = match phase {
-            Phase::Forward => ("sample forward minibatch", "update forward agent"),
-            Phase::Reset => ("sample reset minibatch", "update reset agent"),
+        let sample = match phase {
+            Phase::Forward => "sample forward minibatch",
+            Phase::Reset => "sample reset minibatch",
         };
         let _s = profile::scope("learner", sample);
         for b in &mut trainee.batches {
             self.replay.sample_into(phase, b, &mut self.rng)?;
         }
-        drop(_s);
-        let _s = profile::scope("learner", update);
-        trainee.last = Some(trainee.agent.update(&trainee.batches));
-        drop(_s);
+        Ok(())
+    }
+
+    /// Counts the update of `phase` and publishes a snapshot when one is due.
+    fn updated(&mut self, phase: Phase) -> Result<(), TrainError> {
         self.schedule.paid(phase);
         if phase == self.schedule.pacing() && self.snapshots.count_update() {
             self.publish_snapshot()?;
         }
         Ok(())
+    }
+
+    fn update(&mut self, phase: Phase) -> Result<(), TrainError> {
+        self.prepare(phase)?;
+        let (trainee, update) = match phase {
+            Phase::Forward => (&mut self.forward, "update forward agent"),
+            Phase::Reset => (&mut self.reset, "update reset agent"),
+        };
+        let _s = profile::scope("learner", update);
+        trainee.last = Some(trainee.agent.update(&trainee.batches));
+        drop(_s);
+        self.updated(phase)
+    }
+
+    /// Both agents' updates at once, sharing the pool's threads, so that neither agent's
+    /// critics leave a core idle (5 critics on 2 cores, say). The minibatches are drawn in the
+    /// order of two single updates, and each agent's arithmetic does not depend on the threads:
+    /// the run is the one [`Learner::update`] after [`Learner::update`] would give.
+    fn update_both(&mut self) -> Result<(), TrainError> {
+        self.prepare(Phase::Forward)?;
+        self.prepare(Phase::Reset)?;
+        let (f, r) = (&mut self.forward, &mut self.reset);
+        let _s = profile::scope("learner", "update both agents at once");
+        let (fs, rs) = rayon::join(|| f.agent.update(&f.batches), || r.agent.update(&r.batches));
+        drop(_s);
+        (f.last, r.last) = (Some(fs), Some(rs));
+        self.updated(Phase::Forward)?;
+        self.updated(Phase::Reset)
     }
 
     /// Publishes the current networks as the next snapshot version.

@@ -3,8 +3,9 @@
 //!
 //! The matrix keeps its rows padded to 16 and its inputs in groups of four ("quads"), the four
 //! weights of a row and quad side by side: the layout of AVX-512 VNNI's `vpdpbusd`, which takes
-//! 64 multiply-adds an instruction. [`QuadMatrix::mul`] uses it where the CPU has it and a plain
-//! loop elsewhere; both sum integers exactly, so they give the same result.
+//! 64 multiply-adds an instruction. [`QuadMatrix::mul`] uses it where the CPU has it, AVX2's
+//! `vpmaddwd` on widened bytes where it has that, and a plain loop elsewhere; all sum integers
+//! exactly, so they give the same result.
 
 /// Rows are padded to a multiple of this.
 pub const ROW_TILE: usize = 16;
@@ -91,7 +92,61 @@ impl QuadMatrix {
             // SAFETY: the CPU supports the features the kernel is compiled for.
             return unsafe { self.mul_vnni(x, acc) };
         }
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports the features the kernel is compiled for.
+            return unsafe { self.mul_avx2(x, acc) };
+        }
         self.mul_portable(x, acc);
+    }
+
+    /// Without VNNI: each quad's bytes of 8 rows are widened to i16 and `vpmaddwd` sums pairs
+    /// of products into i32 (16 multiply-adds an instruction, exact: |q·x| ≤ 127²); the two
+    /// pair sums of a row are added at the end. Four 8-row tiles stay in registers per pass.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn mul_avx2(&self, x: &[i8], acc: &mut [i32]) {
+        use std::arch::x86_64::*;
+        const GROUP: usize = 4;
+        // Each quad of x as i16, repeated for the four rows a 128-bit half holds.
+        let xs: Vec<__m256i> = x
+            .chunks_exact(4)
+            .map(|c| {
+                let (a, b, c2, d) = (i16::from(c[0]), i16::from(c[1]), i16::from(c[2]), i16::from(c[3]));
+                _mm256_setr_epi16(a, b, c2, d, a, b, c2, d, a, b, c2, d, a, b, c2, d)
+            })
+            .collect();
+        // hadd leaves rows in the order 0 1 4 5 2 3 6 7; this puts them back.
+        let order = _mm256_setr_epi32(0, 1, 4, 5, 2, 3, 6, 7);
+        let tiles = self.rows / 8;
+        let mut t0 = 0;
+        while t0 < tiles {
+            let nt = (tiles - t0).min(GROUP);
+            let mut lo = [_mm256_setzero_si256(); GROUP];
+            let mut hi = [_mm256_setzero_si256(); GROUP];
+            for (p, xq) in xs.iter().enumerate() {
+                // SAFETY: quad p's block (rows·4 bytes) holds tiles t0..t0 + nt.
+                let base = unsafe { self.q.as_ptr().add((p * self.rows + t0 * 8) * 4) };
+                for t in 0..nt {
+                    // SAFETY: the 32 bytes of tile t0 + t lie inside quad p's block.
+                    let (wl, wh) = unsafe {
+                        (
+                            _mm_loadu_si128(base.add(t * 32) as *const __m128i),
+                            _mm_loadu_si128(base.add(t * 32 + 16) as *const __m128i),
+                        )
+                    };
+                    lo[t] = _mm256_add_epi32(lo[t], _mm256_madd_epi16(_mm256_cvtepi8_epi16(wl), *xq));
+                    hi[t] = _mm256_add_epi32(hi[t], _mm256_madd_epi16(_mm256_cvtepi8_epi16(wh), *xq));
+                }
+            }
+            for t in 0..nt {
+                let rows = _mm256_permutevar8x32_epi32(_mm256_hadd_epi32(lo[t], hi[t]), order);
+                let r = (t0 + t) * 8;
+                // SAFETY: acc holds `rows` i32 and r + 8 ≤ rows.
+                unsafe { _mm256_storeu_si256(acc.as_mut_ptr().add(r) as *mut __m256i, rows) };
+            }
+            t0 += nt;
+        }
     }
 
     fn mul_portable(&self, x: &[i8], acc: &mut [i32]) {
@@ -186,6 +241,16 @@ mod tests {
         mat.mul(&x, &mut a);
         mat.mul_portable(&x, &mut b);
         assert_eq!(a, b);
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // The extremes: every product ±127², and the padding rows.
+            let x: Vec<i8> = (0..408).map(|j| if j % 3 == 0 { -127 } else { 127 }).collect();
+            let (mut c, mut d) = (vec![1i32; 304], vec![0i32; 304]);
+            // SAFETY: the CPU has AVX2.
+            unsafe { mat.mul_avx2(&x, &mut c) };
+            mat.mul_portable(&x, &mut d);
+            assert_eq!(c, d);
+        }
         // Row 5 by hand, in f64: the dequantised product.
         let want: f64 = (0..n)
             .map(|j| (f64::from(w[5 + j * m]) / f64::from(scales[5])).round() * f64::from(x[j]))
