@@ -195,10 +195,27 @@ impl Report {
                 .collect();
             out += &format!("; cores busy (any process): {}", busy.join(", "));
         }
-        out += "\n  group            scope                            seconds  % wall     calls   µs/call\n";
+        let g = self
+            .entries
+            .iter()
+            .map(|e| e.group.chars().count())
+            .max()
+            .unwrap_or(0)
+            .max(5);
+        let n = self
+            .entries
+            .iter()
+            .map(|e| e.name.chars().count())
+            .max()
+            .unwrap_or(0)
+            .max(5);
+        out += &format!(
+            "\n  {:<g$} {:<n$} {:>8} {:>7} {:>9} {:>9}\n",
+            "group", "scope", "seconds", "% wall", "calls", "µs/call"
+        );
         for e in &self.entries {
             out += &format!(
-                "  {:<16} {:<32} {:>7.2} {:>7.1} {:>9} {:>9.1}\n",
+                "  {:<g$} {:<n$} {:>8.2} {:>7.1} {:>9} {:>9.1}\n",
                 e.group,
                 e.name,
                 e.seconds,
