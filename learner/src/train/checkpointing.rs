@@ -3,11 +3,13 @@
 //! targets and optimizer moments, the replay, the learner's sampling stream, and the counters.
 
 use super::error::TrainError;
-use super::learner::{Learner, Resumed};
+use super::learner::Learner;
 use super::report::HistoryPoint;
 use crate::ddpg::AgentState;
 use crate::replay::Replay;
 use iceoryx2::service::Service;
+use lnt_controller::Counters;
+use lnt_seeding::Rng;
 use lnt_shared::checkpoint::{
     Checkpoint, CheckpointError, CheckpointWriter, Manifest, SNAPSHOT_FILE, f32_bytes,
 };
@@ -114,4 +116,22 @@ pub fn restore<S: Service>(checkpoint: &Checkpoint, learner: &mut Learner<S>) ->
         per_rank: m.actor_counters.clone(),
         snapshot_version: m.snapshot_version,
     })
+}
+
+/// What a checkpoint gives back to a learner.
+pub struct Resumed {
+    /// The forward agent.
+    pub forward: AgentState,
+    /// The reset agent.
+    pub reset: AgentState,
+    /// The replay.
+    pub replay: Replay,
+    /// The minibatch sampling stream.
+    pub rng: Rng,
+    /// The updates the forward and reset agents still owed.
+    pub owed: (f64, f64),
+    /// What each rank's processes took before.
+    pub per_rank: Vec<Counters>,
+    /// The version of the last snapshot published.
+    pub snapshot_version: u64,
 }

@@ -6,6 +6,7 @@
 //! an in-process run, actors stepped beside it.
 
 use super::actors::{self, ActorView};
+use super::checkpointing::Resumed;
 use super::error::TrainError;
 use super::schedule::{Eligible, UpdateSchedule};
 use super::snapshots::SnapshotPublisher;
@@ -490,22 +491,4 @@ impl<S: Service> Learner<S> {
         }
         (count > 0).then(|| sum / f64::from(count))
     }
-}
-
-/// What a checkpoint gives back to a learner.
-pub struct Resumed {
-    /// The forward agent.
-    pub forward: crate::ddpg::AgentState,
-    /// The reset agent.
-    pub reset: crate::ddpg::AgentState,
-    /// The replay.
-    pub replay: Replay,
-    /// The minibatch sampling stream.
-    pub rng: Rng,
-    /// The updates the forward and reset agents still owed.
-    pub owed: (f64, f64),
-    /// What each rank's processes took before.
-    pub per_rank: Vec<Counters>,
-    /// The version of the last snapshot published.
-    pub snapshot_version: u64,
 }

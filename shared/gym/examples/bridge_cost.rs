@@ -138,7 +138,7 @@ fn main() {
     let mut action = zeros.clone();
     let mut q = Vec::new();
     let per_step = |t: f64| (clock() - t) / steps as f64;
-    let mut rounds: [Vec<f64>; 7] = Default::default();
+    let mut rounds: [Vec<f64>; 6] = Default::default();
     for _ in 0..5 {
         task.reset(Some(0));
         let t = clock();
@@ -168,9 +168,8 @@ fn main() {
             ensemble.q_values_for_abort(&o, &action, AbortRule::Min, -1e3, &mut q);
         }
         rounds[5].push(per_step(t));
-        rounds[6].push(through);
     }
-    let [step, env, hooks_us, bridge_us, policy_us, abort, _] = rounds.map(median);
+    let [step, env, hooks_us, bridge_us, policy_us, abort] = rounds.map(median);
     let forward = env + hooks_us + bridge_us + policy_us + abort;
     println!(
         "{{\"env\":\"{id}\",\"steps\":{steps},\"step_us\":{step:.1},\"env_us\":{env:.1},\"hooks_us\":{hooks_us:.1},\"bridge_us\":{bridge_us:.1},\"policy_us\":{policy_us:.1},\"abort_check_us\":{abort:.1},\"bridge_share\":{:.3},\"bridge_share_no_check\":{:.3}}}",
