@@ -6,12 +6,14 @@
 //! - [`ddpg`]: DDPG with an ensemble of critics on faer: the agents of the continuous tasks.
 //! - [`replay`]: the replay buffer both agents learn from.
 //! - [`bench_nn`]: the network benchmark (`lnt bench nn`).
+//! - [`experiment`]: the paper's figures as grids of runs over seeds (`lnt experiment`).
 //! - [`gridworld_study`]: the paper's §5 experiments, run in-process over seeds and `Q_min`.
 //! - [`metrics`]: `metrics.csv` and TensorBoard event files of a training run.
 //! - [`operator`]: answers the actors' hard-reset requests (the simulator, or a person).
 
 pub mod bench_nn;
 pub mod ddpg;
+pub mod experiment;
 pub mod gridworld_study;
 pub mod metrics;
 pub mod operator;

@@ -1,7 +1,7 @@
 //! `lnt-learner`: trains the agents. Each subcommand is one job; `deploy/lnt` dispatches to them.
 
 use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
-use lnt_learner::{bench_nn, gridworld_study, train};
+use lnt_learner::{bench_nn, experiment, gridworld_study, train};
 use lnt_shared::cli::{command_line, finish};
 use std::process::ExitCode;
 
@@ -21,6 +21,8 @@ enum Command {
     Cleanup(train::CleanupArgs),
     /// The paper's gridworld study (§5, Fig. 1-3, App. C): tabular LNT over seeds and Q_min values.
     Gridworld(gridworld_study::Args),
+    /// The paper's figures as grids of training runs over seeds, resumable; results stored.
+    Experiment(experiment::Args),
     /// Network benchmark: DDPG updates/s against the GEMM peak, the abort check, the actor (JSON).
     BenchNn(bench_nn::Args),
 }
@@ -36,5 +38,6 @@ fn main() -> ExitCode {
         Command::Cleanup(args) => train::cleanup(&args),
         Command::Gridworld(args) => gridworld_study::run(&args),
         Command::BenchNn(args) => bench_nn::run(&args),
+        Command::Experiment(args) => experiment::run(&args),
     })
 }

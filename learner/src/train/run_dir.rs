@@ -73,11 +73,9 @@ fn prepare_resume(args: &Args) -> Result<(TrainConfig, PathBuf, Option<Checkpoin
     Ok((config, dir, Some(checkpoint)))
 }
 
-/// Checks the flags and resolves the configuration; prepares the run directory.
-pub fn prepare(args: &Args) -> Result<(TrainConfig, PathBuf, Option<Checkpoint>), Failure> {
-    if args.resume {
-        return prepare_resume(args);
-    }
+/// The configuration that the flags of a new run (not `--resume`) resolve to, with run name
+/// `name`; checked.
+pub fn resolve_named(args: &Args, name: &str) -> Result<TrainConfig, Failure> {
     let steps = match args.steps {
         Some(s) if s <= 0 => {
             return Err(input(format!(
@@ -100,11 +98,16 @@ pub fn prepare(args: &Args) -> Result<(TrainConfig, PathBuf, Option<Checkpoint>)
         manual_resets: args.manual_resets,
         gym_hooks: args.gym_hooks.clone(),
     };
+    Ok(TrainConfig::resolve(args.preset, &overrides, name).and_then(|c| c.with_settings(&args.settings))?)
+}
+
+/// Checks the flags and resolves the configuration; prepares the run directory.
+pub fn prepare(args: &Args) -> Result<(TrainConfig, PathBuf, Option<Checkpoint>), Failure> {
+    if args.resume {
+        return prepare_resume(args);
+    }
     // Check everything before touching the disk.
-    let resolve = |name: &str| {
-        TrainConfig::resolve(args.preset, &overrides, name).and_then(|c| c.with_settings(&args.settings))
-    };
-    resolve("check")?;
+    resolve_named(args, "check")?;
     let dir = args.run_dir.clone().unwrap_or_else(|| {
         let env = args
             .env
@@ -142,7 +145,7 @@ pub fn prepare(args: &Args) -> Result<(TrainConfig, PathBuf, Option<Checkpoint>)
         None => {}
     }
     std::fs::create_dir_all(&dir).map_err(|e| runtime(format!("cannot create '{}': {e}", dir.display())))?;
-    let config = resolve(&run_name(&dir))?;
+    let config = resolve_named(args, &run_name(&dir))?;
     let path = dir.join("config.toml");
     std::fs::write(&path, config.to_toml())
         .map_err(|e| runtime(format!("cannot write '{}': {e}", path.display())))?;

@@ -1,0 +1,272 @@
+//! The experiments' figures, drawn like the paper's from the stored runs: per task, the mean over
+//! seeds of each arm (its min–max spread shaded) against env steps, and for sweeps the final
+//! values against the varied setting.
+
+use super::aggregate::{Band, Stat, band, grid, stat};
+use super::catalog::{Cell, Experiment, Figure};
+use super::store::RunResult;
+use crate::gridworld_study::plots as grid_plots;
+use lnt_evaluator::font::{FONT, ensure_font};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::path::Path;
+
+/// Grid points of a band.
+const POINTS: usize = 60;
+/// The size of one panel.
+const PANEL: (u32, u32) = (560, 340);
+
+const COLORS: [RGBColor; 8] = [
+    RGBColor(31, 119, 180),
+    RGBColor(214, 39, 40),
+    RGBColor(44, 160, 44),
+    RGBColor(255, 127, 14),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
+];
+
+fn err(e: impl std::fmt::Display) -> String {
+    e.to_string()
+}
+
+/// A cell with the stored runs of its seeds.
+pub struct CellRuns<'a> {
+    pub cell: &'a Cell,
+    pub runs: Vec<&'a RunResult>,
+}
+
+/// What a panel plots of a run.
+#[derive(Clone, Copy)]
+enum Series {
+    Eval,
+    HardResets,
+    EpisodeLength,
+}
+
+fn series(r: &RunResult, what: Series) -> Vec<(f64, f64)> {
+    let Some((s, c)) = r.train() else { return vec![] };
+    match what {
+        Series::Eval => s.eval_history.iter().map(|&(x, y)| (x as f64, y)).collect(),
+        Series::HardResets => std::iter::once((0.0, 0.0))
+            .chain(
+                s.hard_reset_history
+                    .iter()
+                    .map(|p| (p.env_steps as f64, p.hard_resets as f64)),
+            )
+            .collect(),
+        Series::EpisodeLength => c
+            .env_steps
+            .iter()
+            .zip(&c.forward_episode_length)
+            .map(|(&x, &y)| (x as f64, y))
+            .collect(),
+    }
+}
+
+/// The band of `cell`'s seeds.
+fn cell_band(c: &CellRuns, what: Series) -> Band {
+    let s: Vec<Vec<(f64, f64)>> = c
+        .runs
+        .iter()
+        .map(|r| series(r, what))
+        .filter(|s| !s.is_empty())
+        .collect();
+    band(&s, &grid(&s, POINTS))
+}
+
+/// A final value of each seed of `cell`.
+pub fn finals(c: &CellRuns, f: impl Fn(&RunResult) -> Option<f64>) -> Option<Stat> {
+    stat(&c.runs.iter().filter_map(|r| f(r)).collect::<Vec<_>>())
+}
+
+fn bands_panel(
+    area: &DrawingArea<BitMapBackend, Shift>,
+    title: &str,
+    y_desc: &str,
+    lines: &[(String, Band)],
+) -> Result<(), String> {
+    let xmax = lines
+        .iter()
+        .flat_map(|(_, b)| b.x.last().copied())
+        .fold(1.0, f64::max);
+    let ymax = lines
+        .iter()
+        .flat_map(|(_, b)| b.max.iter().copied())
+        .fold(0.0, f64::max)
+        .max(1e-3)
+        * 1.1;
+    let mut chart = ChartBuilder::on(area)
+        .caption(title, (FONT, 16))
+        .margin(10)
+        .x_label_area_size(36)
+        .y_label_area_size(56)
+        .build_cartesian_2d(0.0..xmax, 0.0..ymax)
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .x_desc("env steps")
+        .y_desc(y_desc)
+        .x_labels(5)
+        .label_style((FONT, 12))
+        .draw()
+        .map_err(err)?;
+    for (i, (label, b)) in lines.iter().enumerate() {
+        let color = COLORS[i % COLORS.len()];
+        let mut outline: Vec<(f64, f64)> = b.x.iter().copied().zip(b.max.iter().copied()).collect();
+        outline.extend(b.x.iter().copied().zip(b.min.iter().copied()).rev());
+        if outline.len() > 2 {
+            chart
+                .draw_series(std::iter::once(Polygon::new(outline, color.mix(0.15))))
+                .map_err(err)?;
+        }
+        chart
+            .draw_series(LineSeries::new(
+                b.x.iter().copied().zip(b.mean.iter().copied()),
+                color.stroke_width(2),
+            ))
+            .map_err(err)?
+            .label(label.as_str())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2)));
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperLeft)
+        .label_font((FONT, 12))
+        .border_style(BLACK)
+        .background_style(WHITE.mix(0.8))
+        .draw()
+        .map_err(err)
+}
+
+fn points_panel(
+    area: &DrawingArea<BitMapBackend, Shift>,
+    title: &str,
+    x_desc: &str,
+    y_desc: &str,
+    points: &[(f64, Stat)],
+) -> Result<(), String> {
+    let xmax = points.iter().map(|p| p.0).fold(1.0, f64::max) * 1.1;
+    let ymax = points.iter().map(|p| p.1.max).fold(0.0, f64::max).max(1e-3) * 1.15;
+    let mut chart = ChartBuilder::on(area)
+        .caption(title, (FONT, 16))
+        .margin(10)
+        .x_label_area_size(36)
+        .y_label_area_size(56)
+        .build_cartesian_2d(0.0..xmax, 0.0..ymax)
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .x_desc(x_desc)
+        .y_desc(y_desc)
+        .label_style((FONT, 12))
+        .draw()
+        .map_err(err)?;
+    let color = COLORS[0];
+    chart
+        .draw_series(
+            points
+                .iter()
+                .map(|(x, s)| PathElement::new(vec![(*x, s.min), (*x, s.max)], color.stroke_width(2))),
+        )
+        .map_err(err)?;
+    chart
+        .draw_series(LineSeries::new(
+            points.iter().map(|(x, s)| (*x, s.mean)),
+            color.stroke_width(1),
+        ))
+        .map_err(err)?;
+    chart
+        .draw_series(
+            points
+                .iter()
+                .map(|(x, s)| Circle::new((*x, s.mean), 4, color.filled())),
+        )
+        .map_err(err)?;
+    Ok(())
+}
+
+/// The tasks of `cells`, in order of first appearance.
+pub fn tasks<'a>(cells: &[CellRuns<'a>]) -> Vec<&'a str> {
+    let mut t: Vec<&str> = Vec::new();
+    for c in cells {
+        if !t.contains(&c.cell.task) {
+            t.push(c.cell.task);
+        }
+    }
+    t
+}
+
+/// Draws experiment `e`'s figure at `path` from its cells' stored runs.
+pub fn draw(e: &Experiment, cells: &[CellRuns], path: &Path) -> Result<(), String> {
+    ensure_font()?;
+    if e.figure == Figure::Gridworld {
+        let summary = cells
+            .iter()
+            .flat_map(|c| &c.runs)
+            .find_map(|r| match &r.outcome {
+                super::store::Outcome::Gridworld { summary } => Some(summary),
+                _ => None,
+            })
+            .ok_or("no stored gridworld study")?;
+        return grid_plots::q_min(path, summary);
+    }
+    let tasks = tasks(cells);
+    let panels: Vec<(&str, Series)> = match e.figure {
+        Figure::EpisodeLength => vec![("forward episode length", Series::EpisodeLength)],
+        _ => vec![
+            ("eval reward per step", Series::Eval),
+            ("cumulative hard resets", Series::HardResets),
+        ],
+    };
+    let sweep = match e.figure {
+        Figure::Sweep { varied } => Some(varied),
+        _ => None,
+    };
+    let cols = panels.len() + if sweep.is_some() { 2 } else { 0 };
+    let size = (PANEL.0 * cols as u32, PANEL.1 * tasks.len().max(1) as u32);
+    let root = BitMapBackend::new(path, size).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let areas = root.split_evenly((tasks.len().max(1), cols));
+    for (row, task) in tasks.iter().enumerate() {
+        let mine: Vec<&CellRuns> = cells.iter().filter(|c| c.cell.task == *task).collect();
+        for (col, (name, what)) in panels.iter().enumerate() {
+            let lines: Vec<(String, Band)> = mine
+                .iter()
+                .map(|c| {
+                    (
+                        format!("{} ({} seeds)", c.cell.arm, c.runs.len()),
+                        cell_band(c, *what),
+                    )
+                })
+                .collect();
+            bands_panel(&areas[row * cols + col], &format!("{task}: {name}"), name, &lines)?;
+        }
+        if let Some(varied) = sweep {
+            let pts = |f: &dyn Fn(&RunResult) -> Option<f64>| -> Vec<(f64, Stat)> {
+                mine.iter()
+                    .filter_map(|c| Some((c.cell.value?, finals(c, f)?)))
+                    .collect()
+            };
+            let eval = pts(&|r: &RunResult| r.train().and_then(|(s, _)| s.final_eval_reward));
+            let resets = pts(&|r: &RunResult| r.train().map(|(s, _)| s.hard_resets as f64));
+            let base = row * cols + panels.len();
+            points_panel(
+                &areas[base],
+                &format!("{task}: final eval"),
+                varied,
+                "eval reward per step",
+                &eval,
+            )?;
+            points_panel(
+                &areas[base + 1],
+                &format!("{task}: hard resets"),
+                varied,
+                "total hard resets",
+                &resets,
+            )?;
+        }
+    }
+    root.present().map_err(err)
+}

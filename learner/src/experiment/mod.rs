@@ -1,0 +1,318 @@
+//! `deploy/lnt experiment`: the paper's figures as grids of ordinary runs over seeds, run
+//! resumably, their small results stored in the repository, their figures and tables drawn.
+//!
+//! - [`catalog`]: every experiment, its cells, budget and seeds.
+//! - [`plan`]: the runs they need, keyed by resolved configuration, and where each stands.
+//! - [`exec`]: the runs as child processes, J at a time; SIGINT stops and saves them.
+//! - [`progress`]: the display.
+//! - [`store`]: each finished run's summary and curve, one JSON per key.
+//! - [`aggregate`]: seeds folded into means, spreads and statistics.
+//! - [`figures`], [`tables`]: what the document shows.
+
+pub mod aggregate;
+pub mod catalog;
+pub mod exec;
+pub mod figures;
+pub mod plan;
+pub mod progress;
+pub mod store;
+pub mod tables;
+
+use catalog::Experiment;
+use figures::CellRuns;
+use lnt_shared::cli::{Failure, say};
+use plan::{Run, Status};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+use store::{RunResult, Store};
+
+/// Flags of `deploy/lnt experiment`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct Args {
+    /// Experiments to run (fig3, fig5, fig6, fig7, fig8, fig9, fig11, fig13, smoke), or all
+    /// (every figure; not smoke). --list shows what each one is.
+    #[arg(required_unless_present = "list")]
+    pub names: Vec<String>,
+    /// Seeds of every selected experiment (seeds 0..N) [default: each experiment's, 3; the
+    /// gridworld's 10].
+    #[arg(long)]
+    pub seeds: Option<u64>,
+    /// Env steps of every training run, overriding each task's budget.
+    #[arg(long)]
+    pub steps: Option<u64>,
+    /// Runs at once, the cores split between them [default: one a core: on 2 cores two one-thread
+    /// runs gave 1.29x the throughput of one two-thread run].
+    #[arg(long)]
+    pub jobs: Option<usize>,
+    /// Where the runs (with their checkpoints) and their logs go.
+    #[arg(long, default_value = "runs/experiments")]
+    pub out: PathBuf,
+    /// The results store: runs/<key>.json of each finished run, the figures and tables.md
+    /// [default: $LNT_RESULTS_DIR, else docs/experiments].
+    #[arg(long)]
+    pub results: Option<PathBuf>,
+    /// List the runs, what is done and the time left; run nothing.
+    #[arg(long, conflicts_with = "plot_only")]
+    pub dry_run: bool,
+    /// Redraw the figures and tables from the store; run nothing.
+    #[arg(long)]
+    pub plot_only: bool,
+    /// List the experiments and exit.
+    #[arg(long)]
+    pub list: bool,
+}
+
+/// Prints one line to standard output.
+fn line(text: &str) {
+    say(&format!("{text}\n"));
+}
+
+fn input(m: String) -> Failure {
+    Failure::Input(m)
+}
+
+fn checked_dir(flag: &str, dir: &Path) -> Result<(), Failure> {
+    if dir.exists() && !dir.is_dir() {
+        return Err(input(format!(
+            "{flag} '{}' is a file, not a directory",
+            dir.display()
+        )));
+    }
+    Ok(())
+}
+
+/// The stored results of each cell of `e` (the seeds found so far).
+fn cell_runs<'a>(
+    e: &'a Experiment,
+    stored: &'a [(String, RunResult)],
+    seeds: &[(usize, String)],
+) -> Vec<CellRuns<'a>> {
+    e.cells
+        .iter()
+        .enumerate()
+        .map(|(i, cell)| CellRuns {
+            cell,
+            runs: seeds
+                .iter()
+                .filter(|(c, _)| *c == i)
+                .filter_map(|(_, key)| stored.iter().find(|(k, _)| k == key).map(|(_, r)| r))
+                .collect(),
+        })
+        .collect()
+}
+
+/// Draws every figure and writes `tables.md` from the store.
+fn redraw(
+    experiments: &[Experiment],
+    seeds: Option<u64>,
+    steps: Option<u64>,
+    store: &Store,
+) -> Result<(), Failure> {
+    let mut text = String::from(
+        "# Experiment tables\n\nMade by `deploy/lnt experiment --plot-only` from the stored runs in `runs/`; the claims and verdicts are in [../experiments.md](../experiments.md).\n\n",
+    );
+    for e in experiments {
+        let one = std::slice::from_ref(e);
+        let runs = plan::plan(one, seeds, steps)?;
+        // Which cell each key belongs to, seed by seed.
+        let mut seeds_of: Vec<(usize, String)> = Vec::new();
+        for (i, cell) in e.cells.iter().enumerate() {
+            let c = Experiment {
+                cells: vec![cell.clone()],
+                ..e.clone()
+            };
+            for r in plan::plan(&[c], seeds, steps)? {
+                seeds_of.push((i, r.key));
+            }
+        }
+        let stored: Vec<(String, RunResult)> = runs
+            .iter()
+            .filter_map(|r| {
+                store
+                    .get(&r.key)
+                    .transpose()
+                    .map(|g| g.map(|g| (r.key.clone(), g)))
+            })
+            .collect::<Result<_, String>>()
+            .map_err(Failure::Runtime)?;
+        if stored.is_empty() {
+            line(&format!("{}: no stored runs yet; nothing to draw", e.name));
+            continue;
+        }
+        let cells = cell_runs(e, &stored, &seeds_of);
+        let figure = format!("{}.png", e.name);
+        let path = store.root.join(&figure);
+        match figures::draw(e, &cells, &path) {
+            Ok(()) => line(&format!(
+                "{}: {} of {} runs stored; drew {}",
+                e.name,
+                stored.len(),
+                runs.len(),
+                path.display()
+            )),
+            Err(err) => eprintln!("warning: {} not drawn: {err}", path.display()),
+        }
+        text.push_str(&tables::section(e, &cells, &figure));
+    }
+    let path = store.root.join("tables.md");
+    std::fs::write(&path, text)
+        .map_err(|e| Failure::Runtime(format!("cannot write '{}': {e}", path.display())))
+}
+
+/// The stored runs' rates (task, `--ensemble` value or empty, env steps/s), for the estimates.
+fn stored_rates(runs: &[Run], store: &Store) -> Vec<(String, String, f64)> {
+    runs.iter()
+        .filter_map(|r| {
+            let (s, _) = store
+                .get(&r.key)
+                .ok()
+                .flatten()?
+                .train()
+                .map(|(s, c)| (s.clone(), c.clone()))?;
+            let ensemble = r
+                .flags
+                .windows(2)
+                .find(|w| w[0] == "--ensemble")
+                .map_or(String::new(), |w| w[1].clone());
+            Some((r.task.clone(), ensemble, s.env_steps_per_s))
+        })
+        .collect()
+}
+
+fn dry_run(runs: &[Run], store: &Store, out: &Path, jobs: usize) {
+    let rates = stored_rates(runs, store);
+    let (mut done, mut left) = (0, 0.0);
+    for r in runs {
+        let st = plan::status(r, store, out);
+        let at = match st {
+            Status::Done => {
+                done += 1;
+                None
+            }
+            Status::Finished => Some(r.steps),
+            Status::Partial { env_steps } => Some(env_steps),
+            Status::Started | Status::New => Some(0),
+        };
+        let what = match st {
+            Status::Done => "done".to_string(),
+            Status::Finished => "finished, to be stored".into(),
+            Status::Partial { env_steps } => format!("partial ({env_steps}/{})", r.steps),
+            Status::Started => "started, no checkpoint".into(),
+            Status::New => "to run".into(),
+        };
+        let mut row = format!("{:<24} {:<46} {}", what, r.label, r.key);
+        if let Some(at) = at {
+            let s = progress::seconds_left(r, at, &rates);
+            left += s;
+            row.push_str(&format!("  ~{}", progress::duration(s)));
+        }
+        line(&row);
+    }
+    line(&format!(
+        "{done} of {} runs done; about {} left with {jobs} job(s) at once",
+        runs.len(),
+        progress::duration(left / jobs.max(1) as f64)
+    ));
+}
+
+/// `deploy/lnt experiment`.
+pub fn run(args: &Args) -> Result<(), Failure> {
+    if args.list {
+        for e in catalog::catalog() {
+            line(&format!("{:<6} {}\n       paper: {}", e.name, e.title, e.claim));
+        }
+        return Ok(());
+    }
+    let experiments = catalog::select(&args.names).map_err(input)?;
+    if args.seeds == Some(0) {
+        return Err(input("--seeds must be at least 1, got 0".into()));
+    }
+    if args.steps == Some(0) {
+        return Err(input(
+            "--steps must be a positive number of env steps, got 0".into(),
+        ));
+    }
+    if args.jobs == Some(0) {
+        return Err(input("--jobs must be at least 1, got 0".into()));
+    }
+    let results = args
+        .results
+        .clone()
+        .or_else(|| std::env::var_os("LNT_RESULTS_DIR").map(PathBuf::from))
+        .unwrap_or_else(|| PathBuf::from("docs/experiments"));
+    checked_dir("--out", &args.out)?;
+    checked_dir("--results", &results)?;
+    let store = Store::new(&results);
+    let runs = plan::plan(&experiments, args.seeds, args.steps)?;
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let jobs = args.jobs.unwrap_or(cores).min(runs.len().max(1));
+    if args.plot_only {
+        return redraw(&experiments, args.seeds, args.steps, &store);
+    }
+    if args.dry_run {
+        dry_run(&runs, &store, &args.out, jobs);
+        return Ok(());
+    }
+    std::fs::create_dir_all(&args.out)
+        .map_err(|e| Failure::Runtime(format!("cannot create '{}': {e}", args.out.display())))?;
+    let lock_path = args.out.join(".lock");
+    let lock = std::fs::File::create(&lock_path)
+        .map_err(|e| Failure::Runtime(format!("cannot create '{}': {e}", lock_path.display())))?;
+    if lock.try_lock().is_err() {
+        return Err(input(format!(
+            "another 'deploy/lnt experiment' is running on '{}'; wait for it or choose another --out",
+            args.out.display()
+        )));
+    }
+    let opts = exec::Options {
+        out: args.out.clone(),
+        jobs,
+        threads: (cores / jobs).max(1),
+    };
+    let done = runs.iter().filter(|r| store.has(&r.key)).count();
+    line(&format!(
+        "{}: {} runs, {done} done; {} at once, {} thread(s) each; runs in {}, results in {}",
+        experiments.iter().map(|e| e.name).collect::<Vec<_>>().join(" "),
+        runs.len(),
+        opts.jobs,
+        opts.threads,
+        args.out.display(),
+        results.display()
+    ));
+    let mut progress = progress::Progress::new(runs.len(), done, jobs, stored_rates(&runs, &store));
+    let start = Instant::now();
+    let report = exec::execute(&runs, &store, &opts, &mut progress);
+    drop(progress);
+    let wall = start.elapsed().as_secs_f64();
+    if !report.done.is_empty() {
+        line(&format!(
+            "{} runs finished in {} (their own wall time {}, {} at once)",
+            report.done.len(),
+            progress::duration(wall),
+            progress::duration(report.runs_wall_s),
+            opts.jobs
+        ));
+    }
+    let complete = runs.iter().all(|r| store.has(&r.key));
+    if complete || !report.done.is_empty() {
+        redraw(&experiments, args.seeds, args.steps, &store)?;
+    }
+    if !report.failed.is_empty() {
+        let list: Vec<String> = report
+            .failed
+            .iter()
+            .map(|(l, log)| format!("{l} ({})", log.display()))
+            .collect();
+        return Err(Failure::Runtime(format!(
+            "{} run(s) failed: {}",
+            list.len(),
+            list.join("; ")
+        )));
+    }
+    if report.stopped {
+        return Err(Failure::Stopped(
+            "stopped; every run saved its checkpoint, and the same command goes on from there".into(),
+        ));
+    }
+    Ok(())
+}

@@ -1,0 +1,312 @@
+//! The runs that experiments need: every cell on every seed made into a command, keyed by what it
+//! resolves to (a training run by its resolved configuration, the run name aside), so that two
+//! experiments needing the same run share it; and what is known of each run on disk.
+
+use super::catalog::{Experiment, Kind, budget};
+use super::store::Store;
+use crate::train;
+use clap::Parser;
+use lnt_shared::cli::Failure;
+use lnt_shared::train_config::TrainConfig;
+use std::path::{Path, PathBuf};
+
+/// One run of an experiment grid.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Run {
+    /// 16 hex digits: the FNV-1a hash of the resolved configuration.
+    pub key: String,
+    pub kind: Kind,
+    /// The flags of `lnt-learner train` or `lnt-learner gridworld`, the run directory aside.
+    pub flags: Vec<String>,
+    pub task: String,
+    /// Env steps (training runs; 0 for the gridworld study).
+    pub steps: u64,
+    /// What it is, for the display: `fig6 cliff_cheetah LNT seed 1`.
+    pub label: String,
+    /// The experiments that use it.
+    pub used_by: Vec<&'static str>,
+}
+
+impl Run {
+    /// The command that makes the run, as a person would type it from the repository's root.
+    pub fn command(&self) -> String {
+        let sub = match self.kind {
+            Kind::Train => "train",
+            Kind::Gridworld => "gridworld",
+        };
+        format!("deploy/lnt {sub} {}", self.flags.join(" "))
+    }
+}
+
+/// The FNV-1a 64-bit hash of `text`: stable across builds and machines.
+pub fn fnv1a(text: &str) -> u64 {
+    text.bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
+    })
+}
+
+#[derive(Parser)]
+struct TrainFlags {
+    #[command(flatten)]
+    args: train::Args,
+}
+
+/// Settings added to the configuration after runs were stored, each with the value that does
+/// what the code did before it existed: a setting at that value is left out of the key, so the
+/// stored runs keep their keys. Adding a setting means adding it here.
+const KEY_NEUTRAL: &[(&str, &str)] = &[];
+
+/// `section.key = value` lines of a TOML table, nested tables flattened, sorted.
+fn flatten(prefix: &str, table: &toml::Table, out: &mut Vec<String>) {
+    for (k, v) in table {
+        let name = if prefix.is_empty() {
+            k.clone()
+        } else {
+            format!("{prefix}.{k}")
+        };
+        match v {
+            toml::Value::Table(t) => flatten(&name, t, out),
+            v => out.push(format!("{name} = {v}")),
+        }
+    }
+}
+
+/// The key of a resolved configuration: the hash of its settings, flattened and sorted, without
+/// the run name and the settings at their [`KEY_NEUTRAL`] values.
+pub fn config_key(config: &TrainConfig) -> String {
+    let table: toml::Table = toml::from_str(&config.to_toml()).expect("a configuration's TOML parses");
+    let mut lines = Vec::new();
+    flatten("", &table, &mut lines);
+    lines.retain(|l| {
+        !l.starts_with("run.name = ") && !KEY_NEUTRAL.iter().any(|(k, v)| *l == format!("{k} = {v}"))
+    });
+    lines.sort();
+    format!("{:016x}", fnv1a(&lines.join("\n")))
+}
+
+/// The key of a training run with `flags`: its resolved configuration's ([`config_key`]).
+pub fn train_key(flags: &[String]) -> Result<String, Failure> {
+    let parsed =
+        TrainFlags::try_parse_from(std::iter::once("train".to_string()).chain(flags.iter().cloned()))
+            .map_err(|e| Failure::Input(format!("the experiment's flags {flags:?} do not parse: {e}")))?;
+    Ok(config_key(&train::run_dir::resolve_named(
+        &parsed.args,
+        "experiment",
+    )?))
+}
+
+/// The runs of `experiments`, with `seeds` and `steps` overriding each experiment's own, in
+/// order and without duplicates.
+pub fn plan(experiments: &[Experiment], seeds: Option<u64>, steps: Option<u64>) -> Result<Vec<Run>, Failure> {
+    let mut runs: Vec<Run> = Vec::new();
+    for e in experiments {
+        let seeds = seeds.unwrap_or(e.seeds);
+        for cell in &e.cells {
+            let planned: Vec<Run> = match e.kind {
+                Kind::Gridworld => {
+                    let mut flags = vec!["--layout".to_string(), cell.task.to_string()];
+                    flags.extend(["--seeds".to_string(), seeds.to_string()]);
+                    flags.extend(cell.flags.iter().cloned());
+                    let key = format!("{:016x}", fnv1a(&format!("gridworld\0{}", flags.join("\0"))));
+                    vec![Run {
+                        key,
+                        kind: e.kind,
+                        flags,
+                        task: cell.task.to_string(),
+                        steps: 0,
+                        label: format!("{} gridworld {} ({seeds} seeds)", e.name, cell.task),
+                        used_by: vec![],
+                    }]
+                }
+                Kind::Train => (0..seeds)
+                    .map(|seed| {
+                        let steps = steps.unwrap_or_else(|| budget(cell.task));
+                        let mut flags = vec!["--env".to_string(), cell.task.to_string()];
+                        flags.extend(cell.flags.iter().cloned());
+                        flags.extend([
+                            "--steps".into(),
+                            steps.to_string(),
+                            "--seed".into(),
+                            seed.to_string(),
+                        ]);
+                        flags.push("--inline".into());
+                        Ok(Run {
+                            key: train_key(&flags)?,
+                            kind: e.kind,
+                            flags,
+                            task: cell.task.to_string(),
+                            steps,
+                            label: format!("{} {} {} seed {seed}", e.name, cell.task, cell.arm),
+                            used_by: vec![],
+                        })
+                    })
+                    .collect::<Result<_, Failure>>()?,
+            };
+            for mut run in planned {
+                match runs.iter_mut().find(|r| r.key == run.key) {
+                    Some(r) if !r.used_by.contains(&e.name) => r.used_by.push(e.name),
+                    Some(_) => {}
+                    None => {
+                        run.used_by.push(e.name);
+                        runs.push(run);
+                    }
+                }
+            }
+        }
+    }
+    Ok(runs)
+}
+
+/// Where a run stands.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Status {
+    /// Its results are in the store.
+    Done,
+    /// Finished in its run directory, its results not yet stored.
+    Finished,
+    /// Interrupted after a checkpoint at about this many env steps: it goes on from there.
+    Partial { env_steps: u64 },
+    /// Begun without a checkpoint: it starts again.
+    Started,
+    /// Not begun.
+    New,
+}
+
+/// The run directory of run `key` under `out`.
+pub fn run_dir(out: &Path, key: &str) -> PathBuf {
+    out.join("runs").join(key)
+}
+
+/// The last `env_steps` of a run's `metrics.csv`, if it has rows.
+pub fn last_env_steps(dir: &Path) -> Option<u64> {
+    let text = std::fs::read_to_string(dir.join("metrics.csv")).ok()?;
+    let mut lines = text.lines();
+    let col = lines.next()?.split(',').position(|h| h == "env_steps")?;
+    let last = text.lines().rev().find(|l| !l.trim().is_empty())?;
+    last.split(',').nth(col)?.parse::<f64>().ok().map(|v| v as u64)
+}
+
+/// Whether the run directory holds a finished run's summary.
+pub fn finished(dir: &Path) -> bool {
+    std::fs::read_to_string(dir.join("summary.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+        .is_some_and(|v| v.get("interrupted").is_none_or(|i| i == false))
+}
+
+/// Where `run` stands, from the store and its run directory under `out`.
+pub fn status(run: &Run, store: &Store, out: &Path) -> Status {
+    if store.has(&run.key) {
+        return Status::Done;
+    }
+    let dir = run_dir(out, &run.key);
+    if finished(&dir) {
+        Status::Finished
+    } else if run.kind == Kind::Train && dir.join("checkpoint").is_dir() {
+        Status::Partial {
+            env_steps: last_env_steps(&dir).unwrap_or(0),
+        }
+    } else if dir.exists() {
+        Status::Started
+    } else {
+        Status::New
+    }
+}
+
+/// Env steps per second to expect on `task`: the median over the stored runs of that task with
+/// the same reset ensemble, else over the task's, else a typical quick-preset rate.
+pub fn expected_rate(task: &str, flags: &[String], stored: &[(String, String, f64)]) -> f64 {
+    let ensemble = flags
+        .windows(2)
+        .find(|w| w[0] == "--ensemble")
+        .map(|w| w[1].clone());
+    let pick = |same_ensemble: bool| {
+        let mut v: Vec<f64> = stored
+            .iter()
+            .filter(|(t, e, _)| {
+                t == task
+                    && (!same_ensemble
+                        || Some(e) == ensemble.as_ref()
+                        || (ensemble.is_none() && e.is_empty()))
+            })
+            .map(|s| s.2)
+            .collect();
+        v.sort_by(f64::total_cmp);
+        v.get(v.len() / 2).copied()
+    };
+    pick(true).or_else(|| pick(false)).unwrap_or(250.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::experiment::catalog::select;
+
+    #[test]
+    fn fnv1a_matches_its_reference_values() {
+        assert_eq!(fnv1a(""), 0xcbf2_9ce4_8422_2325);
+        assert_eq!(fnv1a("a"), 0xaf63_dc4c_8601_ec8c);
+        assert_eq!(fnv1a("foobar"), 0x8594_4171_f739_67e8);
+    }
+
+    #[test]
+    fn runs_that_resolve_alike_are_shared_and_seeds_differ() {
+        let e = select(&["fig7".into(), "fig8".into(), "fig13".into()]).unwrap();
+        let runs = plan(&e, Some(2), Some(5000)).unwrap();
+        // fig7: 2 tasks × 3 Q_min; fig8 adds N = 2 and 4 (N = 1 is Q_min 10); fig13 is fig7's.
+        assert_eq!(runs.len(), (6 + 4) * 2);
+        let shared = runs.iter().filter(|r| r.used_by.len() == 3).count();
+        assert_eq!(shared, 2 * 2, "Q_min 10 = N 1 on both tasks and both seeds");
+        let mut keys: Vec<_> = runs.iter().map(|r| r.key.clone()).collect();
+        keys.sort();
+        keys.dedup();
+        assert_eq!(keys.len(), runs.len());
+        let r = &runs[0];
+        assert!(
+            r.command()
+                .starts_with("deploy/lnt train --env pusher --mode lnt --q-min 10 --steps 5000 --seed 0")
+        );
+    }
+
+    #[test]
+    fn a_key_ignores_the_run_name_and_the_order_of_settings() {
+        let flags: Vec<String> = ["--env", "pusher", "--seed", "3", "--inline"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+        let parsed =
+            TrainFlags::try_parse_from(std::iter::once("train".to_string()).chain(flags.iter().cloned()))
+                .unwrap();
+        let mut a = train::run_dir::resolve_named(&parsed.args, "a").unwrap();
+        let b = train::run_dir::resolve_named(&parsed.args, "b").unwrap();
+        assert_eq!(config_key(&a), config_key(&b));
+        assert_eq!(config_key(&a), train_key(&flags).unwrap());
+        a.run.seed = 4;
+        assert_ne!(config_key(&a), config_key(&b));
+    }
+
+    #[test]
+    fn a_bad_cell_is_refused_by_name() {
+        let err = train_key(&["--env".into(), "nowhere".into()]).unwrap_err();
+        assert!(matches!(err, Failure::Input(_)), "{err:?}");
+    }
+
+    #[test]
+    fn rates_come_from_the_same_task_and_ensemble() {
+        let stored = vec![
+            ("pusher".to_string(), String::new(), 300.0),
+            ("pusher".to_string(), String::new(), 320.0),
+            ("pusher".to_string(), "20".to_string(), 100.0),
+        ];
+        assert_eq!(expected_rate("pusher", &[], &stored), 320.0);
+        assert_eq!(
+            expected_rate("pusher", &["--ensemble".into(), "20".into()], &stored),
+            100.0
+        );
+        assert_eq!(
+            expected_rate("pusher", &["--ensemble".into(), "1".into()], &stored),
+            320.0
+        );
+        assert_eq!(expected_rate("cliff_walker", &[], &stored), 250.0);
+    }
+}

@@ -1,0 +1,166 @@
+//! The results store: each finished run's small results, one JSON file per run key
+//! (`RESULTS/runs/<key>.json`), kept in the repository so that figures and tables can be redrawn
+//! from a fresh clone. Never checkpoints or replay: a training run keeps its summary and a thinned
+//! curve of `metrics.csv`; the gridworld study its summary.
+
+use crate::gridworld_study::summary::Summary as GridSummary;
+use crate::train::report::TrainSummary;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// Rows a stored curve keeps at most (the last row always).
+pub const CURVE_ROWS: usize = 200;
+
+/// The columns of `metrics.csv` a training run's curve keeps, against env steps.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Curve {
+    pub env_steps: Vec<u64>,
+    /// The running mean length of forward episodes (steps before an abort or the time limit).
+    pub forward_episode_length: Vec<f64>,
+    pub reset_success_rate: Vec<f64>,
+    pub irreversible_entries: Vec<u64>,
+}
+
+/// What a finished run gave.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Outcome {
+    Train { summary: TrainSummary, curve: Curve },
+    Gridworld { summary: GridSummary },
+}
+
+/// One stored run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RunResult {
+    /// The run's key: a hash of its resolved configuration.
+    pub key: String,
+    /// The command that makes it again (from the repository's root).
+    pub command: String,
+    /// The code that made it (`git describe --always --dirty` of the checkout, when known).
+    #[serde(default)]
+    pub commit: Option<String>,
+    #[serde(flatten)]
+    pub outcome: Outcome,
+}
+
+impl RunResult {
+    /// The training summary, if it is a training run.
+    pub fn train(&self) -> Option<(&TrainSummary, &Curve)> {
+        match &self.outcome {
+            Outcome::Train { summary, curve } => Some((summary, curve)),
+            Outcome::Gridworld { .. } => None,
+        }
+    }
+}
+
+/// The store in directory `root` (its runs in `root/runs`).
+#[derive(Clone, Debug)]
+pub struct Store {
+    pub root: PathBuf,
+}
+
+impl Store {
+    pub fn new(root: &Path) -> Self {
+        Store {
+            root: root.to_path_buf(),
+        }
+    }
+
+    fn path(&self, key: &str) -> PathBuf {
+        self.root.join("runs").join(format!("{key}.json"))
+    }
+
+    /// Whether run `key` is stored.
+    pub fn has(&self, key: &str) -> bool {
+        self.path(key).is_file()
+    }
+
+    /// Run `key`'s results, if stored; a file that does not parse is an error naming it.
+    pub fn get(&self, key: &str) -> Result<Option<RunResult>, String> {
+        let path = self.path(key);
+        let text = match std::fs::read_to_string(&path) {
+            Ok(t) => t,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+            Err(e) => return Err(format!("cannot read '{}': {e}", path.display())),
+        };
+        serde_json::from_str(&text)
+            .map(Some)
+            .map_err(|e| format!("'{}' is not a stored run: {e}", path.display()))
+    }
+
+    /// Stores `result` atomically (a new file renamed into place).
+    pub fn put(&self, result: &RunResult) -> Result<(), String> {
+        let path = self.path(&result.key);
+        let dir = path.parent().expect("a run's path has a folder");
+        std::fs::create_dir_all(dir).map_err(|e| format!("cannot create '{}': {e}", dir.display()))?;
+        let tmp = path.with_extension("json.tmp");
+        let json = serde_json::to_string(result).expect("a run result serializes");
+        std::fs::write(&tmp, json + "\n").map_err(|e| format!("cannot write '{}': {e}", tmp.display()))?;
+        std::fs::rename(&tmp, &path).map_err(|e| format!("cannot write '{}': {e}", path.display()))
+    }
+}
+
+/// The curve of a run's `metrics.csv` text, thinned to at most [`CURVE_ROWS`] rows.
+pub fn curve_of_metrics(csv_text: &str) -> Result<Curve, String> {
+    let mut reader = csv::Reader::from_reader(csv_text.as_bytes());
+    let header = reader.headers().map_err(|e| format!("metrics.csv: {e}"))?.clone();
+    let col = |name: &str| {
+        header
+            .iter()
+            .position(|h| h == name)
+            .ok_or_else(|| format!("metrics.csv has no column '{name}'"))
+    };
+    let cols = [
+        col("env_steps")?,
+        col("forward_episode_length")?,
+        col("reset_success_rate")?,
+        col("irreversible_entries")?,
+    ];
+    let mut rows = Vec::new();
+    for record in reader.records() {
+        let record = record.map_err(|e| format!("metrics.csv: {e}"))?;
+        let num = |i: usize| -> Result<f64, String> {
+            record
+                .get(cols[i])
+                .unwrap_or("")
+                .parse::<f64>()
+                .map_err(|e| format!("metrics.csv row {}: {e}", rows.len() + 2))
+        };
+        rows.push([num(0)?, num(1)?, num(2)?, num(3)?]);
+    }
+    let stride = rows.len().div_ceil(CURVE_ROWS).max(1);
+    let last = rows.len().saturating_sub(1);
+    let mut curve = Curve::default();
+    for (i, r) in rows.iter().enumerate() {
+        if i % stride == 0 || i == last {
+            curve.env_steps.push(r[0] as u64);
+            curve.forward_episode_length.push(r[1]);
+            curve.reset_success_rate.push(r[2]);
+            curve.irreversible_entries.push(r[3] as u64);
+        }
+    }
+    Ok(curve)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_curve_keeps_its_columns_thinned_with_the_last_row() {
+        let mut text =
+            "wall_s,env_steps,forward_episode_length,reset_success_rate,irreversible_entries\n".to_string();
+        for i in 0..450 {
+            text.push_str(&format!("{i},{},{},0.5,{}\n", 100 * i, 10 + i, i / 100));
+        }
+        let c = curve_of_metrics(&text).unwrap();
+        assert!(c.env_steps.len() <= CURVE_ROWS + 1);
+        assert_eq!(c.env_steps[0], 0);
+        assert_eq!(*c.env_steps.last().unwrap(), 44_900);
+        assert_eq!(c.env_steps[1], 300, "every third row");
+        assert_eq!(c.forward_episode_length[1], 13.0);
+        assert_eq!(*c.irreversible_entries.last().unwrap(), 4);
+        let err = curve_of_metrics("wall_s,env_steps\n1,2\n").unwrap_err();
+        assert!(err.contains("forward_episode_length"), "{err}");
+    }
+}
