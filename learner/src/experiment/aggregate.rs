@@ -107,7 +107,7 @@ mod tests {
     fn statistics_of_fixed_values() {
         let s = stat(&[3.0, 1.0, 2.0, 10.0]).unwrap();
         assert_eq!((s.n, s.mean, s.median, s.min, s.max), (4, 4.0, 2.5, 1.0, 10.0));
-        assert!((s.sd - (62.0f64 / 3.0).sqrt()).abs() < 1e-12);
+        assert!((s.sd - (50.0f64 / 3.0).sqrt()).abs() < 1e-12);
         let one = stat(&[5.0]).unwrap();
         assert_eq!((one.sd, one.median), (0.0, 5.0));
         assert!(stat(&[]).is_none());

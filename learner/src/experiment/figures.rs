@@ -109,6 +109,7 @@ fn bands_panel(
         .x_desc("env steps")
         .y_desc(y_desc)
         .x_labels(5)
+        .x_label_formatter(&|x| format!("{}k", (x / 1000.0).round()))
         .label_style((FONT, 12))
         .draw()
         .map_err(err)?;

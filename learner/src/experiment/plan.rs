@@ -305,7 +305,8 @@ mod tests {
         );
         assert_eq!(
             expected_rate("pusher", &["--ensemble".into(), "1".into()], &stored),
-            320.0
+            300.0,
+            "no run with one critic: the median of the task's"
         );
         assert_eq!(expected_rate("cliff_walker", &[], &stored), 250.0);
     }
