@@ -42,7 +42,17 @@ pub struct Progress {
     rates: Vec<(String, String, f64)>,
     bars: Option<(MultiProgress, ProgressBar)>,
     running: HashMap<String, ProgressBar>,
+    /// When each running run was first seen with env steps, and at how many.
+    seen: HashMap<String, (Instant, u64)>,
     last_line: Instant,
+}
+
+/// The `--ensemble` value of a run's flags, or empty.
+pub fn ensemble_flag(flags: &[String]) -> String {
+    flags
+        .windows(2)
+        .find(|w| w[0] == "--ensemble")
+        .map_or(String::new(), |w| w[1].clone())
 }
 
 impl Progress {
@@ -65,6 +75,7 @@ impl Progress {
             rates,
             bars,
             running: HashMap::new(),
+            seen: HashMap::new(),
             last_line: Instant::now(),
         }
     }
@@ -113,6 +124,11 @@ impl Progress {
     pub fn finished(&mut self, run: &Run, r: &RunResult) {
         self.done += 1;
         self.drop_bar(&run.key);
+        self.seen.remove(&run.key);
+        if let Some((s, _)) = r.train() {
+            self.rates
+                .push((run.task.clone(), ensemble_flag(&run.flags), s.env_steps_per_s));
+        }
         let what = match r.train() {
             Some((s, _)) => format!(
                 ": final eval {}, {} hard resets (status quo would need {}), {}",
@@ -156,9 +172,17 @@ impl Progress {
     pub fn tick<'a>(&mut self, running: &[(&Run, Option<u64>)], pending: impl Iterator<Item = &'a Run>) {
         let mut left: f64 = pending.map(|r| seconds_left(r, 0, &self.rates)).sum();
         for (run, at) in running {
-            left += seconds_left(run, at.unwrap_or(0), &self.rates);
-            if let (Some(bar), Some(at)) = (self.running.get(&run.key), at) {
-                bar.set_position(*at);
+            let at = at.unwrap_or(0);
+            let (since, from) = *self.seen.entry(run.key.clone()).or_insert((Instant::now(), at));
+            let t = since.elapsed().as_secs_f64();
+            // A run's own rate once it has run a while, else what the stored runs say.
+            left += if run.kind == Kind::Train && t > 30.0 && at > from {
+                run.steps.saturating_sub(at) as f64 * t / (at - from) as f64
+            } else {
+                seconds_left(run, at, &self.rates)
+            };
+            if let Some(bar) = self.running.get(&run.key) {
+                bar.set_position(at);
             }
         }
         let left = left / self.jobs as f64;
