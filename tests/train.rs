@@ -114,6 +114,56 @@ fn inline_runs_repeat_bit_for_bit() {
 }
 
 #[test]
+fn reset_only_trains_the_reset_policy_from_away_and_the_evaluator_follows() {
+    let dir = scratch("reset-only");
+    let mut args = vec![
+        "train",
+        "--inline",
+        "--env",
+        "peg_insertion",
+        "--mode",
+        "reset-only",
+        "--steps",
+        "800",
+    ];
+    args.extend_from_slice(SHORT);
+    args.extend_from_slice(&["--run-dir", dir.to_str().unwrap()]);
+    let out = run(&bin("lnt-learner"), &args);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let s = summary(&dir);
+    assert_eq!(
+        (s["forward_steps"].as_u64(), s["reset_steps"].as_u64()),
+        (Some(0), Some(800))
+    );
+    let episodes = s["hard_resets"].as_u64().unwrap();
+    assert!(
+        (16..=800).contains(&episodes),
+        "a hard reset ends every reset episode (T_r = 50): {episodes}"
+    );
+    assert!(
+        s["learner_updates"].as_u64().unwrap() > 0,
+        "the reset agent learns"
+    );
+    let final_eval = s["final_eval_reward"].as_f64().unwrap();
+    let out = run(
+        &bin("lnt-evaluator"),
+        &["eval", "--checkpoint", dir.to_str().unwrap()],
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    let e: Value = serde_json::from_str(stdout(&out).trim()).unwrap();
+    assert_eq!(
+        e["reward_per_step"].as_f64(),
+        Some(final_eval),
+        "the saved reset policy, evaluated from away as in training"
+    );
+    assert_eq!(
+        e["episodes"].as_u64(),
+        Some(4),
+        "200 steps in reset episodes of T_r = 50"
+    );
+}
+
+#[test]
 fn bad_training_input_is_refused_by_name() {
     let dir = scratch("bad-train");
     let d = dir.join("run");
@@ -150,6 +200,24 @@ fn bad_training_input_is_refused_by_name() {
     refused(
         &deploy(&["train", "--ensemble", "100000", "--run-dir", d]),
         &["GB of memory", "reset agent"],
+    );
+    refused(
+        &deploy(&["train", "--mode", "reset-only", "--run-dir", d]),
+        &["pusher", "away"],
+    );
+    refused(
+        &deploy(&[
+            "train",
+            "--mode",
+            "status-quo",
+            "--env",
+            "peg_insertion",
+            "--set",
+            "learner.eval_policy=reset",
+            "--run-dir",
+            d,
+        ]),
+        &["eval_policy", "status-quo"],
     );
     assert!(!Path::new(d).exists(), "nothing is created for a refused run");
     let file = dir.join("a-file");

@@ -1,17 +1,21 @@
 //! The paper's evaluation protocol (§6): a copy of the forward policy, run deterministically (no
 //! exploration noise) for a fixed number of steps from the initial state distribution, with a
 //! hard reset every episode length; the result is the average forward reward per step. The
-//! evaluation env never touches training: it is its own instance with its own seed.
+//! evaluation env never touches training: it is its own instance with its own seed. A run whose
+//! skill is the reset (peg insertion, §6.6) evaluates its reset policy the same way, from the
+//! task's start away from `S_reset`, scoring the reset reward ([`EvalPolicy::Reset`]).
 
 use lnt_envs::task::{Task, TaskConfig};
 use lnt_nn::PolicyNet;
 use lnt_nn::layout::AgentLayout;
+use lnt_nn::snapshot::SnapshotLayout;
+use lnt_shared::train_config::{EvalPolicy, TrainConfig};
 use serde::{Deserialize, Serialize};
 
 /// What one evaluation measured.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Evaluation {
-    /// Average forward reward per step: the paper's number.
+    /// Average reward per step (forward, or reset for [`EvalPolicy::Reset`]): the paper's number.
     pub reward_per_step: f64,
     /// Steps run.
     pub steps: u64,
@@ -32,20 +36,20 @@ pub struct TracedStep<'a> {
     pub obs: &'a [f32],
     /// The policy's action.
     pub action: &'a [f32],
-    /// The forward reward of the step.
-    pub reward_forward: f32,
+    /// The scored reward of the step (forward, or reset for [`EvalPolicy::Reset`]).
+    pub reward: f32,
     /// Whether the step ended in an irreversible state.
     pub irreversible: bool,
 }
 
 /// Evaluates the policy `actor` (the actor parameters of an agent of layout `layout`) on `env`
-/// for `steps` steps, its episodes `episode_steps` long, from a start seeded by `seed`;
-/// `observe` sees every step.
+/// for `steps` steps, its episodes `episode_steps` long, from a start seeded by `seed`, scoring
+/// the reward of the task of the policy `scored` names; `observe` sees every step.
 pub fn evaluate(
     env: &mut dyn Task,
     layout: &AgentLayout,
     actor: &[f32],
-    (steps, episode_steps, seed): (u64, usize, u64),
+    (steps, episode_steps, seed, scored): (u64, usize, u64, EvalPolicy),
     mut observe: impl FnMut(&TracedStep<'_>),
 ) -> Evaluation {
     let mut policy = PolicyNet::new(layout, actor);
@@ -60,15 +64,19 @@ pub fn evaluate(
         }
         policy.act(&obs, &mut action);
         let step = env.step(&action);
+        let reward = match scored {
+            EvalPolicy::Forward => step.reward_forward,
+            EvalPolicy::Reset => step.reward_reset,
+        };
         observe(&TracedStep {
             episode: episodes - 1,
             t,
             obs: &obs,
             action: &action,
-            reward_forward: step.reward_forward,
+            reward,
             irreversible: step.truth.irreversible,
         });
-        sum += f64::from(step.reward_forward);
+        sum += f64::from(reward);
         irreversible += u64::from(step.truth.irreversible);
         obs = step.obs;
         t += 1;
@@ -90,6 +98,8 @@ pub struct Evaluator {
     layout: AgentLayout,
     steps: u64,
     seed: u64,
+    policy: EvalPolicy,
+    episode_steps: usize,
 }
 
 impl Evaluator {
@@ -104,12 +114,54 @@ impl Evaluator {
     ) -> Result<Self, String> {
         // The evaluation runs the forward policy only: a Gymnasium env needs no reset reward.
         let env = lnt_shared::tasks::make(task, config, false).map_err(|e| e.to_string())?;
+        let episode_steps = env.episode_steps();
         Ok(Evaluator {
             env,
             layout,
             steps,
             seed,
+            policy: EvalPolicy::Forward,
+            episode_steps,
         })
+    }
+
+    /// The evaluator of the run `config` (of snapshot layout `layout`): the policy its
+    /// `learner.eval_policy` names, from that policy's start states, in its episodes.
+    pub fn of_run(
+        config: &TrainConfig,
+        layout: &SnapshotLayout,
+        steps: u64,
+        seed: u64,
+    ) -> Result<Self, String> {
+        let policy = config.learner.eval_policy;
+        let (agent, needs_reset_reward, episode_steps) = match policy {
+            EvalPolicy::Forward => (layout.forward, false, None),
+            EvalPolicy::Reset => (layout.reset, true, Some(config.lnt.reset_steps as usize)),
+        };
+        let env = lnt_shared::tasks::make(&config.run.env, &config.eval_task(), needs_reset_reward)
+            .map_err(|e| e.to_string())?;
+        let episode_steps = episode_steps.unwrap_or_else(|| env.episode_steps());
+        Ok(Evaluator {
+            env,
+            layout: agent,
+            steps,
+            seed,
+            policy,
+            episode_steps,
+        })
+    }
+
+    /// Which policy this evaluator runs.
+    pub fn policy(&self) -> EvalPolicy {
+        self.policy
+    }
+
+    /// The parameters of the policy this evaluator runs, in a snapshot of `layout`.
+    pub fn actor_of<'a>(&self, layout: &SnapshotLayout, snapshot: &'a [f32]) -> &'a [f32] {
+        match self.policy {
+            EvalPolicy::Forward => layout.forward_actor(snapshot),
+            EvalPolicy::Reset => layout.reset_actor(snapshot),
+        }
     }
 
     /// Evaluates the actor parameters `actor`; an error if the env failed outside lnt (a
@@ -124,12 +176,11 @@ impl Evaluator {
         actor: &[f32],
         observe: impl FnMut(&TracedStep<'_>),
     ) -> Result<Evaluation, String> {
-        let episode = self.env.episode_steps();
         let e = evaluate(
             self.env.as_mut(),
             &self.layout,
             actor,
-            (self.steps, episode, self.seed),
+            (self.steps, self.episode_steps, self.seed, self.policy),
             observe,
         );
         match self.env.take_failure() {

@@ -11,7 +11,7 @@ use lnt_shared::checkpoint::Checkpoint;
 use lnt_shared::cli::{Failure, say};
 use lnt_shared::ipc::messages::SnapshotHeader;
 use lnt_shared::ipc::{RunName, is_alive, node, quiet_logs, services};
-use lnt_shared::train_config::TrainConfig;
+use lnt_shared::train_config::{EvalPolicy, TrainConfig};
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
@@ -70,7 +70,7 @@ fn evaluator(config: &TrainConfig, layout: &SnapshotLayout, args: &Args) -> Resu
     let seed = args
         .seed
         .unwrap_or_else(|| seeding::derive(config.run.seed, &["evaluator"], 0));
-    Evaluator::new(&config.run.env, &config.task, layout.forward, steps, seed).map_err(Failure::Input)
+    Evaluator::of_run(config, layout, steps, seed).map_err(Failure::Input)
 }
 
 fn layout_of(config: &TrainConfig) -> Result<SnapshotLayout, Failure> {
@@ -85,11 +85,15 @@ fn from_checkpoint(args: &Args, path: &std::path::Path) -> Result<(), Failure> {
     let layout = layout_of(config)?;
     let snapshot = checkpoint.snapshot(layout.hash(), layout.floats())?;
     let mut evaluator = evaluator(config, &layout, args)?;
-    let actor = layout.forward_actor(&snapshot);
+    let actor = evaluator.actor_of(&layout, &snapshot);
     let e = match &args.trace {
         None => evaluator.evaluate(actor).map_err(Failure::Input)?,
         Some(file) => {
-            let mut trace = Trace::create(file, layout.forward.dims.obs, layout.forward.dims.act)?;
+            let reward = match evaluator.policy() {
+                EvalPolicy::Forward => "reward_forward",
+                EvalPolicy::Reset => "reward_reset",
+            };
+            let mut trace = Trace::create(file, reward, layout.forward.dims.obs, layout.forward.dims.act)?;
             let e = evaluator
                 .evaluate_observed(actor, |step| trace.write(step))
                 .map_err(Failure::Input)?;
@@ -120,7 +124,7 @@ struct Trace {
 
 impl Trace {
     /// Creates `path`, which must not exist (a trace never replaces a file).
-    fn create(path: &std::path::Path, obs: usize, act: usize) -> Result<Self, Failure> {
+    fn create(path: &std::path::Path, reward: &str, obs: usize, act: usize) -> Result<Self, Failure> {
         let file = std::fs::OpenOptions::new()
             .write(true)
             .create_new(true)
@@ -140,7 +144,7 @@ impl Trace {
             out: std::io::BufWriter::new(file),
             failed: None,
         };
-        let columns: Vec<String> = ["episode", "t", "reward_forward", "irreversible"]
+        let columns: Vec<String> = ["episode", "t", reward, "irreversible"]
             .into_iter()
             .map(str::to_string)
             .chain((0..obs).map(|i| format!("obs{i}")))
@@ -165,7 +169,7 @@ impl Trace {
             "{},{},{},{}",
             step.episode,
             step.t,
-            step.reward_forward,
+            step.reward,
             u8::from(step.irreversible)
         );
         for v in step.obs.iter().chain(step.action) {
@@ -233,7 +237,7 @@ fn live(args: &Args, run_dir: &std::path::Path) -> Result<(), Failure> {
         }
         if let Some(h) = latest {
             let e = evaluator
-                .evaluate(layout.forward_actor(&params))
+                .evaluate(evaluator.actor_of(&layout, &params))
                 .map_err(Failure::Input)?;
             let line = serde_json::json!({
                 "snapshot_version": h.version,

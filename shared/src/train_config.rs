@@ -7,7 +7,7 @@ use crate::footprint;
 use crate::tasks;
 use lnt_controller::{AbortRecord, AbortRule, LntConfig, Mode};
 use lnt_envs::spec::RESET_THRESHOLD;
-use lnt_envs::task::{Task, TaskConfig, TaskError};
+use lnt_envs::task::{Start, Task, TaskConfig, TaskError};
 use lnt_nn::noise::NoiseKind;
 use lnt_nn::snapshot::SnapshotLayout;
 use serde::{Deserialize, Serialize};
@@ -86,10 +86,27 @@ pub struct LearnerSection {
     /// Env steps of one evaluation (the paper's protocol: a fixed number of steps from the
     /// initial state distribution, a hard reset every episode length, average reward per step).
     pub eval_steps: u64,
+    /// Which policy the evaluations run: the forward policy from the task's initial states
+    /// (the paper's protocol), or the reset policy from the task's start away from `S_reset`
+    /// (§6.6's evaluation of peg insertion, and the default of `--mode reset-only`).
+    #[serde(default)]
+    pub eval_policy: EvalPolicy,
     /// Seconds between checkpoints (one is also written at the end).
     pub checkpoint_every_s: u64,
     /// Seconds between rows of `metrics.csv`.
     pub report_every_s: f64,
+}
+
+/// What the evaluations run.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum EvalPolicy {
+    /// The forward policy from the initial states; the score is the forward reward per step.
+    #[default]
+    Forward,
+    /// The reset policy from the task's away start (`task.start = "away"`), in reset episodes
+    /// of `T_r` steps; the score is the reset reward per step.
+    Reset,
 }
 
 /// The whole resolved configuration.
@@ -161,7 +178,19 @@ pub const DEFAULT_ENV: &str = "pusher";
 impl TrainConfig {
     /// The run's env, as every process of the run makes it.
     pub fn make_env(&self) -> Result<Box<dyn Task>, TaskError> {
-        tasks::make(&self.run.env, &self.task, self.lnt.mode == Mode::Lnt)
+        tasks::make(&self.run.env, &self.task, self.lnt.mode.trains_reset())
+    }
+
+    /// The task configuration of the evaluation env: the run's, starting away from `S_reset`
+    /// when the evaluations run the reset policy.
+    pub fn eval_task(&self) -> TaskConfig {
+        match self.learner.eval_policy {
+            EvalPolicy::Forward => self.task.clone(),
+            EvalPolicy::Reset => TaskConfig {
+                start: Some(Start::Away),
+                ..self.task.clone()
+            },
+        }
     }
 
     /// The layout of the snapshots the learner publishes, for a task of `obs` × `act` dimensions.
@@ -177,11 +206,13 @@ impl TrainConfig {
     fn resolve_text(preset: Preset, overrides: &Overrides, name: &str) -> Result<Self, String> {
         let env = overrides.env.clone().unwrap_or_else(|| DEFAULT_ENV.to_string());
         let mode = overrides.mode.unwrap_or(Mode::Lnt);
+        // The insert-only baseline (§6.6) starts every reset episode away from S_reset.
         let task = TaskConfig {
             gym_hooks: overrides.gym_hooks.as_deref().map(absolute_module).transpose()?,
+            start: (mode == Mode::ResetOnly).then_some(Start::Away),
             ..TaskConfig::default()
         };
-        let probe = tasks::probe(&env, &task, mode == Mode::Lnt).map_err(|e| e.to_string())?;
+        let probe = tasks::probe(&env, &task, mode.trains_reset()).map_err(|e| e.to_string())?;
         let episode = probe.episode_steps() as u32;
         let (quick, noise) = (preset == Preset::Quick, NoiseKind::kim());
         // Ball in cup's catch needs a swing: around a still policy, KIM's noise (σ 0.2, a
@@ -265,6 +296,11 @@ impl TrainConfig {
                 snapshot_every: if quick { 50 } else { 100 },
                 eval_every: (steps / 20).max(1_000),
                 eval_steps: 1_000.max(u64::from(episode)),
+                eval_policy: if mode == Mode::ResetOnly {
+                    EvalPolicy::Reset
+                } else {
+                    EvalPolicy::Forward
+                },
                 checkpoint_every_s: 300,
                 report_every_s: 2.0,
             },
@@ -293,7 +329,20 @@ impl TrainConfig {
             return Err("manual resets need actor processes: drop --inline or --manual-resets".into());
         }
         self.lnt.validate().map_err(|e| e.to_string())?;
-        if self.lnt.mode == Mode::Lnt && self.lnt.reset_steps as usize > env.episode_steps() * 10 {
+        if self.lnt.mode == Mode::ResetOnly && self.task.start != Some(Start::Away) {
+            return Err("mode reset-only trains the reset policy from the task's start away from S_reset: task.start must be \"away\"".into());
+        }
+        if self.learner.eval_policy == EvalPolicy::Reset {
+            if !self.lnt.mode.trains_reset() {
+                return Err(format!(
+                    "eval_policy reset evaluates the reset policy, which mode {} does not train",
+                    self.lnt.mode
+                ));
+            }
+            tasks::make(&self.run.env, &self.eval_task(), true)
+                .map_err(|e| format!("eval_policy reset evaluates from the task's away start: {e}"))?;
+        }
+        if self.lnt.mode.trains_reset() && self.lnt.reset_steps as usize > env.episode_steps() * 10 {
             return Err(format!(
                 "reset_steps {} is far above the task's episode length",
                 self.lnt.reset_steps

@@ -209,3 +209,54 @@ fn unknown_fields_in_a_config_file_are_refused() {
     let e = toml::from_str::<TrainConfig>(&text).unwrap_err().to_string();
     assert!(e.contains("update_per_step"), "{e}");
 }
+
+#[test]
+fn reset_only_trains_and_evaluates_the_reset_policy_from_away() {
+    let peg = |mode| Overrides {
+        env: Some(lnt_envs::peg_insertion::NAME.into()),
+        mode: Some(mode),
+        ..Overrides::default()
+    };
+    let c = TrainConfig::resolve(Preset::Quick, &peg(Mode::ResetOnly), "t").unwrap();
+    assert_eq!(
+        (c.task.start, c.learner.eval_policy),
+        (Some(Start::Away), EvalPolicy::Reset)
+    );
+    assert_eq!(c.eval_task().start, Some(Start::Away));
+    let back: TrainConfig = toml::from_str(&c.to_toml()).unwrap();
+    assert_eq!(back, c);
+    let err = c
+        .with_settings(&["task.start=\"initial\"".into()])
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("reset-only") && err.contains("away"), "{err}");
+    // LNT may evaluate its reset policy from away while it trains from the initial states.
+    let lnt = TrainConfig::resolve(Preset::Quick, &peg(Mode::Lnt), "t").unwrap();
+    assert_eq!(
+        (lnt.task.start, lnt.learner.eval_policy),
+        (None, EvalPolicy::Forward)
+    );
+    let lnt = lnt
+        .with_settings(&["learner.eval_policy=\"reset\"".into()])
+        .unwrap();
+    assert_eq!((lnt.task.start, lnt.eval_task().start), (None, Some(Start::Away)));
+    let sq = TrainConfig::resolve(Preset::Quick, &peg(Mode::StatusQuo), "t").unwrap();
+    let err = sq
+        .with_settings(&["learner.eval_policy=\"reset\"".into()])
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("status-quo"), "{err}");
+    let pusher = Overrides {
+        mode: Some(Mode::ResetOnly),
+        ..Overrides::default()
+    };
+    let err = TrainConfig::resolve(Preset::Quick, &pusher, "t")
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("away") && err.contains("peg_insertion"), "{err}");
+    // A config written before eval_policy existed still reads, as the forward evaluation.
+    let old = TrainConfig::resolve(Preset::Quick, &Overrides::default(), "t").unwrap();
+    let text = old.to_toml().replace("eval_policy = \"forward\"\n", "");
+    assert!(!text.contains("eval_policy"));
+    assert_eq!(toml::from_str::<TrainConfig>(&text).unwrap(), old);
+}

@@ -187,6 +187,24 @@ pub fn catalog() -> Vec<Experiment> {
             cells: sweep(&["pusher"], "--ensemble", &["1", "5", "20"], "K"),
         },
         Experiment {
+            name: "fig10",
+            title: "Peg insertion: the automatic curriculum (§6.6, Fig. 10)",
+            claim: "Only LNT solves peg insertion (the reset policy inserts, with a sparse reward); the insert-only baseline, which learns insertion episodically from outside the hole, never improves. Both are evaluated from outside the hole.",
+            kind: Kind::Train,
+            figure: Figure::Curves,
+            seeds: 3,
+            in_all: true,
+            cells: vec![
+                lnt(
+                    "peg_insertion",
+                    "LNT",
+                    None,
+                    &["--set", "learner.eval_policy=reset"],
+                ),
+                cell("peg_insertion", "insert-only", None, &["--mode", "reset-only"]),
+            ],
+        },
+        Experiment {
             name: "fig11",
             title: "Gridworld: combining the ensemble's values (App. C, Fig. 11)",
             claim: "Only the optimistic (max) rule explores efficiently; the realistic (mean) and pessimistic (min) rules fail to solve the task when Q_min is large.",

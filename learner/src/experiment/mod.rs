@@ -29,7 +29,7 @@ use store::{RunResult, Store};
 /// Flags of `deploy/lnt experiment`.
 #[derive(clap::Args, Debug, Clone)]
 pub struct Args {
-    /// Experiments to run (fig3, fig5, fig6, fig7, fig8, fig9, fig11, fig13, smoke), or all
+    /// Experiments to run (fig3, fig5, fig6, fig7, fig8, fig9, fig10, fig11, fig13, smoke), or all
     /// (every figure; not smoke). --list shows what each one is.
     #[arg(required_unless_present = "list")]
     pub names: Vec<String>,
@@ -179,7 +179,18 @@ fn stored_rates(runs: &[Run], store: &Store) -> Vec<(String, String, f64)> {
         .collect()
 }
 
+/// Whether a runner holds the lock of `out` now.
+fn locked(out: &Path) -> bool {
+    std::fs::File::open(out.join(".lock")).is_ok_and(|f| f.try_lock().is_err())
+}
+
 fn dry_run(runs: &[Run], store: &Store, out: &Path, jobs: usize) {
+    if locked(out) {
+        line(&format!(
+            "a runner is at work on '{}' now: the runs it has begun show as started or partial",
+            out.display()
+        ));
+    }
     let rates = stored_rates(runs, store);
     let (mut done, mut left) = (0, 0.0);
     for r in runs {

@@ -1,10 +1,9 @@
-//! The evaluator thread: evaluates copies of the forward policy by the paper's protocol while
+//! The evaluator thread: evaluates copies of the forward policy (or of the reset policy, when the
+//! run's skill is the reset) by the paper's protocol while
 //! training goes on. Requests carry the env-step count they were taken at, so the history does
 //! not depend on how fast the thread runs.
 
-use lnt_envs::task::TaskConfig;
 use lnt_evaluator::protocol::{Evaluation, Evaluator};
-use lnt_nn::layout::AgentLayout;
 use lnt_shared::profile;
 use std::sync::mpsc::{Receiver, Sender, channel};
 use std::thread::JoinHandle;
@@ -18,15 +17,8 @@ pub struct EvalWorker {
 }
 
 impl EvalWorker {
-    /// Starts the thread for policies of `layout` on `task`.
-    pub fn start(
-        task: &str,
-        config: &TaskConfig,
-        layout: AgentLayout,
-        steps: u64,
-        seed: u64,
-    ) -> Result<Self, String> {
-        let mut evaluator = Evaluator::new(task, config, layout, steps, seed)?;
+    /// Starts the thread, which runs `evaluator`.
+    pub fn start(mut evaluator: Evaluator) -> Result<Self, String> {
         let (req_tx, req_rx) = channel::<(u64, Vec<f32>)>();
         let (res_tx, res_rx) = channel();
         let thread = std::thread::Builder::new()
@@ -48,7 +40,7 @@ impl EvalWorker {
         })
     }
 
-    /// Asks for an evaluation of `actor` (the forward actor's parameters) at env step `at`.
+    /// Asks for an evaluation of `actor` (the evaluated actor's parameters) at env step `at`.
     pub fn request(&mut self, at: u64, actor: Vec<f32>) {
         if let Some(tx) = &self.requests
             && tx.send((at, actor)).is_ok()

@@ -66,7 +66,9 @@ pub struct Args {
     #[arg(long, value_name = "MODULE")]
     pub gym_hooks: Option<String>,
     /// The protocol: lnt, status-quo (a hard reset after every forward episode, the episodic
-    /// baseline) or forward-only (never a reset) [default: lnt].
+    /// baseline), forward-only (never a reset) or reset-only (§6.6's insert-only baseline on
+    /// peg_insertion: the reset policy alone, each episode from outside the hole, then a hard
+    /// reset) [default: lnt].
     #[arg(long)]
     pub mode: Option<Mode>,
     /// Actor processes (each steps one env) [default: 1].

@@ -15,7 +15,7 @@
 //! only from the counts the learner has heard.
 
 use super::actors::ActorView;
-use lnt_controller::{Mode, Phase};
+use lnt_controller::Phase;
 use lnt_shared::ddpg_config::DdpgConfig;
 use lnt_shared::ipc::messages::RunControl;
 use lnt_shared::train_config::{Cadence, TrainConfig};
@@ -59,7 +59,8 @@ pub struct UpdateSchedule {
 }
 
 impl UpdateSchedule {
-    /// The schedule `config` describes: the reset agent learns only in [`Mode::Lnt`].
+    /// The schedule `config` describes: the reset agent learns only in the modes that train it
+    /// ([`lnt_controller::Mode::trains_reset`]), the forward agent in all but reset-only.
     pub fn new(config: &TrainConfig) -> Self {
         let credit = |c: &DdpgConfig, learns| Credit {
             learns,
@@ -72,8 +73,8 @@ impl UpdateSchedule {
             cadence: l.cadence,
             step_slack: l.step_slack,
             budget: config.run.steps,
-            forward: credit(&config.forward, true),
-            reset: credit(&config.reset, config.lnt.mode == Mode::Lnt),
+            forward: credit(&config.forward, config.lnt.mode.trains_forward()),
+            reset: credit(&config.reset, config.lnt.mode.trains_reset()),
         }
     }
 

@@ -1,5 +1,5 @@
 use super::*;
-use lnt_controller::Counters;
+use lnt_controller::{Counters, Mode};
 use lnt_shared::train_config::{Overrides, Preset};
 
 /// A run with the given mode, ratio, slack and budget; every agent ready after 4 entries.
@@ -94,6 +94,19 @@ fn without_lnt_the_reset_agent_never_learns_and_the_forward_agent_paces() {
         schedule(Mode::Lnt, Cadence::Both, 1.0, 1000, 100).pacing(),
         Phase::Reset
     );
+}
+
+#[test]
+fn reset_only_trains_the_reset_agent_alone() {
+    let overrides = Overrides {
+        env: Some("peg_insertion".into()),
+        mode: Some(Mode::ResetOnly),
+        ..Overrides::default()
+    };
+    let c = TrainConfig::resolve(Preset::Quick, &overrides, "schedule").unwrap();
+    let s = UpdateSchedule::new(&c);
+    assert!(s.learns(Phase::Reset) && !s.learns(Phase::Forward));
+    assert_eq!(s.pacing(), Phase::Reset);
 }
 
 #[test]

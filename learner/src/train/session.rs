@@ -10,9 +10,11 @@ use super::progress::ProgressDisplay;
 use super::report::{HistoryPoint, TrainSummary};
 use crate::metrics::{MetricsRow, MetricsSink};
 use iceoryx2::service::Service;
+use lnt_evaluator::protocol::Evaluator;
 use lnt_seeding as seeding;
 use lnt_shared::checkpoint::Manifest;
 use lnt_shared::profile;
+use lnt_shared::train_config::EvalPolicy;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
@@ -47,14 +49,9 @@ impl Session {
             TrainError::Io(format!("cannot open the metrics in '{}': {e}", run_dir.display()))
         })?;
         let eval_seed = seeding::derive(c.run.seed, &["evaluator"], 0);
-        let evals = EvalWorker::start(
-            &c.run.env,
-            &c.task,
-            learner.layout().forward,
-            c.learner.eval_steps,
-            eval_seed,
-        )
-        .map_err(TrainError::Io)?;
+        let evaluator = Evaluator::of_run(c, learner.layout(), c.learner.eval_steps, eval_seed)
+            .map_err(TrainError::Io)?;
+        let evals = EvalWorker::start(evaluator).map_err(TrainError::Io)?;
         let progress = ProgressDisplay::new(c.run.steps);
         let now = Instant::now();
         let every = c.learner.eval_every;
@@ -105,8 +102,13 @@ impl Session {
             status_quo_hard_resets: n.status_quo_hard_resets,
             early_aborts: n.early_aborts,
         });
-        let (forward, _) = learner.agents();
-        let actor = learner.layout().forward.actor_params(forward.params()).to_vec();
+        let (forward, reset) = learner.agents();
+        let layout = learner.layout();
+        let actor = match learner.config().learner.eval_policy {
+            EvalPolicy::Forward => layout.forward.actor_params(forward.params()),
+            EvalPolicy::Reset => layout.reset.actor_params(reset.params()),
+        }
+        .to_vec();
         if let Some(w) = &mut self.evals {
             w.request(n.env_steps(), actor);
         }

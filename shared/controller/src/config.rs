@@ -15,6 +15,22 @@ pub enum Mode {
     StatusQuo,
     /// The non-episodic baseline of §6.1: forward episodes back to back, never a reset.
     ForwardOnly,
+    /// The insert-only baseline of §6.6, for tasks whose skill is the reset: the reset policy
+    /// only, episodically, a hard reset after every reset episode (success or `T_r` steps) to
+    /// the task's start away from `S_reset` (`task.start = "away"`).
+    ResetOnly,
+}
+
+impl Mode {
+    /// Whether the reset agent acts and learns.
+    pub fn trains_reset(self) -> bool {
+        matches!(self, Mode::Lnt | Mode::ResetOnly)
+    }
+
+    /// Whether the forward agent acts and learns.
+    pub fn trains_forward(self) -> bool {
+        self != Mode::ResetOnly
+    }
 }
 
 /// How the reset ensemble's Q-values of a proposed action fold into the one value compared with
@@ -96,8 +112,9 @@ impl FromStr for Mode {
             "lnt" => Ok(Mode::Lnt),
             "status-quo" => Ok(Mode::StatusQuo),
             "forward-only" => Ok(Mode::ForwardOnly),
+            "reset-only" => Ok(Mode::ResetOnly),
             _ => Err(format!(
-                "unknown mode '{s}' (expected lnt, status-quo or forward-only)"
+                "unknown mode '{s}' (expected lnt, status-quo, forward-only or reset-only)"
             )),
         }
     }
@@ -110,6 +127,7 @@ impl Mode {
             Mode::Lnt => "lnt",
             Mode::StatusQuo => "status-quo",
             Mode::ForwardOnly => "forward-only",
+            Mode::ResetOnly => "reset-only",
         }
     }
 }
@@ -309,7 +327,7 @@ mod tests {
         assert_eq!("optimistic".parse::<AbortRule>(), Ok(AbortRule::Max));
         let e = "median".parse::<AbortRule>().unwrap_err();
         assert!(e.contains("median"), "{e}");
-        for m in [Mode::Lnt, Mode::StatusQuo, Mode::ForwardOnly] {
+        for m in [Mode::Lnt, Mode::StatusQuo, Mode::ForwardOnly, Mode::ResetOnly] {
             assert_eq!(m.name().parse::<Mode>(), Ok(m));
         }
         assert!("episodic".parse::<Mode>().unwrap_err().contains("episodic"));

@@ -124,7 +124,8 @@ pub struct ForwardEnd {
 pub enum HardResetCause {
     /// N reset attempts failed ([`Mode::Lnt`]).
     FailedResets,
-    /// After every forward episode ([`Mode::StatusQuo`]).
+    /// After every forward episode ([`Mode::StatusQuo`]), or every reset episode
+    /// ([`Mode::ResetOnly`]).
     Episodic,
     /// The simulation broke.
     EnvBroken,
@@ -174,17 +175,24 @@ impl<E: Env> Controller<E> {
         let start = env.reset(Some(seed));
         let in_reset_region = start.reward_reset > config.reset_reward_min;
         let abort_log = AbortLog::new(config.abort_log_capacity);
+        let phase = if config.mode == Mode::ResetOnly {
+            Phase::Reset
+        } else {
+            Phase::Forward
+        };
+        let mut counters = Counters::default();
+        counters.reset_attempts += u64::from(phase == Phase::Reset);
         Ok(Controller {
             config,
             env,
-            phase: Phase::Forward,
+            phase,
             obs: start.obs,
             in_reset_region,
             irreversible: start.truth.irreversible,
             phase_steps: 0,
             failed_attempts: 0,
             status_quo_steps: 0,
-            counters: Counters::default(),
+            counters,
             abort_log,
             q_buf: Vec::new(),
         })
@@ -359,6 +367,7 @@ impl<E: Env> Controller<E> {
             Mode::StatusQuo => self.hard_reset(HardResetCause::Episodic, tick),
             Mode::ForwardOnly => self.begin(Phase::Forward),
             Mode::Lnt => self.begin_reset_attempt(tick),
+            Mode::ResetOnly => unreachable!("reset-only runs no forward episode"),
         }
     }
 
@@ -375,12 +384,20 @@ impl<E: Env> Controller<E> {
         self.counters.reset_successes += 1;
         self.failed_attempts = 0;
         tick.reset_end = Some(true);
-        self.begin(Phase::Forward);
+        if self.config.mode == Mode::ResetOnly {
+            self.hard_reset(HardResetCause::Episodic, tick);
+        } else {
+            self.begin(Phase::Forward);
+        }
     }
 
     fn reset_failed(&mut self, tick: &mut Tick<E::Obs, E::Action>) {
         self.failed_attempts += 1;
         tick.reset_end = Some(false);
+        if self.config.mode == Mode::ResetOnly {
+            self.hard_reset(HardResetCause::Episodic, tick);
+            return;
+        }
         if self.failed_attempts >= self.config.reset_attempts {
             self.hard_reset(HardResetCause::FailedResets, tick);
             return;
@@ -406,7 +423,12 @@ impl<E: Env> Controller<E> {
             self.counters.forced_hard_resets += 1;
         }
         tick.hard_reset = Some(cause);
-        self.begin(Phase::Forward);
+        if self.config.mode == Mode::ResetOnly {
+            self.counters.reset_attempts += 1;
+            self.begin(Phase::Reset);
+        } else {
+            self.begin(Phase::Forward);
+        }
     }
 
     fn begin(&mut self, phase: Phase) {

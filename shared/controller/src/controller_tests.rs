@@ -440,6 +440,48 @@ fn forward_only_never_resets() {
 }
 
 #[test]
+fn reset_only_runs_reset_episodes_each_ended_by_a_hard_reset() {
+    let mut c = controller(
+        "S..G",
+        LntConfig {
+            mode: Mode::ResetOnly,
+            ..config(2, 3)
+        },
+    );
+    assert_eq!(c.phase(), Phase::Reset);
+    let mut p = Script::new(&[], &[E, W, E, E, E], high);
+    c.step(&mut p);
+    let t = c.step(&mut p);
+    assert_eq!(
+        (t.reset_end, t.hard_reset),
+        (Some(true), Some(HardResetCause::Episodic)),
+        "back in S_reset"
+    );
+    assert_eq!((c.phase(), *c.obs()), (Phase::Reset, 0));
+    for _ in 0..2 {
+        assert!(c.step(&mut p).hard_reset.is_none());
+    }
+    let t = c.step(&mut p);
+    assert_eq!(
+        (t.reset_end, t.hard_reset),
+        (Some(false), Some(HardResetCause::Episodic)),
+        "T_r steps"
+    );
+    let n = c.counters();
+    assert_eq!(
+        (
+            n.reset_attempts,
+            n.reset_successes,
+            n.hard_resets,
+            n.reset_steps,
+            n.forward_steps
+        ),
+        (3, 1, 2, 5, 0)
+    );
+    assert_eq!(p.q_queries, 0, "nothing to abort");
+}
+
+#[test]
 fn status_quo_counterfactual_counts_forward_experience_not_aborted_episodes() {
     // Each forward episode is one step and then an abort; T_f = 3 steps make one episodic reset.
     fn q(s: usize, _: usize) -> Vec<f32> {

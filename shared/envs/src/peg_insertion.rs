@@ -81,10 +81,10 @@ const LINKS: [ArmLink; 3] = [
     },
 ];
 
-/// The joint angles that put the peg straight down with its bottom at [`GOAL_BOTTOM`] (elbow
-/// up): two-link inverse kinematics for the wrist, then the wrist angle.
-pub fn inserted_pose() -> [f32; 3] {
-    let wrist = [GOAL_BOTTOM[0], GOAL_BOTTOM[1] + PEG[0] + WRIST];
+/// The joint angles that put the peg straight down with its bottom at `bottom` (elbow up):
+/// two-link inverse kinematics for the wrist, then the wrist angle.
+pub fn pose_with_bottom_at(bottom: [f32; 2]) -> [f32; 3] {
+    let wrist = [bottom[0], bottom[1] + PEG[0] + WRIST];
     let (l1, l2) = (UPPER[0], UPPER[1]);
     let r2 = wrist[0] * wrist[0] + wrist[1] * wrist[1];
     let q2 = -((r2 - l1 * l1 - l2 * l2) / (2.0 * l1 * l2))
@@ -94,6 +94,18 @@ pub fn inserted_pose() -> [f32; 3] {
     let q3 = -std::f32::consts::FRAC_PI_2 - q1 - q2;
     [q1, q2, q3]
 }
+
+/// The joint angles that put the peg straight down with its bottom at [`GOAL_BOTTOM`].
+pub fn inserted_pose() -> [f32; 3] {
+    pose_with_bottom_at(GOAL_BOTTOM)
+}
+
+/// The away start ([`crate::task::Start::Away`]): the peg straight down, its bottom this far
+/// above the rim (m) …
+pub const AWAY_HEIGHT: [f32; 2] = [0.05, 0.15];
+/// … and this far to either side of the slot's centre line (m): always out of the hole, 0.15 to
+/// 0.27 m from the goal.
+pub const AWAY_SIDE: f32 = 0.1;
 
 /// The peg insertion task.
 pub struct PegInsertion {
@@ -135,6 +147,7 @@ impl Model for PegInsertion {
     const EPISODE_STEPS: usize = 50;
     const OBS_DIM: usize = 10;
     const ACT_DIM: usize = 3;
+    const AWAY_START: bool = true;
 
     fn build() -> Self {
         let mut sim = Sim::new(SETTINGS);
@@ -168,8 +181,17 @@ impl Model for PegInsertion {
     fn hard_reset(&mut self, rng: &mut Rng, options: &Options) {
         let noise = options.init_noise_scale;
         self.sim.restore(&self.start);
+        let mut dq = [0.0; 3];
+        if options.away {
+            let bottom = [
+                SLOT_X + rng.random_range(-AWAY_SIDE..=AWAY_SIDE),
+                SLOT_FLOOR + SLOT_DEPTH + rng.random_range(AWAY_HEIGHT[0]..=AWAY_HEIGHT[1]),
+            ];
+            let (to, from) = (pose_with_bottom_at(bottom), inserted_pose());
+            dq = [to[0] - from[0], to[1] - from[1], to[2] - from[2]];
+        }
         let mut u = |s: f32| rng.random_range(-1.0..=1.0) * s * noise;
-        let dq = [u(0.004), u(0.004), u(0.004)];
+        let dq = [dq[0] + u(0.004), dq[1] + u(0.004), dq[2] + u(0.004)];
         let dv = [u(0.01), u(0.01), u(0.01)];
         self.arm.perturb(&mut self.sim.world, &dq, &dv);
     }
@@ -249,6 +271,43 @@ mod tests {
         assert!(best > 0.6, "forward reward after removal: {best}");
         // Reversible: going back towards the hole can re-insert it (nothing is lost).
         assert!(!out.truth.irreversible);
+    }
+
+    #[test]
+    fn the_away_start_is_outside_the_hole_and_the_peg_points_down() {
+        let config = TaskConfig {
+            start: Some(crate::task::Start::Away),
+            ..TaskConfig::default()
+        };
+        let mut env = TaskEnv::<PegInsertion>::new(&config).unwrap();
+        let mut xs = Vec::new();
+        for seed in 0..20 {
+            let r = env.reset(Some(seed));
+            let d = PegInsertion::distance_from_hole(&r.obs);
+            assert!(
+                !PegInsertion::in_hole(&r.obs) && r.reward_reset < 0.7,
+                "seed {seed}: {:?}",
+                r.obs
+            );
+            assert!((0.14..0.29).contains(&d), "seed {seed}: {d} m from the goal");
+            assert!(
+                (r.obs[8] - r.obs[6]).abs() < 0.02,
+                "the peg points down: {:?}",
+                r.obs
+            );
+            assert!(
+                r.obs[7] > SLOT_FLOOR + SLOT_DEPTH + 0.04,
+                "above the rim: {:?}",
+                r.obs
+            );
+            xs.push(r.obs[6]);
+        }
+        assert!(xs.iter().any(|&x| x < SLOT_X - 0.03) && xs.iter().any(|&x| x > SLOT_X + 0.03));
+        // It steps like any start: the peg can be pushed back down into the hole's reach.
+        let s = env.step(&vec![0.0, 0.0, 0.0]);
+        assert!(s.obs.iter().all(|v| v.is_finite()));
+        let refused = crate::task::make(crate::pusher::NAME, &config).err().unwrap();
+        assert!(refused.to_string().contains("start"), "{refused}");
     }
 
     #[test]

@@ -54,6 +54,20 @@ pub struct TaskConfig {
     /// Gymnasium envs only (`gym:...`): the Python module of the user's Leave No Trace hooks (a
     /// `.py` path, absolute once resolved, or an importable module name).
     pub gym_hooks: Option<String>,
+    /// Which start distribution a hard reset samples; `None` is [`Start::Initial`].
+    pub start: Option<Start>,
+}
+
+/// The start distribution of a task's hard resets.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Start {
+    /// The task's initial state distribution (the spec's).
+    #[default]
+    Initial,
+    /// Away from `S_reset`, where the reset task begins: the peg outside the hole (peg insertion
+    /// only). The insert-only baseline of the paper's §6.6 trains and is evaluated from here.
+    Away,
 }
 
 /// Why [`make`] refused.
@@ -93,6 +107,8 @@ pub struct Options {
     pub init_noise_scale: f32,
     /// Where the start pose stands along x (m); 0 unless a cliff task's config moves it.
     pub start_x: f32,
+    /// Hard resets sample the [`Start::Away`] distribution.
+    pub away: bool,
 }
 
 impl TaskConfig {
@@ -102,6 +118,7 @@ impl TaskConfig {
         task: &str,
         default_steps: usize,
         movable_start: bool,
+        away_start: bool,
     ) -> Result<Options, TaskError> {
         let episode_steps = match self.episode_steps {
             None => default_steps,
@@ -137,10 +154,17 @@ impl TaskConfig {
                 )));
             }
         };
+        let away = self.start == Some(Start::Away);
+        if away && !away_start {
+            return Err(TaskError::BadConfig(format!(
+                "{task}: start = \"away\" applies only to peg_insertion (the only task with a start distribution away from S_reset)"
+            )));
+        }
         Ok(Options {
             episode_steps,
             init_noise_scale: scale as f32,
             start_x,
+            away,
         })
     }
 }
@@ -170,11 +194,15 @@ pub trait Model: Send + Sized {
     const ACT_DIM: usize;
     /// Whether [`TaskConfig::start_x`] can move the start pose.
     const MOVABLE_START: bool = false;
+    /// Whether the task has a [`Start::Away`] distribution (which `hard_reset` samples when
+    /// `options.away`).
+    const AWAY_START: bool = false;
 
     /// Builds the world at its start pose (and keeps a snapshot of it).
     fn build() -> Self;
     /// Restores the start snapshot and perturbs it: a sample of the initial state distribution
-    /// with the perturbation scaled by `options.init_noise_scale`.
+    /// with the perturbation scaled by `options.init_noise_scale` (of the [`Start::Away`] one
+    /// when `options.away`).
     fn hard_reset(&mut self, rng: &mut Rng, options: &Options);
     /// Holds `action` (clamped, finite, of `ACT_DIM`) for one step. `false` if the physics
     /// broke (a quarantined body).
@@ -207,7 +235,7 @@ pub struct TaskEnv<M: Model> {
 impl<M: Model> TaskEnv<M> {
     /// The task with a validated `config`, at a first sample of its start distribution (seed 0).
     pub fn new(config: &TaskConfig) -> Result<Self, TaskError> {
-        let options = config.validate(M::NAME, M::EPISODE_STEPS, M::MOVABLE_START)?;
+        let options = config.validate(M::NAME, M::EPISODE_STEPS, M::MOVABLE_START, M::AWAY_START)?;
         let mut env = TaskEnv {
             model: M::build(),
             options,

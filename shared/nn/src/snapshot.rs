@@ -35,6 +35,11 @@ impl SnapshotLayout {
         &snapshot[..self.forward.actor.len]
     }
 
+    /// The reset agent's actor parameters in a snapshot.
+    pub fn reset_actor<'a>(&self, snapshot: &'a [f32]) -> &'a [f32] {
+        self.reset.actor_params(self.reset_arena(snapshot))
+    }
+
     /// The reset agent's arena in a snapshot.
     pub fn reset_arena<'a>(&self, snapshot: &'a [f32]) -> &'a [f32] {
         &snapshot[self.forward.actor.len..self.floats()]
