@@ -109,6 +109,8 @@ fn sweep(tasks: &[&'static str], flag: &str, values: &[&str], label: &str) -> Ve
 /// Every experiment, in the paper's order.
 pub fn catalog() -> Vec<Experiment> {
     let curves = ["pusher", "cliff_cheetah"];
+    // Fig. 13 draws the runs of Fig. 7.
+    let q_mins = sweep(&curves, "--q-min", &["10", "20", "80"], "Q_min");
     vec![
         Experiment {
             name: "fig3",
@@ -160,7 +162,7 @@ pub fn catalog() -> Vec<Experiment> {
             figure: Figure::Sweep { varied: "Q_min" },
             seeds: 3,
             in_all: true,
-            cells: sweep(&curves, "--q-min", &["10", "20", "80"], "Q_min"),
+            cells: q_mins.clone(),
         },
         Experiment {
             name: "fig8",
@@ -222,7 +224,7 @@ pub fn catalog() -> Vec<Experiment> {
             figure: Figure::EpisodeLength,
             seeds: 3,
             in_all: true,
-            cells: sweep(&curves, "--q-min", &["10", "20", "80"], "Q_min"),
+            cells: q_mins,
         },
         Experiment {
             name: "smoke",
@@ -237,8 +239,8 @@ pub fn catalog() -> Vec<Experiment> {
     ]
 }
 
-/// The experiments that `names` select (`all`: every experiment of the paper), in catalog order,
-/// or the first unknown name.
+/// The experiments that `names` select, in the order named (`all`: every experiment of the
+/// paper, in the catalog's order), each once; or the first unknown name.
 pub fn select(names: &[String]) -> Result<Vec<Experiment>, String> {
     let all = catalog();
     if let Some(bad) = names
@@ -251,11 +253,20 @@ pub fn select(names: &[String]) -> Result<Vec<Experiment>, String> {
             known.join(", ")
         ));
     }
-    let every = names.iter().any(|n| n == "all");
-    Ok(all
-        .into_iter()
-        .filter(|e| (every && e.in_all) || names.iter().any(|n| n == e.name))
-        .collect())
+    let mut picked: Vec<Experiment> = Vec::new();
+    for n in names {
+        for e in &all {
+            let wanted = if n == "all" {
+                e.in_all
+            } else {
+                e.name == n.as_str()
+            };
+            if wanted && !picked.iter().any(|p| p.name == e.name) {
+                picked.push(e.clone());
+            }
+        }
+    }
+    Ok(picked)
 }
 
 #[cfg(test)]
@@ -272,8 +283,12 @@ mod tests {
         let picked = select(&["all".into()]).unwrap();
         assert!(picked.iter().all(|e| e.name != "smoke"));
         assert_eq!(picked.len(), all.len() - 1);
-        let one = select(&["fig7".into(), "smoke".into()]).unwrap();
-        assert_eq!(one.iter().map(|e| e.name).collect::<Vec<_>>(), ["fig7", "smoke"]);
+        let some = select(&["smoke".into(), "fig7".into(), "smoke".into()]).unwrap();
+        assert_eq!(
+            some.iter().map(|e| e.name).collect::<Vec<_>>(),
+            ["smoke", "fig7"],
+            "in the order named, once"
+        );
         let err = select(&["fig99".into()]).unwrap_err();
         assert!(err.contains("fig99") && err.contains("fig6"), "{err}");
     }
