@@ -70,6 +70,8 @@ pub struct Experiment {
     pub seeds: u64,
     /// Part of `all`.
     pub in_all: bool,
+    /// Env steps of every run, in place of the tasks' [`budget`]s.
+    pub steps: Option<u64>,
     pub cells: Vec<Cell>,
 }
 
@@ -120,6 +122,7 @@ pub fn catalog() -> Vec<Experiment> {
             figure: Figure::Gridworld,
             seeds: 10,
             in_all: true,
+            steps: None,
             cells: vec![cell("absorbing", "LNT", None, &[])],
         },
         Experiment {
@@ -130,6 +133,7 @@ pub fn catalog() -> Vec<Experiment> {
             figure: Figure::Curves,
             seeds: 3,
             in_all: true,
+            steps: None,
             cells: vec![
                 lnt(
                     "ball_in_cup",
@@ -149,6 +153,7 @@ pub fn catalog() -> Vec<Experiment> {
             figure: Figure::Curves,
             seeds: 3,
             in_all: true,
+            steps: None,
             cells: ["pusher", "cliff_cheetah", "cliff_walker"]
                 .iter()
                 .flat_map(|&t| [lnt(t, "LNT", None, &["--reset-attempts", "2"]), status_quo(t)])
@@ -162,6 +167,7 @@ pub fn catalog() -> Vec<Experiment> {
             figure: Figure::Sweep { varied: "Q_min" },
             seeds: 3,
             in_all: true,
+            steps: None,
             cells: q_mins.clone(),
         },
         Experiment {
@@ -174,6 +180,7 @@ pub fn catalog() -> Vec<Experiment> {
             },
             seeds: 3,
             in_all: true,
+            steps: None,
             cells: sweep(&curves, "--reset-attempts", &["1", "2", "4"], "N"),
         },
         Experiment {
@@ -186,6 +193,7 @@ pub fn catalog() -> Vec<Experiment> {
             },
             seeds: 3,
             in_all: true,
+            steps: None,
             cells: sweep(&["pusher"], "--ensemble", &["1", "5", "20"], "K"),
         },
         Experiment {
@@ -196,6 +204,7 @@ pub fn catalog() -> Vec<Experiment> {
             figure: Figure::Curves,
             seeds: 3,
             in_all: true,
+            steps: None,
             cells: vec![
                 lnt(
                     "peg_insertion",
@@ -214,6 +223,7 @@ pub fn catalog() -> Vec<Experiment> {
             figure: Figure::Gridworld,
             seeds: 10,
             in_all: true,
+            steps: None,
             cells: vec![cell("absorbing", "LNT", None, &[])],
         },
         Experiment {
@@ -224,16 +234,18 @@ pub fn catalog() -> Vec<Experiment> {
             figure: Figure::EpisodeLength,
             seeds: 3,
             in_all: true,
+            steps: None,
             cells: q_mins,
         },
         Experiment {
             name: "smoke",
-            title: "Two short pusher runs that check the runner (not part of all)",
+            title: "Two short pusher runs (3000 env steps) that check the runner (not part of all)",
             claim: "None: a check of the instrument.",
             kind: Kind::Train,
             figure: Figure::Curves,
             seeds: 1,
             in_all: false,
+            steps: Some(3_000),
             cells: vec![lnt("pusher", "LNT", None, &[]), status_quo("pusher")],
         },
     ]

@@ -101,9 +101,11 @@ fn cell_runs<'a>(
         .collect()
 }
 
-/// Draws every figure and writes `tables.md` from the store.
+/// Draws the figure of every experiment of `all` and of `selected` that has stored runs, and
+/// writes their sections of `tables.md`: the selected ones at the `seeds` and `steps` given, the
+/// others at their own.
 fn redraw(
-    experiments: &[Experiment],
+    selected: &[Experiment],
     seeds: Option<u64>,
     steps: Option<u64>,
     store: &Store,
@@ -111,7 +113,12 @@ fn redraw(
     let mut text = String::from(
         "# Experiment tables\n\nMade by `deploy/lnt experiment --plot-only` from the stored runs in `runs/`; the claims and verdicts are in [../experiments.md](../experiments.md).\n\n",
     );
-    for e in experiments {
+    for e in &catalog::catalog() {
+        let chosen = selected.iter().any(|s| s.name == e.name);
+        if !chosen && !e.in_all {
+            continue;
+        }
+        let (seeds, steps) = if chosen { (seeds, steps) } else { (None, None) };
         let one = std::slice::from_ref(e);
         let runs = plan::plan(one, seeds, steps)?;
         // Which cell each key belongs to, seed by seed.
@@ -136,7 +143,9 @@ fn redraw(
             .collect::<Result<_, String>>()
             .map_err(Failure::Runtime)?;
         if stored.is_empty() {
-            line(&format!("{}: no stored runs yet; nothing to draw", e.name));
+            if chosen {
+                line(&format!("{}: no stored runs yet; nothing to draw", e.name));
+            }
             continue;
         }
         let cells = cell_runs(e, &stored, &seeds_of);

@@ -120,7 +120,7 @@ pub fn plan(experiments: &[Experiment], seeds: Option<u64>, steps: Option<u64>) 
                 }
                 Kind::Train => (0..seeds)
                     .map(|seed| {
-                        let steps = steps.unwrap_or_else(|| budget(cell.task));
+                        let steps = steps.or(e.steps).unwrap_or_else(|| budget(cell.task));
                         let mut flags = vec!["--env".to_string(), cell.task.to_string()];
                         flags.extend(cell.flags.iter().cloned());
                         flags.extend([
