@@ -117,7 +117,7 @@ pub fn catalog() -> Vec<Experiment> {
         Experiment {
             name: "fig3",
             title: "Gridworld: the early abort threshold (§5, Fig. 3)",
-            claim: "Increasing Q_min from 0 to 0.4 reduces hard resets by 78% and increases the steps to solve by only 42%.",
+            claim: "Increasing Q_min from 0 to 0.4 reduces hard resets by 78% without increasing the steps to solve the task.",
             kind: Kind::Gridworld,
             figure: Figure::Gridworld,
             seeds: 10,
