@@ -104,7 +104,7 @@ impl Progress {
             let bar = multi.add(ProgressBar::new(run.steps.max(1)));
             bar.set_style(
                 ProgressStyle::with_template(
-                    "  {msg} {bar:30} {pos}/{len} env steps · {per_sec} · {eta} left",
+                    "  {msg} {bar:30} {pos}/{len} env steps · {eta} left",
                 )
                 .expect("a valid template"),
             );
