@@ -199,8 +199,39 @@ pub fn tasks<'a>(cells: &[CellRuns<'a>]) -> Vec<&'a str> {
     t
 }
 
+/// Writes the PNG at `path` again at the best compression: the figures are kept in the
+/// repository, and plotters' encoder writes them about five times larger.
+pub fn recompress(path: &Path) -> Result<(), String> {
+    let file = std::fs::File::open(path).map_err(err)?;
+    let mut reader = png::Decoder::new(std::io::BufReader::new(file))
+        .read_info()
+        .map_err(err)?;
+    let mut pixels = vec![0; reader.output_buffer_size()];
+    let info = reader.next_frame(&mut pixels).map_err(err)?;
+    pixels.truncate(info.buffer_size());
+    let tmp = path.with_extension("png.tmp");
+    {
+        let out = std::io::BufWriter::new(std::fs::File::create(&tmp).map_err(err)?);
+        let mut enc = png::Encoder::new(out, info.width, info.height);
+        enc.set_color(info.color_type);
+        enc.set_depth(info.bit_depth);
+        enc.set_compression(png::Compression::Best);
+        enc.set_adaptive_filter(png::AdaptiveFilterType::Adaptive);
+        enc.write_header()
+            .map_err(err)?
+            .write_image_data(&pixels)
+            .map_err(err)?;
+    }
+    std::fs::rename(&tmp, path).map_err(err)
+}
+
 /// Draws experiment `e`'s figure at `path` from its cells' stored runs.
 pub fn draw(e: &Experiment, cells: &[CellRuns], path: &Path) -> Result<(), String> {
+    draw_plain(e, cells, path)?;
+    recompress(path)
+}
+
+fn draw_plain(e: &Experiment, cells: &[CellRuns], path: &Path) -> Result<(), String> {
     ensure_font()?;
     if e.figure == Figure::Gridworld {
         let summary = cells

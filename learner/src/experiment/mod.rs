@@ -331,7 +331,7 @@ pub fn run(args: &Args) -> Result<(), Failure> {
     }
     if report.stopped {
         return Err(Failure::Stopped(
-            "stopped; every run saved its checkpoint, and the same command goes on from there".into(),
+            "every run saved its checkpoint; the same command goes on from there".into(),
         ));
     }
     Ok(())

@@ -103,10 +103,8 @@ impl Progress {
         if let Some((multi, _)) = &self.bars {
             let bar = multi.add(ProgressBar::new(run.steps.max(1)));
             bar.set_style(
-                ProgressStyle::with_template(
-                    "  {msg} {bar:30} {pos}/{len} env steps · {eta} left",
-                )
-                .expect("a valid template"),
+                ProgressStyle::with_template("  {msg} {bar:30} {pos}/{len} env steps · {eta} left")
+                    .expect("a valid template"),
             );
             bar.set_message(run.label.clone());
             self.running.insert(run.key.clone(), bar);
