@@ -56,6 +56,13 @@ fn series(r: &RunResult, what: Series) -> Vec<(f64, f64)> {
                     .map(|p| (p.env_steps as f64, p.hard_resets as f64)),
             )
             .collect(),
+        // The last 50 episodes' mean where the run recorded it, else the mean so far.
+        Series::EpisodeLength if !c.recent_forward_episode_length.is_empty() => c
+            .env_steps
+            .iter()
+            .zip(&c.recent_forward_episode_length)
+            .filter_map(|(&x, y)| Some((x as f64, (*y)?)))
+            .collect(),
         Series::EpisodeLength => c
             .env_steps
             .iter()

@@ -19,6 +19,14 @@ pub struct Curve {
     pub forward_episode_length: Vec<f64>,
     pub reset_success_rate: Vec<f64>,
     pub irreversible_entries: Vec<u64>,
+    /// The windowed columns ([`crate::metrics::recent`]), empty for runs made before they
+    /// existed; `None` where a window held nothing yet.
+    #[serde(default)]
+    pub recent_forward_episode_length: Vec<Option<f64>>,
+    #[serde(default)]
+    pub recent_reset_success_rate: Vec<Option<f64>>,
+    #[serde(default)]
+    pub hard_resets_per_10k: Vec<Option<f64>>,
 }
 
 /// What a finished run gave.
@@ -116,7 +124,13 @@ pub fn curve_of_metrics(csv_text: &str) -> Result<Curve, String> {
         col("reset_success_rate")?,
         col("irreversible_entries")?,
     ];
+    let optional = [
+        header.iter().position(|h| h == "recent_forward_episode_length"),
+        header.iter().position(|h| h == "recent_reset_success_rate"),
+        header.iter().position(|h| h == "hard_resets_per_10k"),
+    ];
     let mut rows = Vec::new();
+    let mut recent: Vec<[Option<f64>; 3]> = Vec::new();
     for record in reader.records() {
         let record = record.map_err(|e| format!("metrics.csv: {e}"))?;
         let num = |i: usize| -> Result<f64, String> {
@@ -127,7 +141,10 @@ pub fn curve_of_metrics(csv_text: &str) -> Result<Curve, String> {
                 .map_err(|e| format!("metrics.csv row {}: {e}", rows.len() + 2))
         };
         rows.push([num(0)?, num(1)?, num(2)?, num(3)?]);
+        let maybe = |c: Option<usize>| c.and_then(|c| record.get(c)).and_then(|v| v.parse::<f64>().ok());
+        recent.push([maybe(optional[0]), maybe(optional[1]), maybe(optional[2])]);
     }
+    let windowed = optional.iter().any(Option::is_some);
     let stride = rows.len().div_ceil(CURVE_ROWS).max(1);
     let last = rows.len().saturating_sub(1);
     let mut curve = Curve::default();
@@ -137,6 +154,11 @@ pub fn curve_of_metrics(csv_text: &str) -> Result<Curve, String> {
             curve.forward_episode_length.push(r[1]);
             curve.reset_success_rate.push(r[2]);
             curve.irreversible_entries.push(r[3] as u64);
+            if windowed {
+                curve.recent_forward_episode_length.push(recent[i][0]);
+                curve.recent_reset_success_rate.push(recent[i][1]);
+                curve.hard_resets_per_10k.push(recent[i][2]);
+            }
         }
     }
     Ok(curve)
@@ -160,6 +182,15 @@ mod tests {
         assert_eq!(c.env_steps[1], 300, "every third row");
         assert_eq!(c.forward_episode_length[1], 13.0);
         assert_eq!(*c.irreversible_entries.last().unwrap(), 4);
+        assert!(
+            c.recent_forward_episode_length.is_empty(),
+            "no windowed columns in this file"
+        );
+        let with = "env_steps,forward_episode_length,reset_success_rate,irreversible_entries,recent_forward_episode_length,hard_resets_per_10k\n0,0,0,0,,\n100,20,0.5,1,25,3\n";
+        let c = curve_of_metrics(with).unwrap();
+        assert_eq!(c.recent_forward_episode_length, [None, Some(25.0)]);
+        assert_eq!(c.hard_resets_per_10k, [None, Some(3.0)]);
+        assert_eq!(c.recent_reset_success_rate, [None, None]);
         let err = curve_of_metrics("wall_s,env_steps\n1,2\n").unwrap_err();
         assert!(err.contains("forward_episode_length"), "{err}");
     }

@@ -1,6 +1,7 @@
 //! What a training run records over time: one [`MetricsRow`] per report, into `metrics.csv` and
 //! TensorBoard event files with the same keys.
 
+pub mod recent;
 pub mod tensorboard;
 
 use serde::Serialize;
@@ -43,6 +44,44 @@ pub struct MetricsRow {
     /// Snapshot versions between the policy that acted and the newest, averaged over the
     /// transitions received since the last report.
     pub policy_lag: f64,
+    /// Reset attempts that reached `S_reset`, over the last [`recent::ATTEMPTS`].
+    pub recent_reset_success_rate: Option<f64>,
+    /// Mean env steps of the last [`recent::ATTEMPTS`] reset attempts.
+    pub recent_reset_length: Option<f64>,
+    /// Mean executed steps of the last [`recent::EPISODES`] forward episodes.
+    pub recent_forward_episode_length: Option<f64>,
+    /// Hard resets per 10k env steps, over the last [`recent::STEPS`].
+    pub hard_resets_per_10k: Option<f64>,
+    /// Irreversible entries per 10k env steps, over the last [`recent::STEPS`].
+    pub irreversible_per_10k: Option<f64>,
+}
+
+impl MetricsRow {
+    /// This row with the windowed statistics of `w`.
+    pub fn with_recent(self, w: recent::Window) -> Self {
+        MetricsRow {
+            recent_reset_success_rate: w.reset_success_rate,
+            recent_reset_length: w.reset_length,
+            recent_forward_episode_length: w.forward_episode_length,
+            hard_resets_per_10k: w.hard_resets_per_10k,
+            irreversible_per_10k: w.irreversible_per_10k,
+            ..self
+        }
+    }
+
+    /// The CSV header: the field names in order.
+    pub fn header() -> Vec<String> {
+        let mut w = csv::Writer::from_writer(Vec::new());
+        w.serialize(MetricsRow::default()).expect("a row serializes");
+        let bytes = w.into_inner().expect("an in-memory writer");
+        let text = String::from_utf8(bytes).expect("UTF-8 names");
+        text.lines()
+            .next()
+            .unwrap_or("")
+            .split(',')
+            .map(str::to_string)
+            .collect()
+    }
 }
 
 impl MetricsRow {
@@ -68,6 +107,20 @@ impl MetricsRow {
         }
         if let Some(s) = self.reset_q_spread {
             v.push(("lnt/reset_q_spread", s));
+        }
+        for (tag, value) in [
+            ("lnt/recent_reset_success_rate", self.recent_reset_success_rate),
+            ("lnt/recent_reset_length", self.recent_reset_length),
+            (
+                "lnt/recent_forward_episode_length",
+                self.recent_forward_episode_length,
+            ),
+            ("lnt/hard_resets_per_10k", self.hard_resets_per_10k),
+            ("lnt/irreversible_per_10k", self.irreversible_per_10k),
+        ] {
+            if let Some(x) = value {
+                v.push((tag, x));
+            }
         }
         v
     }
@@ -117,7 +170,9 @@ impl MetricsSink {
 }
 
 /// Rewrites the CSV at `path` without its rows past `env_steps` (atomically: a new file renamed
-/// over the old one). A file whose header lacks `env_steps` is refused by name.
+/// over the old one), under the current [`MetricsRow::header`]: a column the file lacks (it was
+/// written by an older lnt) is empty in its rows. A file whose header lacks `env_steps` is
+/// refused by name.
 fn keep_rows_up_to(path: &Path, env_steps: u64) -> std::io::Result<()> {
     let bad = |what: String| std::io::Error::other(format!("'{}': {what}", path.display()));
     let mut reader = csv::Reader::from_path(path).map_err(|e| bad(e.to_string()))?;
@@ -126,9 +181,11 @@ fn keep_rows_up_to(path: &Path, env_steps: u64) -> std::io::Result<()> {
         .iter()
         .position(|h| h == "env_steps")
         .ok_or_else(|| bad("the header has no env_steps column".into()))?;
+    let now = MetricsRow::header();
+    let from: Vec<Option<usize>> = now.iter().map(|n| header.iter().position(|h| h == n)).collect();
     let tmp = path.with_extension("csv.tmp");
     let mut writer = csv::Writer::from_path(&tmp).map_err(|e| bad(e.to_string()))?;
-    writer.write_record(&header).map_err(|e| bad(e.to_string()))?;
+    writer.write_record(&now).map_err(|e| bad(e.to_string()))?;
     for record in reader.records() {
         let record = record.map_err(|e| bad(e.to_string()))?;
         let at: u64 = record
@@ -136,7 +193,8 @@ fn keep_rows_up_to(path: &Path, env_steps: u64) -> std::io::Result<()> {
             .and_then(|v| v.parse().ok())
             .ok_or_else(|| bad(format!("a row without a valid env_steps: {record:?}")))?;
         if at <= env_steps {
-            writer.write_record(&record).map_err(|e| bad(e.to_string()))?;
+            let row = from.iter().map(|i| i.and_then(|i| record.get(i)).unwrap_or(""));
+            writer.write_record(row).map_err(|e| bad(e.to_string()))?;
         }
     }
     writer.flush()?;
@@ -204,6 +262,29 @@ mod tests {
             "the row past the checkpoint is gone"
         );
         assert_eq!(tb.len(), 3, "one event file per sink, never replaced");
+        // A file an older lnt wrote, without the newer columns, is carried over under the new
+        // header with those columns empty.
+        let old = "wall_s,env_steps,hard_resets\n1.5,100,2\n3.0,900,4\n";
+        std::fs::write(dir.join("metrics.csv"), old).unwrap();
+        let mut sink = MetricsSink::open(&dir, Some(500)).unwrap();
+        sink.write(&MetricsRow {
+            env_steps: 600,
+            ..Default::default()
+        })
+        .unwrap();
+        drop(sink);
+        let mut reader = csv::Reader::from_path(dir.join("metrics.csv")).unwrap();
+        assert_eq!(
+            reader.headers().unwrap().iter().collect::<Vec<_>>(),
+            MetricsRow::header()
+        );
+        let rows: Vec<csv::StringRecord> = reader.records().map(|r| r.unwrap()).collect();
+        assert_eq!(rows.len(), 2);
+        assert_eq!(
+            (&rows[0][0], &rows[0][1], &rows[0][5], &rows[0][6]),
+            ("1.5", "100", "2", "")
+        );
+        assert_eq!(&rows[1][1], "600");
         let records = tensorboard::read_records(&tb[0].path()).unwrap();
         assert!(records.len() > 10);
         std::fs::remove_dir_all(&dir).unwrap();

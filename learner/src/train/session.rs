@@ -8,6 +8,7 @@ use super::eval_worker::EvalWorker;
 use super::learner::Learner;
 use super::progress::ProgressDisplay;
 use super::report::{HistoryPoint, TrainSummary};
+use crate::metrics::recent::Recent;
 use crate::metrics::{MetricsRow, MetricsSink};
 use iceoryx2::service::Service;
 use lnt_evaluator::protocol::Evaluator;
@@ -34,6 +35,7 @@ pub struct Session {
     last_heartbeat: Instant,
     last_checkpoint: Instant,
     progress: ProgressDisplay,
+    recent: Recent,
 }
 
 impl Session {
@@ -86,6 +88,7 @@ impl Session {
             last_heartbeat: now,
             last_checkpoint: now,
             progress,
+            recent: Recent::new(learner.counters()),
         })
     }
 
@@ -181,7 +184,9 @@ impl Session {
             env_steps_per_s: (n.env_steps().saturating_sub(s0)) as f64 / dt,
             updates_per_s: (fu + ru).saturating_sub(u0) as f64 / dt,
             policy_lag: learner.take_policy_lag(),
-        };
+            ..MetricsRow::default()
+        }
+        .with_recent(self.recent.report(n));
         self.metrics
             .write(&row)
             .map_err(|e| TrainError::Io(format!("cannot write metrics: {e}")))?;
