@@ -5,6 +5,7 @@
 //! skill is the reset (peg insertion, §6.6) evaluates its reset policy the same way, from the
 //! task's start away from `S_reset`, scoring the reset reward ([`EvalPolicy::Reset`]).
 
+use crate::reset_check::{ResetCheck, ResetEvaluation};
 use lnt_envs::task::{Task, TaskConfig};
 use lnt_nn::PolicyNet;
 use lnt_nn::layout::AgentLayout;
@@ -23,6 +24,10 @@ pub struct Evaluation {
     pub episodes: u64,
     /// Steps spent in irreversible states (ground truth).
     pub irreversible_steps: u64,
+    /// The reset evaluation of the same snapshot, in runs that train both agents
+    /// ([`ResetCheck`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub resets: Option<ResetEvaluation>,
 }
 
 /// One step of an evaluation, as [`evaluate`] shows it to its observer.
@@ -89,6 +94,7 @@ pub fn evaluate(
         steps,
         episodes,
         irreversible_steps: irreversible,
+        resets: None,
     }
 }
 
@@ -100,6 +106,7 @@ pub struct Evaluator {
     seed: u64,
     policy: EvalPolicy,
     episode_steps: usize,
+    reset_check: Option<ResetCheck>,
 }
 
 impl Evaluator {
@@ -122,11 +129,13 @@ impl Evaluator {
             seed,
             policy: EvalPolicy::Forward,
             episode_steps,
+            reset_check: None,
         })
     }
 
     /// The evaluator of the run `config` (of snapshot layout `layout`): the policy its
-    /// `learner.eval_policy` names, from that policy's start states, in its episodes.
+    /// `learner.eval_policy` names, from that policy's start states, in its episodes; and, in a
+    /// run that trains both agents, the reset evaluation of `learner.reset_eval_attempts`.
     pub fn of_run(
         config: &TrainConfig,
         layout: &SnapshotLayout,
@@ -141,6 +150,7 @@ impl Evaluator {
         let env = lnt_shared::tasks::make(&config.run.env, &config.eval_task(), needs_reset_reward)
             .map_err(|e| e.to_string())?;
         let episode_steps = episode_steps.unwrap_or_else(|| env.episode_steps());
+        let reset_check = ResetCheck::of_run(config, *layout, config.learner.reset_eval_attempts, seed)?;
         Ok(Evaluator {
             env,
             layout: agent,
@@ -148,6 +158,7 @@ impl Evaluator {
             seed,
             policy,
             episode_steps,
+            reset_check,
         })
     }
 
@@ -168,6 +179,19 @@ impl Evaluator {
     /// Gymnasium env's Python raised).
     pub fn evaluate(&mut self, actor: &[f32]) -> Result<Evaluation, String> {
         self.evaluate_observed(actor, |_| {})
+    }
+
+    /// Evaluates the snapshot `snapshot` (of `layout`): the policy this evaluator runs, and the
+    /// reset evaluation where the run has one.
+    pub fn evaluate_snapshot(&mut self, layout: &SnapshotLayout, snapshot: &[f32]) -> Result<Evaluation, String> {
+        let mut e = self.evaluate(self.actor_of(layout, snapshot))?;
+        e.resets = self.evaluate_resets(snapshot)?;
+        Ok(e)
+    }
+
+    /// The reset evaluation of `snapshot`, where the run has one.
+    pub fn evaluate_resets(&mut self, snapshot: &[f32]) -> Result<Option<ResetEvaluation>, String> {
+        self.reset_check.as_mut().map(|c| c.run(snapshot)).transpose()
     }
 
     /// [`Evaluator::evaluate`], with `observe` seeing every step.

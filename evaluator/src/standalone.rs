@@ -86,7 +86,7 @@ fn from_checkpoint(args: &Args, path: &std::path::Path) -> Result<(), Failure> {
     let snapshot = checkpoint.snapshot(layout.hash(), layout.floats())?;
     let mut evaluator = evaluator(config, &layout, args)?;
     let actor = evaluator.actor_of(&layout, &snapshot);
-    let e = match &args.trace {
+    let mut e = match &args.trace {
         None => evaluator.evaluate(actor).map_err(Failure::Input)?,
         Some(file) => {
             let reward = match evaluator.policy() {
@@ -101,6 +101,7 @@ fn from_checkpoint(args: &Args, path: &std::path::Path) -> Result<(), Failure> {
             e
         }
     };
+    e.resets = evaluator.evaluate_resets(&snapshot).map_err(Failure::Input)?;
     let line = serde_json::json!({
         "checkpoint": checkpoint.dir.display().to_string(),
         "env": config.run.env,
@@ -110,6 +111,7 @@ fn from_checkpoint(args: &Args, path: &std::path::Path) -> Result<(), Failure> {
         "episodes": e.episodes,
         "reward_per_step": e.reward_per_step,
         "irreversible_steps": e.irreversible_steps,
+        "resets": e.resets,
     });
     say(&format!("{line}\n"));
     Ok(())
@@ -237,7 +239,7 @@ fn live(args: &Args, run_dir: &std::path::Path) -> Result<(), Failure> {
         }
         if let Some(h) = latest {
             let e = evaluator
-                .evaluate(evaluator.actor_of(&layout, &params))
+                .evaluate_snapshot(&layout, &params)
                 .map_err(Failure::Input)?;
             let line = serde_json::json!({
                 "snapshot_version": h.version,
@@ -245,6 +247,7 @@ fn live(args: &Args, run_dir: &std::path::Path) -> Result<(), Failure> {
                 "learner_updates": h.learner_updates,
                 "steps": e.steps,
                 "reward_per_step": e.reward_per_step,
+                "resets": e.resets,
             });
             say(&format!("{line}\n"));
             done += 1;

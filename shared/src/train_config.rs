@@ -91,10 +91,19 @@ pub struct LearnerSection {
     /// (§6.6's evaluation of peg insertion, and the default of `--mode reset-only`).
     #[serde(default)]
     pub eval_policy: EvalPolicy,
+    /// Reset attempts of each reset evaluation (runs that train both agents; 0 turns it off):
+    /// the deterministic reset policy from where deterministic forward episodes end
+    /// (`evaluator/src/reset_check.rs`). It does not change training.
+    #[serde(default = "default_reset_eval_attempts")]
+    pub reset_eval_attempts: u64,
     /// Seconds between checkpoints (one is also written at the end).
     pub checkpoint_every_s: u64,
     /// Seconds between rows of `metrics.csv`.
     pub report_every_s: f64,
+}
+
+fn default_reset_eval_attempts() -> u64 {
+    10
 }
 
 /// What the evaluations run.
@@ -301,6 +310,7 @@ impl TrainConfig {
                 } else {
                     EvalPolicy::Forward
                 },
+                reset_eval_attempts: default_reset_eval_attempts(),
                 checkpoint_every_s: 300,
                 report_every_s: 2.0,
             },

@@ -144,7 +144,7 @@ pub fn collect(run: &Run, dir: &Path) -> Result<RunResult, String> {
                     run.key
                 ));
             }
-            let summary: TrainSummary =
+            let summary: Box<TrainSummary> =
                 serde_json::from_str(&read("summary.json")?).map_err(|e| format!("summary.json: {e}"))?;
             let curve = curve_of_metrics(&read("metrics.csv")?)?;
             Outcome::Train { summary, curve }

@@ -52,9 +52,13 @@ struct TrainFlags {
 }
 
 /// Settings added to the configuration after runs were stored, each with the value that does
-/// what the code did before it existed: a setting at that value is left out of the key, so the
-/// stored runs keep their keys. Adding a setting means adding it here.
-const KEY_NEUTRAL: &[(&str, &str)] = &[("learner.eval_policy", "\"forward\"")];
+/// what the code did before it existed (for a setting that does not change training, such as
+/// the reset evaluation's size, its default): a setting at that value is left out of the key,
+/// so the stored runs keep their keys. Adding a setting means adding it here.
+const KEY_NEUTRAL: &[(&str, &str)] = &[
+    ("learner.eval_policy", "\"forward\""),
+    ("learner.reset_eval_attempts", "10"),
+];
 
 /// `section.key = value` lines of a TOML table, nested tables flattened, sorted.
 fn flatten(prefix: &str, table: &toml::Table, out: &mut Vec<String>) {

@@ -27,13 +27,30 @@ pub struct Curve {
     pub recent_reset_success_rate: Vec<Option<f64>>,
     #[serde(default)]
     pub hard_resets_per_10k: Vec<Option<f64>>,
+    /// Every reset evaluation of the run (not thinned; empty for runs without one).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub reset_evals: Vec<ResetEvalPoint>,
+}
+
+/// One reset evaluation (`metrics.csv`'s `eval_reset_*` columns) at `env_steps`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ResetEvalPoint {
+    pub env_steps: u64,
+    pub success_rate: f64,
+    /// Mean steps to reach `S_reset`, of the attempts that did.
+    pub steps: Option<f64>,
+    /// The reset ensemble's mean value at the attempts' starts.
+    pub q: f64,
+    /// The discounted reset return the attempts obtained.
+    pub return_obtained: f64,
+    pub q_spread: f64,
 }
 
 /// What a finished run gave.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum Outcome {
-    Train { summary: TrainSummary, curve: Curve },
+    Train { summary: Box<TrainSummary>, curve: Curve },
     Gridworld { summary: GridSummary },
 }
 
@@ -55,7 +72,7 @@ impl RunResult {
     /// The training summary, if it is a training run.
     pub fn train(&self) -> Option<(&TrainSummary, &Curve)> {
         match &self.outcome {
-            Outcome::Train { summary, curve } => Some((summary, curve)),
+            Outcome::Train { summary, curve } => Some((&**summary, curve)),
             Outcome::Gridworld { .. } => None,
         }
     }
@@ -129,6 +146,15 @@ pub fn curve_of_metrics(csv_text: &str) -> Result<Curve, String> {
         header.iter().position(|h| h == "recent_reset_success_rate"),
         header.iter().position(|h| h == "hard_resets_per_10k"),
     ];
+    let reset_eval = [
+        "eval_reset_success_rate",
+        "eval_reset_steps",
+        "eval_reset_q",
+        "eval_reset_return",
+        "eval_reset_q_spread",
+    ]
+    .map(|name| header.iter().position(|h| h == name));
+    let mut reset_evals = Vec::new();
     let mut rows = Vec::new();
     let mut recent: Vec<[Option<f64>; 3]> = Vec::new();
     for record in reader.records() {
@@ -140,14 +166,29 @@ pub fn curve_of_metrics(csv_text: &str) -> Result<Curve, String> {
                 .parse::<f64>()
                 .map_err(|e| format!("metrics.csv row {}: {e}", rows.len() + 2))
         };
-        rows.push([num(0)?, num(1)?, num(2)?, num(3)?]);
+        let row = [num(0)?, num(1)?, num(2)?, num(3)?];
+        rows.push(row);
         let maybe = |c: Option<usize>| c.and_then(|c| record.get(c)).and_then(|v| v.parse::<f64>().ok());
         recent.push([maybe(optional[0]), maybe(optional[1]), maybe(optional[2])]);
+        let [success, steps, q, ret, spread] = reset_eval.map(maybe);
+        if let (Some(success_rate), Some(q), Some(return_obtained), Some(q_spread)) = (success, q, ret, spread) {
+            reset_evals.push(ResetEvalPoint {
+                env_steps: row[0] as u64,
+                success_rate,
+                steps,
+                q,
+                return_obtained,
+                q_spread,
+            });
+        }
     }
     let windowed = optional.iter().any(Option::is_some);
     let stride = rows.len().div_ceil(CURVE_ROWS).max(1);
     let last = rows.len().saturating_sub(1);
-    let mut curve = Curve::default();
+    let mut curve = Curve {
+        reset_evals,
+        ..Curve::default()
+    };
     for (i, r) in rows.iter().enumerate() {
         if i % stride == 0 || i == last {
             curve.env_steps.push(r[0] as u64);
@@ -191,6 +232,12 @@ mod tests {
         assert_eq!(c.recent_forward_episode_length, [None, Some(25.0)]);
         assert_eq!(c.hard_resets_per_10k, [None, Some(3.0)]);
         assert_eq!(c.recent_reset_success_rate, [None, None]);
+        assert!(c.reset_evals.is_empty());
+        let evals = "env_steps,forward_episode_length,reset_success_rate,irreversible_entries,eval_reset_success_rate,eval_reset_steps,eval_reset_q,eval_reset_return,eval_reset_q_spread\n0,0,0,0,,,,,\n100,20,0.5,1,0.5,12,30,25,2\n200,20,0.5,1,0,,31,20,3\n";
+        let c = curve_of_metrics(evals).unwrap();
+        assert_eq!(c.reset_evals.len(), 2, "the rows with a reset evaluation");
+        assert_eq!((c.reset_evals[0].env_steps, c.reset_evals[0].steps), (100, Some(12.0)));
+        assert_eq!((c.reset_evals[1].success_rate, c.reset_evals[1].steps), (0.0, None));
         let err = curve_of_metrics("wall_s,env_steps\n1,2\n").unwrap_err();
         assert!(err.contains("forward_episode_length"), "{err}");
     }

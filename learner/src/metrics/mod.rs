@@ -4,6 +4,7 @@
 pub mod recent;
 pub mod tensorboard;
 
+use lnt_evaluator::reset_check::ResetEvaluation;
 use serde::Serialize;
 use std::fs::File;
 use std::path::Path;
@@ -54,6 +55,26 @@ pub struct MetricsRow {
     pub hard_resets_per_10k: Option<f64>,
     /// Irreversible entries per 10k env steps, over the last [`recent::STEPS`].
     pub irreversible_per_10k: Option<f64>,
+    /// Reset attempts begun near `S_reset` (reset reward at least half of `r_min`) that
+    /// reached it, over all so far.
+    pub reset_success_near: Option<f64>,
+    /// The same, of the attempts begun far from `S_reset` in a reversible state.
+    pub reset_success_far: Option<f64>,
+    /// The same, of the attempts begun in an irreversible state.
+    pub reset_success_irreversible: Option<f64>,
+    /// The same, of the attempts an early abort began.
+    pub reset_success_after_abort: Option<f64>,
+    /// The latest reset evaluation (`evaluator/src/reset_check.rs`): the fraction of its
+    /// attempts, from where deterministic forward episodes end, that reached `S_reset`.
+    pub eval_reset_success_rate: Option<f64>,
+    /// Its mean steps to reach `S_reset`, over the attempts that did.
+    pub eval_reset_steps: Option<f64>,
+    /// Its mean reset-ensemble value `Q(s, π_r(s))` at the attempts' starts.
+    pub eval_reset_q: Option<f64>,
+    /// Its mean discounted reset return obtained from there (the critics' units).
+    pub eval_reset_return: Option<f64>,
+    /// Its mean standard deviation of the ensemble's values at the attempts' starts.
+    pub eval_reset_q_spread: Option<f64>,
 }
 
 impl MetricsRow {
@@ -66,6 +87,33 @@ impl MetricsRow {
             hard_resets_per_10k: w.hard_resets_per_10k,
             irreversible_per_10k: w.irreversible_per_10k,
             ..self
+        }
+    }
+
+    /// This row with the reset success rates by where the attempts began, from `n`.
+    pub fn with_reset_origins(self, n: &lnt_controller::Counters) -> Self {
+        let [near, far, irreversible, after_abort] = n.reset_success_by_origin();
+        MetricsRow {
+            reset_success_near: near,
+            reset_success_far: far,
+            reset_success_irreversible: irreversible,
+            reset_success_after_abort: after_abort,
+            ..self
+        }
+    }
+
+    /// This row with the reset evaluation `e`, if one finished since the last row.
+    pub fn with_reset_evaluation(self, e: Option<&ResetEvaluation>) -> Self {
+        match e {
+            None => self,
+            Some(e) => MetricsRow {
+                eval_reset_success_rate: Some(e.success_rate()),
+                eval_reset_steps: e.steps_to_reset,
+                eval_reset_q: Some(e.q_start),
+                eval_reset_return: Some(e.return_obtained),
+                eval_reset_q_spread: Some(e.q_spread),
+                ..self
+            },
         }
     }
 
@@ -117,6 +165,15 @@ impl MetricsRow {
             ),
             ("lnt/hard_resets_per_10k", self.hard_resets_per_10k),
             ("lnt/irreversible_per_10k", self.irreversible_per_10k),
+            ("lnt/reset_success_near", self.reset_success_near),
+            ("lnt/reset_success_far", self.reset_success_far),
+            ("lnt/reset_success_irreversible", self.reset_success_irreversible),
+            ("lnt/reset_success_after_abort", self.reset_success_after_abort),
+            ("eval/reset_success_rate", self.eval_reset_success_rate),
+            ("eval/reset_steps", self.eval_reset_steps),
+            ("eval/reset_q", self.eval_reset_q),
+            ("eval/reset_return", self.eval_reset_return),
+            ("eval/reset_q_spread", self.eval_reset_q_spread),
         ] {
             if let Some(x) = value {
                 v.push((tag, x));

@@ -1,9 +1,10 @@
-//! The evaluator thread: evaluates copies of the forward policy (or of the reset policy, when the
-//! run's skill is the reset) by the paper's protocol while
-//! training goes on. Requests carry the env-step count they were taken at, so the history does
+//! The evaluator thread: evaluates snapshots by the paper's protocol (the forward policy, or the
+//! reset policy when the run's skill is the reset) and by the reset evaluation while training
+//! goes on. Requests carry the env-step count they were taken at, so the history does
 //! not depend on how fast the thread runs.
 
 use lnt_evaluator::protocol::{Evaluation, Evaluator};
+use lnt_nn::snapshot::SnapshotLayout;
 use lnt_shared::profile;
 use std::sync::mpsc::{Receiver, Sender, channel};
 use std::thread::JoinHandle;
@@ -17,15 +18,17 @@ pub struct EvalWorker {
 }
 
 impl EvalWorker {
-    /// Starts the thread, which runs `evaluator`.
-    pub fn start(mut evaluator: Evaluator) -> Result<Self, String> {
+    /// Starts the thread, which runs `evaluator` on snapshots of `layout`.
+    pub fn start(mut evaluator: Evaluator, layout: SnapshotLayout) -> Result<Self, String> {
         let (req_tx, req_rx) = channel::<(u64, Vec<f32>)>();
         let (res_tx, res_rx) = channel();
         let thread = std::thread::Builder::new()
             .name("lnt-evaluator".into())
             .spawn(move || {
-                for (at, actor) in req_rx {
-                    let e = profile::timed("evaluator", "evaluate", || evaluator.evaluate(&actor));
+                for (at, snapshot) in req_rx {
+                    let e = profile::timed("evaluator", "evaluate", || {
+                        evaluator.evaluate_snapshot(&layout, &snapshot)
+                    });
                     if res_tx.send((at, e)).is_err() {
                         break;
                     }
@@ -40,10 +43,10 @@ impl EvalWorker {
         })
     }
 
-    /// Asks for an evaluation of `actor` (the evaluated actor's parameters) at env step `at`.
-    pub fn request(&mut self, at: u64, actor: Vec<f32>) {
+    /// Asks for an evaluation of `snapshot` at env step `at`.
+    pub fn request(&mut self, at: u64, snapshot: Vec<f32>) {
         if let Some(tx) = &self.requests
-            && tx.send((at, actor)).is_ok()
+            && tx.send((at, snapshot)).is_ok()
         {
             self.pending += 1;
         }

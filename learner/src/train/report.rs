@@ -4,7 +4,8 @@
 use super::error::TrainError;
 use super::learner::Learner;
 use iceoryx2::service::Service;
-use lnt_controller::Mode;
+use lnt_controller::{Counters, Mode};
+use lnt_evaluator::reset_check::ResetEvaluation;
 use lnt_evaluator::font::{FONT, ensure_font};
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
@@ -80,13 +81,43 @@ pub struct TrainSummary {
     pub actor_ipc_fraction: f64,
     /// Whether the run was interrupted before its budget.
     pub interrupted: bool,
+    /// The reset attempts' success rates by where they began: near `S_reset`, far from it,
+    /// in an irreversible state, and after an early abort (`None` for a kind with no attempt;
+    /// `lnt_controller::AttemptOrigin`).
+    #[serde(default)]
+    pub reset_success_by_origin: ResetOrigins,
+    /// The last reset evaluation (`None` in runs without one).
+    #[serde(default)]
+    pub final_reset_evaluation: Option<ResetEvaluation>,
+}
+
+/// Reset attempts and their success rate by where they began.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct ResetOrigins {
+    pub near: (u64, Option<f64>),
+    pub far: (u64, Option<f64>),
+    pub irreversible: (u64, Option<f64>),
+    pub after_abort: (u64, Option<f64>),
+}
+
+impl ResetOrigins {
+    /// The attempts of each kind in `n`, with their success rates.
+    pub fn of(n: &Counters) -> Self {
+        let [near, far, irreversible, after_abort] = n.reset_success_by_origin();
+        ResetOrigins {
+            near: (n.reset_attempts_near, near),
+            far: (n.reset_attempts_far, far),
+            irreversible: (n.reset_attempts_irreversible, irreversible),
+            after_abort: (n.reset_attempts_after_abort, after_abort),
+        }
+    }
 }
 
 impl TrainSummary {
     /// The summary of a run that took `learner` this far, with its evaluations and history.
     pub fn of<S: Service>(
         learner: &Learner<S>,
-        eval_history: &[(u64, f64)],
+        (eval_history, final_reset_evaluation): (&[(u64, f64)], Option<ResetEvaluation>),
         history: &[HistoryPoint],
         wall_s: f64,
         interrupted: bool,
@@ -129,6 +160,8 @@ impl TrainSummary {
             updates_per_s: (fu + ru) as f64 / wall_s.max(1e-9),
             actor_ipc_fraction: if busy > 0.0 { ipc / busy } else { 0.0 },
             interrupted,
+            reset_success_by_origin: ResetOrigins::of(&n),
+            final_reset_evaluation,
         }
     }
 

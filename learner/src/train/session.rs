@@ -11,11 +11,11 @@ use super::report::{HistoryPoint, TrainSummary};
 use crate::metrics::recent::Recent;
 use crate::metrics::{MetricsRow, MetricsSink};
 use iceoryx2::service::Service;
-use lnt_evaluator::protocol::Evaluator;
+use lnt_evaluator::protocol::{Evaluation, Evaluator};
+use lnt_evaluator::reset_check::ResetEvaluation;
 use lnt_seeding as seeding;
 use lnt_shared::checkpoint::Manifest;
 use lnt_shared::profile;
-use lnt_shared::train_config::EvalPolicy;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
@@ -53,7 +53,7 @@ impl Session {
         let eval_seed = seeding::derive(c.run.seed, &["evaluator"], 0);
         let evaluator = Evaluator::of_run(c, learner.layout(), c.learner.eval_steps, eval_seed)
             .map_err(TrainError::Io)?;
-        let evals = EvalWorker::start(evaluator).map_err(TrainError::Io)?;
+        let evals = EvalWorker::start(evaluator, *learner.layout()).map_err(TrainError::Io)?;
         let progress = ProgressDisplay::new(c.run.steps);
         let now = Instant::now();
         let every = c.learner.eval_every;
@@ -107,24 +107,22 @@ impl Session {
         });
         let (forward, reset) = learner.agents();
         let layout = learner.layout();
-        let actor = match learner.config().learner.eval_policy {
-            EvalPolicy::Forward => layout.forward.actor_params(forward.params()),
-            EvalPolicy::Reset => layout.reset.actor_params(reset.params()),
-        }
-        .to_vec();
+        let mut snapshot = vec![0.0; layout.floats()];
+        layout.write(forward.params(), reset.params(), &mut snapshot);
         if let Some(w) = &mut self.evals {
-            w.request(n.env_steps(), actor);
+            w.request(n.env_steps(), snapshot);
         }
     }
 
-    fn collect(&mut self) -> Result<Option<f64>, TrainError> {
+    /// The evaluations finished since the last call, into the history; the newest of them.
+    fn collect(&mut self) -> Result<Option<Evaluation>, TrainError> {
         let done = match self.evals.as_mut() {
             Some(w) => w.finished().map_err(eval_failed)?,
             None => Vec::new(),
         };
         self.eval_history
             .extend(done.iter().map(|(at, e)| (*at, e.reward_per_step)));
-        Ok(done.last().map(|(_, e)| e.reward_per_step))
+        Ok(done.last().map(|(_, e)| *e))
     }
 
     /// Everything due after one poll of the learner: evaluations, reports, heartbeats, checkpoints.
@@ -145,7 +143,8 @@ impl Session {
         }
         let every = Duration::from_secs_f64(learner.config().learner.report_every_s);
         if fresh.is_some() || now.duration_since(self.last_report.0) >= every {
-            profile::timed("learner", "metrics", || self.report(learner, fresh))?;
+            let (reward, resets) = (fresh.map(|e| e.reward_per_step), fresh.and_then(|e| e.resets));
+            profile::timed("learner", "metrics", || self.report(learner, reward, resets))?;
         }
         if now.duration_since(self.last_checkpoint).as_secs() >= learner.config().learner.checkpoint_every_s {
             self.last_checkpoint = now;
@@ -161,7 +160,14 @@ impl Session {
         Ok(())
     }
 
-    fn report<S: Service>(&mut self, learner: &mut Learner<S>, eval: Option<f64>) -> Result<(), TrainError> {
+    /// A row of `metrics.csv` and TensorBoard, with the evaluation `eval` (its reward) and
+    /// `resets` (the reset evaluation) if one finished since the last row.
+    fn report<S: Service>(
+        &mut self,
+        learner: &mut Learner<S>,
+        eval: Option<f64>,
+        resets: Option<ResetEvaluation>,
+    ) -> Result<(), TrainError> {
         let now = Instant::now();
         let n = learner.counters();
         let (fu, ru) = learner.updates();
@@ -186,7 +192,9 @@ impl Session {
             policy_lag: learner.take_policy_lag(),
             ..MetricsRow::default()
         }
-        .with_recent(self.recent.report(n));
+        .with_recent(self.recent.report(n))
+        .with_reset_origins(&n)
+        .with_reset_evaluation(resets.as_ref());
         self.metrics
             .write(&row)
             .map_err(|e| TrainError::Io(format!("cannot write metrics: {e}")))?;
@@ -224,9 +232,10 @@ impl Session {
             .extend(done.iter().map(|(at, e)| (*at, e.reward_per_step)));
         let wall_s = self.wall_s();
         checkpointing::write(&self.run_dir, learner, &self.eval_history, &self.history, wall_s)?;
-        self.report(learner, self.eval_history.last().map(|e| e.1))?;
+        let resets = done.last().and_then(|(_, e)| e.resets);
+        self.report(learner, self.eval_history.last().map(|e| e.1), resets)?;
         self.progress.finish();
-        let summary = TrainSummary::of(learner, &self.eval_history, &self.history, wall_s, interrupted);
+        let summary = TrainSummary::of(learner, (&self.eval_history, resets), &self.history, wall_s, interrupted);
         summary.write(&self.run_dir)?;
         Ok(summary)
     }

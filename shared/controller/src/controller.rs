@@ -14,7 +14,7 @@
 //! gives no NaN.
 
 use super::config::{AbortRecord, AbortRule, ConfigError, HardResetRule, LntConfig, Mode};
-use super::counters::{AbortLog, Counters};
+use super::counters::{AbortLog, AttemptOrigin, Counters};
 use lnt_envs::env::{Env, GroundTruth};
 
 /// Which policy acts.
@@ -155,7 +155,11 @@ pub struct Controller<E: Env> {
     phase: Phase,
     obs: E::Obs,
     in_reset_region: bool,
+    /// `r_r` of the current state.
+    reset_reward: f32,
     irreversible: bool,
+    /// Where the current reset attempt began, and whether an early abort began it.
+    attempt: (AttemptOrigin, bool),
     /// Executed steps in the current forward episode or reset attempt.
     phase_steps: u32,
     /// Reset attempts in a row that failed since the last success or hard reset.
@@ -180,15 +184,25 @@ impl<E: Env> Controller<E> {
         } else {
             Phase::Forward
         };
+        let origin = AttemptOrigin::of(
+            start.reward_reset,
+            in_reset_region,
+            start.truth.irreversible,
+            config.reset_reward_min,
+        );
         let mut counters = Counters::default();
-        counters.reset_attempts += u64::from(phase == Phase::Reset);
+        if phase == Phase::Reset {
+            counters.count_attempt(origin, false);
+        }
         Ok(Controller {
             config,
             env,
             phase,
             obs: start.obs,
             in_reset_region,
+            reset_reward: start.reward_reset,
             irreversible: start.truth.irreversible,
+            attempt: (origin, false),
             phase_steps: 0,
             failed_attempts: 0,
             status_quo_steps: 0,
@@ -324,6 +338,7 @@ impl<E: Env> Controller<E> {
             self.counters.irreversible_entries += 1;
         }
         self.irreversible = step.truth.irreversible;
+        self.reset_reward = step.reward_reset;
         self.in_reset_region = step.reward_reset > self.config.reset_reward_min;
         let obs = std::mem::replace(&mut self.obs, step.obs.clone());
         let transition = Transition {
@@ -366,13 +381,25 @@ impl<E: Env> Controller<E> {
         match self.config.mode {
             Mode::StatusQuo => self.hard_reset(HardResetCause::Episodic, tick),
             Mode::ForwardOnly => self.begin(Phase::Forward),
-            Mode::Lnt => self.begin_reset_attempt(tick),
+            Mode::Lnt => self.begin_reset_attempt(cause == ForwardEndCause::Aborted, tick),
             Mode::ResetOnly => unreachable!("reset-only runs no forward episode"),
         }
     }
 
-    fn begin_reset_attempt(&mut self, tick: &mut Tick<E::Obs, E::Action>) {
-        self.counters.reset_attempts += 1;
+    /// Counts a reset attempt begun in the current state (after an early abort or not).
+    fn count_attempt(&mut self, after_abort: bool) {
+        let origin = AttemptOrigin::of(
+            self.reset_reward,
+            self.in_reset_region,
+            self.irreversible,
+            self.config.reset_reward_min,
+        );
+        self.attempt = (origin, after_abort);
+        self.counters.count_attempt(origin, after_abort);
+    }
+
+    fn begin_reset_attempt(&mut self, after_abort: bool, tick: &mut Tick<E::Obs, E::Action>) {
+        self.count_attempt(after_abort);
         if self.in_reset_region && self.config.reset_min_steps == 0 {
             self.reset_succeeded(tick);
         } else {
@@ -381,7 +408,8 @@ impl<E: Env> Controller<E> {
     }
 
     fn reset_succeeded(&mut self, tick: &mut Tick<E::Obs, E::Action>) {
-        self.counters.reset_successes += 1;
+        let (origin, after_abort) = self.attempt;
+        self.counters.count_success(origin, after_abort);
         self.failed_attempts = 0;
         tick.reset_end = Some(true);
         if self.config.mode == Mode::ResetOnly {
@@ -405,7 +433,7 @@ impl<E: Env> Controller<E> {
         match self.config.hard_reset_rule {
             HardResetRule::Interleaved => self.begin(Phase::Forward),
             HardResetRule::BackToBack => {
-                self.counters.reset_attempts += 1;
+                self.count_attempt(false);
                 self.begin(Phase::Reset);
             }
         }
@@ -416,6 +444,7 @@ impl<E: Env> Controller<E> {
         let start = self.env.reset(None);
         self.obs = start.obs;
         self.in_reset_region = start.reward_reset > self.config.reset_reward_min;
+        self.reset_reward = start.reward_reset;
         self.irreversible = start.truth.irreversible;
         self.failed_attempts = 0;
         self.counters.hard_resets += 1;
@@ -424,7 +453,7 @@ impl<E: Env> Controller<E> {
         }
         tick.hard_reset = Some(cause);
         if self.config.mode == Mode::ResetOnly {
-            self.counters.reset_attempts += 1;
+            self.count_attempt(false);
             self.begin(Phase::Reset);
         } else {
             self.begin(Phase::Forward);

@@ -116,6 +116,13 @@ fn abort_refuses_the_action_and_hands_over_to_the_reset_policy() {
         (1, 1, 2)
     );
     assert_eq!((n.reset_attempts, n.reset_successes, n.hard_resets), (1, 1, 0));
+    assert_eq!(
+        (n.reset_attempts_far, n.reset_successes_far),
+        (1, 1),
+        "cell 1 has reset reward 0: far"
+    );
+    assert_eq!((n.reset_attempts_after_abort, n.reset_successes_after_abort), (1, 1));
+    assert_eq!(n.reset_success_by_origin(), [None, Some(1.0), None, Some(1.0)]);
     assert_eq!(c.abort_log().entries, vec![(1, 1)]);
     assert_eq!(p.q_queries, 2, "one check before every forward action");
 }
@@ -309,6 +316,12 @@ fn failed_reset_hard_resets_with_a_fresh_observation() {
         ),
         (1, 1, 1, 0)
     );
+    assert_eq!(
+        (n.reset_attempts_irreversible, n.reset_successes_irreversible),
+        (1, 0),
+        "the attempt began in the pit"
+    );
+    assert_eq!((n.reset_attempts_far, n.reset_attempts_after_abort), (0, 0));
     assert_eq!((n.forward_steps, n.reset_steps), (3, 2));
 }
 

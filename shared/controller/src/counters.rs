@@ -8,7 +8,8 @@ use serde::{Deserialize, Serialize};
 /// `_vN` on any change of the fields).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, ZeroCopySend)]
-#[type_name("lnt::Counters_v1")]
+#[serde(default)]
+#[type_name("lnt::Counters_v2")]
 pub struct Counters {
     /// Env steps taken by the forward policy.
     pub forward_steps: u64,
@@ -38,6 +39,55 @@ pub struct Counters {
     /// one each time the forward task terminates and one per `T_f` executed forward steps
     /// otherwise (aborts do not count: the episodic learner would have gone on).
     pub status_quo_hard_resets: u64,
+    /// Reset attempts that began near `S_reset` (reset reward at least half of `r_min`), and the
+    /// part of them that reached it. With the two pairs below and those that began inside
+    /// `S_reset` (the rest of `reset_attempts`), every attempt is counted once by where it began.
+    pub reset_attempts_near: u64,
+    /// See [`Counters::reset_attempts_near`].
+    pub reset_successes_near: u64,
+    /// Reset attempts that began far from `S_reset` (reset reward under half of `r_min`) in a
+    /// reversible state, and the part of them that reached it.
+    pub reset_attempts_far: u64,
+    /// See [`Counters::reset_attempts_far`].
+    pub reset_successes_far: u64,
+    /// Reset attempts that began in an irreversible state (ground truth), and the part of them
+    /// that reached `S_reset` (none, if the task's irreversible states are truly so).
+    pub reset_attempts_irreversible: u64,
+    /// See [`Counters::reset_attempts_irreversible`].
+    pub reset_successes_irreversible: u64,
+    /// Reset attempts that an early abort began, and the part of them that reached `S_reset`.
+    pub reset_attempts_after_abort: u64,
+    /// See [`Counters::reset_attempts_after_abort`].
+    pub reset_successes_after_abort: u64,
+}
+
+/// Where a reset attempt began, as [`Counters`] tallies it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum AttemptOrigin {
+    /// Inside `S_reset` (the attempt succeeds at once unless a minimum length is set).
+    Inside,
+    /// Outside `S_reset`, with a reset reward at least half of `r_min`.
+    Near,
+    /// A reversible state with a reset reward under half of `r_min`.
+    Far,
+    /// An irreversible state.
+    Irreversible,
+}
+
+impl AttemptOrigin {
+    /// The origin of an attempt begun in a state of reset reward `reset_reward`, inside
+    /// `S_reset` or not, irreversible or not, for the threshold `r_min`.
+    pub fn of(reset_reward: f32, in_reset_region: bool, irreversible: bool, r_min: f32) -> Self {
+        if irreversible {
+            AttemptOrigin::Irreversible
+        } else if in_reset_region {
+            AttemptOrigin::Inside
+        } else if reset_reward >= 0.5 * r_min {
+            AttemptOrigin::Near
+        } else {
+            AttemptOrigin::Far
+        }
+    }
 }
 
 impl Counters {
@@ -70,6 +120,42 @@ impl Counters {
         }
     }
 
+    /// Counts a reset attempt begun at `origin`, after an early abort or not.
+    pub fn count_attempt(&mut self, origin: AttemptOrigin, after_abort: bool) {
+        self.reset_attempts += 1;
+        self.reset_attempts_after_abort += u64::from(after_abort);
+        match origin {
+            AttemptOrigin::Inside => {}
+            AttemptOrigin::Near => self.reset_attempts_near += 1,
+            AttemptOrigin::Far => self.reset_attempts_far += 1,
+            AttemptOrigin::Irreversible => self.reset_attempts_irreversible += 1,
+        }
+    }
+
+    /// Counts the success of a reset attempt begun at `origin`, after an early abort or not.
+    pub fn count_success(&mut self, origin: AttemptOrigin, after_abort: bool) {
+        self.reset_successes += 1;
+        self.reset_successes_after_abort += u64::from(after_abort);
+        match origin {
+            AttemptOrigin::Inside => {}
+            AttemptOrigin::Near => self.reset_successes_near += 1,
+            AttemptOrigin::Far => self.reset_successes_far += 1,
+            AttemptOrigin::Irreversible => self.reset_successes_irreversible += 1,
+        }
+    }
+
+    /// The success rates of the reset attempts by where they began: (near, far, irreversible,
+    /// after an abort), each `None` before the first attempt of its kind.
+    pub fn reset_success_by_origin(&self) -> [Option<f64>; 4] {
+        let rate = |s: u64, a: u64| (a > 0).then(|| s as f64 / a as f64);
+        [
+            rate(self.reset_successes_near, self.reset_attempts_near),
+            rate(self.reset_successes_far, self.reset_attempts_far),
+            rate(self.reset_successes_irreversible, self.reset_attempts_irreversible),
+            rate(self.reset_successes_after_abort, self.reset_attempts_after_abort),
+        ]
+    }
+
     /// Adds another controller's totals to these.
     pub fn add(&mut self, o: &Counters) {
         self.forward_steps += o.forward_steps;
@@ -85,6 +171,14 @@ impl Counters {
         self.forward_episode_steps += o.forward_episode_steps;
         self.irreversible_entries += o.irreversible_entries;
         self.status_quo_hard_resets += o.status_quo_hard_resets;
+        self.reset_attempts_near += o.reset_attempts_near;
+        self.reset_successes_near += o.reset_successes_near;
+        self.reset_attempts_far += o.reset_attempts_far;
+        self.reset_successes_far += o.reset_successes_far;
+        self.reset_attempts_irreversible += o.reset_attempts_irreversible;
+        self.reset_successes_irreversible += o.reset_successes_irreversible;
+        self.reset_attempts_after_abort += o.reset_attempts_after_abort;
+        self.reset_successes_after_abort += o.reset_successes_after_abort;
     }
 }
 
@@ -122,6 +216,28 @@ impl<O> AbortLog<O> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn attempts_are_told_apart_by_where_they_began() {
+        let r_min = 0.7;
+        assert_eq!(AttemptOrigin::of(0.1, false, true, r_min), AttemptOrigin::Irreversible);
+        assert_eq!(AttemptOrigin::of(0.9, true, false, r_min), AttemptOrigin::Inside);
+        assert_eq!(AttemptOrigin::of(0.35, false, false, r_min), AttemptOrigin::Near);
+        assert_eq!(AttemptOrigin::of(0.34, false, false, r_min), AttemptOrigin::Far);
+        let mut c = Counters::default();
+        c.count_attempt(AttemptOrigin::Near, false);
+        c.count_attempt(AttemptOrigin::Near, true);
+        c.count_success(AttemptOrigin::Near, true);
+        c.count_attempt(AttemptOrigin::Inside, false);
+        c.count_success(AttemptOrigin::Inside, false);
+        assert_eq!((c.reset_attempts, c.reset_successes), (3, 2));
+        assert_eq!(c.reset_success_by_origin(), [Some(0.5), None, None, Some(1.0)]);
+        let mut sum = Counters::default();
+        sum.add(&c);
+        sum.add(&c);
+        assert_eq!(sum.reset_attempts_near, 4);
+        assert_eq!(sum.reset_successes_after_abort, 2);
+    }
 
     #[test]
     fn derived_figures_never_divide_by_zero() {

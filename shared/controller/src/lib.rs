@@ -16,4 +16,4 @@ pub use controller::{
     AbortEvent, Controller, Event, ForwardEnd, ForwardEndCause, HardResetCause, Phase, Policies, Tick,
     Transition,
 };
-pub use counters::{AbortLog, Counters};
+pub use counters::{AbortLog, AttemptOrigin, Counters};
