@@ -30,6 +30,8 @@ pub struct MetricsRow {
     pub status_quo_hard_resets: u64,
     /// Entries into irreversible states so far (ground truth).
     pub irreversible_entries: u64,
+    /// The part of them made while the reset policy acted.
+    pub irreversible_entries_reset: u64,
     /// The latest evaluation: average forward reward per step.
     pub eval_reward: Option<f64>,
     /// Reset attempts that reached `S_reset`, over all so far.
@@ -144,6 +146,7 @@ impl MetricsRow {
             ("lnt/early_aborts", self.early_aborts as f64),
             ("lnt/status_quo_hard_resets", self.status_quo_hard_resets as f64),
             ("lnt/irreversible_entries", self.irreversible_entries as f64),
+            ("lnt/irreversible_entries_reset", self.irreversible_entries_reset as f64),
             ("lnt/reset_success_rate", self.reset_success_rate),
             ("lnt/forward_episode_length", self.forward_episode_length),
             ("time/env_steps_per_s", self.env_steps_per_s),

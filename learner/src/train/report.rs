@@ -52,6 +52,9 @@ pub struct TrainSummary {
     pub status_quo_hard_resets: u64,
     /// Entries into irreversible states (ground truth).
     pub irreversible_entries: u64,
+    /// The part of them made while the reset policy acted.
+    #[serde(default)]
+    pub irreversible_entries_reset: u64,
     /// Reset attempts that reached `S_reset`.
     pub reset_success_rate: f64,
     /// The last evaluation's average reward per step.
@@ -142,6 +145,7 @@ impl TrainSummary {
             early_aborts: n.early_aborts,
             status_quo_hard_resets: n.status_quo_hard_resets,
             irreversible_entries: n.irreversible_entries,
+            irreversible_entries_reset: n.irreversible_entries_reset,
             reset_success_rate: n.reset_success_rate(),
             final_eval_reward: eval_history.last().map(|e| e.1),
             best_eval_reward: eval_history.iter().map(|e| e.1).reduce(f64::max),

@@ -183,6 +183,7 @@ impl Session {
             early_aborts: n.early_aborts,
             status_quo_hard_resets: n.status_quo_hard_resets,
             irreversible_entries: n.irreversible_entries,
+            irreversible_entries_reset: n.irreversible_entries_reset,
             eval_reward: eval,
             reset_success_rate: n.reset_success_rate(),
             forward_episode_length: n.mean_forward_episode_length(),

@@ -336,6 +336,7 @@ impl<E: Env> Controller<E> {
         self.phase_steps += 1;
         if step.truth.irreversible && !self.irreversible {
             self.counters.irreversible_entries += 1;
+            self.counters.irreversible_entries_reset += u64::from(phase == Phase::Reset);
         }
         self.irreversible = step.truth.irreversible;
         self.reset_reward = step.reward_reset;

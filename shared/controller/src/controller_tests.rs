@@ -322,6 +322,7 @@ fn failed_reset_hard_resets_with_a_fresh_observation() {
         "the attempt began in the pit"
     );
     assert_eq!((n.reset_attempts_far, n.reset_attempts_after_abort), (0, 0));
+    assert_eq!(n.irreversible_entries_reset, 0, "the forward policy entered the pit");
     assert_eq!((n.forward_steps, n.reset_steps), (3, 2));
 }
 
@@ -568,4 +569,16 @@ fn bad_config_is_refused_by_name() {
     let env = Gridworld::new(GridLayout::parse("S.G").unwrap());
     let e = Controller::new(config(0, 5), env, 0).err().unwrap();
     assert!(e.0.contains("forward_steps"), "{e}");
+}
+
+#[test]
+fn irreversible_entries_are_told_apart_by_the_policy_that_made_them() {
+    let mut c = controller("S.X.G", config(1, 2));
+    let mut p = Script::new(&[E], &[E, W], high);
+    c.step(&mut p);
+    assert_eq!(c.phase(), Phase::Reset, "T_f = 1 ends the forward episode in cell 1");
+    let t = c.step(&mut p);
+    assert!(executed(&t).truth.irreversible, "the reset policy walked into X");
+    let n = c.counters();
+    assert_eq!((n.irreversible_entries, n.irreversible_entries_reset), (1, 1));
 }

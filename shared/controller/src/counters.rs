@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, ZeroCopySend)]
 #[serde(default)]
-#[type_name("lnt::Counters_v2")]
+#[type_name("lnt::Counters_v3")]
 pub struct Counters {
     /// Env steps taken by the forward policy.
     pub forward_steps: u64,
@@ -59,6 +59,8 @@ pub struct Counters {
     pub reset_attempts_after_abort: u64,
     /// See [`Counters::reset_attempts_after_abort`].
     pub reset_successes_after_abort: u64,
+    /// The part of `irreversible_entries` made while the reset policy acted.
+    pub irreversible_entries_reset: u64,
 }
 
 /// Where a reset attempt began, as [`Counters`] tallies it.
@@ -179,6 +181,7 @@ impl Counters {
         self.reset_successes_irreversible += o.reset_successes_irreversible;
         self.reset_attempts_after_abort += o.reset_attempts_after_abort;
         self.reset_successes_after_abort += o.reset_successes_after_abort;
+        self.irreversible_entries_reset += o.irreversible_entries_reset;
     }
 }
 
