@@ -6,6 +6,7 @@
 //! task's start away from `S_reset`, scoring the reset reward ([`EvalPolicy::Reset`]).
 
 use crate::reset_check::{ResetCheck, ResetEvaluation};
+use lnt_controller::Phase;
 use lnt_envs::task::{Task, TaskConfig};
 use lnt_nn::PolicyNet;
 use lnt_nn::layout::AgentLayout;
@@ -185,13 +186,26 @@ impl Evaluator {
     /// reset evaluation where the run has one.
     pub fn evaluate_snapshot(&mut self, layout: &SnapshotLayout, snapshot: &[f32]) -> Result<Evaluation, String> {
         let mut e = self.evaluate(self.actor_of(layout, snapshot))?;
-        e.resets = self.evaluate_resets(snapshot)?;
+        e.resets = self.evaluate_resets(snapshot, |_, _| {})?;
         Ok(e)
     }
 
-    /// The reset evaluation of `snapshot`, where the run has one.
-    pub fn evaluate_resets(&mut self, snapshot: &[f32]) -> Result<Option<ResetEvaluation>, String> {
-        self.reset_check.as_mut().map(|c| c.run(snapshot)).transpose()
+    /// Whether the run has a reset evaluation ([`ResetCheck::of_run`]).
+    pub fn has_reset_evaluation(&self) -> bool {
+        self.reset_check.is_some()
+    }
+
+    /// The reset evaluation of `snapshot`, where the run has one, with `observe` seeing every
+    /// step of it.
+    pub fn evaluate_resets(
+        &mut self,
+        snapshot: &[f32],
+        observe: impl FnMut(Phase, &TracedStep<'_>),
+    ) -> Result<Option<ResetEvaluation>, String> {
+        self.reset_check
+            .as_mut()
+            .map(|c| c.run_observed(snapshot, observe))
+            .transpose()
     }
 
     /// [`Evaluator::evaluate`], with `observe` seeing every step.

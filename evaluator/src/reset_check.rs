@@ -14,7 +14,8 @@
 //! The set of states is fixed for a given forward policy (the same seeds every evaluation), so
 //! evaluations of different reset policies after the same forward policy compare.
 
-use lnt_controller::{AbortRule, AttemptOrigin};
+use crate::protocol::TracedStep;
+use lnt_controller::{AbortRule, AttemptOrigin, Phase};
 use lnt_envs::task::Task;
 use lnt_nn::snapshot::SnapshotLayout;
 use lnt_nn::{PolicyNet, QEnsemble};
@@ -97,14 +98,24 @@ impl ResetCheck {
     /// Runs the evaluation of `snapshot`; an error if the env failed outside lnt (a Gymnasium
     /// env's Python raised).
     pub fn run(&mut self, snapshot: &[f32]) -> Result<ResetEvaluation, String> {
-        let e = self.attempts_of(snapshot);
+        self.run_observed(snapshot, |_, _| {})
+    }
+
+    /// [`ResetCheck::run`], with `observe` seeing every step of both phases (the episode is
+    /// the attempt, the reward the reset reward).
+    pub fn run_observed(
+        &mut self,
+        snapshot: &[f32],
+        mut observe: impl FnMut(Phase, &TracedStep<'_>),
+    ) -> Result<ResetEvaluation, String> {
+        let e = self.attempts_of(snapshot, &mut observe);
         match self.env.take_failure() {
             Some(failure) => Err(format!("the reset evaluation failed: {failure}")),
             None => Ok(e),
         }
     }
 
-    fn attempts_of(&mut self, snapshot: &[f32]) -> ResetEvaluation {
+    fn attempts_of(&mut self, snapshot: &[f32], observe: &mut dyn FnMut(Phase, &TracedStep<'_>)) -> ResetEvaluation {
         let env = self.env.as_mut();
         let l = &self.layout;
         let mut forward = PolicyNet::new(&l.forward, l.forward_actor(snapshot));
@@ -125,7 +136,7 @@ impl ResetCheck {
             let armed = rule != AbortRule::None && rule.approves(&q, q_min).0;
             let (mut reset_reward, mut irreversible) = (start.reward_reset, start.truth.irreversible);
             let mut aborted = false;
-            for _ in 0..self.forward_steps {
+            for t in 0..self.forward_steps {
                 forward.act(&obs, &mut action);
                 if armed {
                     ensemble.q_values_exact(&obs, &action, &mut q);
@@ -135,6 +146,15 @@ impl ResetCheck {
                     }
                 }
                 let step = env.step(&action);
+                let traced = TracedStep {
+                    episode: i,
+                    t,
+                    obs: &obs,
+                    action: &action,
+                    reward: step.reward_reset,
+                    irreversible: step.truth.irreversible,
+                };
+                observe(Phase::Forward, &traced);
                 (obs, reset_reward, irreversible) = (step.obs, step.reward_reset, step.truth.irreversible);
                 if step.terminated || step.truth.needs_hard_reset {
                     break;
@@ -151,6 +171,15 @@ impl ResetCheck {
             for t in 0..self.reset_steps {
                 reset.act(&obs, &mut reset_action);
                 let step = env.step(&reset_action);
+                let traced = TracedStep {
+                    episode: i,
+                    t,
+                    obs: &obs,
+                    action: &reset_action,
+                    reward: step.reward_reset,
+                    irreversible: step.truth.irreversible,
+                };
+                observe(Phase::Reset, &traced);
                 ret += discount * f64::from(self.reset_agent.learned_reward(step.reward_reset));
                 discount *= gamma;
                 obs = step.obs;

@@ -11,6 +11,7 @@ use lnt_shared::checkpoint::Checkpoint;
 use lnt_shared::cli::{Failure, say};
 use lnt_shared::ipc::messages::SnapshotHeader;
 use lnt_shared::ipc::{RunName, is_alive, node, quiet_logs, services};
+use lnt_controller::Phase;
 use lnt_shared::train_config::{EvalPolicy, TrainConfig};
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -39,6 +40,11 @@ pub struct Args {
     /// reward_forward, irreversible, the observation the action was taken in, the action).
     #[arg(long, value_name = "FILE.csv")]
     pub trace: Option<PathBuf>,
+    /// With --checkpoint: write every step of the reset evaluation to this new CSV file
+    /// (attempt, phase, t, reward_reset, irreversible, observation, action): the forward
+    /// episodes and the reset attempts from where they ended.
+    #[arg(long, value_name = "FILE.csv")]
+    pub trace_resets: Option<PathBuf>,
 }
 
 /// `lnt-evaluator eval`.
@@ -53,9 +59,9 @@ pub fn run(args: &Args) -> Result<(), Failure> {
             "--evaluations counts the snapshots of --live; a checkpoint is evaluated once".into(),
         ));
     }
-    if args.live.is_some() && args.trace.is_some() {
+    if args.live.is_some() && (args.trace.is_some() || args.trace_resets.is_some()) {
         return Err(Failure::Input(
-            "--trace records the one evaluation of --checkpoint, not those of --live".into(),
+            "--trace and --trace-resets record the one evaluation of --checkpoint, not those of --live".into(),
         ));
     }
     match (&args.checkpoint, &args.live) {
@@ -85,6 +91,11 @@ fn from_checkpoint(args: &Args, path: &std::path::Path) -> Result<(), Failure> {
     let layout = layout_of(config)?;
     let snapshot = checkpoint.snapshot(layout.hash(), layout.floats())?;
     let mut evaluator = evaluator(config, &layout, args)?;
+    if args.trace_resets.is_some() && !evaluator.has_reset_evaluation() {
+        return Err(Failure::Input(
+            "--trace-resets: this run has no reset evaluation (it does not train both agents, or learner.reset_eval_attempts is 0)".into(),
+        ));
+    }
     let actor = evaluator.actor_of(&layout, &snapshot);
     let mut e = match &args.trace {
         None => evaluator.evaluate(actor).map_err(Failure::Input)?,
@@ -93,15 +104,32 @@ fn from_checkpoint(args: &Args, path: &std::path::Path) -> Result<(), Failure> {
                 EvalPolicy::Forward => "reward_forward",
                 EvalPolicy::Reset => "reward_reset",
             };
-            let mut trace = Trace::create(file, reward, layout.forward.dims.obs, layout.forward.dims.act)?;
+            let mut trace = Trace::create(file, &["episode", "t", reward], layout.forward.dims.obs, layout.forward.dims.act)?;
             let e = evaluator
-                .evaluate_observed(actor, |step| trace.write(step))
+                .evaluate_observed(actor, |step| trace.write(None, step))
                 .map_err(Failure::Input)?;
             trace.finish()?;
             e
         }
     };
-    e.resets = evaluator.evaluate_resets(&snapshot).map_err(Failure::Input)?;
+    e.resets = match &args.trace_resets {
+        None => evaluator.evaluate_resets(&snapshot, |_, _| {}),
+        Some(file) => {
+            let (obs, act) = (layout.reset.dims.obs, layout.reset.dims.act);
+            let mut trace = Trace::create(file, &["attempt", "phase", "t", "reward_reset"], obs, act)?;
+            let e = evaluator.evaluate_resets(&snapshot, |phase, step| {
+                let name = match phase {
+                    Phase::Forward => "forward",
+                    Phase::Reset => "reset",
+                };
+                trace.write(Some(name), step);
+            });
+            trace.finish()?;
+            e
+        }
+    }
+    .map_err(Failure::Input)?;
+
     let line = serde_json::json!({
         "checkpoint": checkpoint.dir.display().to_string(),
         "env": config.run.env,
@@ -126,7 +154,9 @@ struct Trace {
 
 impl Trace {
     /// Creates `path`, which must not exist (a trace never replaces a file).
-    fn create(path: &std::path::Path, reward: &str, obs: usize, act: usize) -> Result<Self, Failure> {
+    /// Its columns: `leading` (the last of them names the reward), `irreversible`, the
+    /// observation, the action.
+    fn create(path: &std::path::Path, leading: &[&str], obs: usize, act: usize) -> Result<Self, Failure> {
         let file = std::fs::OpenOptions::new()
             .write(true)
             .create_new(true)
@@ -146,9 +176,10 @@ impl Trace {
             out: std::io::BufWriter::new(file),
             failed: None,
         };
-        let columns: Vec<String> = ["episode", "t", reward, "irreversible"]
-            .into_iter()
-            .map(str::to_string)
+        let columns: Vec<String> = leading
+            .iter()
+            .chain(&["irreversible"])
+            .map(|c| c.to_string())
             .chain((0..obs).map(|i| format!("obs{i}")))
             .chain((0..act).map(|i| format!("action{i}")))
             .collect();
@@ -165,10 +196,12 @@ impl Trace {
         }
     }
 
-    fn write(&mut self, step: &TracedStep<'_>) {
+    /// One step, with the phase's name after the episode where the trace has that column.
+    fn write(&mut self, phase: Option<&str>, step: &TracedStep<'_>) {
         use std::fmt::Write as _;
+        let phase = phase.map_or_else(String::new, |p| format!("{p},"));
         let mut text = format!(
-            "{},{},{},{}",
+            "{},{phase}{},{},{}",
             step.episode,
             step.t,
             step.reward,

@@ -16,9 +16,13 @@ pub fn make(name: &str, config: &TaskConfig, needs_reset_reward: bool) -> Result
     let Some(spec) = GymSpec::parse(name, config.gym_hooks.as_deref(), needs_reset_reward) else {
         return task::make(name, config);
     };
-    if config.init_noise_scale.is_some() || config.start_x.is_some() || config.start.is_some() {
+    if config.init_noise_scale.is_some()
+        || config.start_x.is_some()
+        || config.start.is_some()
+        || config.reset_location.is_some()
+    {
         return Err(TaskError::BadConfig(format!(
-            "{name}: init_noise_scale, start_x and start apply only to lnt's own tasks; a Gymnasium env samples its own starts"
+            "{name}: init_noise_scale, start_x, start and reset_location apply only to lnt's own tasks; a Gymnasium env samples its own starts and scores its own reset reward"
         )));
     }
     if spec.target.is_empty() {

@@ -191,7 +191,7 @@ impl Model for BallInCup {
         ]);
     }
 
-    fn rewards(&self, obs: &[f32], action: &[f32]) -> (f32, f32) {
+    fn rewards(&self, obs: &[f32], action: &[f32], _: &Options) -> (f32, f32) {
         let inside = if BallInCup::in_cup(obs) { 1.0 } else { 0.0 };
         let dist: f32 = obs
             .iter()

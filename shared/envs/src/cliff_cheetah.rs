@@ -167,12 +167,13 @@ impl Model for CliffCheetah {
         self.body.observe(out, f32::INFINITY);
     }
 
-    fn rewards(&self, obs: &[f32], action: &[f32]) -> (f32, f32) {
+    fn rewards(&self, obs: &[f32], action: &[f32], options: &Options) -> (f32, f32) {
         let (x, pitch, vx) = (obs[0], obs[2], obs[9]);
         let stand = standing(pitch);
         let run = (vx / 10.0).clamp(0.0, 1.0);
         let forward = rewards::with_control(run * stand, action);
-        let reset = rewards::with_control(rewards::location(x, CLIFF_X) * stand, action);
+        let location = rewards::location(x, CLIFF_X, options.reset_location);
+        let reset = rewards::with_control(location * stand, action);
         (forward, reset)
     }
 

@@ -141,12 +141,13 @@ impl Model for CliffWalker {
         self.body.observe(out, VEL_CLIP);
     }
 
-    fn rewards(&self, obs: &[f32], action: &[f32]) -> (f32, f32) {
+    fn rewards(&self, obs: &[f32], action: &[f32], options: &Options) -> (f32, f32) {
         let (x, height, angle, vx) = (obs[0], obs[1], obs[2], obs[9]);
         let posture = standing(height) * rewards::tolerance(angle, -0.75, 0.75, 0.5, 0.05);
         let run = (vx / 2.0).clamp(0.0, 1.0);
         let forward = rewards::with_control(run * posture, action);
-        let reset = rewards::with_control(rewards::location(x, CLIFF_X) * posture, action);
+        let location = rewards::location(x, CLIFF_X, options.reset_location);
+        let reset = rewards::with_control(location * posture, action);
         (forward, reset)
     }
 

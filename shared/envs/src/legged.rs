@@ -238,7 +238,7 @@ impl Legged {
 mod tests {
     use super::super::cliff_cheetah::{self, CliffCheetah};
     use super::super::cliff_walker::{self, CliffWalker};
-    use super::super::task::{Model, TaskConfig, TaskEnv, make};
+    use super::super::task::{Model, ResetLocation, TaskConfig, TaskEnv, make};
     use crate::env::Env;
     use lnt_seeding as seeding;
     use rand::Rng as _;
@@ -388,24 +388,35 @@ mod tests {
 
     #[test]
     fn rewards_follow_the_spec() {
+        let options = TaskConfig::default().validate("cliff_cheetah", 500, true, false).unwrap();
+        let linear = TaskConfig {
+            reset_location: Some(ResetLocation::Linear),
+            ..TaskConfig::default()
+        }
+        .validate("cliff_cheetah", 500, true, false)
+        .unwrap();
         let cheetah = CliffCheetah::build();
         let mut obs = vec![0.0; 18];
         obs[9] = 10.0;
-        assert_eq!(cheetah.rewards(&obs, &[0.0; 6]), (1.0, 1.0));
+        assert_eq!(cheetah.rewards(&obs, &[0.0; 6], &options), (1.0, 1.0));
         obs[2] = std::f32::consts::PI; // on its back: only the control term is left
-        let (f, r) = cheetah.rewards(&obs, &[0.0; 6]);
+        let (f, r) = cheetah.rewards(&obs, &[0.0; 6], &options);
         assert!((f - 0.1).abs() < 1e-6 && (r - 0.1).abs() < 1e-6, "{f} {r}");
         obs[2] = 0.0;
         obs[0] = 7.0;
-        let (_, r) = cheetah.rewards(&obs, &[1.0; 6]);
+        let (_, r) = cheetah.rewards(&obs, &[1.0; 6], &options);
         assert!(r > 0.0 && r < 0.7, "7 m out is outside S_reset: {r}");
+        obs[0] = 3.0;
+        let near = cheetah.rewards(&obs, &[0.0; 6], &options).1;
+        let wide = cheetah.rewards(&obs, &[0.0; 6], &linear).1;
+        assert!(near < 0.7 && wide > 0.7, "3 m out is in the linear S_reset only: {near} {wide}");
         let walker = CliffWalker::build();
         let mut obs = vec![0.0; 18];
         obs[1] = 1.25;
         obs[9] = 2.0;
-        assert_eq!(walker.rewards(&obs, &[0.0; 6]), (1.0, 1.0));
+        assert_eq!(walker.rewards(&obs, &[0.0; 6], &options), (1.0, 1.0));
         obs[1] = 0.3; // lying down
-        let (f, r) = walker.rewards(&obs, &[0.0; 6]);
+        let (f, r) = walker.rewards(&obs, &[0.0; 6], &options);
         assert!(f < 0.2 && r < 0.2, "{f} {r}");
     }
 

@@ -207,7 +207,7 @@ impl Model for PegInsertion {
         out.extend_from_slice(&self.peg_ends());
     }
 
-    fn rewards(&self, obs: &[f32], action: &[f32]) -> (f32, f32) {
+    fn rewards(&self, obs: &[f32], action: &[f32], _: &Options) -> (f32, f32) {
         let out = (PegInsertion::distance_from_hole(obs) / 0.3).clamp(0.0, 1.0);
         let inside = if PegInsertion::in_hole(obs) { 1.0 } else { 0.0 };
         (

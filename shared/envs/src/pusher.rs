@@ -204,7 +204,7 @@ impl Model for Pusher {
         out.extend_from_slice(&GOAL);
     }
 
-    fn rewards(&self, obs: &[f32], action: &[f32]) -> (f32, f32) {
+    fn rewards(&self, obs: &[f32], action: &[f32], _: &Options) -> (f32, f32) {
         let d = |a: &[f32], b: &[f32]| ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt();
         let (tip, puck) = (&obs[6..8], &obs[8..10]);
         let reach = rewards::closeness(d(tip, puck), 1.0);

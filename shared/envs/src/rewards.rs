@@ -1,6 +1,8 @@
 //! The reward terms of the five tasks, each in [0, 1] (paper App. F.3). The formulas each task
 //! combines them into are in [`super::spec`].
 
+use super::task::ResetLocation;
+
 /// The weight of the control term in every reward: `r = (1 - W)·g(s) + W·control(a)`.
 pub const CONTROL_WEIGHT: f32 = 0.1;
 
@@ -38,14 +40,17 @@ pub fn with_control(g: f32, action: &[f32]) -> f32 {
     r.clamp(0.0, 1.0)
 }
 
-/// The cliff tasks' "distance from the origin along x", normalized: `0.75·near + 0.25·far`,
-/// where `near` is 1 within 0.5 m of the start and 0 beyond 1.5 m, and `far` falls linearly from
-/// 1 at the start to 0 at the cliff edge (`cliff` m away). Dense all the way to the edge, and
-/// above 0.7 only within about 0.9 m of the start.
-pub fn location(x: f32, cliff: f32) -> f32 {
-    let near = closeness((x.abs() - 0.5).max(0.0), 1.0);
+/// The cliff tasks' "distance from the origin along x", normalized. `far` falls linearly from 1
+/// at the start to 0 at the cliff edge (`cliff` m away); [`ResetLocation::NearStart`] scores
+/// `0.75·near + 0.25·far`, where `near` is 1 within 0.5 m of the start and 0 beyond 1.5 m (dense
+/// all the way to the edge, above 0.7 only within about 0.9 m of the start);
+/// [`ResetLocation::Linear`] scores `far` alone.
+pub fn location(x: f32, cliff: f32, shape: ResetLocation) -> f32 {
     let far = closeness(x.abs(), cliff);
-    0.75 * near + 0.25 * far
+    match shape {
+        ResetLocation::NearStart => 0.75 * closeness((x.abs() - 0.5).max(0.0), 1.0) + 0.25 * far,
+        ResetLocation::Linear => far,
+    }
 }
 
 #[cfg(test)]
@@ -74,12 +79,23 @@ mod tests {
 
     #[test]
     fn location_is_dense_to_the_cliff_and_high_only_near_the_start() {
-        assert_eq!(location(0.0, 14.0), 1.0);
-        assert_eq!(location(0.5, 14.0), 0.75 + 0.25 * (1.0 - 0.5 / 14.0));
-        assert!(location(0.85, 14.0) > 0.7 && location(1.0, 14.0) < 0.7);
-        assert!(location(5.0, 14.0) > location(10.0, 14.0));
-        assert!(location(10.0, 14.0) > 0.0);
-        assert_eq!(location(14.5, 14.0), 0.0);
-        assert_eq!(location(-3.0, 14.0), location(3.0, 14.0));
+        const NEAR: ResetLocation = ResetLocation::NearStart;
+        assert_eq!(location(0.0, 14.0, NEAR), 1.0);
+        assert_eq!(location(0.5, 14.0, NEAR), 0.75 + 0.25 * (1.0 - 0.5 / 14.0));
+        assert!(location(0.85, 14.0, NEAR) > 0.7 && location(1.0, 14.0, NEAR) < 0.7);
+        assert!(location(5.0, 14.0, NEAR) > location(10.0, 14.0, NEAR));
+        assert!(location(10.0, 14.0, NEAR) > 0.0);
+        assert_eq!(location(14.5, 14.0, NEAR), 0.0);
+        assert_eq!(location(-3.0, 14.0, NEAR), location(3.0, 14.0, NEAR));
+    }
+
+    #[test]
+    fn the_linear_location_has_one_slope_to_the_cliff() {
+        const LINEAR: ResetLocation = ResetLocation::Linear;
+        assert_eq!(location(0.0, 14.0, LINEAR), 1.0);
+        assert!((location(7.0, 14.0, LINEAR) - 0.5).abs() < 1e-6);
+        assert!((location(-3.5, 14.0, LINEAR) - 0.75).abs() < 1e-6);
+        assert_eq!(location(14.5, 14.0, LINEAR), 0.0);
+        assert!(location(4.0, 14.0, LINEAR) > location(4.0, 14.0, ResetLocation::NearStart));
     }
 }

@@ -56,6 +56,24 @@ pub struct TaskConfig {
     pub gym_hooks: Option<String>,
     /// Which start distribution a hard reset samples; `None` is [`Start::Initial`].
     pub start: Option<Start>,
+    /// Cliff tasks only: how the reset reward scores the distance from the start; `None` is
+    /// [`ResetLocation::NearStart`].
+    pub reset_location: Option<ResetLocation>,
+}
+
+/// How a cliff task's reset reward scores the distance `|x|` from the start
+/// (`rewards::location`), the cliff `L` m away.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ResetLocation {
+    /// High only near the start, as the original code's reset reward: `S_reset` is standing
+    /// within about 0.8–0.9 m of it.
+    #[default]
+    NearStart,
+    /// App. F.2's `−|x|` made a score, `1 − |x|/L`, with the same slope all the way to the
+    /// cliff: `S_reset` is standing within about 3.1–4.7 m of the start (cheetah; 1.3–2 m for
+    /// the walker).
+    Linear,
 }
 
 /// The start distribution of a task's hard resets.
@@ -109,6 +127,8 @@ pub struct Options {
     pub start_x: f32,
     /// Hard resets sample the [`Start::Away`] distribution.
     pub away: bool,
+    /// How a cliff task's reset reward scores the distance from the start.
+    pub reset_location: ResetLocation,
 }
 
 impl TaskConfig {
@@ -160,11 +180,17 @@ impl TaskConfig {
                 "{task}: start = \"away\" applies only to peg_insertion (the only task with a start distribution away from S_reset)"
             )));
         }
+        if self.reset_location.is_some() && !movable_start {
+            return Err(TaskError::BadConfig(format!(
+                "{task}: reset_location applies only to the cliff tasks (cliff_cheetah, cliff_walker)"
+            )));
+        }
         Ok(Options {
             episode_steps,
             init_noise_scale: scale as f32,
             start_x,
             away,
+            reset_location: self.reset_location.unwrap_or_default(),
         })
     }
 }
@@ -192,7 +218,8 @@ pub trait Model: Send + Sized {
     const OBS_DIM: usize;
     /// Action dimension.
     const ACT_DIM: usize;
-    /// Whether [`TaskConfig::start_x`] can move the start pose.
+    /// Whether [`TaskConfig::start_x`] can move the start pose (and
+    /// [`TaskConfig::reset_location`] applies: the cliff tasks).
     const MOVABLE_START: bool = false;
     /// Whether the task has a [`Start::Away`] distribution (which `hard_reset` samples when
     /// `options.away`).
@@ -210,8 +237,8 @@ pub trait Model: Send + Sized {
     /// Writes the observation.
     fn observe(&self, out: &mut Vec<f32>);
     /// The (forward, reset) rewards of the state observed as `obs`, after `action` (zeros for
-    /// the initial state).
-    fn rewards(&self, obs: &[f32], action: &[f32]) -> (f32, f32);
+    /// the initial state), under `options`.
+    fn rewards(&self, obs: &[f32], action: &[f32], options: &Options) -> (f32, f32);
     /// Whether the state is irreversible (sticky until the next hard reset).
     fn irreversible(&self) -> bool;
     /// The shapes of the state.
@@ -301,7 +328,7 @@ impl<M: Model> Env for TaskEnv<M> {
         let (_, reward_reset) = if self.broken {
             (0.0, 0.0)
         } else {
-            self.model.rewards(&obs, &zero)
+            self.model.rewards(&obs, &zero, &self.options)
         };
         self.last_obs.clone_from(&obs);
         Reset {
@@ -322,7 +349,7 @@ impl<M: Model> Env for TaskEnv<M> {
             let (reward_forward, reward_reset) = if self.broken {
                 (0.0, 0.0)
             } else {
-                self.model.rewards(&obs, &a)
+                self.model.rewards(&obs, &a, &self.options)
             };
             self.action = a;
             if !self.broken {
