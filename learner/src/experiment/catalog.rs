@@ -56,6 +56,14 @@ pub struct Cell {
     pub flags: Vec<String>,
 }
 
+impl Cell {
+    /// Whether the cell's runs train a reset policy (LNT, the default mode, or reset-only).
+    pub fn arm_trains_reset(&self) -> bool {
+        let mode = self.flags.iter().position(|f| f == "--mode").and_then(|i| self.flags.get(i + 1));
+        !matches!(mode.map(String::as_str), Some("status-quo" | "forward-only"))
+    }
+}
+
 /// A named experiment.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Experiment {
@@ -313,5 +321,15 @@ mod tests {
         assert_eq!((c.task, c.value), ("pusher", Some(80.0)));
         assert_eq!(c.flags, ["--mode", "lnt", "--q-min", "80"]);
         assert_eq!(fig7.cells[3].task, "cliff_cheetah");
+        assert!(c.arm_trains_reset());
+    }
+
+    #[test]
+    fn only_lnt_and_reset_only_arms_train_a_reset_policy() {
+        let fig5 = select(&["fig5".into()]).unwrap().remove(0);
+        let trains: Vec<bool> = fig5.cells.iter().map(Cell::arm_trains_reset).collect();
+        assert_eq!(trains, [true, false, false], "LNT, forward-only, status quo");
+        let fig10 = select(&["fig10".into()]).unwrap().remove(0);
+        assert!(fig10.cells.iter().all(Cell::arm_trains_reset), "LNT and insert-only");
     }
 }

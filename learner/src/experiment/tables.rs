@@ -79,6 +79,9 @@ pub fn section(e: &Experiment, cells: &[CellRuns], figure: &str) -> String {
             cell_text(train_stat(c, |s| Some(s.reset_success_rate)), 2),
         );
     }
+    if cells.iter().any(|c| c.cell.arm_trains_reset()) {
+        reset_table(&mut t, cells);
+    }
     let commands: Vec<&str> = cells
         .iter()
         .flat_map(|c| c.runs.first().map(|r| r.command.as_str()))
@@ -95,6 +98,46 @@ pub fn section(e: &Experiment, cells: &[CellRuns], figure: &str) -> String {
     }
     let _ = writeln!(t);
     t
+}
+
+/// How the reset policy did, per cell that trains one: the success of its last attempts and of
+/// its attempts by where they began, the irreversible entries it made, and its last reset
+/// evaluation (`-` where the runs predate a column).
+fn reset_table(t: &mut String, cells: &[CellRuns]) {
+    let _ = writeln!(
+        t,
+        "\nThe reset policy, at the end of each run: the success rate of its last 100 attempts, of all its attempts that began far from `S_reset` and of those an early abort began; the irreversible entries it made; and the last reset evaluation (the deterministic reset policy from where 10 deterministic forward episodes ended): its success rate, and the reset ensemble's value there against the return obtained.\n\n| task | arm | last 100 attempts | began far | after an abort | irreversible entries by the reset policy | eval: success | eval: Q | eval: return |"
+    );
+    let _ = writeln!(t, "|---|---|---:|---:|---:|---:|---:|---:|---:|");
+    for c in cells.iter().filter(|c| c.cell.arm_trains_reset()) {
+        let recent = finals(c, |r: &RunResult| {
+            r.train()
+                .and_then(|(_, curve)| curve.recent_reset_success_rate.last().copied().flatten())
+        });
+        let origins = |f: fn(&crate::train::report::ResetOrigins) -> Option<f64>| {
+            train_stat(c, move |s| f(&s.reset_success_by_origin))
+        };
+        let with_origins = |s: &crate::train::report::TrainSummary| s.final_reset_evaluation.is_some();
+        let eval = |f: fn(&lnt_evaluator::reset_check::ResetEvaluation) -> f64| {
+            train_stat(c, move |s| s.final_reset_evaluation.as_ref().map(f))
+        };
+        let _ = writeln!(
+            t,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            c.cell.task,
+            c.cell.arm,
+            cell_text(recent, 2),
+            cell_text(origins(|o| o.far.1), 2),
+            cell_text(origins(|o| o.after_abort.1), 2),
+            cell_text(
+                train_stat(c, |s| with_origins(s).then_some(s.irreversible_entries_reset as f64)),
+                0
+            ),
+            cell_text(eval(|e| e.success_rate()), 2),
+            cell_text(eval(|e| e.q_start), 1),
+            cell_text(eval(|e| e.return_obtained), 1),
+        );
+    }
 }
 
 #[cfg(test)]
