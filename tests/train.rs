@@ -82,6 +82,40 @@ fn two_actor_processes_train_evaluate_and_leave_nothing_behind() {
         text,
         "the trace is kept"
     );
+
+    // The reset evaluation beside it: 10 attempts, each a forward episode and T_r = 100 reset
+    // steps from where it ended, step by step with --trace-resets.
+    let resets = &line["resets"];
+    assert_eq!(resets["attempts"].as_u64(), Some(10), "{line}");
+    assert!(resets["successes"].as_u64().unwrap() <= 10);
+    let trace = dir.join("resets.csv");
+    let t = trace.to_str().unwrap();
+    let traced = deploy(&["eval", "--checkpoint", d, "--trace-resets", t]);
+    assert!(traced.status.success(), "{}", stderr(&traced));
+    let again: Value = serde_json::from_str(stdout(&traced).trim()).unwrap();
+    assert_eq!(again["resets"], line["resets"], "the same reset evaluation, traced");
+    let text = std::fs::read_to_string(&trace).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(
+        &header[..6],
+        ["attempt", "phase", "t", "reward_reset", "irreversible", "obs0"]
+    );
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    for attempt in 0..10 {
+        let of = |phase: &str| {
+            rows.iter()
+                .filter(|r| r[0] == attempt.to_string() && r[1] == phase)
+                .count()
+        };
+        assert!(of("forward") <= 100, "T_f = 100 at most");
+        assert_eq!(of("reset"), 100, "attempt {attempt} runs T_r = 100 reset steps");
+    }
+    let metrics = std::fs::read_to_string(dir.join("metrics.csv")).unwrap();
+    let header: Vec<&str> = metrics.lines().next().unwrap().split(',').collect();
+    let col = header.iter().position(|h| *h == "eval_reset_success_rate").unwrap();
+    let last = metrics.lines().last().unwrap().split(',').nth(col).unwrap();
+    assert!(last.parse::<f64>().is_ok_and(|v| (0.0..=1.0).contains(&v)), "{last}");
 }
 
 fn inline_summary(tag: &str, seed: &str) -> Value {
