@@ -168,7 +168,7 @@ fn redraw(
         .map_err(|e| Failure::Runtime(format!("cannot write '{}': {e}", path.display())))
 }
 
-/// The stored runs' rates (task, `--ensemble` value or empty, env steps/s), for the estimates.
+/// The stored runs' rates (task, [`plan::speed_variant`], env steps/s), for the estimates.
 fn stored_rates(runs: &[Run], store: &Store) -> Vec<(String, String, f64)> {
     runs.iter()
         .filter_map(|r| {
@@ -178,12 +178,7 @@ fn stored_rates(runs: &[Run], store: &Store) -> Vec<(String, String, f64)> {
                 .flatten()?
                 .train()
                 .map(|(s, c)| (s.clone(), c.clone()))?;
-            let ensemble = r
-                .flags
-                .windows(2)
-                .find(|w| w[0] == "--ensemble")
-                .map_or(String::new(), |w| w[1].clone());
-            Some((r.task.clone(), ensemble, s.env_steps_per_s))
+            Some((r.task.clone(), plan::speed_variant(&r.flags), s.env_steps_per_s))
         })
         .collect()
 }

@@ -217,22 +217,21 @@ pub fn status(run: &Run, store: &Store, out: &Path) -> Status {
     }
 }
 
-/// Env steps per second to expect on `task`: the median over the stored runs of that task with
-/// the same reset ensemble, else over the task's, else a typical quick-preset rate.
+/// What sets a run's speed besides its task: its mode (one agent learns or two) and its reset
+/// ensemble's size, as `MODE/K` from its flags (`lnt/` for the defaults).
+pub fn speed_variant(flags: &[String]) -> String {
+    let value = |name: &str| flags.windows(2).find(|w| w[0] == name).map(|w| w[1].as_str());
+    format!("{}/{}", value("--mode").unwrap_or("lnt"), value("--ensemble").unwrap_or(""))
+}
+
+/// Env steps per second to expect on `task`: the median over the stored runs of that task of
+/// the same [`speed_variant`], else over the task's, else a typical quick-preset rate.
 pub fn expected_rate(task: &str, flags: &[String], stored: &[(String, String, f64)]) -> f64 {
-    let ensemble = flags
-        .windows(2)
-        .find(|w| w[0] == "--ensemble")
-        .map(|w| w[1].clone());
-    let pick = |same_ensemble: bool| {
+    let variant = speed_variant(flags);
+    let pick = |same_variant: bool| {
         let mut v: Vec<f64> = stored
             .iter()
-            .filter(|(t, e, _)| {
-                t == task
-                    && (!same_ensemble
-                        || Some(e) == ensemble.as_ref()
-                        || (ensemble.is_none() && e.is_empty()))
-            })
+            .filter(|(t, e, _)| t == task && (!same_variant || *e == variant))
             .map(|s| s.2)
             .collect();
         v.sort_by(f64::total_cmp);
@@ -296,12 +295,17 @@ mod tests {
     }
 
     #[test]
-    fn rates_come_from_the_same_task_and_ensemble() {
+    fn rates_come_from_the_same_task_mode_and_ensemble() {
         let stored = vec![
-            ("pusher".to_string(), String::new(), 300.0),
-            ("pusher".to_string(), String::new(), 320.0),
-            ("pusher".to_string(), "20".to_string(), 100.0),
+            ("pusher".to_string(), "lnt/".to_string(), 300.0),
+            ("pusher".to_string(), "lnt/".to_string(), 320.0),
+            ("pusher".to_string(), "lnt/20".to_string(), 100.0),
+            ("pusher".to_string(), "status-quo/".to_string(), 900.0),
         ];
+        assert_eq!(
+            expected_rate("pusher", &["--mode".into(), "status-quo".into()], &stored),
+            900.0
+        );
         assert_eq!(expected_rate("pusher", &[], &stored), 320.0);
         assert_eq!(
             expected_rate("pusher", &["--ensemble".into(), "20".into()], &stored),
@@ -309,7 +313,7 @@ mod tests {
         );
         assert_eq!(
             expected_rate("pusher", &["--ensemble".into(), "1".into()], &stored),
-            300.0,
+            320.0,
             "no run with one critic: the median of the task's"
         );
         assert_eq!(expected_rate("cliff_walker", &[], &stored), 250.0);

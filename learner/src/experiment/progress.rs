@@ -3,7 +3,7 @@
 //! a minute.
 
 use super::catalog::Kind;
-use super::plan::{Run, Status, expected_rate};
+use super::plan::{Run, Status, expected_rate, speed_variant};
 use super::store::RunResult;
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::collections::HashMap;
@@ -47,17 +47,9 @@ pub struct Progress {
     last_line: Instant,
 }
 
-/// The `--ensemble` value of a run's flags, or empty.
-pub fn ensemble_flag(flags: &[String]) -> String {
-    flags
-        .windows(2)
-        .find(|w| w[0] == "--ensemble")
-        .map_or(String::new(), |w| w[1].clone())
-}
-
 impl Progress {
     /// A display of `total` runs of which `done` are done, `jobs` at a time, estimating with the
-    /// stored runs' `rates` (task, reset ensemble flag, env steps/s).
+    /// stored runs' `rates` (task, [`super::plan::speed_variant`], env steps/s).
     pub fn new(total: usize, done: usize, jobs: usize, rates: Vec<(String, String, f64)>) -> Self {
         let bars = std::io::stderr().is_terminal().then(|| {
             let multi = MultiProgress::with_draw_target(ProgressDrawTarget::stderr_with_hz(2));
@@ -125,7 +117,7 @@ impl Progress {
         self.seen.remove(&run.key);
         if let Some((s, _)) = r.train() {
             self.rates
-                .push((run.task.clone(), ensemble_flag(&run.flags), s.env_steps_per_s));
+                .push((run.task.clone(), speed_variant(&run.flags), s.env_steps_per_s));
         }
         let what = match r.train() {
             Some((s, _)) => format!(
