@@ -256,6 +256,43 @@ fn mean_std(x: &[f32]) -> (f64, f64) {
 mod tests {
     use super::*;
 
+    use lnt_controller::Mode;
+    use lnt_shared::train_config::{Overrides, Preset};
+
+    fn config(mode: Mode) -> TrainConfig {
+        let o = Overrides {
+            env: Some("pusher".into()),
+            mode: Some(mode),
+            ..Overrides::default()
+        };
+        TrainConfig::resolve(Preset::Quick, &o, "reset-check").unwrap()
+    }
+
+    #[test]
+    fn runs_only_where_both_agents_learn_and_repeats_itself() {
+        let c = config(Mode::Lnt);
+        let layout = c.snapshot_layout(12, 3);
+        assert!(ResetCheck::of_run(&config(Mode::StatusQuo), layout, 4, 1).unwrap().is_none());
+        assert!(ResetCheck::of_run(&c, layout, 0, 1).unwrap().is_none());
+        let snapshot: Vec<f32> = (0..layout.floats())
+            .map(|i| ((i * 7919) % 200) as f32 / 2000.0 - 0.05)
+            .collect();
+        let mut check = ResetCheck::of_run(&c, layout, 4, 1).unwrap().unwrap();
+        let (mut forward, mut reset) = (0, 0);
+        let e = check
+            .run_observed(&snapshot, |phase, _| match phase {
+                Phase::Forward => forward += 1,
+                Phase::Reset => reset += 1,
+            })
+            .unwrap();
+        assert_eq!(e.attempts, 4);
+        assert!(e.successes <= 4 && e.aborted_starts <= 4);
+        assert_eq!(reset, 4 * 100, "T_r = 100 steps from every forward episode's end");
+        assert!(forward <= 4 * 100);
+        assert!(e.q_start.is_finite() && e.return_obtained.is_finite() && e.q_spread >= 0.0);
+        assert_eq!(check.run(&snapshot).unwrap(), e, "the same states every time");
+    }
+
     #[test]
     fn mean_and_spread() {
         assert_eq!(mean_std(&[]), (0.0, 0.0));
