@@ -93,7 +93,10 @@ fn two_actor_processes_train_evaluate_and_leave_nothing_behind() {
     let traced = deploy(&["eval", "--checkpoint", d, "--trace-resets", t]);
     assert!(traced.status.success(), "{}", stderr(&traced));
     let again: Value = serde_json::from_str(stdout(&traced).trim()).unwrap();
-    assert_eq!(again["resets"], line["resets"], "the same reset evaluation, traced");
+    assert_eq!(
+        again["resets"], line["resets"],
+        "the same reset evaluation, traced"
+    );
     let text = std::fs::read_to_string(&trace).unwrap();
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
@@ -113,9 +116,15 @@ fn two_actor_processes_train_evaluate_and_leave_nothing_behind() {
     }
     let metrics = std::fs::read_to_string(dir.join("metrics.csv")).unwrap();
     let header: Vec<&str> = metrics.lines().next().unwrap().split(',').collect();
-    let col = header.iter().position(|h| *h == "eval_reset_success_rate").unwrap();
+    let col = header
+        .iter()
+        .position(|h| *h == "eval_reset_success_rate")
+        .unwrap();
     let last = metrics.lines().last().unwrap().split(',').nth(col).unwrap();
-    assert!(last.parse::<f64>().is_ok_and(|v| (0.0..=1.0).contains(&v)), "{last}");
+    assert!(
+        last.parse::<f64>().is_ok_and(|v| (0.0..=1.0).contains(&v)),
+        "{last}"
+    );
 }
 
 fn inline_summary(tag: &str, seed: &str) -> Value {

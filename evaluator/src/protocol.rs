@@ -184,7 +184,11 @@ impl Evaluator {
 
     /// Evaluates the snapshot `snapshot` (of `layout`): the policy this evaluator runs, and the
     /// reset evaluation where the run has one.
-    pub fn evaluate_snapshot(&mut self, layout: &SnapshotLayout, snapshot: &[f32]) -> Result<Evaluation, String> {
+    pub fn evaluate_snapshot(
+        &mut self,
+        layout: &SnapshotLayout,
+        snapshot: &[f32],
+    ) -> Result<Evaluation, String> {
         let mut e = self.evaluate(self.actor_of(layout, snapshot))?;
         e.resets = self.evaluate_resets(snapshot, |_, _| {})?;
         Ok(e)

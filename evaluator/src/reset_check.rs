@@ -16,6 +16,7 @@
 
 use crate::protocol::TracedStep;
 use lnt_controller::{AbortRule, AttemptOrigin, Phase};
+use lnt_envs::env::Step;
 use lnt_envs::task::Task;
 use lnt_nn::snapshot::SnapshotLayout;
 use lnt_nn::{PolicyNet, QEnsemble};
@@ -115,7 +116,11 @@ impl ResetCheck {
         }
     }
 
-    fn attempts_of(&mut self, snapshot: &[f32], observe: &mut dyn FnMut(Phase, &TracedStep<'_>)) -> ResetEvaluation {
+    fn attempts_of(
+        &mut self,
+        snapshot: &[f32],
+        observe: &mut dyn FnMut(Phase, &TracedStep<'_>),
+    ) -> ResetEvaluation {
         let env = self.env.as_mut();
         let l = &self.layout;
         let mut forward = PolicyNet::new(&l.forward, l.forward_actor(snapshot));
@@ -146,14 +151,7 @@ impl ResetCheck {
                     }
                 }
                 let step = env.step(&action);
-                let traced = TracedStep {
-                    episode: i,
-                    t,
-                    obs: &obs,
-                    action: &action,
-                    reward: step.reward_reset,
-                    irreversible: step.truth.irreversible,
-                };
+                let traced = traced(i, t, (&obs, &action), &step);
                 observe(Phase::Forward, &traced);
                 (obs, reset_reward, irreversible) = (step.obs, step.reward_reset, step.truth.irreversible);
                 if step.terminated || step.truth.needs_hard_reset {
@@ -171,19 +169,15 @@ impl ResetCheck {
             for t in 0..self.reset_steps {
                 reset.act(&obs, &mut reset_action);
                 let step = env.step(&reset_action);
-                let traced = TracedStep {
-                    episode: i,
-                    t,
-                    obs: &obs,
-                    action: &reset_action,
-                    reward: step.reward_reset,
-                    irreversible: step.truth.irreversible,
-                };
+                let traced = traced(i, t, (&obs, &reset_action), &step);
                 observe(Phase::Reset, &traced);
                 ret += discount * f64::from(self.reset_agent.learned_reward(step.reward_reset));
                 discount *= gamma;
                 obs = step.obs;
-                if reached.is_none() && t + 1 >= self.reset_min_steps && step.reward_reset > self.reset_reward_min {
+                if reached.is_none()
+                    && t + 1 >= self.reset_min_steps
+                    && step.reward_reset > self.reset_reward_min
+                {
                     reached = Some(t + 1);
                 }
                 if step.truth.needs_hard_reset {
@@ -193,9 +187,32 @@ impl ResetCheck {
             reset.act(&obs, &mut reset_action);
             ensemble.q_values_exact(&obs, &reset_action, &mut q);
             ret += discount * mean_std(&q).0;
-            out.add(reached, origin == AttemptOrigin::Irreversible, aborted, (q_mean, q_std, ret));
+            out.add(
+                reached,
+                origin == AttemptOrigin::Irreversible,
+                aborted,
+                (q_mean, q_std, ret),
+            );
         }
         out.finish()
+    }
+}
+
+/// The step `t` of attempt `attempt`, taken in `obs` with `action`, as an observer sees it (the
+/// reward is the reset reward in both phases).
+fn traced<'a>(
+    attempt: u64,
+    t: usize,
+    (obs, action): (&'a [f32], &'a [f32]),
+    step: &Step<Vec<f32>>,
+) -> TracedStep<'a> {
+    TracedStep {
+        episode: attempt,
+        t,
+        obs,
+        action,
+        reward: step.reward_reset,
+        irreversible: step.truth.irreversible,
     }
 }
 
@@ -213,7 +230,13 @@ struct Tally {
 }
 
 impl Tally {
-    fn add(&mut self, reached: Option<usize>, irreversible: bool, aborted: bool, (q, spread, ret): (f64, f64, f64)) {
+    fn add(
+        &mut self,
+        reached: Option<usize>,
+        irreversible: bool,
+        aborted: bool,
+        (q, spread, ret): (f64, f64, f64),
+    ) {
         self.attempts += 1;
         self.irreversible += u64::from(irreversible);
         self.aborted += u64::from(aborted);
@@ -272,7 +295,11 @@ mod tests {
     fn runs_only_where_both_agents_learn_and_repeats_itself() {
         let c = config(Mode::Lnt);
         let layout = c.snapshot_layout(12, 3);
-        assert!(ResetCheck::of_run(&config(Mode::StatusQuo), layout, 4, 1).unwrap().is_none());
+        assert!(
+            ResetCheck::of_run(&config(Mode::StatusQuo), layout, 4, 1)
+                .unwrap()
+                .is_none()
+        );
         assert!(ResetCheck::of_run(&c, layout, 0, 1).unwrap().is_none());
         let snapshot: Vec<f32> = (0..layout.floats())
             .map(|i| ((i * 7919) % 200) as f32 / 2000.0 - 0.05)
@@ -306,7 +333,10 @@ mod tests {
         t.add(None, true, false, (3.0, 3.0, 0.0));
         t.add(Some(30), false, false, (1.0, 2.0, 2.0));
         let e = t.finish();
-        assert_eq!((e.attempts, e.successes, e.irreversible_starts, e.aborted_starts), (3, 2, 1, 1));
+        assert_eq!(
+            (e.attempts, e.successes, e.irreversible_starts, e.aborted_starts),
+            (3, 2, 1, 1)
+        );
         assert_eq!(e.steps_to_reset, Some(20.0));
         assert_eq!((e.q_start, e.q_spread, e.return_obtained), (3.0, 2.0, 2.0));
         assert!((e.success_rate() - 2.0 / 3.0).abs() < 1e-12);

@@ -5,13 +5,13 @@
 use crate::protocol::{Evaluator, TracedStep};
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::ipc;
+use lnt_controller::Phase;
 use lnt_nn::snapshot::SnapshotLayout;
 use lnt_seeding as seeding;
 use lnt_shared::checkpoint::Checkpoint;
 use lnt_shared::cli::{Failure, say};
 use lnt_shared::ipc::messages::SnapshotHeader;
 use lnt_shared::ipc::{RunName, is_alive, node, quiet_logs, services};
-use lnt_controller::Phase;
 use lnt_shared::train_config::{EvalPolicy, TrainConfig};
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -61,7 +61,8 @@ pub fn run(args: &Args) -> Result<(), Failure> {
     }
     if args.live.is_some() && (args.trace.is_some() || args.trace_resets.is_some()) {
         return Err(Failure::Input(
-            "--trace and --trace-resets record the one evaluation of --checkpoint, not those of --live".into(),
+            "--trace and --trace-resets record the one evaluation of --checkpoint, not those of --live"
+                .into(),
         ));
     }
     match (&args.checkpoint, &args.live) {
@@ -104,7 +105,12 @@ fn from_checkpoint(args: &Args, path: &std::path::Path) -> Result<(), Failure> {
                 EvalPolicy::Forward => "reward_forward",
                 EvalPolicy::Reset => "reward_reset",
             };
-            let mut trace = Trace::create(file, &["episode", "t", reward], layout.forward.dims.obs, layout.forward.dims.act)?;
+            let mut trace = Trace::create(
+                file,
+                &["episode", "t", reward],
+                layout.forward.dims.obs,
+                layout.forward.dims.act,
+            )?;
             let e = evaluator
                 .evaluate_observed(actor, |step| trace.write(None, step))
                 .map_err(Failure::Input)?;

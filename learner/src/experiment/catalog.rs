@@ -59,7 +59,11 @@ pub struct Cell {
 impl Cell {
     /// Whether the cell's runs train a reset policy (LNT, the default mode, or reset-only).
     pub fn arm_trains_reset(&self) -> bool {
-        let mode = self.flags.iter().position(|f| f == "--mode").and_then(|i| self.flags.get(i + 1));
+        let mode = self
+            .flags
+            .iter()
+            .position(|f| f == "--mode")
+            .and_then(|i| self.flags.get(i + 1));
         !matches!(mode.map(String::as_str), Some("status-quo" | "forward-only"))
     }
 }
@@ -330,6 +334,9 @@ mod tests {
         let trains: Vec<bool> = fig5.cells.iter().map(Cell::arm_trains_reset).collect();
         assert_eq!(trains, [true, false, false], "LNT, forward-only, status quo");
         let fig10 = select(&["fig10".into()]).unwrap().remove(0);
-        assert!(fig10.cells.iter().all(Cell::arm_trains_reset), "LNT and insert-only");
+        assert!(
+            fig10.cells.iter().all(Cell::arm_trains_reset),
+            "LNT and insert-only"
+        );
     }
 }

@@ -221,7 +221,11 @@ pub fn status(run: &Run, store: &Store, out: &Path) -> Status {
 /// ensemble's size, as `MODE/K` from its flags (`lnt/` for the defaults).
 pub fn speed_variant(flags: &[String]) -> String {
     let value = |name: &str| flags.windows(2).find(|w| w[0] == name).map(|w| w[1].as_str());
-    format!("{}/{}", value("--mode").unwrap_or("lnt"), value("--ensemble").unwrap_or(""))
+    format!(
+        "{}/{}",
+        value("--mode").unwrap_or("lnt"),
+        value("--ensemble").unwrap_or("")
+    )
 }
 
 /// Env steps per second to expect on `task`: the median over the stored runs of that task of

@@ -50,8 +50,13 @@ pub struct ResetEvalPoint {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum Outcome {
-    Train { summary: Box<TrainSummary>, curve: Curve },
-    Gridworld { summary: GridSummary },
+    Train {
+        summary: Box<TrainSummary>,
+        curve: Curve,
+    },
+    Gridworld {
+        summary: GridSummary,
+    },
 }
 
 /// One stored run.
@@ -171,7 +176,9 @@ pub fn curve_of_metrics(csv_text: &str) -> Result<Curve, String> {
         let maybe = |c: Option<usize>| c.and_then(|c| record.get(c)).and_then(|v| v.parse::<f64>().ok());
         recent.push([maybe(optional[0]), maybe(optional[1]), maybe(optional[2])]);
         let [success, steps, q, ret, spread] = reset_eval.map(maybe);
-        if let (Some(success_rate), Some(q), Some(return_obtained), Some(q_spread)) = (success, q, ret, spread) {
+        if let (Some(success_rate), Some(q), Some(return_obtained), Some(q_spread)) =
+            (success, q, ret, spread)
+        {
             reset_evals.push(ResetEvalPoint {
                 env_steps: row[0] as u64,
                 success_rate,
@@ -236,8 +243,14 @@ mod tests {
         let evals = "env_steps,forward_episode_length,reset_success_rate,irreversible_entries,eval_reset_success_rate,eval_reset_steps,eval_reset_q,eval_reset_return,eval_reset_q_spread\n0,0,0,0,,,,,\n100,20,0.5,1,0.5,12,30,25,2\n200,20,0.5,1,0,,31,20,3\n";
         let c = curve_of_metrics(evals).unwrap();
         assert_eq!(c.reset_evals.len(), 2, "the rows with a reset evaluation");
-        assert_eq!((c.reset_evals[0].env_steps, c.reset_evals[0].steps), (100, Some(12.0)));
-        assert_eq!((c.reset_evals[1].success_rate, c.reset_evals[1].steps), (0.0, None));
+        assert_eq!(
+            (c.reset_evals[0].env_steps, c.reset_evals[0].steps),
+            (100, Some(12.0))
+        );
+        assert_eq!(
+            (c.reset_evals[1].success_rate, c.reset_evals[1].steps),
+            (0.0, None)
+        );
         let err = curve_of_metrics("wall_s,env_steps\n1,2\n").unwrap_err();
         assert!(err.contains("forward_episode_length"), "{err}");
     }

@@ -130,7 +130,8 @@ fn reset_table(t: &mut String, cells: &[CellRuns]) {
             cell_text(origins(|o| o.far.1), 2),
             cell_text(origins(|o| o.after_abort.1), 2),
             cell_text(
-                train_stat(c, |s| with_origins(s).then_some(s.irreversible_entries_reset as f64)),
+                train_stat(c, |s| with_origins(s)
+                    .then_some(s.irreversible_entries_reset as f64)),
                 0
             ),
             cell_text(eval(|e| e.success_rate()), 2),

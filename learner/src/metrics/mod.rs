@@ -146,7 +146,10 @@ impl MetricsRow {
             ("lnt/early_aborts", self.early_aborts as f64),
             ("lnt/status_quo_hard_resets", self.status_quo_hard_resets as f64),
             ("lnt/irreversible_entries", self.irreversible_entries as f64),
-            ("lnt/irreversible_entries_reset", self.irreversible_entries_reset as f64),
+            (
+                "lnt/irreversible_entries_reset",
+                self.irreversible_entries_reset as f64,
+            ),
             ("lnt/reset_success_rate", self.reset_success_rate),
             ("lnt/forward_episode_length", self.forward_episode_length),
             ("time/env_steps_per_s", self.env_steps_per_s),

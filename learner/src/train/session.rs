@@ -236,7 +236,13 @@ impl Session {
         let resets = done.last().and_then(|(_, e)| e.resets);
         self.report(learner, self.eval_history.last().map(|e| e.1), resets)?;
         self.progress.finish();
-        let summary = TrainSummary::of(learner, (&self.eval_history, resets), &self.history, wall_s, interrupted);
+        let summary = TrainSummary::of(
+            learner,
+            (&self.eval_history, resets),
+            &self.history,
+            wall_s,
+            interrupted,
+        );
         summary.write(&self.run_dir)?;
         Ok(summary)
     }

@@ -121,7 +121,10 @@ fn abort_refuses_the_action_and_hands_over_to_the_reset_policy() {
         (1, 1),
         "cell 1 has reset reward 0: far"
     );
-    assert_eq!((n.reset_attempts_after_abort, n.reset_successes_after_abort), (1, 1));
+    assert_eq!(
+        (n.reset_attempts_after_abort, n.reset_successes_after_abort),
+        (1, 1)
+    );
     assert_eq!(n.reset_success_by_origin(), [None, Some(1.0), None, Some(1.0)]);
     assert_eq!(c.abort_log().entries, vec![(1, 1)]);
     assert_eq!(p.q_queries, 2, "one check before every forward action");
@@ -322,7 +325,10 @@ fn failed_reset_hard_resets_with_a_fresh_observation() {
         "the attempt began in the pit"
     );
     assert_eq!((n.reset_attempts_far, n.reset_attempts_after_abort), (0, 0));
-    assert_eq!(n.irreversible_entries_reset, 0, "the forward policy entered the pit");
+    assert_eq!(
+        n.irreversible_entries_reset, 0,
+        "the forward policy entered the pit"
+    );
     assert_eq!((n.forward_steps, n.reset_steps), (3, 2));
 }
 
@@ -576,7 +582,11 @@ fn irreversible_entries_are_told_apart_by_the_policy_that_made_them() {
     let mut c = controller("S.X.G", config(1, 2));
     let mut p = Script::new(&[E], &[E, W], high);
     c.step(&mut p);
-    assert_eq!(c.phase(), Phase::Reset, "T_f = 1 ends the forward episode in cell 1");
+    assert_eq!(
+        c.phase(),
+        Phase::Reset,
+        "T_f = 1 ends the forward episode in cell 1"
+    );
     let t = c.step(&mut p);
     assert!(executed(&t).truth.irreversible, "the reset policy walked into X");
     let n = c.counters();

@@ -153,7 +153,10 @@ impl Counters {
         [
             rate(self.reset_successes_near, self.reset_attempts_near),
             rate(self.reset_successes_far, self.reset_attempts_far),
-            rate(self.reset_successes_irreversible, self.reset_attempts_irreversible),
+            rate(
+                self.reset_successes_irreversible,
+                self.reset_attempts_irreversible,
+            ),
             rate(self.reset_successes_after_abort, self.reset_attempts_after_abort),
         ]
     }
@@ -223,7 +226,10 @@ mod tests {
     #[test]
     fn attempts_are_told_apart_by_where_they_began() {
         let r_min = 0.7;
-        assert_eq!(AttemptOrigin::of(0.1, false, true, r_min), AttemptOrigin::Irreversible);
+        assert_eq!(
+            AttemptOrigin::of(0.1, false, true, r_min),
+            AttemptOrigin::Irreversible
+        );
         assert_eq!(AttemptOrigin::of(0.9, true, false, r_min), AttemptOrigin::Inside);
         assert_eq!(AttemptOrigin::of(0.35, false, false, r_min), AttemptOrigin::Near);
         assert_eq!(AttemptOrigin::of(0.34, false, false, r_min), AttemptOrigin::Far);

@@ -388,7 +388,9 @@ mod tests {
 
     #[test]
     fn rewards_follow_the_spec() {
-        let options = TaskConfig::default().validate("cliff_cheetah", 500, true, false).unwrap();
+        let options = TaskConfig::default()
+            .validate("cliff_cheetah", 500, true, false)
+            .unwrap();
         let linear = TaskConfig {
             reset_location: Some(ResetLocation::Linear),
             ..TaskConfig::default()
@@ -409,7 +411,10 @@ mod tests {
         obs[0] = 3.0;
         let near = cheetah.rewards(&obs, &[0.0; 6], &options).1;
         let wide = cheetah.rewards(&obs, &[0.0; 6], &linear).1;
-        assert!(near < 0.7 && wide > 0.7, "3 m out is in the linear S_reset only: {near} {wide}");
+        assert!(
+            near < 0.7 && wide > 0.7,
+            "3 m out is in the linear S_reset only: {near} {wide}"
+        );
         let walker = CliffWalker::build();
         let mut obs = vec![0.0; 18];
         obs[1] = 1.25;
