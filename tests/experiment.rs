@@ -40,6 +40,16 @@ fn wait_exit(child: &mut Child, limit: Duration) -> i32 {
     }
 }
 
+/// Whether a run other than `first_key` has written a metrics row in `out`.
+fn second_run_trains(out: &Path, first_key: &std::ffi::OsStr) -> bool {
+    let Ok(dirs) = std::fs::read_dir(out.join("runs")) else {
+        return false;
+    };
+    dirs.flatten()
+        .filter(|d| d.file_name() != first_key)
+        .any(|d| std::fs::read_to_string(d.path().join("metrics.csv")).is_ok_and(|t| t.lines().count() >= 2))
+}
+
 fn is_png(path: &Path) -> bool {
     std::fs::read(path).is_ok_and(|b| b.len() > 1000 && b.starts_with(b"\x89PNG\r\n\x1a\n"))
 }
@@ -81,7 +91,20 @@ fn an_interrupted_experiment_goes_on_without_redoing_its_finished_run() {
     let first = stored(&results);
     let first_bytes = std::fs::read(&first[0]).unwrap();
     let first_mtime = std::fs::metadata(&first[0]).unwrap().modified().unwrap();
-    std::thread::sleep(Duration::from_millis(300));
+    // The signal goes in once the second run trains (its first metrics row is written), so that
+    // it has a checkpoint to save; before, it could land while the run starts up.
+    let first_key = first[0].file_stem().unwrap().to_owned();
+    while !second_run_trains(&out, &first_key) {
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the runner ended before its second run trained"
+        );
+        assert!(
+            start.elapsed() < Duration::from_secs(300),
+            "the second run did not train within 300 s"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
     let status = Command::new("kill")
         .args(["-INT", &child.id().to_string()])
         .status()

@@ -115,7 +115,7 @@ impl<S: Service> OperatorClient<S> {
                 }
                 None => Duration::from_millis(1),
             };
-            if self.node.wait(pause).is_err() {
+            if lnt_shared::ipc::wait(&self.node, pause).is_err() {
                 return Err(Unanswered::Stopped);
             }
         }

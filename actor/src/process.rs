@@ -66,14 +66,14 @@ pub fn run(args: &Args) -> Result<(), Failure> {
         since_check += 1;
         if since_check >= SIGNAL_CHECK_EVERY {
             since_check = 0;
-            if node.wait(Duration::ZERO).is_err() {
+            if lnt_shared::ipc::wait(&node, Duration::ZERO).is_err() {
                 break Ok(());
             }
         }
         match actor.step() {
             Ok(Progress::Stepped) => {}
             Ok(Progress::Waiting) => {
-                if node.wait(Duration::from_millis(1)).is_err() {
+                if lnt_shared::ipc::wait(&node, Duration::from_millis(1)).is_err() {
                     break Ok(());
                 }
             }

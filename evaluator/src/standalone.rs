@@ -300,7 +300,7 @@ fn live(args: &Args, run_dir: &std::path::Path) -> Result<(), Failure> {
                 return if done > 0 { Ok(()) } else { Err(gone()) };
             }
         }
-        if node.wait(Duration::from_millis(20)).is_err() {
+        if lnt_shared::ipc::wait(&node, Duration::from_millis(20)).is_err() {
             return Ok(());
         }
     }

@@ -10,7 +10,7 @@ use super::store::{Outcome, RunResult, Store, curve_of_metrics};
 use crate::gridworld_study::summary::Summary as GridSummary;
 use crate::train::report::TrainSummary;
 use lnt_shared::train_config::TrainConfig;
-use std::os::unix::process::CommandExt;
+use std::os::unix::process::{CommandExt, ExitStatusExt};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -253,7 +253,8 @@ pub fn execute(runs: &[Run], store: &Store, opts: &Options, progress: &mut Progr
                                 report.failed.push((job.run.label.clone(), log));
                             }
                         }
-                    } else if signalled && exit.code() == Some(130) {
+                    } else if signalled && (exit.code() == Some(130) || exit.signal() == Some(libc::SIGINT)) {
+                        // A child stopped before it could catch the signal had nothing to save.
                         progress.stopped(&job.run, job.started.elapsed());
                     } else {
                         progress.failed(&job.run, &exit.to_string(), &log);

@@ -86,7 +86,7 @@ pub fn drive<S: Service>(
 ) -> Result<Ending, Failure> {
     let (mut signalled, mut failed, mut idle) = (false, None, 0);
     while !learner.done() {
-        if node.wait(Duration::ZERO).is_err() {
+        if lnt_shared::ipc::wait(&node, Duration::ZERO).is_err() {
             signalled = true;
             break;
         }
@@ -101,7 +101,7 @@ pub fn drive<S: Service>(
         session.tick(learner)?;
         match &actors {
             Actors::Processes { .. } => {
-                if !busy && node.wait(Duration::from_micros(200)).is_err() {
+                if !busy && lnt_shared::ipc::wait(&node, Duration::from_micros(200)).is_err() {
                     signalled = true;
                     break;
                 }

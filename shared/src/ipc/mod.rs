@@ -11,6 +11,8 @@ pub mod services;
 use iceoryx2::node::{Node, NodeBuilder, NodeState, NodeView};
 use iceoryx2::prelude::{CallbackProgression, Config, NodeName};
 use iceoryx2::service::Service;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
 
 /// Makes iceoryx2 log only errors (it warns, harmlessly, that no config file was loaded), unless
 /// `IOX2_LOG_LEVEL` says otherwise. Call once at the start of a process.
@@ -62,6 +64,37 @@ pub fn node<S: Service>(run: &RunName, role: &str) -> Result<Node<S>, IpcError> 
         .name(&node_name)
         .create::<S>()
         .map_err(|e| IpcError(format!("cannot create the iceoryx2 node '{name}': {e:?}")))
+}
+
+/// A termination request (SIGINT or SIGTERM) seen by any wait of this process.
+static TERMINATION: AtomicBool = AtomicBool::new(false);
+
+/// SIGINT or SIGTERM asked this process to stop.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("a termination request (SIGINT or SIGTERM) was received")]
+pub struct Stopped;
+
+/// Waits `pause` on `node`, or fails once a termination request has reached any wait of this
+/// process. iceoryx2 reports a request only to the first `Node::wait` that looks and then
+/// forgets it, so a process with several nodes and loops (an in-process run: the learner, its
+/// actors, their operator clients) must keep it here, or a request that one loop took would
+/// never stop the others.
+pub fn wait<S: Service>(node: &Node<S>, pause: Duration) -> Result<(), Stopped> {
+    if termination_requested() {
+        return Err(Stopped);
+    }
+    // A wait fails on a termination request and when a signal cuts its sleep short; both stop
+    // the process, as its loops have always done.
+    if node.wait(pause).is_err() {
+        TERMINATION.store(true, Ordering::SeqCst);
+        return Err(Stopped);
+    }
+    Ok(())
+}
+
+/// Whether a wait of this process has seen a termination request.
+pub fn termination_requested() -> bool {
+    TERMINATION.load(Ordering::SeqCst)
 }
 
 /// Whether a live process holds the node `lnt/<run>/<role>`, or may: a listing that fails part
