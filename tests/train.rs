@@ -128,11 +128,16 @@ fn two_actor_processes_train_evaluate_and_leave_nothing_behind() {
 }
 
 fn inline_summary(tag: &str, seed: &str) -> Value {
+    inline_summary_with(tag, seed, &[])
+}
+
+fn inline_summary_with(tag: &str, seed: &str, extra: &[&str]) -> Value {
     let dir = scratch(tag);
     let mut args = vec![
         "train", "--inline", "--steps", "1500", "--actors", "2", "--seed", seed,
     ];
     args.extend_from_slice(SHORT);
+    args.extend_from_slice(extra);
     args.extend_from_slice(&["--run-dir", dir.to_str().unwrap()]);
     let out = run(&bin("lnt-learner"), &args);
     assert!(out.status.success(), "{}", stderr(&out));
@@ -154,6 +159,39 @@ fn inline_runs_repeat_bit_for_bit() {
         a["eval_history"], c["eval_history"],
         "another seed gives another run"
     );
+}
+
+const NORMALIZE: &[&str] = &[
+    "--set",
+    "forward.normalize_obs=true",
+    "--set",
+    "reset.normalize_obs=true",
+];
+
+#[test]
+fn a_run_that_normalizes_observations_repeats_and_resumes_with_its_statistics() {
+    let a = inline_summary_with("norm-a", "5", NORMALIZE);
+    let b = inline_summary_with("norm-b", "5", NORMALIZE);
+    assert_eq!(a, b, "the same seed gives the same run");
+    let plain = inline_summary("norm-plain", "5");
+    assert_ne!(
+        a["eval_history"], plain["eval_history"],
+        "normalization changes what is learned"
+    );
+    let dir = std::env::temp_dir().join(format!("lnt-tests-{}-norm-a", std::process::id()));
+    for f in ["forward_obs_stats.bin", "reset_obs_stats.bin"] {
+        assert!(
+            dir.join("checkpoint").join(f).is_file(),
+            "the checkpoint keeps {f}"
+        );
+    }
+    let d = dir.to_str().unwrap();
+    let resumed = run(
+        &bin("lnt-learner"),
+        &["train", "--resume", "--run-dir", d, "--steps", "1800"],
+    );
+    assert!(resumed.status.success(), "{}", stderr(&resumed));
+    assert_eq!(summary(&dir)["total_env_steps"], 1800);
 }
 
 #[test]

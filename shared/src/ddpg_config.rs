@@ -127,6 +127,10 @@ pub struct DdpgConfig {
     pub reward_shift: f32,
     /// See [`DdpgConfig::reward_shift`].
     pub reward_scale: f32,
+    /// The agent learns on observations normalized by the running mean and standard deviation
+    /// of every state the learner stored; the networks it publishes take raw observations (the
+    /// map is folded into their first layers). Default off (the paper's).
+    pub normalize_obs: bool,
 }
 
 impl Default for DdpgConfig {
@@ -160,6 +164,7 @@ impl Default for DdpgConfig {
             critic_action_at: ActionAt::Layer2,
             reward_shift: 0.0,
             reward_scale: 1.0,
+            normalize_obs: false,
         }
     }
 }

@@ -21,8 +21,9 @@ use super::actor::{self, ActorWork};
 use super::adam::{Adam, MemberState};
 use super::batch::Minibatch;
 use super::critic::{self, CriticWork};
+use super::obs_norm::ObsStats;
 use super::smoothing::{smooth, smoothing_stream};
-use lnt_nn::infer::{PolicyNet, Scratch, actor_action};
+use lnt_nn::infer::Scratch;
 use lnt_nn::layout::{AgentLayout, MemberLayout};
 use lnt_seeding as seeding;
 use lnt_shared::ddpg_config::{ActorObjective, DdpgConfig, TdTarget};
@@ -72,6 +73,10 @@ pub struct Ddpg {
     scratch: Scratch,
     /// The group of this agent's scopes in a profile.
     profile_group: &'static str,
+    /// With `normalize_obs`: the statistics of the observations seen.
+    obs_stats: Option<ObsStats>,
+    /// With `normalize_obs`: the minibatches of an update, normalized.
+    normed: Vec<Minibatch>,
 }
 
 /// Fills a member's parameters: hidden layers `U(±1/√fan_in)` (weights and biases, as PyTorch's
@@ -143,6 +148,8 @@ impl Ddpg {
             q_all: vec![0.0; config.critics * b],
             da: vec![0.0; act_dim * b],
             scratch: Scratch::new(layout.dims),
+            obs_stats: config.normalize_obs.then(|| ObsStats::new(obs_dim)),
+            normed: Vec::new(),
             layout,
             profile_group: "agent",
         })
@@ -190,20 +197,27 @@ impl Ddpg {
         self.updates
     }
 
-    /// A copy of the policy, for acting.
-    pub fn policy(&self) -> PolicyNet {
-        PolicyNet::new(&self.layout, &self.params)
-    }
-
-    /// The deterministic action for `obs`, written into `out`.
-    pub fn act(&mut self, obs: &[f32], out: &mut [f32]) {
-        let p = self.layout.actor_params(&self.params);
-        actor_action(&self.layout.actor, p, obs, out, &mut self.scratch);
-    }
-
-    /// One update from `batches`: one minibatch, or `K` with per-critic minibatches (critic `k`
-    /// learns from `batches[k]`, the actor from `batches[0]`). Runs in the current rayon pool.
+    /// One update from `batches` of raw observations: one minibatch, or `K` with per-critic
+    /// minibatches (critic `k` learns from `batches[k]`, the actor from `batches[0]`). With
+    /// `normalize_obs` the agent learns on them normalized by the statistics seen so far. Runs
+    /// in the current rayon pool.
     pub fn update(&mut self, batches: &[Minibatch]) -> UpdateStats {
+        let Some(stats) = &self.obs_stats else {
+            return self.update_on(batches);
+        };
+        let (shift, scale) = stats.shift_scale();
+        let mut normed = std::mem::take(&mut self.normed);
+        normed.resize_with(batches.len(), || batches[0].clone());
+        for (src, dst) in batches.iter().zip(&mut normed) {
+            ObsStats::normalize_batch(&shift, &scale, src, dst);
+        }
+        let stats = self.update_on(&normed[..batches.len()]);
+        self.normed = normed;
+        stats
+    }
+
+    /// [`Ddpg::update`] on `batches` as the networks read them.
+    fn update_on(&mut self, batches: &[Minibatch]) -> UpdateStats {
         let cfg = &self.config;
         let want = cfg.minibatches();
         assert_eq!(batches.len(), want, "an update takes {want} minibatches");
@@ -467,6 +481,9 @@ impl Ddpg {
 #[path = "agent_state.rs"]
 mod state;
 pub use state::AgentState;
+
+#[path = "agent_acting.rs"]
+mod acting;
 
 #[cfg(test)]
 #[path = "agent_tests.rs"]

@@ -1,4 +1,5 @@
 use super::*;
+use crate::ddpg::obs_norm::ObsStats;
 
 fn small(policy_delay: u32) -> DdpgConfig {
     DdpgConfig {
@@ -57,5 +58,71 @@ fn the_learning_rate_scale_sizes_every_step() {
     assert!(
         (half / full - 0.5).abs() < 0.01,
         "half the rate, half the step: {half} / {full}"
+    );
+}
+
+#[test]
+fn a_normalizing_agent_learns_on_normalized_states_and_acts_on_raw_ones() {
+    let plain_cfg = small(1);
+    let cfg = DdpgConfig {
+        normalize_obs: true,
+        ..plain_cfg.clone()
+    };
+    let mut rng = seeding::rng(7, &["agent", "norm"], 0);
+    let mut agent = Ddpg::new(&cfg, 4, 2, 11).unwrap();
+    let mut plain = Ddpg::new(&plain_cfg, 4, 2, 11).unwrap();
+    assert_eq!(agent.params(), plain.params(), "the same start");
+    // States of very different scales, as a legged robot's position and angles.
+    let scales = [0.1f32, 1.0, 15.0, 40.0];
+    let raw_batch = |rng: &mut seeding::Rng| {
+        let mut mb = Minibatch::random(cfg.batch_size, 4, 2, rng);
+        for x in mb.obs.iter_mut().chain(mb.next_obs.iter_mut()).enumerate() {
+            *x.1 = *x.1 * scales[x.0 % 4] + 3.0;
+        }
+        mb
+    };
+    for _ in 0..5 {
+        let mb = raw_batch(&mut rng);
+        for s in mb.obs.chunks_exact(4) {
+            agent.observe(s);
+        }
+        // The plain agent on the batch normalized by the statistics before the update takes
+        // the same step, bit for bit.
+        let (shift, scale) = agent.obs_stats().unwrap().shift_scale();
+        let mut normed = mb.clone();
+        ObsStats::normalize_batch(&shift, &scale, &mb, &mut normed);
+        assert_eq!(agent.update(std::slice::from_ref(&mb)), plain.update(&[normed]));
+        assert_eq!(agent.params(), plain.params());
+    }
+    // Acting: the folded policy and the agent's own act on a raw state agree.
+    let raw = [0.05, -0.5, 20.0, -30.0];
+    let (mut a, mut b) = ([0.0; 2], [0.0; 2]);
+    agent.act(&raw, &mut a);
+    agent.policy().act(&raw, &mut b);
+    for (x, y) in a.iter().zip(&b) {
+        assert!((x - y).abs() < 1e-4, "{a:?} vs {b:?}");
+    }
+    assert_ne!(agent.acting_params(), agent.params(), "the map is folded in");
+    assert_eq!(
+        plain.acting_params(),
+        plain.params(),
+        "without it the networks are the trained ones"
+    );
+    // Saved statistics come back only where they belong.
+    let stats = agent.obs_stats().cloned();
+    let mut other = Ddpg::new(&cfg, 4, 2, 12).unwrap();
+    other.restore_obs_stats(stats.clone()).unwrap();
+    assert_eq!(other.obs_stats(), stats.as_ref());
+    assert!(
+        other
+            .restore_obs_stats(None)
+            .unwrap_err()
+            .contains("none were saved")
+    );
+    assert!(
+        plain
+            .restore_obs_stats(stats)
+            .unwrap_err()
+            .contains("does not normalize")
     );
 }

@@ -5,6 +5,8 @@
 //! - [`dense`]: feature-major layers on faer.
 //! - [`adam`]: Adam fused with the Polyak update of the targets.
 //! - [`batch`]: the minibatch the networks read.
+//! - [`obs_norm`]: running observation statistics, normalized minibatches, the map folded
+//!   into the networks for acting.
 //! - [`smoothing`]: TD3's target policy smoothing.
 //! - [`solo`]: a plain single-agent DDPG loop on an env (no Leave No Trace).
 
@@ -14,6 +16,7 @@ pub mod agent;
 pub mod batch;
 pub mod critic;
 pub mod dense;
+pub mod obs_norm;
 pub mod smoothing;
 pub mod solo;
 

@@ -199,7 +199,7 @@ mod tests {
     /// The int8 ensemble of a trained agent stays within its margin of the f32 one, and the
     /// abort decisions agree, around the values the critics actually take.
     fn int8_margin_holds_on_trained_critics(agent: &Ddpg) {
-        let mut ens = QEnsemble::new(agent.layout(), agent.params());
+        let mut ens = QEnsemble::new(agent.layout(), &agent.acting_params());
         let mut rng = seeding::rng(1, &["test", "margin"], 0);
         let (mut fast, mut exact, mut worst) = (Vec::new(), Vec::new(), 0.0f32);
         for _ in 0..2000 {

@@ -58,6 +58,8 @@ struct TrainFlags {
 const KEY_NEUTRAL: &[(&str, &str)] = &[
     ("learner.eval_policy", "\"forward\""),
     ("learner.reset_eval_attempts", "10"),
+    ("forward.normalize_obs", "false"),
+    ("reset.normalize_obs", "false"),
 ];
 
 /// `section.key = value` lines of a TOML table, nested tables flattened, sorted.

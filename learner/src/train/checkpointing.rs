@@ -6,6 +6,7 @@ use super::error::TrainError;
 use super::learner::Learner;
 use super::report::HistoryPoint;
 use crate::ddpg::AgentState;
+use crate::ddpg::obs_norm::ObsStats;
 use crate::replay::Replay;
 use iceoryx2::service::Service;
 use lnt_controller::Counters;
@@ -18,6 +19,10 @@ use std::path::Path;
 /// The agents' files.
 const FORWARD_FILE: &str = "forward.bin";
 const RESET_FILE: &str = "reset.bin";
+/// An agent's observation statistics, in a checkpoint of an agent with `normalize_obs` only (so
+/// that checkpoints of the other runs keep their files).
+const FORWARD_OBS_FILE: &str = "forward_obs_stats.bin";
+const RESET_OBS_FILE: &str = "reset_obs_stats.bin";
 const REPLAY_FILE: &str = "replay.bin";
 const RNG_FILE: &str = "rng.bin";
 
@@ -41,12 +46,17 @@ pub fn write<S: Service>(
     let layout = *learner.layout();
     let (forward, reset) = learner.agents();
     let mut snapshot = vec![0.0; layout.floats()];
-    layout.write(forward.params(), reset.params(), &mut snapshot);
+    layout.write(&forward.acting_params(), &reset.acting_params(), &mut snapshot);
     let mut w = CheckpointWriter::begin(&dir).map_err(err)?;
     w.add_bytes(SNAPSHOT_FILE, &f32_bytes(&snapshot)).map_err(err)?;
     w.add_bytes(FORWARD_FILE, &encode(&forward.state())?)
         .map_err(err)?;
     w.add_bytes(RESET_FILE, &encode(&reset.state())?).map_err(err)?;
+    for (name, agent) in [(FORWARD_OBS_FILE, forward), (RESET_OBS_FILE, reset)] {
+        if let Some(stats) = agent.obs_stats() {
+            w.add_bytes(name, &encode(stats)?).map_err(err)?;
+        }
+    }
     w.add_bytes(RNG_FILE, &encode(learner.rng())?).map_err(err)?;
     learner.replay().save(&w.path(REPLAY_FILE))?;
     w.add_written(REPLAY_FILE).map_err(err)?;
@@ -106,9 +116,17 @@ pub fn restore<S: Service>(checkpoint: &Checkpoint, learner: &mut Learner<S>) ->
     }
     let (obs, act) = learner.replay().dims();
     let m = &checkpoint.manifest;
+    let stats = |name: &str| -> Result<Option<ObsStats>, CheckpointError> {
+        if checkpoint.manifest.files.iter().any(|f| f.name == name) {
+            decode(checkpoint, name).map(Some)
+        } else {
+            Ok(None)
+        }
+    };
     learner.resume(Resumed {
         forward: decode::<AgentState>(checkpoint, FORWARD_FILE)?,
         reset: decode::<AgentState>(checkpoint, RESET_FILE)?,
+        obs_stats: (stats(FORWARD_OBS_FILE)?, stats(RESET_OBS_FILE)?),
         replay: Replay::load(&checkpoint.verified_path(REPLAY_FILE)?, obs, act)
             .map_err(|e| CheckpointError(e.0))?,
         rng: decode(checkpoint, RNG_FILE)?,
@@ -124,6 +142,8 @@ pub struct Resumed {
     pub forward: AgentState,
     /// The reset agent.
     pub reset: AgentState,
+    /// The forward and reset agents' observation statistics, for agents with `normalize_obs`.
+    pub obs_stats: (Option<ObsStats>, Option<ObsStats>),
     /// The replay.
     pub replay: Replay,
     /// The minibatch sampling stream.

@@ -226,6 +226,15 @@ impl<S: Service> Learner<S> {
             .agent
             .restore(saved.reset)
             .map_err(|e| refused("reset", e))?;
+        let (forward_stats, reset_stats) = saved.obs_stats;
+        self.forward
+            .agent
+            .restore_obs_stats(forward_stats)
+            .map_err(|e| refused("forward", e))?;
+        self.reset
+            .agent
+            .restore_obs_stats(reset_stats)
+            .map_err(|e| refused("reset", e))?;
         self.replay = saved.replay;
         self.rng = saved.rng;
         for (view, c) in self.actors.iter_mut().zip(&saved.per_rank) {
@@ -282,6 +291,12 @@ impl<S: Service> Learner<S> {
                 continue;
             }
             self.intake.records += 1;
+            if record.flags & flags::ABORT == 0 {
+                // A state counts once: an aborted action's state is also the next step's.
+                let obs = &record.obs[..self.replay.dims().0];
+                self.forward.agent.observe(obs);
+                self.reset.agent.observe(obs);
+            }
             self.intake.lag_sum += version.saturating_sub(record.policy_version) as f64;
             self.intake.lag_n += 1;
             self.schedule.record(record.phase(), self.eligible());
@@ -414,8 +429,11 @@ impl<S: Service> Learner<S> {
         let _s = profile::scope("learner", "publish snapshot");
         let updates = self.forward.agent.updates() + self.reset.agent.updates();
         let steps = self.counters().env_steps();
-        let (forward, reset) = (self.forward.agent.params(), self.reset.agent.params());
-        Ok(self.snapshots.publish(forward, reset, updates, steps)?)
+        let (forward, reset) = (
+            self.forward.agent.acting_params(),
+            self.reset.agent.acting_params(),
+        );
+        Ok(self.snapshots.publish(&forward, &reset, updates, steps)?)
     }
 
     fn publish_control(&mut self) -> Result<(), TrainError> {
@@ -466,7 +484,7 @@ impl<S: Service> Learner<S> {
         // The f32 critics straight from the arena: the int8 copy an actor's ensemble builds
         // would cost more than the values.
         let layout = &self.layout.reset;
-        let params = self.reset.agent.params();
+        let params = self.reset.agent.acting_params();
         let mut scratch = Scratch::new(layout.dims);
         let (mut sum, mut count, mut q) = (0.0, 0, Vec::new());
         for i in len.saturating_sub(n)..len {
@@ -478,7 +496,7 @@ impl<S: Service> Learner<S> {
             q.extend((0..layout.critics).map(|k| {
                 critic_value(
                     &layout.critic,
-                    layout.critic_params(params, k),
+                    layout.critic_params(&params, k),
                     e.obs,
                     e.action,
                     &mut scratch,

@@ -108,7 +108,7 @@ impl Session {
         let (forward, reset) = learner.agents();
         let layout = learner.layout();
         let mut snapshot = vec![0.0; layout.floats()];
-        layout.write(forward.params(), reset.params(), &mut snapshot);
+        layout.write(&forward.acting_params(), &reset.acting_params(), &mut snapshot);
         if let Some(w) = &mut self.evals {
             w.request(n.env_steps(), snapshot);
         }

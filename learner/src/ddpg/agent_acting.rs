@@ -1,0 +1,73 @@
+//! An agent seen from outside the learner: its networks on raw observations. With
+//! `normalize_obs` they are the trained ones with the observation map folded in
+//! ([`super::super::obs_norm`]); without, the trained ones as they are.
+
+use super::super::obs_norm::{self, ObsStats};
+use super::Ddpg;
+use lnt_nn::infer::{PolicyNet, actor_action};
+use std::borrow::Cow;
+
+impl Ddpg {
+    /// Counts `obs` into the observation statistics (with `normalize_obs`; else nothing).
+    pub fn observe(&mut self, obs: &[f32]) {
+        if let Some(stats) = &mut self.obs_stats {
+            stats.observe(obs);
+        }
+    }
+
+    /// The observation statistics, with `normalize_obs`.
+    pub fn obs_stats(&self) -> Option<&ObsStats> {
+        self.obs_stats.as_ref()
+    }
+
+    /// Takes over saved observation statistics; refuses them without `normalize_obs`, or of
+    /// another size, and refuses their absence with it.
+    pub fn restore_obs_stats(&mut self, saved: Option<ObsStats>) -> Result<(), String> {
+        match (&self.obs_stats, saved) {
+            (None, None) => Ok(()),
+            (Some(mine), Some(s)) if s.mean.len() == mine.mean.len() && s.m2.len() == mine.m2.len() => {
+                self.obs_stats = Some(s);
+                Ok(())
+            }
+            (Some(_), Some(s)) => Err(format!(
+                "the saved observation statistics have {} features, the agent's observations {}",
+                s.mean.len(),
+                self.layout.dims.obs
+            )),
+            (Some(_), None) => Err("the agent normalizes observations but none were saved".into()),
+            (None, Some(_)) => {
+                Err("observation statistics were saved for an agent that does not normalize".into())
+            }
+        }
+    }
+
+    /// The parameter arena `[actor | critic 0 | …]` as it acts on raw observations.
+    pub fn acting_params(&self) -> Cow<'_, [f32]> {
+        match &self.obs_stats {
+            None => Cow::Borrowed(&self.params),
+            Some(stats) => {
+                let (shift, scale) = stats.shift_scale();
+                Cow::Owned(obs_norm::fold(&self.layout, &self.params, &shift, &scale))
+            }
+        }
+    }
+
+    /// A copy of the policy, for acting on raw observations.
+    pub fn policy(&self) -> PolicyNet {
+        PolicyNet::new(&self.layout, &self.acting_params())
+    }
+
+    /// The deterministic action for the raw observation `obs`, written into `out`.
+    pub fn act(&mut self, obs: &[f32], out: &mut [f32]) {
+        let p = self.layout.actor_params(&self.params);
+        match &self.obs_stats {
+            None => actor_action(&self.layout.actor, p, obs, out, &mut self.scratch),
+            Some(stats) => {
+                let (shift, scale) = stats.shift_scale();
+                let mut x = obs.to_vec();
+                ObsStats::normalize(&shift, &scale, &mut x);
+                actor_action(&self.layout.actor, p, &x, out, &mut self.scratch);
+            }
+        }
+    }
+}
