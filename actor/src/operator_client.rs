@@ -22,7 +22,7 @@ const OPERATOR_GRACE: Duration = Duration::from_secs(1);
 /// Why a hard-reset request ended without the world reset.
 #[derive(Debug)]
 pub enum Unanswered {
-    /// The process was told to stop (SIGINT or SIGTERM) while it waited: a clean end.
+    /// The process was told to stop (a termination signal) while it waited: a clean end.
     Stopped,
     /// The operator is gone, refused, or could not be reached.
     Failed(ActorError),

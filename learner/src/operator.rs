@@ -96,7 +96,7 @@ impl<S: Service> Operator<S> {
                 } else {
                     format!("its hard reset no. {} since it started", r.count)
                 };
-                eprintln!(
+                lnt_shared::tell!(
                     "\nactor {} needs a hard reset ({why}). Reset the world, then press Enter.",
                     r.actor
                 );

@@ -1,5 +1,5 @@
 //! How every lnt binary ends: a clear message naming the problem, and an exit code that tells
-//! bad input (2) from a failure at run time (1) and from a run stopped early by SIGINT or SIGTERM
+//! bad input (2) from a failure at run time (1) and from a run stopped early by a signal (SIGINT, SIGTERM, SIGHUP, SIGQUIT)
 //! (130, the shell's code for Ctrl-C).
 
 use std::fmt;
@@ -12,7 +12,7 @@ pub enum Failure {
     Input(String),
     /// Something failed while running (I/O, a lost peer). Exit code 1.
     Runtime(String),
-    /// SIGINT or SIGTERM stopped the command before its end, after it saved what it had (the
+    /// A signal (SIGINT, SIGTERM, SIGHUP, SIGQUIT) stopped the command before its end, after it saved what it had (the
     /// message says what, and how to go on). Exit code 130.
     Stopped(String),
 }
@@ -74,7 +74,7 @@ pub fn finish(result: Result<(), Failure>) -> ExitCode {
             } else {
                 "error"
             };
-            eprintln!("{what}: {f}");
+            crate::tell!("{what}: {f}");
             ExitCode::from(f.exit_code())
         }
     }
@@ -86,6 +86,26 @@ pub fn say(text: &str) {
     use std::io::Write;
     let mut out = std::io::stdout().lock();
     let _ = out.write_all(text.as_bytes()).and_then(|()| out.flush());
+}
+
+/// Writes `text` and a newline to standard error. A terminal that is gone (the SSH connection
+/// closed, SIGHUP) is not an error: a run stopping then must still save itself, where
+/// `eprintln!` would panic.
+pub fn tell(text: &str) {
+    use std::io::Write;
+    let mut err = std::io::stderr().lock();
+    let _ = err
+        .write_all(text.as_bytes())
+        .and_then(|()| err.write_all(b"\n"))
+        .and_then(|()| err.flush());
+}
+
+/// [`tell`] with `format!`'s arguments: `eprintln!` that never panics.
+#[macro_export]
+macro_rules! tell {
+    ($($arg:tt)*) => {
+        $crate::cli::tell(&format!($($arg)*))
+    };
 }
 
 /// A binary's command line as users meet it: usage lines name `deploy/lnt` when it started the

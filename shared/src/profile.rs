@@ -230,7 +230,7 @@ impl Report {
 
 /// Writes `report` to `RUN_DIR/profile/<process>.json` and prints its table to stderr.
 pub fn save(report: &Report, run_dir: &std::path::Path, process: &str) -> Result<(), String> {
-    eprint!("{}", report.table(&format!("profile of {process}")));
+    crate::tell!("{}", report.table(&format!("profile of {process}")).trim_end());
     let dir = run_dir.join("profile");
     let path = dir.join(format!("{process}.json"));
     let json = serde_json::to_string_pretty(report).map_err(|e| e.to_string())?;

@@ -186,7 +186,7 @@ pub fn execute(runs: &[Run], store: &Store, opts: &Options, progress: &mut Progr
                         report.done.push(run.key.clone());
                     }
                     Err(e) => {
-                        eprintln!("{}: {e}", run.label);
+                        lnt_shared::tell!("{}: {e}", run.label);
                         report
                             .failed
                             .push((run.label.clone(), log_path(&opts.out, &run.key)));
@@ -223,7 +223,7 @@ pub fn execute(runs: &[Run], store: &Store, opts: &Options, progress: &mut Progr
                     });
                 }
                 Err(e) => {
-                    eprintln!("{}: {e}", run.label);
+                    lnt_shared::tell!("{}: {e}", run.label);
                     report
                         .failed
                         .push((run.label.clone(), log_path(&opts.out, &run.key)));
@@ -249,7 +249,7 @@ pub fn execute(runs: &[Run], store: &Store, opts: &Options, progress: &mut Progr
                                 report.done.push(job.run.key.clone());
                             }
                             Err(e) => {
-                                eprintln!("{}: {e}", job.run.label);
+                                lnt_shared::tell!("{}: {e}", job.run.label);
                                 report.failed.push((job.run.label.clone(), log));
                             }
                         }
@@ -263,7 +263,7 @@ pub fn execute(runs: &[Run], store: &Store, opts: &Options, progress: &mut Progr
                 }
                 Err(e) => {
                     let job = jobs.swap_remove(i);
-                    eprintln!("{}: cannot wait for the run: {e}", job.run.label);
+                    lnt_shared::tell!("{}: cannot wait for the run: {e}", job.run.label);
                     report
                         .failed
                         .push((job.run.label.clone(), log_path(&opts.out, &job.run.key)));

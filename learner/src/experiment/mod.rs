@@ -159,7 +159,7 @@ fn redraw(
                 runs.len(),
                 path.display()
             )),
-            Err(err) => eprintln!("warning: {} not drawn: {err}", path.display()),
+            Err(err) => lnt_shared::tell!("warning: {} not drawn: {err}", path.display()),
         }
         text.push_str(&tables::section(e, &cells, &figure));
     }

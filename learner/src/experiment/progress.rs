@@ -77,7 +77,7 @@ impl Progress {
             Some((multi, _)) => {
                 let _ = multi.println(text);
             }
-            None => eprintln!("{text}"),
+            None => lnt_shared::tell!("{text}"),
         }
     }
 
@@ -188,7 +188,7 @@ impl Progress {
                     .iter()
                     .map(|(r, at)| format!("{} at {}/{}", r.label, at.unwrap_or(0), r.steps))
                     .collect();
-                eprintln!(
+                lnt_shared::tell!(
                     "[{}/{}] running: {} · about {} left",
                     self.done,
                     self.total,

@@ -354,7 +354,7 @@ pub fn run(args: &Args) -> Result<(), Failure> {
         ("q_min.png", plots::q_min(&dir.join("q_min.png"), &summary)),
     ] {
         if let Err(e) = drawn {
-            eprintln!("warning: {name} not drawn: {e}");
+            lnt_shared::tell!("warning: {name} not drawn: {e}");
         }
     }
     say(&format!(

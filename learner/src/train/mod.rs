@@ -134,6 +134,7 @@ pub struct Args {
 /// `lnt-learner train`.
 pub fn run(args: &Args) -> Result<(), Failure> {
     quiet_logs();
+    lnt_shared::ipc::stop_on_hangup();
     let (config, dir, resumed) = run_dir::prepare(args)?;
     let run = RunName::new(&config.run.name)?;
     let ending = if config.run.inline {
@@ -210,7 +211,7 @@ fn open_session<S: Service>(
 /// person who starts the actors by hand.
 fn announce(config: &TrainConfig, dir: &Path, launch: Option<&Path>, profile: bool) -> Result<(), Failure> {
     let Some(path) = launch else {
-        eprintln!(
+        lnt_shared::tell!(
             "learner ready: start {} actor(s) with `lnt-actor run --run-dir {} --rank R{}`",
             config.run.actors,
             dir.display(),
@@ -260,7 +261,7 @@ fn finish(config: &TrainConfig, dir: &Path, ending: Ending) -> Result<(), Failur
         return Ok(());
     }
     Err(Failure::Stopped(format!(
-        "SIGINT or SIGTERM ended the run at {} of {} env steps; the checkpoint is saved: {resume}",
+        "a signal (SIGINT, SIGTERM, SIGHUP or SIGQUIT) ended the run at {} of {} env steps; the checkpoint is saved: {resume}",
         s.total_env_steps, config.run.steps
     )))
 }

@@ -44,7 +44,7 @@ impl ProgressDisplay {
             }
             None if self.last_line.elapsed() >= PLAIN_LINE_EVERY => {
                 self.last_line = Instant::now();
-                eprintln!("[{wall_s:>6.0} s] {env_steps}/{} env steps {msg}", self.budget);
+                lnt_shared::tell!("[{wall_s:>6.0} s] {env_steps}/{} env steps {msg}", self.budget);
             }
             None => {}
         }

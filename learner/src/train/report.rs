@@ -177,7 +177,7 @@ impl TrainSummary {
         std::fs::write(&path, json)
             .map_err(|e| TrainError::Io(format!("cannot write '{}': {e}", path.display())))?;
         if let Err(e) = plots(dir, self) {
-            eprintln!("warning: the figures were not drawn: {e}");
+            lnt_shared::tell!("warning: the figures were not drawn: {e}");
         }
         Ok(())
     }

@@ -66,12 +66,13 @@ pub fn node<S: Service>(run: &RunName, role: &str) -> Result<Node<S>, IpcError> 
         .map_err(|e| IpcError(format!("cannot create the iceoryx2 node '{name}': {e:?}")))
 }
 
-/// A termination request (SIGINT or SIGTERM) seen by any wait of this process.
+/// A termination request (SIGINT or SIGTERM, and SIGHUP or SIGQUIT after [`stop_on_hangup`])
+/// seen by any wait of this process.
 static TERMINATION: AtomicBool = AtomicBool::new(false);
 
-/// SIGINT or SIGTERM asked this process to stop.
+/// A termination signal asked this process to stop.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
-#[error("a termination request (SIGINT or SIGTERM) was received")]
+#[error("a termination request (SIGINT, SIGTERM, SIGHUP or SIGQUIT) was received")]
 pub struct Stopped;
 
 /// Waits `pause` on `node`, or fails once a termination request has reached any wait of this
@@ -95,6 +96,27 @@ pub fn wait<S: Service>(node: &Node<S>, pause: Duration) -> Result<(), Stopped> 
 /// Whether a wait of this process has seen a termination request.
 pub fn termination_requested() -> bool {
     TERMINATION.load(Ordering::SeqCst)
+}
+
+extern "C" fn on_hangup(_: libc::c_int) {
+    TERMINATION.store(true, Ordering::SeqCst);
+}
+
+/// Makes SIGHUP (the terminal or the SSH connection closed) and SIGQUIT request termination, as
+/// iceoryx2 makes SIGINT and SIGTERM do: the process's loops stop at their next [`wait`] and the
+/// run saves itself, where by default both signals would end the process at once. For
+/// processes whose loops wait with [`wait`] only.
+pub fn stop_on_hangup() {
+    for sig in [libc::SIGHUP, libc::SIGQUIT] {
+        // SAFETY: the handler only stores to an atomic, which is async-signal-safe; the
+        // sigaction struct is fully initialised before the call.
+        unsafe {
+            let mut action: libc::sigaction = std::mem::zeroed();
+            action.sa_sigaction = on_hangup as *const () as usize;
+            libc::sigemptyset(&mut action.sa_mask);
+            libc::sigaction(sig, &action, std::ptr::null_mut());
+        }
+    }
 }
 
 /// Whether a live process holds the node `lnt/<run>/<role>`, or may: a listing that fails part

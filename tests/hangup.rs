@@ -1,0 +1,156 @@
+//! A run whose terminal goes away (the window or the SSH connection closed: SIGHUP, and every
+//! later write to the terminal failing) and a run sent SIGQUIT stop as Ctrl-C stops them: the
+//! checkpoint and the summary saved, exit code 130, no process and no shared-memory file left.
+//! A test binary of its own, so that no other test's shared memory comes and goes meanwhile.
+
+use lnt_tests::{
+    assert_nothing_left, bin, processes_of, root, scratch, send_signal, shm_files, spawn_deploy, summary,
+    train_args,
+};
+use std::os::fd::{FromRawFd, OwnedFd};
+use std::os::unix::process::{CommandExt, ExitStatusExt};
+use std::path::Path;
+use std::process::{Command, Stdio};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+fn wait_for_actors(dir: &Path, n: usize) {
+    let started = Instant::now();
+    while processes_of(dir)
+        .iter()
+        .filter(|l| l.contains("lnt-actor"))
+        .count()
+        < n
+    {
+        assert!(
+            started.elapsed() < Duration::from_secs(60),
+            "the actors never started"
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    std::thread::sleep(Duration::from_secs(2));
+}
+
+fn assert_stopped_and_saved(dir: &Path, what: &str) {
+    let s = summary(dir);
+    assert_eq!(s["interrupted"], true, "{what}: {s}");
+    let steps = s["total_env_steps"].as_u64().unwrap();
+    assert!(steps > 0 && steps < 100_000, "{what}: {s}");
+    assert!(
+        dir.join("checkpoint/manifest.toml").exists(),
+        "{what}: the checkpoint is saved"
+    );
+}
+
+#[test]
+fn a_closed_terminal_and_sigquit_stop_the_run_and_keep_its_checkpoint() {
+    bin("lnt-learner");
+    let before = shm_files();
+
+    // The terminal: a pseudo-terminal whose master side this test holds and then closes.
+    let dir = scratch("hangup");
+    let d = dir.to_str().unwrap();
+    let (mut master, mut slave) = (0, 0);
+    // SAFETY: openpty writes two new descriptors into the given integers.
+    let r = unsafe {
+        libc::openpty(
+            &mut master,
+            &mut slave,
+            std::ptr::null_mut(),
+            std::ptr::null(),
+            std::ptr::null(),
+        )
+    };
+    assert_eq!(r, 0, "openpty: {}", std::io::Error::last_os_error());
+    // Neither side may leak into the children: a child holding the master would keep the
+    // terminal from ever hanging up.
+    for fd in [master, slave] {
+        // SAFETY: fcntl on descriptors this process owns.
+        assert_eq!(unsafe { libc::fcntl(fd, libc::F_SETFD, libc::FD_CLOEXEC) }, 0);
+    }
+    // SAFETY: `slave` is an open descriptor that nothing else owns; each dup is a new one.
+    let tty = |fd: i32| unsafe { Stdio::from(OwnedFd::from_raw_fd(libc::dup(fd))) };
+    let mut cmd = Command::new(root().join("deploy/lnt"));
+    cmd.args(train_args(d, &["--steps", "100000", "--actors", "2"]))
+        .env("LNT_SKIP_BUILD", "1")
+        .stdin(tty(slave))
+        .stdout(tty(slave))
+        .stderr(tty(slave));
+    // SAFETY: setsid and ioctl are async-signal-safe; the child makes the terminal its own
+    // controlling terminal, as a login shell has it.
+    unsafe {
+        cmd.pre_exec(|| {
+            if libc::setsid() < 0 || libc::ioctl(0, libc::TIOCSCTTY, 0) < 0 {
+                return Err(std::io::Error::last_os_error());
+            }
+            Ok(())
+        });
+    }
+    let mut child = cmd.spawn().expect("deploy/lnt starts on the terminal");
+    // SAFETY: closes this process's copy of the slave side; the child has its own.
+    unsafe { libc::close(slave) };
+    // Someone reads the terminal until it is closed, as a terminal window does.
+    let hang_up = Arc::new(AtomicBool::new(false));
+    let reader = {
+        let hang_up = hang_up.clone();
+        std::thread::spawn(move || {
+            let mut seen = Vec::new();
+            let mut buf = [0u8; 4096];
+            while !hang_up.load(Ordering::SeqCst) {
+                let mut p = libc::pollfd {
+                    fd: master,
+                    events: libc::POLLIN,
+                    revents: 0,
+                };
+                // SAFETY: one valid pollfd; `master` stays open until this thread closes it.
+                if unsafe { libc::poll(&mut p, 1, 50) } > 0 {
+                    // SAFETY: reads into a buffer of the length given.
+                    let n = unsafe { libc::read(master, buf.as_mut_ptr().cast(), buf.len()) };
+                    if n <= 0 {
+                        break;
+                    }
+                    seen.extend_from_slice(&buf[..n as usize]);
+                }
+            }
+            // SAFETY: the last descriptor of the master side: the kernel hangs the terminal up.
+            unsafe { libc::close(master) };
+            String::from_utf8_lossy(&seen).into_owned()
+        })
+    };
+    wait_for_actors(&dir, 2);
+    hang_up.store(true, Ordering::SeqCst);
+    let shown = reader.join().unwrap();
+    let started = Instant::now();
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        assert!(
+            started.elapsed() < Duration::from_secs(120),
+            "the run did not stop: {shown}"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    assert_eq!(
+        status.code(),
+        Some(130),
+        "{status:?} (signal {:?}); it showed: {shown}",
+        status.signal()
+    );
+    assert_stopped_and_saved(&dir, "SIGHUP");
+    assert_nothing_left(&dir, &before);
+
+    // SIGQUIT (Ctrl-\) reaches the whole process group.
+    let dir = scratch("sigquit");
+    let d = dir.to_str().unwrap();
+    let child = spawn_deploy(&train_args(d, &["--steps", "100000", "--actors", "2"]), true);
+    wait_for_actors(&dir, 2);
+    send_signal("-QUIT", &format!("-{}", child.id()));
+    let out = child.wait_with_output().expect("deploy/lnt ends");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(130), "{err}");
+    assert!(err.contains("--resume"), "says how to go on: {err}");
+    assert_stopped_and_saved(&dir, "SIGQUIT");
+    assert_nothing_left(&dir, &before);
+}
