@@ -54,6 +54,40 @@ fn a_killed_actor_is_restarted_and_training_goes_on() {
 }
 
 #[test]
+fn the_budget_is_exact_however_often_actors_are_restarted() {
+    let dir = scratch("restarts-budget");
+    let d = dir.to_str().unwrap();
+    bin("lnt-learner");
+    let child = spawn_deploy(&train_args(d, &["--steps", "12000", "--actors", "2"]), false);
+    let started = Instant::now();
+    let mut kills = 0;
+    while kills < 8 && started.elapsed() < Duration::from_secs(240) {
+        std::thread::sleep(Duration::from_millis(700));
+        let stepped = std::fs::read_to_string(dir.join("metrics.csv"))
+            .ok()
+            .and_then(|m| m.lines().last()?.split(',').nth(1)?.parse::<u64>().ok())
+            .unwrap_or(0);
+        if stepped >= 11_000 {
+            break;
+        }
+        if let Some(line) = processes_of(&dir).into_iter().find(|l| l.contains("lnt-actor")) {
+            send_signal("-9", line.split_whitespace().next().unwrap());
+            kills += 1;
+        }
+    }
+    let out = child.wait_with_output().expect("deploy/lnt ends");
+    assert!(out.status.success(), "the run failed: {}", stderr(&out));
+    let s = summary(&dir);
+    assert!(kills >= 3, "only {kills} actors were killed: {s}");
+    assert!(s["actor_processes"].as_u64().unwrap() > 2 + 2, "{s}");
+    assert_eq!(
+        s["total_env_steps"], 12000,
+        "after {kills} restarts the run ends at its budget: {s}"
+    );
+    assert!(processes_of(&dir).is_empty());
+}
+
+#[test]
 fn a_run_resumes_from_its_checkpoint() {
     let dir = scratch("resume");
     let d = dir.to_str().unwrap();

@@ -17,6 +17,7 @@ pub struct Adder<S: Service> {
     ipc: Duration,
     started: Instant,
     reported_work: u64,
+    sent: Option<Instant>,
 }
 
 impl<S: Service> Adder<S> {
@@ -56,6 +57,7 @@ impl<S: Service> Adder<S> {
             ipc: Duration::ZERO,
             started: Instant::now(),
             reported_work: 0,
+            sent: None,
         })
     }
 
@@ -82,8 +84,19 @@ impl<S: Service> Adder<S> {
         self.batch.seq += 1;
         self.batch.len = 0;
         self.reported_work = counters.decisions();
+        self.sent = Some(Instant::now());
         self.ipc += t.elapsed();
         Ok(())
+    }
+
+    /// The process's incarnation, as its batches carry it.
+    pub fn incarnation(&self) -> u32 {
+        self.batch.incarnation
+    }
+
+    /// Whether nothing has been sent for `quiet` (or ever).
+    pub fn silent_for(&self, quiet: Duration) -> bool {
+        self.sent.is_none_or(|t| t.elapsed() >= quiet)
     }
 
     /// Whether the learner has yet to hear of some of these decisions: records still batched, or

@@ -39,6 +39,9 @@ pub enum Progress {
 /// How long an actor waits without a word from the learner before it checks that it lives.
 const LEARNER_SILENCE: Duration = Duration::from_secs(10);
 
+/// How often a process the learner has not heard from yet says that it is there.
+const HELLO_EVERY: Duration = Duration::from_millis(100);
+
 /// One actor of a run.
 pub struct Actor<S: Service> {
     rank: u32,
@@ -193,10 +196,14 @@ impl<S: Service> Actor<S> {
             return Ok(Progress::Stopped);
         }
         let env_steps = self.controller.counters().env_steps();
-        let allowed = self.latest.allows(self.rank as usize, env_steps, self.work());
+        let (rank, incarnation) = (self.rank as usize, self.adder.incarnation());
+        let allowed = self.latest.allows(rank, incarnation, env_steps, self.work());
         let Some(policies) = self.policies.as_mut().filter(|_| allowed) else {
-            // The learner may be waiting for exactly these records to pay for its next updates.
-            if self.adder.unreported(self.controller.counters()) {
+            // The learner may be waiting for exactly these records to pay for its next updates;
+            // a restarted process must make itself known (a batch of nothing but its counts,
+            // again until heard) before the learner's numbers are its own.
+            let unknown = !self.latest.counts(rank, incarnation) && self.adder.silent_for(HELLO_EVERY);
+            if unknown || self.adder.unreported(self.controller.counters()) {
                 self.adder.flush(self.controller.counters())?;
             }
             if self.heard.elapsed() > LEARNER_SILENCE {

@@ -439,7 +439,13 @@ impl<S: Service> Learner<S> {
     fn publish_control(&mut self) -> Result<(), TrainError> {
         let c = self.schedule.control(&self.actors, self.stopping);
         let same = self.last_control.is_some_and(|last| {
-            (c.state, c.allowance, c.env_step_cap) == (last.state, last.allowance, last.env_step_cap)
+            (c.state, c.allowance, c.env_step_cap, c.counted_incarnation)
+                == (
+                    last.state,
+                    last.allowance,
+                    last.env_step_cap,
+                    last.counted_incarnation,
+                )
         });
         if same {
             // A late or restarted reader gets the latest snapshot and control once the publisher

@@ -177,6 +177,7 @@ impl UpdateSchedule {
         for (rank, a) in actors.iter().enumerate() {
             c.allowance[rank] = a.work() + headroom;
             c.env_step_cap[rank] = share.saturating_sub(a.retired.env_steps());
+            c.counted_incarnation[rank] = a.incarnation.map_or(RunControl::NONE_HEARD, u64::from);
         }
         c
     }

@@ -1,5 +1,6 @@
 use super::*;
 use lnt_controller::{Counters, Mode};
+use lnt_shared::ipc::messages::{BATCH_LEN, TransitionBatch, TransitionRecord};
 use lnt_shared::train_config::{Overrides, Preset};
 
 /// A run with the given mode, ratio, slack and budget; every agent ready after 4 entries.
@@ -151,7 +152,48 @@ fn a_finished_rank_leaves_its_slack_to_the_others_and_caps_follow_the_share() {
 fn the_actor_side_obeys_allowance_and_cap() {
     let s = schedule(Mode::Lnt, Cadence::Both, 1.0, 4, 10);
     let c = s.control(&[actor(0, 0)], false);
-    assert!(c.allows(0, 0, 3) && !c.allows(0, 0, 4), "4 decisions of slack");
-    assert!(!c.allows(0, 10, 3), "the rank's share is 10 env steps");
-    assert!(!c.allows(1, 0, 0), "no such rank");
+    assert!(
+        c.allows(0, 7, 0, 3) && !c.allows(0, 7, 0, 4),
+        "4 decisions of slack"
+    );
+    assert!(!c.allows(0, 7, 10, 3), "the rank's share is 10 env steps");
+    assert!(!c.allows(1, 7, 0, 0), "no such rank");
+}
+
+#[test]
+fn a_restarted_actor_waits_until_the_learner_has_heard_from_it() {
+    let s = schedule(Mode::Lnt, Cadence::Both, 1.0, 4, 10);
+    // Process 7 took 6 env steps, then died; the learner has not heard from its successor.
+    let mut dead = actor(6, 0);
+    dead.incarnation = Some(7);
+    let c = s.control(&[dead], false);
+    assert!(c.allows(0, 7, 6, 6), "the numbers are process 7's");
+    assert!(
+        !c.counts(0, 8) && !c.allows(0, 8, 0, 0),
+        "process 8 waits: they are not its own"
+    );
+    // Its first batch (its counts, nothing else) retires process 7's.
+    let mut heard = dead;
+    heard.take(&TransitionBatch {
+        actor: 0,
+        incarnation: 8,
+        len: 0,
+        reserved: 0,
+        seq: 0,
+        obs_dim: 1,
+        act_dim: 1,
+        counters: Counters::default(),
+        ipc_seconds: 0.0,
+        busy_seconds: 0.0,
+        records: [TransitionRecord::default(); BATCH_LEN],
+    });
+    let c = s.control(&[heard], false);
+    assert!(c.counts(0, 8), "the numbers are process 8's now");
+    assert!(
+        c.allows(0, 8, 3, 3) && !c.allows(0, 8, 4, 4),
+        "4 env steps of the 10 are left"
+    );
+    // Before any process was heard from (a fresh or resumed run), any process may go.
+    let c = s.control(&[actor(0, 0)], false);
+    assert!(c.counts(0, 1) && c.counts(0, 12345));
 }

@@ -195,7 +195,7 @@ pub const MAX_ACTORS: usize = 64;
 /// What the learner tells every actor: run, pause or stop, and how far each may go.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ZeroCopySend)]
-#[type_name("lnt::RunControl_v3")]
+#[type_name("lnt::RunControl_v4")]
 pub struct RunControl {
     /// [`RunControl::RUN`], [`RunControl::PAUSE`] or [`RunControl::STOP`].
     pub state: u32,
@@ -209,6 +209,11 @@ pub struct RunControl {
     /// Per rank: the env steps its current process may take (its share of the budget, less what
     /// earlier processes of the rank took).
     pub env_step_cap: [u64; MAX_ACTORS],
+    /// Per rank: the incarnation of the process that `allowance` and `env_step_cap` are for, or
+    /// [`RunControl::NONE_HEARD`]. A restarted actor waits until the learner has heard from it:
+    /// until then the numbers still count its dead predecessor as the current process, and
+    /// would let it take the steps that one took again.
+    pub counted_incarnation: [u64; MAX_ACTORS],
 }
 
 impl Default for RunControl {
@@ -219,6 +224,7 @@ impl Default for RunControl {
             generation: 0,
             allowance: [0; MAX_ACTORS],
             env_step_cap: [0; MAX_ACTORS],
+            counted_incarnation: [RunControl::NONE_HEARD; MAX_ACTORS],
         }
     }
 }
@@ -233,13 +239,25 @@ impl RunControl {
     /// Decisions per env step of the budget that an actor may take at most: aborts take no env
     /// step, so an actor whose every action is refused still ends.
     pub const MAX_DECISIONS_PER_STEP: u64 = 20;
+    /// [`RunControl::counted_incarnation`] of a rank no process of which has been heard from
+    /// (since the start or the resume): its numbers hold for any process.
+    pub const NONE_HEARD: u64 = u64::MAX;
 
-    /// Whether the actor of `rank` with these counts may take one more decision.
-    pub fn allows(&self, rank: usize, env_steps: u64, decisions: u64) -> bool {
+    /// Whether the numbers of `rank` are for its process `incarnation`.
+    pub fn counts(&self, rank: usize, incarnation: u32) -> bool {
+        self.counted_incarnation
+            .get(rank)
+            .is_some_and(|&c| c == Self::NONE_HEARD || c == u64::from(incarnation))
+    }
+
+    /// Whether the actor of `rank`, in its process `incarnation`, with these counts may take one
+    /// more decision.
+    pub fn allows(&self, rank: usize, incarnation: u32, env_steps: u64, decisions: u64) -> bool {
         let (Some(&allowance), Some(&cap)) = (self.allowance.get(rank), self.env_step_cap.get(rank)) else {
             return false;
         };
         self.state == RunControl::RUN
+            && self.counts(rank, incarnation)
             && decisions < allowance
             && env_steps < cap
             && decisions < cap.saturating_mul(Self::MAX_DECISIONS_PER_STEP)
