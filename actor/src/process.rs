@@ -34,7 +34,6 @@ const SIGNAL_CHECK_EVERY: u32 = 64;
 /// Runs one actor process to the end.
 pub fn run(args: &Args) -> Result<(), Failure> {
     quiet_logs();
-    lnt_shared::ipc::stop_on_hangup();
     let config = TrainConfig::load(&args.run_dir)?;
     if args.rank as usize >= config.run.actors {
         return Err(Failure::Input(format!(

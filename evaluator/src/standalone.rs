@@ -234,7 +234,6 @@ impl Trace {
 
 fn live(args: &Args, run_dir: &std::path::Path) -> Result<(), Failure> {
     quiet_logs();
-    lnt_shared::ipc::stop_on_hangup();
     let config = TrainConfig::load(run_dir)?;
     let layout = layout_of(&config)?;
     let run = RunName::new(&config.run.name)?;

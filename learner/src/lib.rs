@@ -10,8 +10,10 @@
 //! - [`gridworld_study`]: the paper's §5 experiments, run in-process over seeds and `Q_min`.
 //! - [`metrics`]: `metrics.csv` and TensorBoard event files of a training run.
 //! - [`operator`]: answers the actors' hard-reset requests (the simulator, or a person).
+//! - [`cleanup`]: removes what dead processes left in shared memory (`lnt cleanup`).
 
 pub mod bench_nn;
+pub mod cleanup;
 pub mod ddpg;
 pub mod experiment;
 pub mod gridworld_study;

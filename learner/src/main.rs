@@ -1,7 +1,7 @@
 //! `lnt-learner`: trains the agents. Each subcommand is one job; `deploy/lnt` dispatches to them.
 
 use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
-use lnt_learner::{bench_nn, experiment, gridworld_study, train};
+use lnt_learner::{bench_nn, cleanup, experiment, gridworld_study, train};
 use lnt_shared::cli::{command_line, finish};
 use std::process::ExitCode;
 
@@ -17,8 +17,8 @@ struct Cli {
 enum Command {
     /// Train forward and reset agents with Leave No Trace on a continuous task.
     Train(train::Args),
-    /// Remove what dead processes of a run left in shared memory.
-    Cleanup(train::CleanupArgs),
+    /// Remove what dead processes left in shared memory, and say what.
+    Cleanup(cleanup::Args),
     /// The paper's gridworld study (§5, Fig. 1-3, App. C): tabular LNT over seeds and Q_min values.
     Gridworld(gridworld_study::Args),
     /// The paper's figures as grids of training runs over seeds, resumable; results stored.
@@ -35,7 +35,7 @@ fn main() -> ExitCode {
     };
     finish(match cli.command {
         Command::Train(args) => train::run(&args),
-        Command::Cleanup(args) => train::cleanup(&args),
+        Command::Cleanup(args) => cleanup::run(&args),
         Command::Gridworld(args) => gridworld_study::run(&args),
         Command::BenchNn(args) => bench_nn::run(&args),
         Command::Experiment(args) => experiment::run(&args),

@@ -134,7 +134,6 @@ pub struct Args {
 /// `lnt-learner train`.
 pub fn run(args: &Args) -> Result<(), Failure> {
     quiet_logs();
-    lnt_shared::ipc::stop_on_hangup();
     let (config, dir, resumed) = run_dir::prepare(args)?;
     let run = RunName::new(&config.run.name)?;
     let ending = if config.run.inline {
@@ -264,22 +263,4 @@ fn finish(config: &TrainConfig, dir: &Path, ending: Ending) -> Result<(), Failur
         "a signal (SIGINT, SIGTERM, SIGHUP or SIGQUIT) ended the run at {} of {} env steps; the checkpoint is saved: {resume}",
         s.total_env_steps, config.run.steps
     )))
-}
-
-/// Flags of `lnt-learner cleanup`.
-#[derive(clap::Args, Debug, Clone)]
-pub struct CleanupArgs {
-    /// The run whose stale shared memory to remove.
-    #[arg(long)]
-    pub run_name: String,
-}
-
-/// `lnt-learner cleanup`: removes what dead processes of a run left in shared memory (creating
-/// a node cleans up every dead node's resources).
-pub fn cleanup(args: &CleanupArgs) -> Result<(), Failure> {
-    quiet_logs();
-    let run = RunName::new(&args.run_name)?;
-    let node = node::<ipc::Service>(&run, "cleanup")?;
-    let _ = node.try_cleanup_dead_nodes();
-    Ok(())
 }

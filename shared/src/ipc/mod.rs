@@ -8,7 +8,7 @@
 pub mod messages;
 pub mod services;
 
-use iceoryx2::node::{Node, NodeBuilder, NodeState, NodeView};
+use iceoryx2::node::{Node, NodeBuilder, NodeState, NodeView, NodeWaitFailure};
 use iceoryx2::prelude::{CallbackProgression, Config, NodeName};
 use iceoryx2::service::Service;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -56,18 +56,21 @@ impl RunName {
 }
 
 /// The node of one process of a run, named `lnt/<run>/<role>` so that others can tell whether
-/// it is alive.
+/// it is alive. The first one a process makes also makes termination signals stop its loops
+/// (see `catch_termination`).
 pub fn node<S: Service>(run: &RunName, role: &str) -> Result<Node<S>, IpcError> {
     let name = format!("lnt/{}/{role}", run.as_str());
     let node_name = NodeName::new(&name).map_err(|e| IpcError(format!("node name '{name}': {e:?}")))?;
-    NodeBuilder::new()
+    let node = NodeBuilder::new()
         .name(&node_name)
         .create::<S>()
-        .map_err(|e| IpcError(format!("cannot create the iceoryx2 node '{name}': {e:?}")))
+        .map_err(|e| IpcError(format!("cannot create the iceoryx2 node '{name}': {e:?}")))?;
+    static CAUGHT: std::sync::Once = std::sync::Once::new();
+    CAUGHT.call_once(|| catch_termination(&node));
+    Ok(node)
 }
 
-/// A termination request (SIGINT or SIGTERM, and SIGHUP or SIGQUIT after [`stop_on_hangup`])
-/// seen by any wait of this process.
+/// A termination request (SIGINT, SIGTERM, SIGHUP or SIGQUIT) seen by any wait of this process.
 static TERMINATION: AtomicBool = AtomicBool::new(false);
 
 /// A termination signal asked this process to stop.
@@ -84,13 +87,19 @@ pub fn wait<S: Service>(node: &Node<S>, pause: Duration) -> Result<(), Stopped> 
     if termination_requested() {
         return Err(Stopped);
     }
-    // A wait fails on a termination request and when a signal cuts its sleep short; both stop
-    // the process, as its loops have always done.
-    if node.wait(pause).is_err() {
-        TERMINATION.store(true, Ordering::SeqCst);
-        return Err(Stopped);
+    match node.wait(pause) {
+        // A request iceoryx2's own handlers took (before `catch_termination`, or in a process
+        // whose nodes were made elsewhere).
+        Err(NodeWaitFailure::TerminationRequest) => TERMINATION.store(true, Ordering::SeqCst),
+        // A signal cut the sleep short: a termination signal has set the request by now; any
+        // other (SIGCONT after SIGSTOP, say) does not stop the process.
+        Err(NodeWaitFailure::Interrupt) | Ok(()) => {}
     }
-    Ok(())
+    if termination_requested() {
+        Err(Stopped)
+    } else {
+        Ok(())
+    }
 }
 
 /// Whether a wait of this process has seen a termination request.
@@ -98,23 +107,41 @@ pub fn termination_requested() -> bool {
     TERMINATION.load(Ordering::SeqCst)
 }
 
-extern "C" fn on_hangup(_: libc::c_int) {
+extern "C" fn on_termination(_: libc::c_int) {
     TERMINATION.store(true, Ordering::SeqCst);
 }
 
-/// Makes SIGHUP (the terminal or the SSH connection closed) and SIGQUIT request termination, as
-/// iceoryx2 makes SIGINT and SIGTERM do: the process's loops stop at their next [`wait`] and the
-/// run saves itself, where by default both signals would end the process at once. For
-/// processes whose loops wait with [`wait`] only.
-pub fn stop_on_hangup() {
-    for sig in [libc::SIGHUP, libc::SIGQUIT] {
+/// Makes SIGINT, SIGTERM, SIGHUP (the terminal or the SSH connection closed) and SIGQUIT set
+/// this process's termination request, which every [`wait`] then sees. Done once, by [`node`]
+/// when it makes the process's first node.
+///
+/// iceoryx2 installs handlers of its own on its first wait, for these signals and eight more
+/// (SIGCONT, SIGTSTP, SIGUSR1, …), and keeps only the last signal that came: a SIGQUIT or a
+/// SIGCONT after a SIGTERM erased the request, and the run trained on. So its handlers are
+/// installed first (one wait) and then replaced here for the four that stop a run; the job-control
+/// signals get their default action back (Ctrl-Z stops the process again).
+fn catch_termination<S: Service>(node: &Node<S>) {
+    if node.wait(Duration::ZERO).is_err() {
+        TERMINATION.store(true, Ordering::SeqCst);
+    }
+    let handler = on_termination as *const () as usize;
+    for (sig, action) in [
+        (libc::SIGINT, handler),
+        (libc::SIGTERM, handler),
+        (libc::SIGHUP, handler),
+        (libc::SIGQUIT, handler),
+        (libc::SIGTSTP, libc::SIG_DFL),
+        (libc::SIGTTIN, libc::SIG_DFL),
+        (libc::SIGTTOU, libc::SIG_DFL),
+    ] {
         // SAFETY: the handler only stores to an atomic, which is async-signal-safe; the
-        // sigaction struct is fully initialised before the call.
+        // sigaction struct is fully initialised before the call. No SA_RESTART: a signal cuts
+        // a wait's sleep short.
         unsafe {
-            let mut action: libc::sigaction = std::mem::zeroed();
-            action.sa_sigaction = on_hangup as *const () as usize;
-            libc::sigemptyset(&mut action.sa_mask);
-            libc::sigaction(sig, &action, std::ptr::null_mut());
+            let mut a: libc::sigaction = std::mem::zeroed();
+            a.sa_sigaction = action;
+            libc::sigemptyset(&mut a.sa_mask);
+            libc::sigaction(sig, &a, std::ptr::null_mut());
         }
     }
 }
@@ -141,6 +168,48 @@ pub fn is_alive<S: Service>(run: &RunName, role: &str) -> bool {
         CallbackProgression::Continue
     });
     alive || listed.is_err()
+}
+
+/// What [`remove_dead`] removed.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct Removed {
+    /// The runs (`lnt/<run>/...`) whose dead processes left something, sorted, each once.
+    pub runs: Vec<String>,
+    /// Dead nodes whose resources were removed.
+    pub nodes: u64,
+    /// Dead nodes whose resources could not be removed, with iceoryx2's reason for each.
+    pub failed: Vec<String>,
+}
+
+/// Removes what dead nodes of lnt's runs (`lnt/<run>/<role>`) left behind (their shared memory
+/// and node files), and says whose it was. A node whose process lives is never touched, nor one
+/// without readable details (caught while it is being made, or another program's).
+pub fn remove_dead<S: Service>() -> Result<Removed, IpcError> {
+    let mut removed = Removed::default();
+    Node::<S>::list(Config::global_config(), |state| {
+        if let NodeState::Dead(view) = state {
+            let run = view.details().as_ref().and_then(|d| {
+                let name = d.name().as_str();
+                name.strip_prefix("lnt/")
+                    .and_then(|rest| rest.split('/').next())
+                    .map(String::from)
+            });
+            if let Some(run) = run {
+                match view.try_remove_stale_resources() {
+                    Ok(_) => {
+                        removed.nodes += 1;
+                        removed.runs.push(run);
+                    }
+                    Err(e) => removed.failed.push(format!("{e:?}")),
+                }
+            }
+        }
+        CallbackProgression::Continue
+    })
+    .map_err(|e| IpcError(format!("cannot list the iceoryx2 nodes: {e:?}")))?;
+    removed.runs.sort();
+    removed.runs.dedup();
+    Ok(removed)
 }
 
 #[cfg(test)]

@@ -1,18 +1,19 @@
-//! A run whose terminal goes away (the window or the SSH connection closed: SIGHUP, and every
-//! later write to the terminal failing) and a run sent SIGQUIT stop as Ctrl-C stops them: the
-//! checkpoint and the summary saved, exit code 130, no process and no shared-memory file left.
-//! A test binary of its own, so that no other test's shared memory comes and goes meanwhile.
+//! What runs leave behind. A run whose terminal goes away (the window or the SSH connection
+//! closed: SIGHUP, and every later write to the terminal failing) and a run sent SIGQUIT stop as
+//! Ctrl-C stops them: the checkpoint and the summary saved, exit code 130, no process and no
+//! shared-memory file left. What a killed learner leaves, `deploy/lnt cleanup` removes. A test
+//! binary of its own, so that no other test's shared memory comes and goes meanwhile.
 
 use lnt_tests::{
-    assert_nothing_left, bin, processes_of, root, scratch, send_signal, shm_files, spawn_deploy, summary,
-    train_args,
+    assert_nothing_left, bin, deploy, processes_of, ready_learner, root, scratch, send_signal, shm_files,
+    spawn_deploy, stdout, summary, train_args,
 };
 use std::os::fd::{FromRawFd, OwnedFd};
 use std::os::unix::process::{CommandExt, ExitStatusExt};
 use std::path::Path;
 use std::process::{Command, Stdio};
-use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 fn wait_for_actors(dir: &Path, n: usize) {
@@ -43,8 +44,13 @@ fn assert_stopped_and_saved(dir: &Path, what: &str) {
     );
 }
 
+/// The tests of this binary one at a time: each compares the shared-memory files with what
+/// was there before it.
+static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
+
 #[test]
 fn a_closed_terminal_and_sigquit_stop_the_run_and_keep_its_checkpoint() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     bin("lnt-learner");
     let before = shm_files();
 
@@ -153,4 +159,35 @@ fn a_closed_terminal_and_sigquit_stop_the_run_and_keep_its_checkpoint() {
     assert!(err.contains("--resume"), "says how to go on: {err}");
     assert_stopped_and_saved(&dir, "SIGQUIT");
     assert_nothing_left(&dir, &before);
+}
+
+#[test]
+fn cleanup_removes_what_a_killed_learner_left_and_says_so() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let dir = scratch("cleanup");
+    let before = shm_files();
+    let mut learner = ready_learner(&dir.join("run"), &dir.join("launch"), &[]);
+    send_signal("-9", &learner.id().to_string());
+    let _ = learner.wait();
+    let left: Vec<String> = shm_files().difference(&before).cloned().collect();
+    assert!(!left.is_empty(), "a killed learner leaves its shared memory");
+    let config = std::fs::read_to_string(dir.join("run/config.toml")).unwrap();
+    let name = config
+        .lines()
+        .find_map(|l| l.strip_prefix("name = "))
+        .expect("the run's name")
+        .trim_matches('"')
+        .to_string();
+    let out = deploy(&["cleanup"]);
+    assert_eq!(out.status.code(), Some(0));
+    let text = stdout(&out);
+    assert!(text.contains("removed what") && text.contains(&name), "{text}");
+    let still: Vec<&String> = left.iter().filter(|f| shm_files().contains(*f)).collect();
+    assert!(still.is_empty(), "removed: {still:?}");
+    let again = deploy(&["cleanup"]);
+    assert!(
+        stdout(&again).contains("nothing to clean up"),
+        "{}",
+        stdout(&again)
+    );
 }
