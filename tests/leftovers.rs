@@ -6,7 +6,7 @@
 
 use lnt_tests::{
     assert_nothing_left, bin, deploy, processes_of, ready_learner, root, scratch, send_signal, shm_files,
-    spawn_deploy, stdout, summary, train_args,
+    stdout, summary, train_args,
 };
 use std::os::fd::{FromRawFd, OwnedFd};
 use std::os::unix::process::{CommandExt, ExitStatusExt};
@@ -31,6 +31,15 @@ fn wait_for_actors(dir: &Path, n: usize) {
         std::thread::sleep(Duration::from_millis(100));
     }
     std::thread::sleep(Duration::from_secs(2));
+}
+
+/// Gives the termination signals their default action (a test run under `nohup` or in the
+/// background starts with some ignored, which its children would inherit). For `pre_exec`.
+fn default_signals() {
+    for sig in [libc::SIGHUP, libc::SIGINT, libc::SIGQUIT, libc::SIGTERM] {
+        // SAFETY: signal is async-signal-safe.
+        unsafe { libc::signal(sig, libc::SIG_DFL) };
+    }
 }
 
 fn assert_stopped_and_saved(dir: &Path, what: &str) {
@@ -83,13 +92,15 @@ fn a_closed_terminal_and_sigquit_stop_the_run_and_keep_its_checkpoint() {
         .stdin(tty(slave))
         .stdout(tty(slave))
         .stderr(tty(slave));
-    // SAFETY: setsid and ioctl are async-signal-safe; the child makes the terminal its own
-    // controlling terminal, as a login shell has it.
+    // SAFETY: setsid, ioctl and signal are async-signal-safe; the child makes the terminal its
+    // own controlling terminal, and starts with every signal's default action, as a login
+    // shell on a new terminal does.
     unsafe {
         cmd.pre_exec(|| {
             if libc::setsid() < 0 || libc::ioctl(0, libc::TIOCSCTTY, 0) < 0 {
                 return Err(std::io::Error::last_os_error());
             }
+            default_signals();
             Ok(())
         });
     }
@@ -150,7 +161,20 @@ fn a_closed_terminal_and_sigquit_stop_the_run_and_keep_its_checkpoint() {
     // SIGQUIT (Ctrl-\) reaches the whole process group.
     let dir = scratch("sigquit");
     let d = dir.to_str().unwrap();
-    let child = spawn_deploy(&train_args(d, &["--steps", "100000", "--actors", "2"]), true);
+    let mut cmd = Command::new(root().join("deploy/lnt"));
+    cmd.args(train_args(d, &["--steps", "100000", "--actors", "2"]))
+        .env("LNT_SKIP_BUILD", "1")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .process_group(0);
+    // SAFETY: signal is async-signal-safe.
+    unsafe {
+        cmd.pre_exec(|| {
+            default_signals();
+            Ok(())
+        });
+    }
+    let child = cmd.spawn().expect("deploy/lnt starts");
     wait_for_actors(&dir, 2);
     send_signal("-QUIT", &format!("-{}", child.id()));
     let out = child.wait_with_output().expect("deploy/lnt ends");

@@ -119,17 +119,28 @@ extern "C" fn on_termination(_: libc::c_int) {
 /// (SIGCONT, SIGTSTP, SIGUSR1, …), and keeps only the last signal that came: a SIGQUIT or a
 /// SIGCONT after a SIGTERM erased the request, and the run trained on. So its handlers are
 /// installed first (one wait) and then replaced here for the four that stop a run; the job-control
-/// signals get their default action back (Ctrl-Z stops the process again).
+/// signals get their default action back (Ctrl-Z stops the process again). SIGHUP and SIGQUIT
+/// stay ignored in a process that started with them ignored (`nohup`, a background job): it was
+/// asked to outlive its terminal.
 fn catch_termination<S: Service>(node: &Node<S>) {
+    let ignored = |sig: libc::c_int| {
+        // SAFETY: reads the current action into a zeroed struct; changes nothing.
+        unsafe {
+            let mut old: libc::sigaction = std::mem::zeroed();
+            libc::sigaction(sig, std::ptr::null(), &mut old) == 0 && old.sa_sigaction == libc::SIG_IGN
+        }
+    };
+    let handler = on_termination as *const () as usize;
+    let unless_ignored = |sig| if ignored(sig) { libc::SIG_IGN } else { handler };
+    let (hangup, quit) = (unless_ignored(libc::SIGHUP), unless_ignored(libc::SIGQUIT));
     if node.wait(Duration::ZERO).is_err() {
         TERMINATION.store(true, Ordering::SeqCst);
     }
-    let handler = on_termination as *const () as usize;
     for (sig, action) in [
         (libc::SIGINT, handler),
         (libc::SIGTERM, handler),
-        (libc::SIGHUP, handler),
-        (libc::SIGQUIT, handler),
+        (libc::SIGHUP, hangup),
+        (libc::SIGQUIT, quit),
         (libc::SIGTSTP, libc::SIG_DFL),
         (libc::SIGTTIN, libc::SIG_DFL),
         (libc::SIGTTOU, libc::SIG_DFL),
