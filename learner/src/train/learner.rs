@@ -216,25 +216,17 @@ impl<S: Service> Learner<S> {
             ))
             .into());
         }
-        let refused =
-            |agent: &str, e: String| CheckpointError(format!("the checkpoint's {agent} agent: {e}"));
-        self.forward
-            .agent
-            .restore(saved.forward)
-            .map_err(|e| refused("forward", e))?;
-        self.reset
-            .agent
-            .restore(saved.reset)
-            .map_err(|e| refused("reset", e))?;
         let (forward_stats, reset_stats) = saved.obs_stats;
-        self.forward
-            .agent
-            .restore_obs_stats(forward_stats)
-            .map_err(|e| refused("forward", e))?;
-        self.reset
-            .agent
-            .restore_obs_stats(reset_stats)
-            .map_err(|e| refused("reset", e))?;
+        let agents = [
+            ("forward", &mut self.forward.agent, saved.forward, forward_stats),
+            ("reset", &mut self.reset.agent, saved.reset, reset_stats),
+        ];
+        for (name, agent, state, stats) in agents {
+            agent
+                .restore(state)
+                .and_then(|()| agent.restore_obs_stats(stats))
+                .map_err(|e| CheckpointError(format!("the checkpoint's {name} agent: {e}")))?;
+        }
         self.replay = saved.replay;
         self.rng = saved.rng;
         for (view, c) in self.actors.iter_mut().zip(&saved.per_rank) {
