@@ -1,9 +1,10 @@
 //! Runs that stop before their end and go on: a crashed actor restarted by the supervisor, a
-//! dead learner, SIGINT and SIGTERM, and `--resume` from the checkpoint.
+//! dead learner restarted from its checkpoint (or given up), SIGINT and SIGTERM, and `--resume`
+//! from the checkpoint.
 
 use lnt_tests::{
     SHORT, bin, deploy, processes_of, ready_learner, refused, run, scratch, send_signal, spawn_deploy,
-    stderr, stdout, summary, train_args,
+    spawn_deploy_with, stderr, stdout, summary, train_args,
 };
 use serde_json::Value;
 use std::path::Path;
@@ -305,30 +306,90 @@ fn a_signal_in_the_first_moments_leaves_nothing_behind() {
     }
 }
 
-#[test]
-fn a_killed_learner_ends_the_run_with_code_1_and_says_so() {
-    bin("lnt-learner");
-    let dir = scratch("killed-learner");
-    let d = dir.to_str().unwrap();
-    let child = spawn_deploy(&train_args(d, &["--steps", "100000"]), false);
+/// The pid of the learner of the run in `dir` once an actor of it runs, and no other than `not`.
+fn running_learner(dir: &Path, not: &[String]) -> String {
     let started = Instant::now();
-    let learner = loop {
-        let listed = processes_of(&dir);
-        if listed.iter().any(|l| l.contains("lnt-actor")) {
-            let line = listed
-                .iter()
-                .find(|l| l.contains("lnt-learner"))
-                .expect("a learner")
-                .clone();
-            break line.split_whitespace().next().unwrap().to_string();
+    loop {
+        let listed = processes_of(dir);
+        let learner = listed
+            .iter()
+            .find(|l| l.contains("lnt-learner train"))
+            .map(|l| l.split_whitespace().next().unwrap().to_string());
+        if let Some(pid) = learner
+            && listed.iter().any(|l| l.contains("lnt-actor"))
+            && !not.contains(&pid)
+        {
+            return pid;
         }
         assert!(
             started.elapsed() < Duration::from_secs(60),
-            "the actor never started"
+            "no (new) learner with an actor: {listed:?}"
         );
-        std::thread::sleep(Duration::from_millis(100));
-    };
-    send_signal("-9", &learner);
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
+#[test]
+fn a_killed_learner_is_restarted_from_its_checkpoint_and_the_run_ends_at_its_budget() {
+    bin("lnt-learner");
+    let dir = scratch("restarted-learner");
+    let d = dir.to_str().unwrap();
+    let args = train_args(d, &["--steps", "3000", "--set", "learner.checkpoint_every_s=1"]);
+    let child = spawn_deploy(&args, false);
+    let first = running_learner(&dir, &[]);
+    // Past the first periodic checkpoint, with env steps in it.
+    let started = Instant::now();
+    while !std::fs::read_to_string(dir.join("metrics.csv")).is_ok_and(|m| m.lines().count() > 2) {
+        assert!(started.elapsed() < Duration::from_secs(60), "no metrics");
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    std::thread::sleep(Duration::from_millis(1200));
+    send_signal("-9", &first);
+    let out = child.wait_with_output().expect("deploy/lnt ends");
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(0), "{err}");
+    assert!(
+        err.contains("killed by signal 9") && err.contains("restarting it from its last checkpoint"),
+        "{err}"
+    );
+    let s = summary(&dir);
+    assert_eq!(s["total_env_steps"], 3000, "the budget is exact: {s}");
+    let evals = s["eval_history"].as_array().unwrap();
+    assert_eq!(evals.last().unwrap()[0], 3000, "{evals:?}");
+    assert!(processes_of(&dir).is_empty(), "{:?}", processes_of(&dir));
+}
+
+#[test]
+fn a_learner_that_dies_again_at_once_is_given_up() {
+    bin("lnt-learner");
+    let dir = scratch("doomed-learner");
+    let d = dir.to_str().unwrap();
+    let child = spawn_deploy(&train_args(d, &["--steps", "100000"]), false);
+    let first = running_learner(&dir, &[]);
+    send_signal("-9", &first);
+    let second = running_learner(&dir, std::slice::from_ref(&first));
+    send_signal("-9", &second);
+    let out = child.wait_with_output().expect("deploy/lnt ends");
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("restart 1 of") && err.contains("not restarting it again") && err.contains("--resume"),
+        "{err}"
+    );
+    assert!(processes_of(&dir).is_empty(), "{:?}", processes_of(&dir));
+}
+
+#[test]
+fn a_killed_learner_ends_the_run_with_code_1_and_says_so_when_restarts_are_off() {
+    bin("lnt-learner");
+    let dir = scratch("killed-learner");
+    let d = dir.to_str().unwrap();
+    let child = spawn_deploy_with(
+        &train_args(d, &["--steps", "100000"]),
+        false,
+        &[("LNT_MAX_LEARNER_RESTARTS", "0")],
+    );
+    send_signal("-9", &running_learner(&dir, &[]));
     let out = child.wait_with_output().expect("deploy/lnt ends");
     let err = stderr(&out);
     assert_eq!(out.status.code(), Some(1), "{err}");

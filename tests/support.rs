@@ -119,9 +119,15 @@ pub fn processes_of(dir: &Path) -> Vec<String> {
 /// `deploy/lnt ARGS` started in the background with the built binaries, its output piped; with
 /// `own_group`, in a process group of its own (the group a terminal's Ctrl-C reaches).
 pub fn spawn_deploy(args: &[&str], own_group: bool) -> std::process::Child {
+    spawn_deploy_with(args, own_group, &[])
+}
+
+/// [`spawn_deploy`] with the environment variables `env` set.
+pub fn spawn_deploy_with(args: &[&str], own_group: bool, env: &[(&str, &str)]) -> std::process::Child {
     use std::os::unix::process::CommandExt;
     let mut c = Command::new(root().join("deploy/lnt"));
     c.args(args)
+        .envs(env.iter().copied())
         .env("LNT_SKIP_BUILD", "1")
         .stdout(Stdio::piped())
         .stderr(Stdio::piped());

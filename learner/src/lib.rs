@@ -12,6 +12,7 @@
 //! - [`operator`]: answers the actors' hard-reset requests (the simulator, or a person).
 //! - [`cleanup`]: removes what dead processes left in shared memory (`lnt cleanup`).
 
+pub mod bench_checkpoint;
 pub mod bench_nn;
 pub mod cleanup;
 pub mod ddpg;

@@ -1,7 +1,7 @@
 //! `lnt-learner`: trains the agents. Each subcommand is one job; `deploy/lnt` dispatches to them.
 
 use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
-use lnt_learner::{bench_nn, cleanup, experiment, gridworld_study, train};
+use lnt_learner::{bench_checkpoint, bench_nn, cleanup, experiment, gridworld_study, train};
 use lnt_shared::cli::{command_line, finish};
 use std::process::ExitCode;
 
@@ -25,6 +25,8 @@ enum Command {
     Experiment(experiment::Args),
     /// Network benchmark: DDPG updates/s against the GEMM peak, the abort check, the actor (JSON).
     BenchNn(bench_nn::Args),
+    /// Checkpoint benchmark: the learner time of a checkpoint with a full replay (JSON).
+    BenchCheckpoint(bench_checkpoint::Args),
 }
 
 fn main() -> ExitCode {
@@ -38,6 +40,7 @@ fn main() -> ExitCode {
         Command::Cleanup(args) => cleanup::run(&args),
         Command::Gridworld(args) => gridworld_study::run(&args),
         Command::BenchNn(args) => bench_nn::run(&args),
+        Command::BenchCheckpoint(args) => bench_checkpoint::run(&args),
         Command::Experiment(args) => experiment::run(&args),
     })
 }

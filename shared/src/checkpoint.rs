@@ -117,16 +117,38 @@ impl CheckpointWriter {
         self.tmp.join(name)
     }
 
-    /// Writes `bytes` as the file `name`.
-    pub fn add_bytes(&mut self, name: &str, bytes: &[u8]) -> std::io::Result<()> {
+    /// Writes `bytes` as the file `name`; returns its entry.
+    pub fn add_bytes(&mut self, name: &str, bytes: &[u8]) -> std::io::Result<FileEntry> {
         let mut f = File::create(self.path(name))?;
         f.write_all(bytes)?;
         f.sync_all()?;
-        self.files.push(FileEntry {
+        let entry = FileEntry {
             name: name.into(),
             bytes: bytes.len() as u64,
             crc32c: crc32c::crc32c(bytes),
-        });
+        };
+        self.files.push(entry.clone());
+        Ok(entry)
+    }
+
+    /// Keeps the file `entry` names from the checkpoint this one replaces, unchanged: a hard
+    /// link to it (a copy where the file system has none), so that nothing is written. Files
+    /// are never written again once listed, so the link shares no later change. Fails, with
+    /// nothing added, if the previous checkpoint has no such file of that size; the caller
+    /// then writes it.
+    pub fn keep(&mut self, entry: &FileEntry) -> std::io::Result<()> {
+        let (from, to) = (self.dir.join(&entry.name), self.path(&entry.name));
+        if fs::metadata(&from)?.len() != entry.bytes {
+            return Err(std::io::Error::other(format!(
+                "{} is not the file the last checkpoint listed",
+                from.display()
+            )));
+        }
+        if fs::hard_link(&from, &to).is_err() {
+            fs::copy(&from, &to)?;
+            File::open(&to)?.sync_all()?;
+        }
+        self.files.push(entry.clone());
         Ok(())
     }
 

@@ -311,7 +311,7 @@ impl TrainConfig {
                     EvalPolicy::Forward
                 },
                 reset_eval_attempts: default_reset_eval_attempts(),
-                checkpoint_every_s: 300,
+                checkpoint_every_s: 60,
                 report_every_s: 2.0,
             },
         };

@@ -62,6 +62,11 @@ const KEY_NEUTRAL: &[(&str, &str)] = &[
     ("reset.normalize_obs", "false"),
 ];
 
+/// Settings that do not change what a run learns or measures (how often it writes its
+/// checkpoint), hashed at the value they had when the first runs were stored, whatever they are:
+/// a new default of one neither starts the stored runs again nor splits them.
+const KEY_FIXED: &[(&str, &str)] = &[("learner.checkpoint_every_s", "300")];
+
 /// `section.key = value` lines of a TOML table, nested tables flattened, sorted.
 fn flatten(prefix: &str, table: &toml::Table, out: &mut Vec<String>) {
     for (k, v) in table {
@@ -78,11 +83,20 @@ fn flatten(prefix: &str, table: &toml::Table, out: &mut Vec<String>) {
 }
 
 /// The key of a resolved configuration: the hash of its settings, flattened and sorted, without
-/// the run name and the settings at their [`KEY_NEUTRAL`] values.
+/// the run name and the settings at their [`KEY_NEUTRAL`] values, the [`KEY_FIXED`] settings at
+/// their fixed values.
 pub fn config_key(config: &TrainConfig) -> String {
     let table: toml::Table = toml::from_str(&config.to_toml()).expect("a configuration's TOML parses");
     let mut lines = Vec::new();
     flatten("", &table, &mut lines);
+    for line in &mut lines {
+        if let Some((k, v)) = KEY_FIXED
+            .iter()
+            .find(|(k, _)| line.starts_with(&format!("{k} = ")))
+        {
+            *line = format!("{k} = {v}");
+        }
+    }
     lines.retain(|l| {
         !l.starts_with("run.name = ") && !KEY_NEUTRAL.iter().any(|(k, v)| *l == format!("{k} = {v}"))
     });
@@ -290,6 +304,12 @@ mod tests {
         let b = train::run_dir::resolve_named(&parsed.args, "b").unwrap();
         assert_eq!(config_key(&a), config_key(&b));
         assert_eq!(config_key(&a), train_key(&flags).unwrap());
+        a.learner.checkpoint_every_s += 17;
+        assert_eq!(
+            config_key(&a),
+            config_key(&b),
+            "how often a run writes its checkpoint"
+        );
         a.run.seed = 4;
         assert_ne!(config_key(&a), config_key(&b));
     }

@@ -201,8 +201,10 @@ impl MetricsSink {
     /// crashed, would repeat env steps) and appends; a new run starts the CSV afresh.
     pub fn open(dir: &Path, resumed_at: Option<u64>) -> std::io::Result<Self> {
         let path = dir.join("metrics.csv");
+        // A learner that died before its first row left the file empty: it starts again.
+        let has_rows = std::fs::metadata(&path).is_ok_and(|m| m.len() > 0);
         let append = match resumed_at {
-            Some(at) if path.exists() => {
+            Some(at) if has_rows => {
                 keep_rows_up_to(&path, at)?;
                 true
             }
@@ -235,10 +237,13 @@ impl MetricsSink {
 /// Rewrites the CSV at `path` without its rows past `env_steps` (atomically: a new file renamed
 /// over the old one), under the current [`MetricsRow::header`]: a column the file lacks (it was
 /// written by an older lnt) is empty in its rows. A file whose header lacks `env_steps` is
-/// refused by name.
+/// refused by name. A last row cut short (the learner died while writing it) is dropped.
 fn keep_rows_up_to(path: &Path, env_steps: u64) -> std::io::Result<()> {
     let bad = |what: String| std::io::Error::other(format!("'{}': {what}", path.display()));
-    let mut reader = csv::Reader::from_path(path).map_err(|e| bad(e.to_string()))?;
+    let mut reader = csv::ReaderBuilder::new()
+        .flexible(true)
+        .from_path(path)
+        .map_err(|e| bad(e.to_string()))?;
     let header = reader.headers().map_err(|e| bad(e.to_string()))?.clone();
     let column = header
         .iter()
@@ -249,8 +254,22 @@ fn keep_rows_up_to(path: &Path, env_steps: u64) -> std::io::Result<()> {
     let tmp = path.with_extension("csv.tmp");
     let mut writer = csv::Writer::from_path(&tmp).map_err(|e| bad(e.to_string()))?;
     writer.write_record(&now).map_err(|e| bad(e.to_string()))?;
-    for record in reader.records() {
-        let record = record.map_err(|e| bad(e.to_string()))?;
+    let records = reader
+        .records()
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| bad(e.to_string()))?;
+    let cut = records.last().is_some_and(|r| r.len() < header.len());
+    for (i, record) in records.iter().enumerate() {
+        if record.len() != header.len() {
+            if cut && i + 1 == records.len() {
+                break;
+            }
+            return Err(bad(format!(
+                "a row of {} fields under a header of {}: {record:?}",
+                record.len(),
+                header.len()
+            )));
+        }
         let at: u64 = record
             .get(column)
             .and_then(|v| v.parse().ok())
@@ -350,6 +369,41 @@ mod tests {
         assert_eq!(&rows[1][1], "600");
         let records = tensorboard::read_records(&tb[0].path()).unwrap();
         assert!(records.len() > 10);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_learner_that_died_writing_its_metrics_resumes_them() {
+        let dir = std::env::temp_dir().join(format!("lnt-metrics-died-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("metrics.csv");
+        let rows = |text: &str| {
+            std::fs::write(&path, text).unwrap();
+            let mut sink = MetricsSink::open(&dir, Some(500))?;
+            sink.write(&MetricsRow {
+                env_steps: 600,
+                ..Default::default()
+            })?;
+            drop(sink);
+            let mut reader = csv::Reader::from_path(&path).unwrap();
+            Ok::<_, std::io::Error>(
+                reader
+                    .records()
+                    .map(|r| r.unwrap()[1].to_string())
+                    .collect::<Vec<_>>(),
+            )
+        };
+        // Before its first row: an empty file.
+        assert_eq!(rows("").unwrap(), ["600"]);
+        // In the middle of a row: the part written goes.
+        assert_eq!(
+            rows("wall_s,env_steps,hard_resets\n1.5,100,2\n3.0,4").unwrap(),
+            ["100", "600"]
+        );
+        // A short row before the last is damage, not a crash: refused by name.
+        let e = rows("wall_s,env_steps,hard_resets\n1.5,100\n3.0,400,4\n").unwrap_err();
+        assert!(e.to_string().contains("a row of 2 fields"), "{e}");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -1,13 +1,16 @@
 //! Writing a training run's checkpoint (the format and the reading are in
 //! `lnt_shared::checkpoint`): the parameter snapshot the evaluator reads, both agents with their
 //! targets and optimizer moments, the replay, the learner's sampling stream, and the counters.
+//! The replay goes in segments, of which a checkpoint writes only those that changed since the
+//! previous one ([`crate::replay::segments`]).
 
 use super::error::TrainError;
 use super::learner::Learner;
 use super::report::HistoryPoint;
 use crate::ddpg::AgentState;
 use crate::ddpg::obs_norm::ObsStats;
-use crate::replay::Replay;
+use crate::replay::segments::{self, SegmentWrites};
+use crate::replay::{Replay, SavedReplay};
 use iceoryx2::service::Service;
 use lnt_controller::Counters;
 use lnt_seeding::Rng;
@@ -23,6 +26,7 @@ const RESET_FILE: &str = "reset.bin";
 /// that checkpoints of the other runs keep their files).
 const FORWARD_OBS_FILE: &str = "forward_obs_stats.bin";
 const RESET_OBS_FILE: &str = "reset_obs_stats.bin";
+/// The replay in one file, as the checkpoints of earlier builds hold it.
 const REPLAY_FILE: &str = "replay.bin";
 const RNG_FILE: &str = "rng.bin";
 
@@ -31,14 +35,16 @@ fn encode<T: serde::Serialize>(value: &T) -> Result<Vec<u8>, TrainError> {
         .map_err(|e| TrainError::Io(format!("cannot encode the checkpoint: {e}")))
 }
 
-/// Writes `run_dir/checkpoint` atomically.
+/// Writes `run_dir/checkpoint` atomically; `saved` is what the checkpoint it replaces holds of
+/// the replay (the default: nothing). Returns what the new one holds and what was written.
 pub fn write<S: Service>(
     run_dir: &Path,
     learner: &Learner<S>,
+    saved: &SavedReplay,
     eval_history: &[(u64, f64)],
     history: &[HistoryPoint],
     wall_s: f64,
-) -> Result<(), TrainError> {
+) -> Result<(SavedReplay, SegmentWrites), TrainError> {
     let dir = run_dir.join("checkpoint");
     let err = |e: std::io::Error| {
         TrainError::Io(format!("cannot write the checkpoint in '{}': {e}", dir.display()))
@@ -58,8 +64,7 @@ pub fn write<S: Service>(
         }
     }
     w.add_bytes(RNG_FILE, &encode(learner.rng())?).map_err(err)?;
-    learner.replay().save(&w.path(REPLAY_FILE))?;
-    w.add_written(REPLAY_FILE).map_err(err)?;
+    let (saved, writes) = learner.replay().write_segments(&mut w, saved)?;
     let (fu, ru) = learner.updates();
     w.commit(Manifest {
         format: 0,
@@ -87,7 +92,8 @@ pub fn write<S: Service>(
         wall_s,
         files: Vec::new(),
     })
-    .map_err(err)
+    .map_err(err)?;
+    Ok((saved, writes))
 }
 
 /// Restores both agents, the replay and the counts of `checkpoint` into `learner` (whose
@@ -127,13 +133,23 @@ pub fn restore<S: Service>(checkpoint: &Checkpoint, learner: &mut Learner<S>) ->
         forward: decode::<AgentState>(checkpoint, FORWARD_FILE)?,
         reset: decode::<AgentState>(checkpoint, RESET_FILE)?,
         obs_stats: (stats(FORWARD_OBS_FILE)?, stats(RESET_OBS_FILE)?),
-        replay: Replay::load(&checkpoint.verified_path(REPLAY_FILE)?, obs, act)
-            .map_err(|e| CheckpointError(e.0))?,
+        replay: read_replay(checkpoint, obs, act)?,
         rng: decode(checkpoint, RNG_FILE)?,
         owed: m.owed_updates,
         per_rank: m.actor_counters.clone(),
         snapshot_version: m.snapshot_version,
     })
+}
+
+/// The replay of `checkpoint`: in segments, or in the one file of earlier builds.
+fn read_replay(checkpoint: &Checkpoint, obs: usize, act: usize) -> Result<Replay, CheckpointError> {
+    let lists = |name: &str| checkpoint.manifest.files.iter().any(|f| f.name == name);
+    let replay = if lists(segments::HEADER_FILE) || !lists(REPLAY_FILE) {
+        Replay::read_segments(checkpoint, obs, act)
+    } else {
+        Replay::load(&checkpoint.verified_path(REPLAY_FILE)?, obs, act)
+    };
+    replay.map_err(|e| CheckpointError(e.0))
 }
 
 /// What a checkpoint gives back to a learner.

@@ -203,7 +203,7 @@ fn open_session<S: Service>(
     learner: &Learner<S>,
     resumed: Option<&Checkpoint>,
 ) -> Result<Session, Failure> {
-    Ok(Session::start(dir, learner, resumed.map(|c| &c.manifest))?)
+    Ok(Session::start(dir, learner, resumed)?)
 }
 
 /// Says that the learner is ready: in the launch file the deploy script waits for, or to the

@@ -10,11 +10,12 @@ use super::progress::ProgressDisplay;
 use super::report::{HistoryPoint, TrainSummary};
 use crate::metrics::recent::Recent;
 use crate::metrics::{MetricsRow, MetricsSink};
+use crate::replay::SavedReplay;
 use iceoryx2::service::Service;
 use lnt_evaluator::protocol::{Evaluation, Evaluator};
 use lnt_evaluator::reset_check::ResetEvaluation;
 use lnt_seeding as seeding;
-use lnt_shared::checkpoint::Manifest;
+use lnt_shared::checkpoint::Checkpoint;
 use lnt_shared::profile;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
@@ -34,18 +35,23 @@ pub struct Session {
     last_report: (Instant, u64, u64),
     last_heartbeat: Instant,
     last_checkpoint: Instant,
+    /// What the last checkpoint holds of the replay: the segments the next one keeps.
+    saved_replay: SavedReplay,
     progress: ProgressDisplay,
     recent: Recent,
 }
 
 impl Session {
     /// Opens the run's files in `run_dir` and starts the evaluator thread; a resumed run goes on
-    /// from its checkpoint's history and clock.
+    /// from its checkpoint's history and clock (and its replay is the checkpoint's), a new run
+    /// writes its first checkpoint.
     pub fn start<S: Service>(
         run_dir: &Path,
         learner: &Learner<S>,
-        resumed: Option<&Manifest>,
+        resumed: Option<&Checkpoint>,
     ) -> Result<Self, TrainError> {
+        let saved_replay = resumed.map(SavedReplay::of).transpose()?.unwrap_or_default();
+        let resumed = resumed.map(|c| &c.manifest);
         let c = learner.config();
         let metrics = MetricsSink::open(run_dir, resumed.map(|m| m.env_steps)).map_err(|e| {
             TrainError::Io(format!("cannot open the metrics in '{}': {e}", run_dir.display()))
@@ -76,7 +82,8 @@ impl Session {
             None => (Vec::new(), Vec::new(), Duration::ZERO),
         };
         let steps = learner.counters().env_steps();
-        Ok(Session {
+        let fresh = resumed.is_none();
+        let mut session = Session {
             run_dir: run_dir.to_path_buf(),
             started: now.checked_sub(offset).unwrap_or(now),
             metrics,
@@ -87,9 +94,16 @@ impl Session {
             last_report: (now, 0, 0),
             last_heartbeat: now,
             last_checkpoint: now,
+            saved_replay,
             progress,
             recent: Recent::new(learner.counters()),
-        })
+        };
+        // A new run's first checkpoint (the fresh networks, an empty replay) costs nothing and
+        // makes a learner that dies at any moment resumable.
+        if fresh {
+            session.checkpoint(learner)?;
+        }
+        Ok(session)
     }
 
     /// Seconds since the run started.
@@ -149,14 +163,22 @@ impl Session {
         if now.duration_since(self.last_checkpoint).as_secs() >= learner.config().learner.checkpoint_every_s {
             self.last_checkpoint = now;
             let _s = profile::scope("learner", "checkpoint");
-            checkpointing::write(
-                &self.run_dir,
-                learner,
-                &self.eval_history,
-                &self.history,
-                self.wall_s(),
-            )?;
+            self.checkpoint(learner)?;
         }
+        Ok(())
+    }
+
+    /// Writes the checkpoint.
+    fn checkpoint<S: Service>(&mut self, learner: &Learner<S>) -> Result<(), TrainError> {
+        let (saved, _) = checkpointing::write(
+            &self.run_dir,
+            learner,
+            &self.saved_replay,
+            &self.eval_history,
+            &self.history,
+            self.wall_s(),
+        )?;
+        self.saved_replay = saved;
         Ok(())
     }
 
@@ -231,8 +253,8 @@ impl Session {
         };
         self.eval_history
             .extend(done.iter().map(|(at, e)| (*at, e.reward_per_step)));
+        self.checkpoint(learner)?;
         let wall_s = self.wall_s();
-        checkpointing::write(&self.run_dir, learner, &self.eval_history, &self.history, wall_s)?;
         let resets = done.last().and_then(|(_, e)| e.resets);
         self.report(learner, self.eval_history.last().map(|e| e.1), resets)?;
         self.progress.finish();

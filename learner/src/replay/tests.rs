@@ -173,7 +173,7 @@ fn bad_files_are_refused_with_a_clear_error() {
 /// A file as earlier builds wrote it: a header, and flags of one byte with bits of their own.
 fn legacy_file(flags: Vec<u8>, format: u32) -> Vec<u8> {
     let n = flags.len();
-    let old = legacy::Old {
+    let old = file::legacy::Old {
         obs_dim: 2,
         act_dim: 1,
         capacity: 4,
@@ -189,7 +189,7 @@ fn legacy_file(flags: Vec<u8>, format: u32) -> Vec<u8> {
         policy_version: (0..n as u64).collect(),
     };
     let payload = bincode::serde::encode_to_vec(&old, bincode::config::standard()).unwrap();
-    let sum = legacy::fnv1a(&payload);
+    let sum = file::legacy::fnv1a(&payload);
     let mut bytes = b"LNTRPLY\0".to_vec();
     bytes.extend_from_slice(&format.to_le_bytes());
     bytes.extend_from_slice(&(payload.len() as u64).to_le_bytes());
@@ -242,4 +242,144 @@ fn non_finite_entries_and_oversized_buffers_are_refused() {
     assert!(r.push(&padded).is_ok());
     let e = Replay::new(MAX_OBS + 1, 1, 4).unwrap_err().0;
     assert!(e.contains("larger than a record carries"), "{e}");
+}
+
+#[test]
+fn a_segment_changed_when_a_push_since_the_last_save_wrote_one_of_its_slots() {
+    // Ring of 10 slots, segments of 4: slots 0..4, 4..8, 8..10.
+    let changed = |from, to| {
+        (0..3)
+            .map(|k| segments::segment_changed(k, 4, 10, from, to))
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(changed(0, 0), [false, false, false]);
+    assert_eq!(changed(5, 5), [false, false, false]);
+    assert_eq!(changed(0, 1), [true, false, false]);
+    assert_eq!(changed(3, 5), [true, true, false]);
+    assert_eq!(changed(4, 8), [false, true, false]);
+    // Pushes 8..12 write slots 8, 9, 0, 1: they wrap.
+    assert_eq!(changed(8, 12), [true, false, true]);
+    assert_eq!(changed(19, 20), [false, false, true]);
+    assert_eq!(changed(25, 26), [false, true, false]);
+    // A whole ring of pushes or more rewrites everything.
+    assert_eq!(changed(5, 15), [true, true, true]);
+    assert_eq!(changed(5, 100), [true, true, true]);
+}
+
+/// A checkpoint directory of `run` holding `replay` written over `saved`, as a training run
+/// writes it.
+fn checkpoint_of(
+    run: &std::path::Path,
+    replay: &Replay,
+    saved: &SavedReplay,
+) -> (SavedReplay, segments::SegmentWrites) {
+    use lnt_shared::checkpoint::{CheckpointWriter, Manifest};
+    use lnt_shared::train_config::{Overrides, Preset, TrainConfig};
+    let mut w = CheckpointWriter::begin(&run.join("checkpoint")).unwrap();
+    let out = replay.write_segments(&mut w, saved).unwrap();
+    let config = TrainConfig::resolve(Preset::Quick, &Overrides::default(), "replay-test").unwrap();
+    w.commit(Manifest {
+        format: 0,
+        config,
+        env_steps: 0,
+        forward_updates: 0,
+        reset_updates: 0,
+        owed_updates: (0.0, 0.0),
+        snapshot_version: 0,
+        layout_hash: 0,
+        counters: Default::default(),
+        actor_counters: Vec::new(),
+        history: Vec::new(),
+        eval_history: Vec::new(),
+        wall_s: 0.0,
+        files: Vec::new(),
+    })
+    .unwrap();
+    out
+}
+
+fn push_records(r: &mut Replay, from: u64, n: u64) {
+    for m in from..from + n {
+        if m % 7 == 3 {
+            r.push(&abort([m as f32, 1.0], 0.1, m)).unwrap();
+        } else {
+            r.push(&record(Phase::Reset, m as f32, m % 5 == 0, m)).unwrap();
+        }
+    }
+}
+
+#[test]
+fn a_checkpoint_writes_only_the_segments_that_changed_and_reads_back_whole() {
+    use lnt_shared::checkpoint::Checkpoint;
+    let per = segments::SEGMENT_ENTRIES as u64;
+    let run = temp("segments");
+    let _ = std::fs::remove_dir_all(&run);
+    std::fs::create_dir_all(&run).unwrap();
+    // A ring of 3.5 segments, filled, then written again after a few pushes that wrap.
+    let capacity = (per * 7 / 2) as usize;
+    let mut r = Replay::new(2, 1, capacity).unwrap();
+    push_records(&mut r, 0, per + 5);
+    let (saved, w) = checkpoint_of(&run, &r, &SavedReplay::default());
+    assert_eq!((w.written, w.kept), (2, 0));
+    let read = |run: &std::path::Path| Replay::read_segments(&Checkpoint::open(run).unwrap(), 2, 1).unwrap();
+    assert_eq!(read(&run), r);
+    push_records(&mut r, per + 5, 2 * per);
+    let (saved, w) = checkpoint_of(&run, &r, &saved);
+    // The partial second segment grew, the third and fourth are new; the first is kept.
+    assert_eq!((w.written, w.kept), (3, 1));
+    assert_eq!(read(&run), r);
+    // Pushes past the end of the ring change its last segment and its first.
+    let added = r.added();
+    push_records(&mut r, added, capacity as u64 - added + 10);
+    assert_eq!(r.len(), capacity);
+    let (saved, w) = checkpoint_of(&run, &r, &saved);
+    assert_eq!((w.written, w.kept), (2, 2));
+    let back = read(&run);
+    assert_eq!(back, r);
+    assert_eq!(
+        (back.get(0).policy_version, back.aborts()),
+        (r.get(0).policy_version, r.aborts())
+    );
+    // Nothing pushed: everything kept; and what was kept is what a full write gives.
+    let (_, w) = checkpoint_of(&run, &r, &saved);
+    assert_eq!((w.written, w.kept, w.bytes), (0, 4, 0));
+    assert_eq!(read(&run), r);
+    // The kept files are links: the checkpoint's directory holds no stale copies.
+    let names: Vec<_> = std::fs::read_dir(run.join("checkpoint"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .filter(|n| n.starts_with("replay-0"))
+        .collect();
+    assert_eq!(names.len(), 4, "{names:?}");
+    std::fs::remove_dir_all(&run).unwrap();
+}
+
+#[test]
+fn a_damaged_or_foreign_replay_in_a_checkpoint_is_named() {
+    use lnt_shared::checkpoint::Checkpoint;
+    let run = temp("segments-bad");
+    let _ = std::fs::remove_dir_all(&run);
+    std::fs::create_dir_all(&run).unwrap();
+    let mut r = Replay::new(2, 1, 100).unwrap();
+    push_records(&mut r, 0, 30);
+    let (saved, _) = checkpoint_of(&run, &r, &SavedReplay::default());
+    let c = Checkpoint::open(&run).unwrap();
+    assert_eq!(SavedReplay::of(&c).unwrap(), saved);
+    let e = Replay::read_segments(&c, 3, 1).unwrap_err().0;
+    assert!(e.contains("expected 3 and 1"), "{e}");
+    let seg = run.join("checkpoint").join("replay-00000.bin");
+    let mut bytes = std::fs::read(&seg).unwrap();
+    bytes[10] ^= 1;
+    std::fs::write(&seg, &bytes).unwrap();
+    let e = Replay::read_segments(&c, 2, 1).unwrap_err().0;
+    assert!(e.contains("corrupt") && e.contains("replay-00000.bin"), "{e}");
+    // A checkpoint whose segment was changed keeps nothing of it: the next one writes it anew.
+    std::fs::write(&seg, &bytes[..bytes.len() - 1]).unwrap();
+    let (_, w) = checkpoint_of(&run, &r, &saved);
+    assert_eq!((w.written, w.kept), (1, 0));
+    assert_eq!(
+        Replay::read_segments(&Checkpoint::open(&run).unwrap(), 2, 1).unwrap(),
+        r
+    );
+    std::fs::remove_dir_all(&run).unwrap();
 }

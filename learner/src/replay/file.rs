@@ -1,0 +1,191 @@
+//! A replay as one file, as the checkpoints of earlier builds hold it: [`Replay::save`] writes
+//! the held entries as bincode 2 (the checkpoint that holds the file checks its length and CRC);
+//! [`Replay::load`] also reads the files of still earlier builds, which carried a header of
+//! their own and other flag bits. New checkpoints hold the replay in segments
+//! ([`super::segments`]).
+
+use super::{Columns, Replay, ReplayError};
+use lnt_shared::ipc::messages::flags;
+use std::path::Path;
+
+impl Replay {
+    /// Writes the held entries to `path` (an unwrapped ring holds them at the front).
+    pub fn save(&self, path: &Path) -> Result<(), ReplayError> {
+        let c = &self.c;
+        let n = c.len;
+        let held = Columns {
+            obs: c.obs[..n * c.obs_dim].to_vec(),
+            action: c.action[..n * c.act_dim].to_vec(),
+            next_obs: c.next_obs[..n * c.obs_dim].to_vec(),
+            reward_forward: c.reward_forward[..n].to_vec(),
+            reward_reset: c.reward_reset[..n].to_vec(),
+            flags: c.flags[..n].to_vec(),
+            policy_version: c.policy_version[..n].to_vec(),
+            ..c.clone_header()
+        };
+        let bytes = bincode::serde::encode_to_vec(&held, bincode::config::standard())
+            .map_err(|e| ReplayError(format!("cannot encode the replay buffer: {e}")))?;
+        std::fs::write(path, bytes).map_err(|e| ReplayError(format!("cannot write {}: {e}", path.display())))
+    }
+
+    /// Reads a buffer written by [`Replay::save`] (or by an earlier build), checking that it
+    /// holds observations of `obs_dim` and actions of `act_dim`.
+    pub fn load(path: &Path, obs_dim: usize, act_dim: usize) -> Result<Self, ReplayError> {
+        let shown = path.display();
+        let err = |m: String| ReplayError(format!("replay file {shown}: {m}"));
+        let bytes = std::fs::read(path).map_err(|e| ReplayError(format!("cannot read {shown}: {e}")))?;
+        let held = match legacy::payload(&bytes).map_err(err)? {
+            Some(payload) => legacy::columns(decode(payload).map_err(err)?),
+            None => decode(&bytes).map_err(err)?,
+        };
+        if (held.obs_dim, held.act_dim) != (obs_dim, act_dim) {
+            return Err(err(format!(
+                "holds observations of {} and actions of {}, expected {obs_dim} and {act_dim}",
+                held.obs_dim, held.act_dim
+            )));
+        }
+        let n = held.len;
+        let consistent = n <= held.capacity
+            && held.next < held.capacity
+            && (n == held.capacity || held.next == n)
+            && held.obs.len() == n * obs_dim
+            && held.next_obs.len() == n * obs_dim
+            && held.action.len() == n * act_dim
+            && [
+                held.reward_forward.len(),
+                held.reward_reset.len(),
+                held.flags.len(),
+                held.policy_version.len(),
+            ]
+            .iter()
+            .all(|l| *l == n);
+        if !consistent {
+            return Err(err("inconsistent sizes inside the file".into()));
+        }
+        let mut r = Replay::new(obs_dim, act_dim, held.capacity)?;
+        let c = &mut r.c;
+        c.obs[..n * obs_dim].copy_from_slice(&held.obs);
+        c.action[..n * act_dim].copy_from_slice(&held.action);
+        c.next_obs[..n * obs_dim].copy_from_slice(&held.next_obs);
+        c.reward_forward[..n].copy_from_slice(&held.reward_forward);
+        c.reward_reset[..n].copy_from_slice(&held.reward_reset);
+        c.flags[..n].copy_from_slice(&held.flags);
+        c.policy_version[..n].copy_from_slice(&held.policy_version);
+        (c.len, c.next, c.added) = (n, held.next, held.added);
+        r.aborts = held.flags.iter().filter(|f| *f & flags::ABORT != 0).count();
+        Ok(r)
+    }
+}
+
+/// Decodes bincode 2 columns that fill `bytes` exactly.
+fn decode<T: serde::de::DeserializeOwned>(bytes: &[u8]) -> Result<T, String> {
+    let (value, used): (T, usize) = bincode::serde::decode_from_slice(bytes, bincode::config::standard())
+        .map_err(|e| format!("cannot decode: {e}"))?;
+    if used != bytes.len() {
+        return Err("trailing bytes after the buffer".into());
+    }
+    Ok(value)
+}
+
+impl Columns {
+    /// The sizes and counters, with empty columns.
+    fn clone_header(&self) -> Columns {
+        Columns {
+            obs_dim: self.obs_dim,
+            act_dim: self.act_dim,
+            capacity: self.capacity,
+            len: self.len,
+            next: self.next,
+            added: self.added,
+            obs: Vec::new(),
+            action: Vec::new(),
+            next_obs: Vec::new(),
+            reward_forward: Vec::new(),
+            reward_reset: Vec::new(),
+            flags: Vec::new(),
+            policy_version: Vec::new(),
+        }
+    }
+}
+
+/// The replay files of earlier builds: a header (magic, format 1, payload length, FNV-1a
+/// checksum) before the columns, and flags of one byte with bits of their own.
+pub(super) mod legacy {
+    use super::{Columns, flags};
+    use serde::{Deserialize, Serialize};
+
+    const MAGIC: &[u8; 8] = b"LNTRPLY\0";
+    const HEADER: usize = 8 + 4 + 8 + 8;
+
+    /// The old columns.
+    #[derive(Serialize, Deserialize)]
+    pub struct Old {
+        pub(in crate::replay) obs_dim: usize,
+        pub(in crate::replay) act_dim: usize,
+        pub(in crate::replay) capacity: usize,
+        pub(in crate::replay) len: usize,
+        pub(in crate::replay) next: usize,
+        pub(in crate::replay) added: u64,
+        pub(in crate::replay) obs: Vec<f32>,
+        pub(in crate::replay) action: Vec<f32>,
+        pub(in crate::replay) next_obs: Vec<f32>,
+        pub(in crate::replay) reward_forward: Vec<f32>,
+        pub(in crate::replay) reward_reset: Vec<f32>,
+        pub(in crate::replay) flags: Vec<u8>,
+        pub(in crate::replay) policy_version: Vec<u64>,
+    }
+
+    pub(in crate::replay) fn fnv1a(bytes: &[u8]) -> u64 {
+        bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, b| {
+            (h ^ u64::from(*b)).wrapping_mul(0x0000_0100_0000_01b3)
+        })
+    }
+
+    /// The payload of an old file, checked; `None` if `bytes` is not one.
+    pub fn payload(bytes: &[u8]) -> Result<Option<&[u8]>, String> {
+        if bytes.len() < HEADER || &bytes[..8] != MAGIC {
+            return Ok(None);
+        }
+        let word = |r: std::ops::Range<usize>| u64::from_le_bytes(bytes[r].try_into().expect("8 bytes"));
+        let format = u32::from_le_bytes(bytes[8..12].try_into().expect("4 bytes"));
+        let (len, sum, payload) = (word(12..20), word(20..28), &bytes[HEADER..]);
+        if format != 1 {
+            return Err(format!("format version {format}, this build reads 1"));
+        }
+        if payload.len() as u64 != len || fnv1a(payload) != sum {
+            return Err("truncated or corrupt: the length or checksum does not match".into());
+        }
+        Ok(Some(payload))
+    }
+
+    /// The old columns with the wire's flag bits.
+    pub fn columns(o: Old) -> Columns {
+        let wire = |f: u8| {
+            [
+                (1, flags::TERMINATED),
+                (2, flags::TRUNCATED),
+                (4, flags::IN_RESET_REGION),
+                (8, flags::RESET_PHASE),
+                (16, flags::ABORT),
+            ]
+            .iter()
+            .filter(|(old, _)| f & old != 0)
+            .fold(0, |w, (_, bit)| w | bit)
+        };
+        Columns {
+            obs_dim: o.obs_dim,
+            act_dim: o.act_dim,
+            capacity: o.capacity,
+            len: o.len,
+            next: o.next,
+            added: o.added,
+            obs: o.obs,
+            action: o.action,
+            next_obs: o.next_obs,
+            reward_forward: o.reward_forward,
+            reward_reset: o.reward_reset,
+            flags: o.flags.into_iter().map(wire).collect(),
+            policy_version: o.policy_version,
+        }
+    }
+}
