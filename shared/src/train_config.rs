@@ -311,7 +311,7 @@ impl TrainConfig {
                     EvalPolicy::Forward
                 },
                 reset_eval_attempts: default_reset_eval_attempts(),
-                checkpoint_every_s: 60,
+                checkpoint_every_s: 50,
                 report_every_s: 2.0,
             },
         };

@@ -19,7 +19,6 @@ use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::service::Service;
 use lnt_controller::{Counters, Phase};
 use lnt_nn::snapshot::SnapshotLayout;
-use lnt_nn::{Scratch, critic_value};
 use lnt_seeding::{self as seeding, Rng};
 use lnt_shared::checkpoint::CheckpointError;
 use lnt_shared::ddpg_config::LrDecay;
@@ -470,41 +469,5 @@ impl<S: Service> Learner<S> {
     pub fn stop(&mut self) -> Result<(), TrainError> {
         self.stopping = true;
         self.heartbeat()
-    }
-
-    /// The mean spread (standard deviation over the ensemble) of the reset critics' Q on up to
-    /// `n` recent entries of the replay.
-    pub fn reset_q_spread(&self, n: usize) -> Option<f64> {
-        let len = self.replay.len();
-        if len == 0 || !self.schedule.learns(Phase::Reset) {
-            return None;
-        }
-        // The f32 critics straight from the arena: the int8 copy an actor's ensemble builds
-        // would cost more than the values.
-        let layout = &self.layout.reset;
-        let params = self.reset.agent.acting_params();
-        let mut scratch = Scratch::new(layout.dims);
-        let (mut sum, mut count, mut q) = (0.0, 0, Vec::new());
-        for i in len.saturating_sub(n)..len {
-            let e = self.replay.get(i);
-            if e.has(flags::ABORT) {
-                continue;
-            }
-            q.clear();
-            q.extend((0..layout.critics).map(|k| {
-                critic_value(
-                    &layout.critic,
-                    layout.critic_params(&params, k),
-                    e.obs,
-                    e.action,
-                    &mut scratch,
-                )
-            }));
-            let mean = q.iter().map(|&v| f64::from(v)).sum::<f64>() / q.len() as f64;
-            let var = q.iter().map(|&v| (f64::from(v) - mean).powi(2)).sum::<f64>() / q.len() as f64;
-            sum += var.sqrt();
-            count += 1;
-        }
-        (count > 0).then(|| sum / f64::from(count))
     }
 }

@@ -21,6 +21,7 @@
 
 pub mod actors;
 pub mod checkpointing;
+pub mod diagnostics;
 pub mod driver;
 pub mod error;
 pub mod eval_worker;

@@ -3,6 +3,7 @@
 //! checkpoints, the progress display, and at the end `summary.json` and the figures.
 
 use super::checkpointing;
+use super::diagnostics;
 use super::error::TrainError;
 use super::eval_worker::EvalWorker;
 use super::learner::Learner;
@@ -43,8 +44,8 @@ pub struct Session {
 
 impl Session {
     /// Opens the run's files in `run_dir` and starts the evaluator thread; a resumed run goes on
-    /// from its checkpoint's history and clock (and its replay is the checkpoint's), a new run
-    /// writes its first checkpoint.
+    /// from its checkpoint's history and clock (and its replay is the checkpoint's); both write
+    /// a checkpoint at once.
     pub fn start<S: Service>(
         run_dir: &Path,
         learner: &Learner<S>,
@@ -82,7 +83,6 @@ impl Session {
             None => (Vec::new(), Vec::new(), Duration::ZERO),
         };
         let steps = learner.counters().env_steps();
-        let fresh = resumed.is_none();
         let mut session = Session {
             run_dir: run_dir.to_path_buf(),
             started: now.checked_sub(offset).unwrap_or(now),
@@ -98,11 +98,10 @@ impl Session {
             progress,
             recent: Recent::new(learner.counters()),
         };
-        // A new run's first checkpoint (the fresh networks, an empty replay) costs nothing and
-        // makes a learner that dies at any moment resumable.
-        if fresh {
-            session.checkpoint(learner)?;
-        }
+        // A checkpoint at once (of a new run: the fresh networks and an empty replay; of a
+        // resumed one: what it loaded, its replay segments kept, its budget as now given) makes
+        // a learner that dies at any moment resume to the run as it was started.
+        session.checkpoint(learner)?;
         Ok(session)
     }
 
@@ -209,7 +208,7 @@ impl Session {
             eval_reward: eval,
             reset_success_rate: n.reset_success_rate(),
             forward_episode_length: n.mean_forward_episode_length(),
-            reset_q_spread: learner.reset_q_spread(32),
+            reset_q_spread: diagnostics::reset_q_spread(learner, 32),
             env_steps_per_s: (n.env_steps().saturating_sub(s0)) as f64 / dt,
             updates_per_s: (fu + ru).saturating_sub(u0) as f64 / dt,
             policy_lag: learner.take_policy_lag(),
