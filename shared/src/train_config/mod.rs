@@ -437,60 +437,6 @@ impl TrainConfig {
         toml::to_string(self).expect("a train config serializes")
     }
 
-    /// Applies `key=value` settings (`lnt.q_min=20`, `reset.tau=0.005`, `learner.cadence="active"`):
-    /// the value is TOML (a bare word is taken as a string), the key a path into the sections of
-    /// this configuration. The result is checked; an unknown key or a wrong type is named.
-    pub fn with_settings(&self, settings: &[String]) -> Result<Self, ConfigError> {
-        self.with_settings_text(settings).map_err(ConfigError)
-    }
-
-    fn with_settings_text(&self, settings: &[String]) -> Result<Self, String> {
-        let mut value = toml::Value::try_from(self).map_err(|e| e.to_string())?;
-        let mut config = self.clone();
-        for s in settings {
-            let (key, raw) = s
-                .split_once('=')
-                .ok_or_else(|| format!("--set '{s}' is not KEY=VALUE"))?;
-            let key = key.trim();
-            if let Some(field) = key.strip_prefix("run.").filter(|f| *f != "name") {
-                // The run section follows the flags, and other defaults follow it (the preset's
-                // values, the task's episode length, the evaluation cadence).
-                let flag = field.replace('_', "-");
-                return Err(format!(
-                    "--set {key}: the run section is set by its flags (--{flag}), not by --set"
-                ));
-            }
-            let parsed: toml::Value = toml::from_str::<toml::Table>(&format!("v = {raw}"))
-                .map(|mut t| t.remove("v").expect("the key just written"))
-                .unwrap_or_else(|_| toml::Value::String(raw.to_string()));
-            let mut at = &mut value;
-            let parts: Vec<&str> = key.split('.').collect();
-            for (i, part) in parts.iter().enumerate() {
-                let table = at
-                    .as_table_mut()
-                    .ok_or_else(|| format!("--set {key}: '{part}' is not inside a section"))?;
-                if i + 1 == parts.len() {
-                    if table.get(*part).is_some_and(toml::Value::is_table) && !parsed.is_table() {
-                        return Err(format!(
-                            "--set {key}: '{key}' is a section; set one of its keys, as {key}.KEY=VALUE"
-                        ));
-                    }
-                    // An unknown key is refused when the sections are read back.
-                    table.insert((*part).to_string(), parsed.clone());
-                    break;
-                }
-                at = table
-                    .get_mut(*part)
-                    .ok_or_else(|| format!("--set {key}: no section '{part}'"))?;
-            }
-            // Read back after each setting, so that a wrong type or an unknown key is named.
-            config = TrainConfig::deserialize(value.clone())
-                .map_err(|e: toml::de::Error| format!("--set {s}: {}", e.message()))?;
-        }
-        config.validate_text()?;
-        Ok(config)
-    }
-
     /// The limits every process of the run builds its services with.
     pub fn limits(&self) -> crate::ipc::services::Limits {
         crate::ipc::services::Limits {
@@ -499,6 +445,7 @@ impl TrainConfig {
     }
 }
 
+mod settings;
+
 #[cfg(test)]
-#[path = "train_config_tests.rs"]
 mod tests;
