@@ -5,8 +5,8 @@
 //! binary of its own, so that no other test's shared memory comes and goes meanwhile.
 
 use lnt_tests::{
-    assert_nothing_left, bin, deploy, processes_of, ready_learner, root, scratch, send_signal, shm_files,
-    stdout, summary, train_args,
+    assert_nothing_left, bin, default_signals, deploy, processes_of, ready_learner, root, scratch,
+    send_signal, shm_files, stdout, summary, train_args,
 };
 use std::os::fd::{FromRawFd, OwnedFd};
 use std::os::unix::process::{CommandExt, ExitStatusExt};
@@ -31,15 +31,6 @@ fn wait_for_actors(dir: &Path, n: usize) {
         std::thread::sleep(Duration::from_millis(100));
     }
     std::thread::sleep(Duration::from_secs(2));
-}
-
-/// Gives the termination signals their default action (a test run under `nohup` or in the
-/// background starts with some ignored, which its children would inherit). For `pre_exec`.
-fn default_signals() {
-    for sig in [libc::SIGHUP, libc::SIGINT, libc::SIGQUIT, libc::SIGTERM] {
-        // SAFETY: signal is async-signal-safe.
-        unsafe { libc::signal(sig, libc::SIG_DFL) };
-    }
 }
 
 fn assert_stopped_and_saved(dir: &Path, what: &str) {

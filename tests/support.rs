@@ -122,10 +122,27 @@ pub fn spawn_deploy(args: &[&str], own_group: bool) -> std::process::Child {
     spawn_deploy_with(args, own_group, &[])
 }
 
+/// Gives the termination signals their default action, as under a terminal (a test run under
+/// `nohup` or as a background job starts with some ignored, which its children would inherit,
+/// and a script cannot trap a signal ignored at its start). For `pre_exec`.
+pub fn default_signals() {
+    for sig in [libc::SIGHUP, libc::SIGINT, libc::SIGQUIT, libc::SIGTERM] {
+        // SAFETY: signal is async-signal-safe.
+        unsafe { libc::signal(sig, libc::SIG_DFL) };
+    }
+}
+
 /// [`spawn_deploy`] with the environment variables `env` set.
 pub fn spawn_deploy_with(args: &[&str], own_group: bool, env: &[(&str, &str)]) -> std::process::Child {
     use std::os::unix::process::CommandExt;
     let mut c = Command::new(root().join("deploy/lnt"));
+    // SAFETY: default_signals only calls signal(2), which is async-signal-safe.
+    unsafe {
+        c.pre_exec(|| {
+            default_signals();
+            Ok(())
+        });
+    }
     c.args(args)
         .envs(env.iter().copied())
         .env("LNT_SKIP_BUILD", "1")
