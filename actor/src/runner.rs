@@ -15,6 +15,7 @@ use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::service::Service;
 use lnt_controller::{Controller, Counters};
 use lnt_envs::task::Task;
+use lnt_nn::ValueOffset;
 use lnt_nn::noise::ExplorationNoise;
 use lnt_nn::snapshot::SnapshotLayout;
 use lnt_seeding as seeding;
@@ -57,6 +58,7 @@ pub struct Actor<S: Service> {
     heard: Instant,
     config: TrainConfig,
     start: Vec<f32>,
+    value_offset: Option<ValueOffset>,
 }
 
 impl<S: Service> Actor<S> {
@@ -103,6 +105,9 @@ impl<S: Service> Actor<S> {
             return Err(ActorError::Input(e));
         }
         let start = controller.obs().clone();
+        let value_offset = config
+            .reset_value_offset()
+            .map_err(|e| ActorError::Input(e.to_string()))?;
         Ok(Actor {
             rank,
             run,
@@ -120,6 +125,7 @@ impl<S: Service> Actor<S> {
             heard: Instant::now(),
             config: config.clone(),
             start,
+            value_offset,
         })
     }
 
@@ -172,7 +178,11 @@ impl<S: Service> Actor<S> {
                 Some(p) => p.load(self.snapshots.params(), version, updates),
                 None => {
                     let noise = self.noise.take().expect("noise is set until the first snapshot");
-                    let check = (self.config.lnt.abort_rule, self.config.lnt.q_min);
+                    let check = (
+                        self.config.lnt.abort_rule,
+                        self.config.lnt.q_min,
+                        self.value_offset.clone(),
+                    );
                     let start = self.start.clone();
                     let p = SnapshotPolicies::new(
                         self.layout,

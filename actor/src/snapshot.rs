@@ -17,7 +17,7 @@ use iceoryx2::service::port_factory::publish_subscribe::PortFactory;
 use lnt_controller::{AbortRule, Policies};
 use lnt_nn::noise::ExplorationNoise;
 use lnt_nn::snapshot::SnapshotLayout;
-use lnt_nn::{PolicyNet, QEnsemble};
+use lnt_nn::{PolicyNet, QEnsemble, ValueOffset};
 use lnt_shared::ipc::IpcError;
 use lnt_shared::ipc::messages::SnapshotHeader;
 use lnt_shared::profile;
@@ -32,6 +32,7 @@ pub struct SnapshotPolicies {
     reset_noise: ExplorationNoise,
     rule: AbortRule,
     q_min: f32,
+    offset: Option<ValueOffset>,
     version: u64,
     checks: u64,
     recomputed: u64,
@@ -45,13 +46,14 @@ pub struct SnapshotPolicies {
 impl SnapshotPolicies {
     /// The policies of `snapshot` (version `version`, taken after `learner_updates` updates),
     /// exploring with the given noise processes; abort checks fold by `rule` against `q_min` once
-    /// armed at the initial observation `start`. The agents `random_warmup` names (forward,
+    /// armed at the initial observation `start`, the critics' values taken with `offset` (the
+    /// part a shaped reset agent's critics leave out). The agents `random_warmup` names (forward,
     /// reset) act uniformly at random until a snapshot of a trained learner arrives.
     pub fn new(
         layout: SnapshotLayout,
         (snapshot, version, learner_updates): (&[f32], u64, u64),
         noise: (ExplorationNoise, ExplorationNoise),
-        (rule, q_min): (AbortRule, f32),
+        (rule, q_min, offset): (AbortRule, f32, Option<ValueOffset>),
         start: Vec<f32>,
         random_warmup: (bool, bool),
     ) -> Self {
@@ -59,12 +61,13 @@ impl SnapshotPolicies {
         let mut p = SnapshotPolicies {
             forward: PolicyNet::new(&layout.forward, layout.forward_actor(snapshot)),
             reset: PolicyNet::new(&layout.reset, reset_arena),
-            ensemble: QEnsemble::new(&layout.reset, reset_arena),
+            ensemble: QEnsemble::new(&layout.reset, reset_arena).with_offset(offset.clone()),
             layout,
             forward_noise: noise.0,
             reset_noise: noise.1,
             rule,
             q_min,
+            offset,
             version,
             checks: 0,
             recomputed: 0,
@@ -103,7 +106,7 @@ impl SnapshotPolicies {
         self.untrained = learner_updates == 0;
         self.forward = PolicyNet::new(&l.forward, l.forward_actor(snapshot));
         self.reset = PolicyNet::new(&l.reset, l.reset_arena(snapshot));
-        self.ensemble = QEnsemble::new(&l.reset, l.reset_arena(snapshot));
+        self.ensemble = QEnsemble::new(&l.reset, l.reset_arena(snapshot)).with_offset(self.offset.clone());
         self.version = version;
         self.try_to_arm();
     }

@@ -19,7 +19,7 @@ use lnt_controller::{AbortRule, AttemptOrigin, Phase};
 use lnt_envs::env::Step;
 use lnt_envs::task::Task;
 use lnt_nn::snapshot::SnapshotLayout;
-use lnt_nn::{PolicyNet, QEnsemble};
+use lnt_nn::{PolicyNet, QEnsemble, ValueOffset};
 use lnt_seeding as seeding;
 use lnt_shared::ddpg_config::DdpgConfig;
 use lnt_shared::train_config::TrainConfig;
@@ -64,6 +64,7 @@ pub struct ResetCheck {
     reset_reward_min: f32,
     abort: (AbortRule, f32),
     reset_agent: DdpgConfig,
+    value_offset: Option<ValueOffset>,
     seed: u64,
 }
 
@@ -92,6 +93,7 @@ impl ResetCheck {
             reset_reward_min: config.lnt.reset_reward_min,
             abort: (config.lnt.abort_rule, config.lnt.q_min),
             reset_agent: config.reset.clone(),
+            value_offset: config.reset_value_offset().map_err(|e| e.to_string())?,
             seed: seeding::derive(seed, &["reset-check"], 0),
         }))
     }
@@ -125,7 +127,8 @@ impl ResetCheck {
         let l = &self.layout;
         let mut forward = PolicyNet::new(&l.forward, l.forward_actor(snapshot));
         let mut reset = PolicyNet::new(&l.reset, l.reset_actor(snapshot));
-        let mut ensemble = QEnsemble::new(&l.reset, l.reset_arena(snapshot));
+        let mut ensemble =
+            QEnsemble::new(&l.reset, l.reset_arena(snapshot)).with_offset(self.value_offset.clone());
         let mut action = vec![0.0; l.forward.dims.act];
         let mut reset_action = vec![0.0; l.reset.dims.act];
         let mut q = Vec::new();

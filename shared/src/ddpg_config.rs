@@ -131,6 +131,13 @@ pub struct DdpgConfig {
     /// of every state the learner stored; the networks it publishes take raw observations (the
     /// map is folded into their first layers). Default off (the paper's).
     pub normalize_obs: bool,
+    /// The reset agent learns on `r_r + w·(γ·Φ(s') − Φ(s))`, `Φ` the task's reset potential in
+    /// [0, 1] (`lnt_envs::rewards::ResetPotential`): potential-based shaping, which keeps the
+    /// optimal policies (Ng et al. 1999) and pays each step toward the start at once. Its
+    /// critics then learn `Q − w·Φ(s)`; the abort check, the reset evaluation and the
+    /// diagnostics add `w·Φ(s)` back, so `Q_min` keeps its meaning. Reset agent only; 0 (the
+    /// default, the paper's) turns it off.
+    pub potential_shaping: f32,
 }
 
 impl Default for DdpgConfig {
@@ -165,6 +172,7 @@ impl Default for DdpgConfig {
             reward_shift: 0.0,
             reward_scale: 1.0,
             normalize_obs: false,
+            potential_shaping: 0.0,
         }
     }
 }
@@ -189,11 +197,22 @@ impl DdpgConfig {
         }
     }
 
-    /// The TD-target range `[(r_min − shift)·scale/(1−γ), (r_max − shift)·scale/(1−γ)]`.
+    /// The TD-target range `[(r_min − shift)·scale/(1−γ), (r_max − shift)·scale/(1−γ)]`, its
+    /// lower end `w·scale` further down with `potential_shaping` w (the shaped values are
+    /// `Q − w·Φ(s)`, `Φ` in [0, 1]).
     pub fn td_range(&self) -> (f32, f32) {
         let scale = self.reward_scale / (1.0 - self.gamma);
         let (lo, hi) = self.reward_range;
-        ((lo - self.reward_shift) * scale, (hi - self.reward_shift) * scale)
+        let shaped = self.potential_shaping * self.reward_scale;
+        (
+            (lo - self.reward_shift) * scale - shaped,
+            (hi - self.reward_shift) * scale,
+        )
+    }
+
+    /// What the critics leave out of `Q` in a state of potential `phi`: `w·scale·Φ(s)`.
+    pub fn value_offset(&self, phi: f32) -> f32 {
+        self.potential_shaping * self.reward_scale * phi
     }
 
     /// The reward the agent learns on, for a reward `r` from the replay.
@@ -272,6 +291,12 @@ impl DdpgConfig {
             return Err(format!(
                 "reward_scale must be a positive number, got {}",
                 self.reward_scale
+            ));
+        }
+        if !(self.potential_shaping.is_finite() && self.potential_shaping >= 0.0) {
+            return Err(format!(
+                "potential_shaping must be a number >= 0, got {}",
+                self.potential_shaping
             ));
         }
         let (lo, hi) = self.reward_range;

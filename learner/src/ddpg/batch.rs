@@ -58,6 +58,15 @@ impl Minibatch {
         self.bootstrap[i] = if bootstrap { 1.0 } else { 0.0 };
     }
 
+    /// Adds potential-based shaping to every reward: `r + w·(γ·Φ(s') − Φ(s))`.
+    pub fn shape_rewards(&mut self, phi: impl Fn(&[f32]) -> f32, weight: f32, gamma: f32) {
+        let o = self.obs_dim;
+        for i in 0..self.size {
+            let (s, s2) = (&self.obs[i * o..(i + 1) * o], &self.next_obs[i * o..(i + 1) * o]);
+            self.reward[i] += weight * (gamma * phi(s2) - phi(s));
+        }
+    }
+
     /// `size` random transitions (for tests and benchmarks): states in `[-2, 2]`, actions in
     /// `[-1, 1]`, rewards in `[0, 1]`, every fifth one a terminal.
     pub fn random(size: usize, obs_dim: usize, act_dim: usize, rng: &mut Rng) -> Self {
@@ -69,5 +78,20 @@ impl Minibatch {
             mb.set(i, &o, &a, reward, &n, i % 5 != 0);
         }
         mb
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shaping_adds_the_discounted_change_of_the_potential() {
+        let mut mb = Minibatch::new(2, 1, 1);
+        mb.set(0, &[0.2], &[0.0], 0.5, &[0.6], true);
+        mb.set(1, &[1.0], &[0.0], 0.0, &[1.0], true);
+        mb.shape_rewards(|s| s[0], 10.0, 0.9);
+        assert!((mb.reward[0] - (0.5 + 10.0 * (0.9 * 0.6 - 0.2))).abs() < 1e-6);
+        assert!((mb.reward[1] - 10.0 * (0.9 - 1.0)).abs() < 1e-6);
     }
 }

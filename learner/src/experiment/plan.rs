@@ -60,6 +60,8 @@ const KEY_NEUTRAL: &[(&str, &str)] = &[
     ("learner.reset_eval_attempts", "10"),
     ("forward.normalize_obs", "false"),
     ("reset.normalize_obs", "false"),
+    ("forward.potential_shaping", "0.0"),
+    ("reset.potential_shaping", "0.0"),
 ];
 
 /// Settings that do not change what a run learns or measures (how often it writes its

@@ -18,6 +18,8 @@ use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::service::Service;
 use lnt_controller::{Counters, Phase};
+use lnt_envs::rewards::ResetPotential;
+use lnt_envs::task::TaskError;
 use lnt_nn::snapshot::SnapshotLayout;
 use lnt_seeding::{self as seeding, Rng};
 use lnt_shared::checkpoint::CheckpointError;
@@ -74,6 +76,8 @@ pub struct Learner<S: Service> {
     last_control: Option<RunControl>,
     generation: u64,
     stopping: bool,
+    /// The task's reset potential, with `reset.potential_shaping` > 0.
+    reset_potential: Option<ResetPotential>,
 }
 
 /// Rounds of updates one [`Learner::train`] may do before the caller looks at the actors again.
@@ -101,6 +105,15 @@ impl<S: Service> Learner<S> {
             *forward.layout() == layout.forward && *reset.layout() == layout.reset,
             "the agents' networks are the snapshot layout's"
         );
+        let reset_potential = match config.reset.potential_shaping > 0.0 {
+            false => None,
+            true => Some(probe.reset_potential().ok_or_else(|| {
+                TrainError::Task(TaskError::BadConfig(format!(
+                    "reset.potential_shaping: the task {} has no reset potential",
+                    config.run.env
+                )))
+            })?),
+        };
         let capacity = config.forward.replay_capacity.max(config.reset.replay_capacity);
         let replay = Replay::new(obs, act, capacity)?;
         let transitions = services::transitions(node, &run, limits)?
@@ -132,6 +145,7 @@ impl<S: Service> Learner<S> {
             last_control: None,
             generation: 0,
             stopping: false,
+            reset_potential,
         };
         learner.publish_snapshot()?;
         learner.publish_control()?;
@@ -374,6 +388,13 @@ impl<S: Service> Learner<S> {
         let _s = profile::scope("learner", sample);
         for b in &mut trainee.batches {
             self.replay.sample_into(phase, b, &mut self.rng)?;
+        }
+        if let (Phase::Reset, Some(phi)) = (phase, &self.reset_potential) {
+            let c = trainee.agent.config();
+            let (w, gamma) = (c.potential_shaping, c.gamma);
+            for b in &mut trainee.batches {
+                b.shape_rewards(|s| phi.value(s), w, gamma);
+            }
         }
         Ok(())
     }

@@ -6,7 +6,7 @@
 use super::articulation::Hinge;
 use super::legged::{Legged, LeggedSpec, LinkSpec};
 use super::physics::Settings;
-use super::rewards;
+use super::rewards::{self, ResetPotential};
 use super::scene::Scene;
 use super::task::{Model, Options};
 use lnt_seeding::Rng;
@@ -161,5 +161,14 @@ impl Model for CliffWalker {
 
     fn control_dt(&self) -> f32 {
         SETTINGS.control_dt()
+    }
+
+    /// `x` from 0 to the cliff edge (the linear part of the reset location).
+    fn reset_potential() -> Option<ResetPotential> {
+        Some(ResetPotential {
+            dims: vec![0],
+            start: vec![0.0],
+            scale: CLIFF_X,
+        })
     }
 }

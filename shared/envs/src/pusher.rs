@@ -5,7 +5,7 @@
 
 use super::articulation::{self, ArmLink, Articulation, Hinge};
 use super::physics::{self, OBJECT, ROBOT, Settings, Sim, Snapshot};
-use super::rewards;
+use super::rewards::{self, ResetPotential};
 use super::scene::{Role, Scene};
 use super::task::{Model, Options};
 use lnt_seeding::Rng;
@@ -248,6 +248,15 @@ impl Model for Pusher {
 
     fn control_dt(&self) -> f32 {
         SETTINGS.control_dt()
+    }
+
+    /// The puck's distance from its start, on the scale of the reset reward's `back` term.
+    fn reset_potential() -> Option<ResetPotential> {
+        Some(ResetPotential {
+            dims: vec![8, 9],
+            start: PUCK_START.to_vec(),
+            scale: 0.6,
+        })
     }
 }
 

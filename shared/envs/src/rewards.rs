@@ -53,6 +53,35 @@ pub fn location(x: f32, cliff: f32, shape: ResetLocation) -> f32 {
     }
 }
 
+/// A task's reset potential `Φ(s)` in [0, 1]: how close the state is to the start, as the
+/// paper measures every reset reward ("the Euclidean distance between certain dimensions of the
+/// current observation and a reference start observation", App. F.2), made a [`closeness`]:
+/// 1 at the start, 0 at `scale` and beyond. A reset agent with `potential_shaping` w learns on
+/// `r_r + w·(γ·Φ(s') − Φ(s))` (Ng, Harada & Russell 1999: the same optimal policies, a reward
+/// for every step made toward the start).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ResetPotential {
+    /// The observation's entries measured.
+    pub dims: Vec<usize>,
+    /// Their values at the start.
+    pub start: Vec<f32>,
+    /// The distance at which `Φ` reaches 0.
+    pub scale: f32,
+}
+
+impl ResetPotential {
+    /// `Φ(obs)`; entries past the observation's end count as at the start.
+    pub fn value(&self, obs: &[f32]) -> f32 {
+        let d2: f32 = self
+            .dims
+            .iter()
+            .zip(&self.start)
+            .map(|(&i, &s0)| obs.get(i).map_or(0.0, |v| (v - s0).powi(2)))
+            .sum();
+        closeness(d2.sqrt(), self.scale)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -97,5 +126,18 @@ mod tests {
         assert!((location(-3.5, 14.0, LINEAR) - 0.75).abs() < 1e-6);
         assert_eq!(location(14.5, 14.0, LINEAR), 0.0);
         assert!(location(4.0, 14.0, LINEAR) > location(4.0, 14.0, ResetLocation::NearStart));
+    }
+
+    #[test]
+    fn the_reset_potential_is_one_at_the_start_and_falls_with_the_distance() {
+        let p = ResetPotential {
+            dims: vec![1, 2],
+            start: vec![0.5, -0.5],
+            scale: 2.0,
+        };
+        assert_eq!(p.value(&[9.0, 0.5, -0.5]), 1.0);
+        assert!((p.value(&[9.0, 0.5 + 0.6, -0.5 - 0.8]) - 0.5).abs() < 1e-6);
+        assert_eq!(p.value(&[0.0, 3.0, -0.5]), 0.0);
+        assert!(p.value(&[0.0, 1.0, -0.5]) > p.value(&[0.0, 1.5, -0.5]));
     }
 }

@@ -2,6 +2,7 @@
 //! also draw itself), the generic [`TaskEnv`] that turns a physics [`Model`] into one, its
 //! [`TaskConfig`], and the registry [`make`].
 
+use super::rewards::ResetPotential;
 use super::scene::Scene;
 use super::{ball_in_cup, cliff_cheetah, cliff_walker, peg_insertion, pusher};
 use crate::env::{Env, GroundTruth, Reset, Space, Step};
@@ -35,6 +36,11 @@ pub trait Task: Env<Obs = Vec<f32>, Action = Vec<f32>> + Send {
     /// A failure outside lnt's code since the last look (a Gymnasium env's Python raised), once.
     /// The step that met it reported a broken state; the run cannot go on.
     fn take_failure(&mut self) -> Option<String> {
+        None
+    }
+    /// The reset potential `Φ` that `reset.potential_shaping` shapes the reset agent's reward
+    /// with; `None` for a task without one (a Gymnasium env).
+    fn reset_potential(&self) -> Option<ResetPotential> {
         None
     }
 }
@@ -245,6 +251,10 @@ pub trait Model: Send + Sized {
     fn scene(&self) -> Scene;
     /// Simulated seconds per step.
     fn control_dt(&self) -> f32;
+    /// The reset potential ([`Task::reset_potential`]).
+    fn reset_potential() -> Option<ResetPotential> {
+        None
+    }
 }
 
 /// A [`Model`] made an [`Env`] and a [`Task`].
@@ -390,5 +400,9 @@ impl<M: Model> Task for TaskEnv<M> {
 
     fn scene(&self) -> Option<Scene> {
         Some(self.model.scene())
+    }
+
+    fn reset_potential(&self) -> Option<ResetPotential> {
+        M::reset_potential()
     }
 }

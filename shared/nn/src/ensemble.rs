@@ -21,6 +21,7 @@ use super::margin::{CriticMargin, F32_UNIT};
 use super::tanh::tanh_in_place;
 use lnt_controller::AbortRule;
 use rayon::prelude::*;
+use std::sync::Arc;
 
 fn pad(n: usize) -> usize {
     n.div_ceil(ALIGN) * ALIGN
@@ -215,6 +216,29 @@ fn for_each_slot(slots: &mut [Slot], parallel: bool, f: impl Fn(usize, &mut Slot
     }
 }
 
+/// A value of the state added to every critic's output: what critics trained on a shaped reward
+/// leave out of `Q` (a reset agent with potential shaping learns `Q − w·Φ(s)`).
+#[derive(Clone)]
+pub struct ValueOffset(Arc<dyn Fn(&[f32]) -> f32 + Send + Sync>);
+
+impl ValueOffset {
+    /// The offset `f(obs)`.
+    pub fn new(f: impl Fn(&[f32]) -> f32 + Send + Sync + 'static) -> Self {
+        ValueOffset(Arc::new(f))
+    }
+
+    /// Its value in the state `obs`.
+    pub fn at(&self, obs: &[f32]) -> f32 {
+        (self.0)(obs)
+    }
+}
+
+impl std::fmt::Debug for ValueOffset {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("ValueOffset(..)")
+    }
+}
+
 /// `K` critics for batch-1 `Q(s, a)`: the f32 parameters and an int8 copy of their weights.
 #[derive(Clone, Debug)]
 pub struct QEnsemble {
@@ -223,6 +247,7 @@ pub struct QEnsemble {
     quantized: Quantized,
     slots: Vec<Slot>,
     parallel: bool,
+    offset: Option<ValueOffset>,
 }
 
 impl QEnsemble {
@@ -242,6 +267,25 @@ impl QEnsemble {
             quantized,
             slots: vec![slot; layout.critics],
             parallel: false,
+            offset: None,
+        }
+    }
+
+    /// Every value this ensemble reports gets `offset(obs)` added (each member's in f32, on
+    /// both paths, so the abort decision stays the f32 network's).
+    pub fn with_offset(mut self, offset: Option<ValueOffset>) -> Self {
+        self.offset = offset;
+        self
+    }
+
+    fn write_values(&self, obs: &[f32], out: &mut Vec<f32>) {
+        out.clear();
+        match &self.offset {
+            None => out.extend(self.slots.iter().map(|s| s.q)),
+            Some(f) => {
+                let c = f.at(obs);
+                out.extend(self.slots.iter().map(|s| s.q + c));
+            }
         }
     }
 
@@ -274,8 +318,7 @@ impl QEnsemble {
             );
         };
         for_each_slot(&mut self.slots, self.parallel, run);
-        out.clear();
-        out.extend(self.slots.iter().map(|s| s.q));
+        self.write_values(obs, out);
     }
 
     /// Every critic's `Q(obs, action)` from the int8 weights, written into `out` (cleared
@@ -285,8 +328,7 @@ impl QEnsemble {
         let quantized = &self.quantized;
         let run = |k: usize, s: &mut Slot| quantized.evaluate(k, obs, action, obs_norm2, s);
         for_each_slot(&mut self.slots, self.parallel, run);
-        out.clear();
-        out.extend(self.slots.iter().map(|s| s.q));
+        self.write_values(obs, out);
         // A NaN margin (a non-finite input) must survive the fold: it sends the check to f32.
         let nan_max = |m: f64, x: f64| {
             if m.is_nan() || x.is_nan() {
@@ -421,6 +463,39 @@ mod tests {
             "the largest error is only {worst_ratio} of the margin"
         );
         println!("largest |Q_int8 - Q_f32| / margin: {worst_ratio}");
+    }
+
+    #[test]
+    fn an_offset_adds_to_every_value_and_the_decision_stays_the_f32_one() {
+        let dims = NetDims::paper(6, 2);
+        let layout = AgentLayout::new(dims, 4);
+        let p = random_arena(&layout, 4.0, 7);
+        let mut plain = QEnsemble::new(&layout, &p);
+        let offset = ValueOffset::new(|obs: &[f32]| 10.0 * obs[0].abs());
+        let mut shifted = QEnsemble::new(&layout, &p).with_offset(Some(offset.clone()));
+        let mut rng = seeding::rng(4, &["test", "offset"], 0);
+        let (mut a, mut b) = (Vec::new(), Vec::new());
+        for _ in 0..100 {
+            let obs: Vec<f32> = (0..dims.obs).map(|_| rng.random_range(-3.0..3.0)).collect();
+            let act: Vec<f32> = (0..dims.act).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let c = offset.at(&obs);
+            plain.q_values_exact(&obs, &act, &mut a);
+            shifted.q_values_exact(&obs, &act, &mut b);
+            let want: Vec<f32> = a.iter().map(|q| q + c).collect();
+            assert_eq!(b, want);
+            assert_eq!(
+                plain.q_values_fast(&obs, &act, &mut a),
+                shifted.q_values_fast(&obs, &act, &mut b)
+            );
+            assert_eq!(b, a.iter().map(|q| q + c).collect::<Vec<_>>());
+            plain.q_values_exact(&obs, &act, &mut a);
+            let exact: Vec<f32> = a.iter().map(|q| q + c).collect();
+            for off in [-1.0, -1e-3, 0.0, 1e-3, 1.0] {
+                let q_min = AbortRule::Min.fold(&exact) + off;
+                let check = shifted.q_values_for_abort(&obs, &act, AbortRule::Min, q_min, &mut b);
+                assert_eq!(check.abort, !AbortRule::Min.approves(&exact, q_min).0, "{q_min}");
+            }
+        }
     }
 
     #[test]

@@ -24,6 +24,6 @@ pub mod noise;
 pub mod snapshot;
 pub mod tanh;
 
-pub use ensemble::{AbortCheck, QEnsemble};
+pub use ensemble::{AbortCheck, QEnsemble, ValueOffset};
 pub use infer::{PolicyNet, Scratch, actor_action, critic_value};
 pub use layout::{ActionAt, Activation, AgentLayout, Dense, MemberLayout, NetDims};

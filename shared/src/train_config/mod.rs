@@ -190,6 +190,24 @@ impl TrainConfig {
         tasks::make(&self.run.env, &self.task, self.lnt.mode.trains_reset())
     }
 
+    /// What the reset critics leave out of `Q` in each state, `w·Φ(s)` with
+    /// `reset.potential_shaping` w, for the ensembles that read them; `None` without shaping.
+    pub fn reset_value_offset(&self) -> Result<Option<lnt_nn::ValueOffset>, TaskError> {
+        if self.reset.potential_shaping == 0.0 {
+            return Ok(None);
+        }
+        let potential = self.make_env()?.reset_potential().ok_or_else(|| {
+            TaskError::BadConfig(format!(
+                "reset.potential_shaping: the task {} has no reset potential",
+                self.run.env
+            ))
+        })?;
+        let agent = self.reset.clone();
+        Ok(Some(lnt_nn::ValueOffset::new(move |obs: &[f32]| {
+            agent.value_offset(potential.value(obs))
+        })))
+    }
+
     /// The task configuration of the evaluation env: the run's, starting away from `S_reset`
     /// when the evaluations run the reset policy.
     pub fn eval_task(&self) -> TaskConfig {
@@ -362,6 +380,15 @@ impl TrainConfig {
             .validate()
             .map_err(|e| format!("forward agent: {e}"))?;
         self.reset.validate().map_err(|e| format!("reset agent: {e}"))?;
+        if self.forward.potential_shaping != 0.0 {
+            return Err("forward agent: potential_shaping must be 0 (it shapes the reset agent's reward toward the start; the forward agent learns the task's own reward)".into());
+        }
+        if self.reset.potential_shaping > 0.0 && env.reset_potential().is_none() {
+            return Err(format!(
+                "reset agent: potential_shaping needs a reset potential, and the task {} has none (the cliff tasks and pusher have one)",
+                self.run.env
+            ));
+        }
         if self.reset.reward_shift != 0.0 {
             return Err(
                 "reset agent: reward_shift must be 0 (Q_min is a value of the reset reward itself)".into(),
