@@ -195,6 +195,30 @@ fn a_run_that_normalizes_observations_repeats_and_resumes_with_its_statistics() 
 }
 
 #[test]
+fn a_run_with_potential_shaping_repeats_and_learns_otherwise_and_a_task_without_a_potential_is_refused() {
+    let shaped: &[&str] = &["--set", "reset.potential_shaping=10"];
+    let a = inline_summary_with("shape-a", "5", shaped);
+    let b = inline_summary_with("shape-b", "5", shaped);
+    assert_eq!(a, b, "the same seed gives the same run");
+    let plain = inline_summary("shape-plain", "5");
+    assert_ne!(a, plain, "shaping changes what the reset agent learns, and with it the run");
+    let dir = scratch("shape-refused");
+    let out = run(
+        &bin("lnt-learner"),
+        &[
+            "train", "--inline", "--env", "ball_in_cup", "--steps", "100", "--set",
+            "reset.potential_shaping=10", "--run-dir", dir.to_str().unwrap(),
+        ],
+    );
+    assert!(!out.status.success());
+    assert!(
+        stderr(&out).contains("potential_shaping needs a reset potential, and the task ball_in_cup has none"),
+        "{}",
+        stderr(&out)
+    );
+}
+
+#[test]
 fn reset_only_trains_the_reset_policy_from_away_and_the_evaluator_follows() {
     let dir = scratch("reset-only");
     let mut args = vec![
