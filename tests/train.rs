@@ -201,13 +201,24 @@ fn a_run_with_potential_shaping_repeats_and_learns_otherwise_and_a_task_without_
     let b = inline_summary_with("shape-b", "5", shaped);
     assert_eq!(a, b, "the same seed gives the same run");
     let plain = inline_summary("shape-plain", "5");
-    assert_ne!(a, plain, "shaping changes what the reset agent learns, and with it the run");
+    assert_ne!(
+        a, plain,
+        "shaping changes what the reset agent learns, and with it the run"
+    );
     let dir = scratch("shape-refused");
     let out = run(
         &bin("lnt-learner"),
         &[
-            "train", "--inline", "--env", "ball_in_cup", "--steps", "100", "--set",
-            "reset.potential_shaping=10", "--run-dir", dir.to_str().unwrap(),
+            "train",
+            "--inline",
+            "--env",
+            "ball_in_cup",
+            "--steps",
+            "100",
+            "--set",
+            "reset.potential_shaping=10",
+            "--run-dir",
+            dir.to_str().unwrap(),
         ],
     );
     assert!(!out.status.success());
