@@ -254,31 +254,45 @@ impl Checkpoint {
     }
 
     fn verified_path_text(&self, name: &str) -> Result<PathBuf, String> {
-        let entry = self
-            .manifest
-            .files
-            .iter()
-            .find(|f| f.name == name)
-            .ok_or_else(|| format!("checkpoint '{}' has no {name}", self.dir.display()))?;
+        let entry = self.entry(name)?;
         let path = self.dir.join(name);
         let (bytes, crc) =
             crc_of(&path).map_err(|e| format!("checkpoint '{}': {name}: {e}", self.dir.display()))?;
+        self.check(entry, bytes, crc)?;
+        Ok(path)
+    }
+
+    /// The manifest's entry of `name`.
+    fn entry(&self, name: &str) -> Result<&FileEntry, String> {
+        self.manifest
+            .files
+            .iter()
+            .find(|f| f.name == name)
+            .ok_or_else(|| format!("checkpoint '{}' has no {name}", self.dir.display()))
+    }
+
+    /// Whether a file of `bytes` bytes with CRC `crc` is the one `entry` lists.
+    fn check(&self, entry: &FileEntry, bytes: u64, crc: u32) -> Result<(), String> {
         if bytes != entry.bytes || crc != entry.crc32c {
             return Err(format!(
-                "checkpoint '{}': {name} is corrupt ({bytes} bytes with CRC {crc:08x}, the manifest says {} bytes with {:08x})",
+                "checkpoint '{}': {} is corrupt ({bytes} bytes with CRC {crc:08x}, the manifest says {} bytes with {:08x})",
                 self.dir.display(),
+                entry.name,
                 entry.bytes,
                 entry.crc32c
             ));
         }
-        Ok(path)
+        Ok(())
     }
 
-    /// The bytes of a listed file, checked.
+    /// The bytes of a listed file, checked (read once: the check runs on the bytes read).
     pub fn read(&self, name: &str) -> Result<Vec<u8>, CheckpointError> {
-        let path = self.verified_path(name)?;
-        fs::read(&path)
-            .map_err(|e| CheckpointError(format!("checkpoint '{}': {name}: {e}", self.dir.display())))
+        let entry = self.entry(name).map_err(CheckpointError)?;
+        let bytes = fs::read(self.dir.join(name))
+            .map_err(|e| CheckpointError(format!("checkpoint '{}': {name}: {e}", self.dir.display())))?;
+        self.check(entry, bytes.len() as u64, crc32c::crc32c(&bytes))
+            .map_err(CheckpointError)?;
+        Ok(bytes)
     }
 
     /// The parameter snapshot, checked against the layout the manifest's configuration implies.

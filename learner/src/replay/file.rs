@@ -12,16 +12,16 @@ impl Replay {
     /// Writes the held entries to `path` (an unwrapped ring holds them at the front).
     pub fn save(&self, path: &Path) -> Result<(), ReplayError> {
         let c = &self.c;
-        let n = c.len;
+        let n = c.ring.len;
         let held = Columns {
-            obs: c.obs[..n * c.obs_dim].to_vec(),
-            action: c.action[..n * c.act_dim].to_vec(),
-            next_obs: c.next_obs[..n * c.obs_dim].to_vec(),
+            obs: c.obs[..n * c.ring.obs_dim].to_vec(),
+            action: c.action[..n * c.ring.act_dim].to_vec(),
+            next_obs: c.next_obs[..n * c.ring.obs_dim].to_vec(),
             reward_forward: c.reward_forward[..n].to_vec(),
             reward_reset: c.reward_reset[..n].to_vec(),
             flags: c.flags[..n].to_vec(),
             policy_version: c.policy_version[..n].to_vec(),
-            ..c.clone_header()
+            ring: c.ring,
         };
         let bytes = bincode::serde::encode_to_vec(&held, bincode::config::standard())
             .map_err(|e| ReplayError(format!("cannot encode the replay buffer: {e}")))?;
@@ -38,16 +38,16 @@ impl Replay {
             Some(payload) => legacy::columns(decode(payload).map_err(err)?),
             None => decode(&bytes).map_err(err)?,
         };
-        if (held.obs_dim, held.act_dim) != (obs_dim, act_dim) {
+        if (held.ring.obs_dim, held.ring.act_dim) != (obs_dim, act_dim) {
             return Err(err(format!(
                 "holds observations of {} and actions of {}, expected {obs_dim} and {act_dim}",
-                held.obs_dim, held.act_dim
+                held.ring.obs_dim, held.ring.act_dim
             )));
         }
-        let n = held.len;
-        let consistent = n <= held.capacity
-            && held.next < held.capacity
-            && (n == held.capacity || held.next == n)
+        let n = held.ring.len;
+        let consistent = n <= held.ring.capacity
+            && held.ring.next < held.ring.capacity
+            && (n == held.ring.capacity || held.ring.next == n)
             && held.obs.len() == n * obs_dim
             && held.next_obs.len() == n * obs_dim
             && held.action.len() == n * act_dim
@@ -62,7 +62,7 @@ impl Replay {
         if !consistent {
             return Err(err("inconsistent sizes inside the file".into()));
         }
-        let mut r = Replay::new(obs_dim, act_dim, held.capacity)?;
+        let mut r = Replay::new(obs_dim, act_dim, held.ring.capacity)?;
         let c = &mut r.c;
         c.obs[..n * obs_dim].copy_from_slice(&held.obs);
         c.action[..n * act_dim].copy_from_slice(&held.action);
@@ -71,7 +71,7 @@ impl Replay {
         c.reward_reset[..n].copy_from_slice(&held.reward_reset);
         c.flags[..n].copy_from_slice(&held.flags);
         c.policy_version[..n].copy_from_slice(&held.policy_version);
-        (c.len, c.next, c.added) = (n, held.next, held.added);
+        c.ring = held.ring;
         r.aborts = held.flags.iter().filter(|f| *f & flags::ABORT != 0).count();
         Ok(r)
     }
@@ -87,31 +87,11 @@ fn decode<T: serde::de::DeserializeOwned>(bytes: &[u8]) -> Result<T, String> {
     Ok(value)
 }
 
-impl Columns {
-    /// The sizes and counters, with empty columns.
-    fn clone_header(&self) -> Columns {
-        Columns {
-            obs_dim: self.obs_dim,
-            act_dim: self.act_dim,
-            capacity: self.capacity,
-            len: self.len,
-            next: self.next,
-            added: self.added,
-            obs: Vec::new(),
-            action: Vec::new(),
-            next_obs: Vec::new(),
-            reward_forward: Vec::new(),
-            reward_reset: Vec::new(),
-            flags: Vec::new(),
-            policy_version: Vec::new(),
-        }
-    }
-}
-
 /// The replay files of earlier builds: a header (magic, format 1, payload length, FNV-1a
 /// checksum) before the columns, and flags of one byte with bits of their own.
 pub(super) mod legacy {
     use super::{Columns, flags};
+    use crate::replay::Ring;
     use serde::{Deserialize, Serialize};
 
     const MAGIC: &[u8; 8] = b"LNTRPLY\0";
@@ -120,12 +100,7 @@ pub(super) mod legacy {
     /// The old columns.
     #[derive(Serialize, Deserialize)]
     pub struct Old {
-        pub(in crate::replay) obs_dim: usize,
-        pub(in crate::replay) act_dim: usize,
-        pub(in crate::replay) capacity: usize,
-        pub(in crate::replay) len: usize,
-        pub(in crate::replay) next: usize,
-        pub(in crate::replay) added: u64,
+        pub(in crate::replay) ring: Ring,
         pub(in crate::replay) obs: Vec<f32>,
         pub(in crate::replay) action: Vec<f32>,
         pub(in crate::replay) next_obs: Vec<f32>,
@@ -173,12 +148,7 @@ pub(super) mod legacy {
             .fold(0, |w, (_, bit)| w | bit)
         };
         Columns {
-            obs_dim: o.obs_dim,
-            act_dim: o.act_dim,
-            capacity: o.capacity,
-            len: o.len,
-            next: o.next,
-            added: o.added,
+            ring: o.ring,
             obs: o.obs,
             action: o.action,
             next_obs: o.next_obs,

@@ -64,15 +64,24 @@ impl Entry<'_> {
     }
 }
 
-/// The ring's columns: what a file holds.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-struct Columns {
+/// The ring's sizes and counters (what a segmented checkpoint's header holds of them).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+struct Ring {
     obs_dim: usize,
     act_dim: usize,
     capacity: usize,
+    /// Entries held.
     len: usize,
+    /// The slot the next push writes.
     next: usize,
+    /// Entries ever pushed.
     added: u64,
+}
+
+/// The ring's columns: what a file holds.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+struct Columns {
+    ring: Ring,
     obs: Vec<f32>,
     action: Vec<f32>,
     next_obs: Vec<f32>,
@@ -105,12 +114,14 @@ impl Replay {
         }
         Ok(Replay {
             c: Columns {
-                obs_dim,
-                act_dim,
-                capacity,
-                len: 0,
-                next: 0,
-                added: 0,
+                ring: Ring {
+                    obs_dim,
+                    act_dim,
+                    capacity,
+                    len: 0,
+                    next: 0,
+                    added: 0,
+                },
                 obs: vec![0.0; obs_dim * capacity],
                 action: vec![0.0; act_dim * capacity],
                 next_obs: vec![0.0; obs_dim * capacity],
@@ -125,22 +136,22 @@ impl Replay {
 
     /// Entries held.
     pub fn len(&self) -> usize {
-        self.c.len
+        self.c.ring.len
     }
 
     /// Whether nothing is held.
     pub fn is_empty(&self) -> bool {
-        self.c.len == 0
+        self.c.ring.len == 0
     }
 
     /// The most entries held.
     pub fn capacity(&self) -> usize {
-        self.c.capacity
+        self.c.ring.capacity
     }
 
     /// Entries ever added (the ring overwrites the oldest past its capacity).
     pub fn added(&self) -> u64 {
-        self.c.added
+        self.c.ring.added
     }
 
     /// Abort records held.
@@ -150,7 +161,7 @@ impl Replay {
 
     /// Observation and action sizes.
     pub fn dims(&self) -> (usize, usize) {
-        (self.c.obs_dim, self.c.act_dim)
+        (self.c.ring.obs_dim, self.c.ring.act_dim)
     }
 
     /// Stores a record as an actor sent it (its first `obs_dim` and `act_dim` values). A record
@@ -158,7 +169,7 @@ impl Replay {
     /// reach the networks.
     pub fn push(&mut self, r: &TransitionRecord) -> Result<(), ReplayError> {
         let c = &mut self.c;
-        let (o, a) = (c.obs_dim, c.act_dim);
+        let (o, a) = (c.ring.obs_dim, c.ring.act_dim);
         let (obs, action, next_obs) = (&r.obs[..o], &r.action[..a], &r.next_obs[..o]);
         let rewards = [r.reward_forward, r.reward_reset];
         if obs
@@ -170,8 +181,8 @@ impl Replay {
         {
             return Err(ReplayError("refused an entry with a non-finite value".into()));
         }
-        let i = c.next;
-        if c.len == c.capacity && c.flags[i] & flags::ABORT != 0 {
+        let i = c.ring.next;
+        if c.ring.len == c.ring.capacity && c.flags[i] & flags::ABORT != 0 {
             self.aborts -= 1;
         }
         c.obs[i * o..(i + 1) * o].copy_from_slice(obs);
@@ -183,22 +194,22 @@ impl Replay {
         if r.flags & flags::ABORT != 0 {
             self.aborts += 1;
         }
-        c.next = (i + 1) % c.capacity;
-        c.len = (c.len + 1).min(c.capacity);
-        c.added += 1;
+        c.ring.next = (i + 1) % c.ring.capacity;
+        c.ring.len = (c.ring.len + 1).min(c.ring.capacity);
+        c.ring.added += 1;
         Ok(())
     }
 
     /// Entry `i` (0 is the oldest held).
     pub fn get(&self, i: usize) -> Entry<'_> {
-        assert!(i < self.c.len, "entry {i} of {}", self.c.len);
+        assert!(i < self.c.ring.len, "entry {i} of {}", self.c.ring.len);
         let c = &self.c;
-        let j = if c.len == c.capacity {
-            (c.next + i) % c.capacity
+        let j = if c.ring.len == c.ring.capacity {
+            (c.ring.next + i) % c.ring.capacity
         } else {
             i
         };
-        let (o, a) = (c.obs_dim, c.act_dim);
+        let (o, a) = (c.ring.obs_dim, c.ring.act_dim);
         Entry {
             obs: &c.obs[j * o..(j + 1) * o],
             action: &c.action[j * a..(j + 1) * a],
@@ -214,26 +225,26 @@ impl Replay {
     /// from, with `agent`'s reward and bootstrap mask.
     pub fn sample_into(&self, agent: Phase, batch: &mut Minibatch, rng: &mut Rng) -> Result<(), ReplayError> {
         let c = &self.c;
-        if (batch.obs_dim, batch.act_dim) != (c.obs_dim, c.act_dim) {
+        if (batch.obs_dim, batch.act_dim) != (c.ring.obs_dim, c.ring.act_dim) {
             return Err(ReplayError(format!(
                 "minibatch sizes (obs {}, action {}) differ from the buffer's (obs {}, action {})",
-                batch.obs_dim, batch.act_dim, c.obs_dim, c.act_dim
+                batch.obs_dim, batch.act_dim, c.ring.obs_dim, c.ring.act_dim
             )));
         }
         let eligible = match agent {
-            Phase::Forward => c.len,
-            Phase::Reset => c.len - self.aborts,
+            Phase::Forward => c.ring.len,
+            Phase::Reset => c.ring.len - self.aborts,
         };
         if eligible == 0 {
             return Err(ReplayError(format!(
                 "no entries for the {agent:?} agent to sample yet"
             )));
         }
-        let (o, a) = (c.obs_dim, c.act_dim);
+        let (o, a) = (c.ring.obs_dim, c.ring.act_dim);
         for i in 0..batch.size {
             // Rejection keeps the draw uniform over the reset agent's entries.
             let j = loop {
-                let j = rng.random_range(0..c.len);
+                let j = rng.random_range(0..c.ring.len);
                 if agent == Phase::Forward || c.flags[j] & flags::ABORT == 0 {
                     break j;
                 }

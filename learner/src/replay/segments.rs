@@ -11,7 +11,7 @@
 //! next observations (`f32`), forward and reset rewards (`f32`), flags (`u32`), policy versions
 //! (`u64`). The header (bincode 2) holds the sizes and the ring's counters.
 
-use super::{Replay, ReplayError};
+use super::{Replay, ReplayError, Ring};
 use lnt_shared::checkpoint::{Checkpoint, CheckpointWriter, FileEntry};
 use lnt_shared::ipc::messages::flags;
 use serde::{Deserialize, Serialize};
@@ -32,12 +32,7 @@ fn segment_name(k: usize) -> String {
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 struct Header {
     format: u32,
-    obs_dim: usize,
-    act_dim: usize,
-    capacity: usize,
-    len: usize,
-    next: usize,
-    added: u64,
+    ring: Ring,
     segment_entries: usize,
 }
 
@@ -60,7 +55,7 @@ impl SavedReplay {
             return Ok(SavedReplay::default());
         }
         let h = header(checkpoint)?;
-        let segments = (0..h.len.div_ceil(h.segment_entries))
+        let segments = (0..h.ring.len.div_ceil(h.segment_entries))
             .map(|k| {
                 let name = segment_name(k);
                 checkpoint
@@ -73,8 +68,8 @@ impl SavedReplay {
             })
             .collect::<Result<_, _>>()?;
         Ok(SavedReplay {
-            added: h.added,
-            capacity: h.capacity,
+            added: h.ring.added,
+            capacity: h.ring.capacity,
             segment_entries: h.segment_entries,
             segments,
         })
@@ -123,20 +118,20 @@ impl Replay {
         let io = |e: std::io::Error| ReplayError(format!("cannot write the replay into the checkpoint: {e}"));
         let per = SEGMENT_ENTRIES;
         let same_ring =
-            saved.capacity == c.capacity && saved.segment_entries == per && saved.added <= c.added;
+            saved.capacity == c.ring.capacity && saved.segment_entries == per && saved.added <= c.ring.added;
         let mut stats = SegmentWrites::default();
         let mut segments = Vec::new();
-        for k in 0..c.len.div_ceil(per) {
+        for k in 0..c.ring.len.div_ceil(per) {
             let kept = same_ring
                 && k < saved.segments.len()
-                && !segment_changed(k, per, c.capacity, saved.added, c.added)
+                && !segment_changed(k, per, c.ring.capacity, saved.added, c.ring.added)
                 && w.keep(&saved.segments[k]).is_ok();
             if kept {
                 stats.kept += 1;
                 segments.push(saved.segments[k].clone());
                 continue;
             }
-            let bytes = self.segment_bytes(k * per..((k + 1) * per).min(c.len));
+            let bytes = self.segment_bytes(k * per..((k + 1) * per).min(c.ring.len));
             let entry = w.add_bytes(&segment_name(k), &bytes).map_err(io)?;
             stats.written += 1;
             stats.bytes += bytes.len() as u64;
@@ -144,20 +139,15 @@ impl Replay {
         }
         let header = Header {
             format: FORMAT,
-            obs_dim: c.obs_dim,
-            act_dim: c.act_dim,
-            capacity: c.capacity,
-            len: c.len,
-            next: c.next,
-            added: c.added,
+            ring: c.ring,
             segment_entries: per,
         };
         let bytes = bincode::serde::encode_to_vec(&header, bincode::config::standard())
             .map_err(|e| ReplayError(format!("cannot encode the replay's header: {e}")))?;
         w.add_bytes(HEADER_FILE, &bytes).map_err(io)?;
         let saved = SavedReplay {
-            added: c.added,
-            capacity: c.capacity,
+            added: c.ring.added,
+            capacity: c.ring.capacity,
             segment_entries: per,
             segments,
         };
@@ -167,7 +157,7 @@ impl Replay {
     /// The bytes of the segment of `slots`.
     fn segment_bytes(&self, slots: std::ops::Range<usize>) -> Vec<u8> {
         let c = &self.c;
-        let (o, a) = (c.obs_dim, c.act_dim);
+        let (o, a) = (c.ring.obs_dim, c.ring.act_dim);
         let n = slots.len();
         let mut out = Vec::with_capacity(n * entry_bytes(o, a));
         let floats = |out: &mut Vec<u8>, v: &[f32]| out.extend(v.iter().flat_map(|x| x.to_le_bytes()));
@@ -191,26 +181,26 @@ impl Replay {
         let shown = checkpoint.dir.display();
         let err = |m: String| ReplayError(format!("checkpoint '{shown}': the replay {m}"));
         let h = header(checkpoint)?;
-        if (h.obs_dim, h.act_dim) != (obs_dim, act_dim) {
+        if (h.ring.obs_dim, h.ring.act_dim) != (obs_dim, act_dim) {
             return Err(err(format!(
                 "holds observations of {} and actions of {}, expected {obs_dim} and {act_dim}",
-                h.obs_dim, h.act_dim
+                h.ring.obs_dim, h.ring.act_dim
             )));
         }
         let consistent = h.segment_entries > 0
-            && h.len <= h.capacity
-            && h.next < h.capacity
-            && (h.len == h.capacity || h.next == h.len)
-            && h.added >= h.len as u64;
+            && h.ring.len <= h.ring.capacity
+            && h.ring.next < h.ring.capacity
+            && (h.ring.len == h.ring.capacity || h.ring.next == h.ring.len)
+            && h.ring.added >= h.ring.len as u64;
         if !consistent {
             return Err(err("header is inconsistent".into()));
         }
-        let mut r = Replay::new(obs_dim, act_dim, h.capacity)?;
+        let mut r = Replay::new(obs_dim, act_dim, h.ring.capacity)?;
         let (o, a, per) = (obs_dim, act_dim, h.segment_entries);
-        for k in 0..h.len.div_ceil(per) {
+        for k in 0..h.ring.len.div_ceil(per) {
             let name = segment_name(k);
             let bytes = checkpoint.read(&name).map_err(|e| ReplayError(e.0))?;
-            let slots = k * per..((k + 1) * per).min(h.len);
+            let slots = k * per..((k + 1) * per).min(h.ring.len);
             let n = slots.len();
             if bytes.len() != n * entry_bytes(o, a) {
                 return Err(err(format!(
@@ -241,9 +231,11 @@ impl Replay {
                 *v = u64::from_le_bytes(b.try_into().expect("8 bytes"));
             }
         }
-        let c = &mut r.c;
-        (c.len, c.next, c.added) = (h.len, h.next, h.added);
-        r.aborts = c.flags[..h.len].iter().filter(|f| *f & flags::ABORT != 0).count();
+        r.c.ring = h.ring;
+        r.aborts = r.c.flags[..h.ring.len]
+            .iter()
+            .filter(|f| *f & flags::ABORT != 0)
+            .count();
         Ok(r)
     }
 }

@@ -174,12 +174,14 @@ fn bad_files_are_refused_with_a_clear_error() {
 fn legacy_file(flags: Vec<u8>, format: u32) -> Vec<u8> {
     let n = flags.len();
     let old = file::legacy::Old {
-        obs_dim: 2,
-        act_dim: 1,
-        capacity: 4,
-        len: n,
-        next: n,
-        added: n as u64,
+        ring: Ring {
+            obs_dim: 2,
+            act_dim: 1,
+            capacity: 4,
+            len: n,
+            next: n,
+            added: n as u64,
+        },
         obs: (0..2 * n).map(|i| i as f32).collect(),
         action: vec![0.5; n],
         next_obs: vec![1.0; 2 * n],

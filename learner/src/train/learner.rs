@@ -19,7 +19,6 @@ use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::service::Service;
 use lnt_controller::{Counters, Phase};
 use lnt_envs::rewards::ResetPotential;
-use lnt_envs::task::TaskError;
 use lnt_nn::snapshot::SnapshotLayout;
 use lnt_seeding::{self as seeding, Rng};
 use lnt_shared::checkpoint::CheckpointError;
@@ -105,15 +104,7 @@ impl<S: Service> Learner<S> {
             *forward.layout() == layout.forward && *reset.layout() == layout.reset,
             "the agents' networks are the snapshot layout's"
         );
-        let reset_potential = match config.reset.potential_shaping > 0.0 {
-            false => None,
-            true => Some(probe.reset_potential().ok_or_else(|| {
-                TrainError::Task(TaskError::BadConfig(format!(
-                    "reset.potential_shaping: the task {} has no reset potential",
-                    config.run.env
-                )))
-            })?),
-        };
+        let reset_potential = config.reset_shaping_potential(probe.as_ref())?;
         let capacity = config.forward.replay_capacity.max(config.reset.replay_capacity);
         let replay = Replay::new(obs, act, capacity)?;
         let transitions = services::transitions(node, &run, limits)?

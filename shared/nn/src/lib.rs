@@ -23,7 +23,9 @@ pub mod margin;
 pub mod noise;
 pub mod snapshot;
 pub mod tanh;
+pub mod value_offset;
 
-pub use ensemble::{AbortCheck, QEnsemble, ValueOffset};
+pub use ensemble::{AbortCheck, QEnsemble};
 pub use infer::{PolicyNet, Scratch, actor_action, critic_value};
 pub use layout::{ActionAt, Activation, AgentLayout, Dense, MemberLayout, NetDims};
+pub use value_offset::ValueOffset;

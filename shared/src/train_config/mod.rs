@@ -6,6 +6,7 @@ use crate::ddpg_config::{DdpgConfig, TdTarget};
 use crate::footprint;
 use crate::tasks;
 use lnt_controller::{AbortRecord, AbortRule, LntConfig, Mode};
+use lnt_envs::rewards::ResetPotential;
 use lnt_envs::spec::RESET_THRESHOLD;
 use lnt_envs::task::{Start, Task, TaskConfig, TaskError};
 use lnt_nn::noise::NoiseKind;
@@ -190,18 +191,29 @@ impl TrainConfig {
         tasks::make(&self.run.env, &self.task, self.lnt.mode.trains_reset())
     }
 
+    /// The potential `Φ` that `reset.potential_shaping` shapes the reset reward with: `None`
+    /// without shaping, an error when the task `env` has none.
+    pub fn reset_shaping_potential(&self, env: &dyn Task) -> Result<Option<ResetPotential>, TaskError> {
+        if self.reset.potential_shaping == 0.0 {
+            return Ok(None);
+        }
+        env.reset_potential().map(Some).ok_or_else(|| {
+            TaskError::BadConfig(format!(
+                "reset agent: potential_shaping needs a reset potential, and the task {} has none (the cliff tasks and pusher have one)",
+                self.run.env
+            ))
+        })
+    }
+
     /// What the reset critics leave out of `Q` in each state, `w·Φ(s)` with
     /// `reset.potential_shaping` w, for the ensembles that read them; `None` without shaping.
     pub fn reset_value_offset(&self) -> Result<Option<lnt_nn::ValueOffset>, TaskError> {
         if self.reset.potential_shaping == 0.0 {
             return Ok(None);
         }
-        let potential = self.make_env()?.reset_potential().ok_or_else(|| {
-            TaskError::BadConfig(format!(
-                "reset.potential_shaping: the task {} has no reset potential",
-                self.run.env
-            ))
-        })?;
+        let Some(potential) = self.reset_shaping_potential(self.make_env()?.as_ref())? else {
+            return Ok(None);
+        };
         let agent = self.reset.clone();
         Ok(Some(lnt_nn::ValueOffset::new(move |obs: &[f32]| {
             agent.value_offset(potential.value(obs))
@@ -383,12 +395,8 @@ impl TrainConfig {
         if self.forward.potential_shaping != 0.0 {
             return Err("forward agent: potential_shaping must be 0 (it shapes the reset agent's reward toward the start; the forward agent learns the task's own reward)".into());
         }
-        if self.reset.potential_shaping > 0.0 && env.reset_potential().is_none() {
-            return Err(format!(
-                "reset agent: potential_shaping needs a reset potential, and the task {} has none (the cliff tasks and pusher have one)",
-                self.run.env
-            ));
-        }
+        self.reset_shaping_potential(env.as_ref())
+            .map_err(|e| e.to_string())?;
         if self.reset.reward_shift != 0.0 {
             return Err(
                 "reset agent: reward_shift must be 0 (Q_min is a value of the reset reward itself)".into(),
