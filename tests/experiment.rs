@@ -216,8 +216,23 @@ fn bad_input_is_refused_by_name() {
     assert!(!dir.join("results").exists(), "nothing is written on bad input");
     let list = deploy(&["experiment", "--list"]);
     assert_eq!(list.status.code(), Some(0));
-    for name in ["fig3", "fig5", "fig6", "fig7", "fig8", "fig9", "fig11", "fig13"] {
+    for name in [
+        "fig3",
+        "fig5",
+        "fig6",
+        "fig7",
+        "fig8",
+        "fig9",
+        "fig11",
+        "fig13",
+        "study-shaping",
+        "study-cheetah-reset",
+    ] {
         assert!(stdout(&list).contains(name), "{name}");
     }
+    assert!(
+        stdout(&list).contains("question: "),
+        "a study asks a question, not the paper's claim"
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -68,6 +68,19 @@ impl Cell {
     }
 }
 
+/// Which list an experiment is on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Group {
+    /// A figure of the paper's §5–6: part of `all`.
+    Paper,
+    /// A study of an option of this implementation against the paper's arm (what makes the
+    /// reset policy learn), sharing the figures' runs where the settings are the same: not part
+    /// of `all`; every redraw draws it once it has stored runs.
+    Study,
+    /// A check of the runner itself: drawn only when named.
+    Check,
+}
+
 /// A named experiment.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Experiment {
@@ -80,11 +93,20 @@ pub struct Experiment {
     pub figure: Figure,
     /// Seeds unless `--seeds` says otherwise (gridworld: the study's seeds).
     pub seeds: u64,
-    /// Part of `all`.
-    pub in_all: bool,
+    pub group: Group,
     /// Env steps of every run, in place of the tasks' [`budget`]s.
     pub steps: Option<u64>,
     pub cells: Vec<Cell>,
+}
+
+impl Experiment {
+    /// What its `claim` is: the paper's claim, or the question a study asks.
+    pub fn claim_heading(&self) -> &'static str {
+        match self.group {
+            Group::Paper => "Paper",
+            Group::Study | Group::Check => "Question",
+        }
+    }
 }
 
 fn cell(task: &'static str, arm: &str, value: Option<f64>, flags: &[&str]) -> Cell {
@@ -125,7 +147,7 @@ pub fn catalog() -> Vec<Experiment> {
     let curves = ["pusher", "cliff_cheetah"];
     // Fig. 13 draws the runs of Fig. 7.
     let q_mins = sweep(&curves, "--q-min", &["10", "20", "80"], "Q_min");
-    vec![
+    let mut all = vec![
         Experiment {
             name: "fig3",
             title: "Gridworld: the early abort threshold (§5, Fig. 3)",
@@ -133,7 +155,7 @@ pub fn catalog() -> Vec<Experiment> {
             kind: Kind::Gridworld,
             figure: Figure::Gridworld,
             seeds: 10,
-            in_all: true,
+            group: Group::Paper,
             steps: None,
             cells: vec![cell("absorbing", "LNT", None, &[])],
         },
@@ -144,7 +166,7 @@ pub fn catalog() -> Vec<Experiment> {
             kind: Kind::Train,
             figure: Figure::Curves,
             seeds: 3,
-            in_all: true,
+            group: Group::Paper,
             steps: None,
             cells: vec![
                 lnt(
@@ -164,7 +186,7 @@ pub fn catalog() -> Vec<Experiment> {
             kind: Kind::Train,
             figure: Figure::Curves,
             seeds: 3,
-            in_all: true,
+            group: Group::Paper,
             steps: None,
             cells: ["pusher", "cliff_cheetah", "cliff_walker"]
                 .iter()
@@ -178,7 +200,7 @@ pub fn catalog() -> Vec<Experiment> {
             kind: Kind::Train,
             figure: Figure::Sweep { varied: "Q_min" },
             seeds: 3,
-            in_all: true,
+            group: Group::Paper,
             steps: None,
             cells: q_mins.clone(),
         },
@@ -191,7 +213,7 @@ pub fn catalog() -> Vec<Experiment> {
                 varied: "reset attempts",
             },
             seeds: 3,
-            in_all: true,
+            group: Group::Paper,
             steps: None,
             cells: sweep(&curves, "--reset-attempts", &["1", "2", "4"], "N"),
         },
@@ -204,7 +226,7 @@ pub fn catalog() -> Vec<Experiment> {
                 varied: "reset critics",
             },
             seeds: 3,
-            in_all: true,
+            group: Group::Paper,
             steps: None,
             cells: sweep(&["pusher"], "--ensemble", &["1", "5", "20"], "K"),
         },
@@ -215,7 +237,7 @@ pub fn catalog() -> Vec<Experiment> {
             kind: Kind::Train,
             figure: Figure::Curves,
             seeds: 3,
-            in_all: true,
+            group: Group::Paper,
             steps: None,
             cells: vec![
                 lnt(
@@ -234,7 +256,7 @@ pub fn catalog() -> Vec<Experiment> {
             kind: Kind::Gridworld,
             figure: Figure::Gridworld,
             seeds: 10,
-            in_all: true,
+            group: Group::Paper,
             steps: None,
             cells: vec![cell("absorbing", "LNT", None, &[])],
         },
@@ -245,20 +267,93 @@ pub fn catalog() -> Vec<Experiment> {
             kind: Kind::Train,
             figure: Figure::EpisodeLength,
             seeds: 3,
-            in_all: true,
+            group: Group::Paper,
             steps: None,
             cells: q_mins,
         },
         Experiment {
             name: "smoke",
             title: "Two short pusher runs (3000 env steps) that check the runner (not part of all)",
-            claim: "None: a check of the instrument.",
+            claim: "Whether the runner runs, stores and draws (a check of the instrument).",
             kind: Kind::Train,
             figure: Figure::Curves,
             seeds: 1,
-            in_all: false,
+            group: Group::Check,
             steps: Some(3_000),
             cells: vec![lnt("pusher", "LNT", None, &[]), status_quo("pusher")],
+        },
+    ];
+    all.extend(studies());
+    all
+}
+
+/// The studies of options for the reset policy, each against the paper's arm of Fig. 6 (LNT,
+/// two reset attempts), whose runs they share. What each found is in `docs/experiments.md`.
+fn studies() -> Vec<Experiment> {
+    let fig6_lnt = ["--mode", "lnt", "--reset-attempts", "2"];
+    let with = |task, arm: &str, value, extra: &[&str]| {
+        let mut flags = fig6_lnt.to_vec();
+        flags.extend_from_slice(extra);
+        cell(task, arm, value, &flags)
+    };
+    let shaping = ["pusher", "cliff_walker"].iter().flat_map(|&task| {
+        ["0", "30", "100"].into_iter().map(move |w| {
+            let value = w.parse().expect("a number");
+            let set = format!("reset.potential_shaping={w}");
+            (task, format!("w {w}"), value, set)
+        })
+    });
+    vec![
+        Experiment {
+            name: "study-shaping",
+            title: "Reset potential shaping on pusher and cliff walker (reset.potential_shaping; w 0 is Fig. 6's LNT)",
+            claim: "Whether paying the reset agent for each step toward the start makes the reset policy reset (fewer hard resets, fewer irreversible states).",
+            kind: Kind::Train,
+            figure: Figure::Sweep {
+                varied: "reset potential shaping w",
+            },
+            seeds: 3,
+            group: Group::Study,
+            steps: None,
+            cells: shaping
+                .map(|(task, arm, value, set)| with(task, &arm, Some(value), &["--set", &set]))
+                .collect(),
+        },
+        Experiment {
+            name: "study-cheetah-reset",
+            title: "Cliff cheetah's reset policy: shaping (w 100) with normalized observations or with more exploration noise",
+            claim: "Shaping alone, normalized observations alone and each shaping weight made one seed of three learn to reset; whether two together make every seed learn.",
+            kind: Kind::Train,
+            figure: Figure::Curves,
+            seeds: 3,
+            group: Group::Study,
+            steps: None,
+            cells: vec![
+                with("cliff_cheetah", "LNT", None, &[]),
+                with(
+                    "cliff_cheetah",
+                    "w 100, normalized obs",
+                    None,
+                    &[
+                        "--set",
+                        "reset.potential_shaping=100",
+                        "--set",
+                        "reset.normalize_obs=true",
+                    ],
+                ),
+                with(
+                    "cliff_cheetah",
+                    "w 100, noise sigma 0.4",
+                    None,
+                    &[
+                        "--set",
+                        "reset.potential_shaping=100",
+                        "--set",
+                        "reset.noise.sigma=0.4",
+                    ],
+                ),
+                status_quo("cliff_cheetah"),
+            ],
         },
     ]
 }
@@ -281,7 +376,7 @@ pub fn select(names: &[String]) -> Result<Vec<Experiment>, String> {
     for n in names {
         for e in &all {
             let wanted = if n == "all" {
-                e.in_all
+                e.group == Group::Paper
             } else {
                 e.name == n.as_str()
             };
@@ -305,8 +400,14 @@ mod tests {
         names.dedup();
         assert_eq!(names.len(), all.len());
         let picked = select(&["all".into()]).unwrap();
-        assert!(picked.iter().all(|e| e.name != "smoke"));
-        assert_eq!(picked.len(), all.len() - 1);
+        assert!(picked.iter().all(|e| e.group == Group::Paper));
+        let studies = all.iter().filter(|e| e.group == Group::Study).count();
+        assert!(studies >= 1 && picked.len() == all.len() - 1 - studies);
+        assert!(
+            !picked
+                .iter()
+                .any(|e| e.name == "smoke" || e.name.starts_with("study-"))
+        );
         let some = select(&["smoke".into(), "fig7".into(), "smoke".into()]).unwrap();
         assert_eq!(
             some.iter().map(|e| e.name).collect::<Vec<_>>(),

@@ -18,7 +18,7 @@ pub mod progress;
 pub mod store;
 pub mod tables;
 
-use catalog::Experiment;
+use catalog::{Experiment, Group};
 use figures::CellRuns;
 use lnt_shared::cli::{Failure, say};
 use plan::{Run, Status};
@@ -29,8 +29,9 @@ use store::{RunResult, Store};
 /// Flags of `deploy/lnt experiment`.
 #[derive(clap::Args, Debug, Clone)]
 pub struct Args {
-    /// Experiments to run (fig3, fig5, fig6, fig7, fig8, fig9, fig10, fig11, fig13, smoke), or all
-    /// (every figure; not smoke). --list shows what each one is.
+    /// Experiments to run (the paper's fig3, fig5, fig6, fig7, fig8, fig9, fig10, fig11, fig13;
+    /// the studies study-shaping, study-cheetah-reset; smoke), or all (every figure of the
+    /// paper). --list shows what each one is.
     #[arg(required_unless_present = "list")]
     pub names: Vec<String>,
     /// Seeds of every selected experiment (seeds 0..N) [default: each experiment's, 3; the
@@ -115,7 +116,7 @@ fn redraw(
     );
     for e in &catalog::catalog() {
         let chosen = selected.iter().any(|s| s.name == e.name);
-        if !chosen && !e.in_all {
+        if !chosen && e.group == Group::Check {
             continue;
         }
         let (seeds, steps) = if chosen { (seeds, steps) } else { (None, None) };
@@ -234,7 +235,11 @@ fn dry_run(runs: &[Run], store: &Store, out: &Path, jobs: usize) {
 pub fn run(args: &Args) -> Result<(), Failure> {
     if args.list {
         for e in catalog::catalog() {
-            line(&format!("{:<6} {}\n       paper: {}", e.name, e.title, e.claim));
+            let heading = e.claim_heading().to_lowercase();
+            line(&format!(
+                "{:<19} {}\n{:<19} {heading}: {}",
+                e.name, e.title, "", e.claim
+            ));
         }
         return Ok(());
     }

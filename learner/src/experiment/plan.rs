@@ -294,6 +294,34 @@ mod tests {
     }
 
     #[test]
+    fn studies_share_the_figures_runs_where_their_settings_are_the_papers() {
+        let e = select(&[
+            "fig6".into(),
+            "study-shaping".into(),
+            "study-cheetah-reset".into(),
+        ])
+        .unwrap();
+        let runs = plan(&e, Some(1), Some(5000)).unwrap();
+        let used_by = |label_end: &str| -> Vec<&str> {
+            let r = runs.iter().find(|r| r.label.ends_with(label_end)).unwrap();
+            r.used_by.clone()
+        };
+        // w 0 is the default: the study's cell resolves to fig6's LNT run.
+        assert_eq!(used_by("fig6 pusher LNT seed 0"), ["fig6", "study-shaping"]);
+        assert_eq!(
+            used_by("fig6 cliff_cheetah LNT seed 0"),
+            ["fig6", "study-cheetah-reset"]
+        );
+        assert_eq!(
+            used_by("fig6 cliff_cheetah status quo seed 0"),
+            ["fig6", "study-cheetah-reset"]
+        );
+        assert_eq!(used_by("study-shaping pusher w 30 seed 0"), ["study-shaping"]);
+        // fig6: 6 cells; study-shaping adds w 30 and 100 on 2 tasks; the cheetah study 2 arms.
+        assert_eq!(runs.len(), 6 + 4 + 2);
+    }
+
+    #[test]
     fn a_key_ignores_the_run_name_and_the_order_of_settings() {
         let flags: Vec<String> = ["--env", "pusher", "--seed", "3", "--inline"]
             .iter()

@@ -23,7 +23,7 @@ fn train_stat(c: &CellRuns, f: impl Fn(&crate::train::report::TrainSummary) -> O
 pub fn section(e: &Experiment, cells: &[CellRuns], figure: &str) -> String {
     let mut t = String::new();
     let _ = writeln!(t, "## {} — {}\n", e.name, e.title);
-    let _ = writeln!(t, "Paper: {}\n", e.claim);
+    let _ = writeln!(t, "{}: {}\n", e.claim_heading(), e.claim);
     let _ = writeln!(t, "![{}]({figure})\n", e.name);
     if e.figure == Figure::Gridworld {
         for c in cells {
