@@ -38,17 +38,9 @@ impl Replay {
             Some(payload) => legacy::columns(decode(payload).map_err(err)?),
             None => decode(&bytes).map_err(err)?,
         };
-        if (held.ring.obs_dim, held.ring.act_dim) != (obs_dim, act_dim) {
-            return Err(err(format!(
-                "holds observations of {} and actions of {}, expected {obs_dim} and {act_dim}",
-                held.ring.obs_dim, held.ring.act_dim
-            )));
-        }
+        held.ring.check(obs_dim, act_dim).map_err(err)?;
         let n = held.ring.len;
-        let consistent = n <= held.ring.capacity
-            && held.ring.next < held.ring.capacity
-            && (n == held.ring.capacity || held.ring.next == n)
-            && held.obs.len() == n * obs_dim
+        let consistent = held.obs.len() == n * obs_dim
             && held.next_obs.len() == n * obs_dim
             && held.action.len() == n * act_dim
             && [

@@ -78,6 +78,27 @@ struct Ring {
     added: u64,
 }
 
+impl Ring {
+    /// Why a stored ring cannot be read as one of observations of `obs_dim` and actions of
+    /// `act_dim`: other sizes, or counters that describe no ring (`len` above the capacity,
+    /// `next` past the last slot, an unfilled ring not written from slot 0).
+    fn check(&self, obs_dim: usize, act_dim: usize) -> Result<(), String> {
+        if (self.obs_dim, self.act_dim) != (obs_dim, act_dim) {
+            return Err(format!(
+                "holds observations of {} and actions of {}, expected {obs_dim} and {act_dim}",
+                self.obs_dim, self.act_dim
+            ));
+        }
+        let counters = self.len <= self.capacity
+            && self.next < self.capacity
+            && (self.len == self.capacity || self.next == self.len);
+        if !counters {
+            return Err("has inconsistent counters".into());
+        }
+        Ok(())
+    }
+}
+
 /// The ring's columns: what a file holds.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 struct Columns {

@@ -181,18 +181,8 @@ impl Replay {
         let shown = checkpoint.dir.display();
         let err = |m: String| ReplayError(format!("checkpoint '{shown}': the replay {m}"));
         let h = header(checkpoint)?;
-        if (h.ring.obs_dim, h.ring.act_dim) != (obs_dim, act_dim) {
-            return Err(err(format!(
-                "holds observations of {} and actions of {}, expected {obs_dim} and {act_dim}",
-                h.ring.obs_dim, h.ring.act_dim
-            )));
-        }
-        let consistent = h.segment_entries > 0
-            && h.ring.len <= h.ring.capacity
-            && h.ring.next < h.ring.capacity
-            && (h.ring.len == h.ring.capacity || h.ring.next == h.ring.len)
-            && h.ring.added >= h.ring.len as u64;
-        if !consistent {
+        h.ring.check(obs_dim, act_dim).map_err(err)?;
+        if h.segment_entries == 0 || h.ring.added < h.ring.len as u64 {
             return Err(err("header is inconsistent".into()));
         }
         let mut r = Replay::new(obs_dim, act_dim, h.ring.capacity)?;
@@ -273,4 +263,42 @@ fn header(checkpoint: &Checkpoint) -> Result<Header, ReplayError> {
         )));
     }
     Ok(h)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_header_encodes_as_its_flat_fields_did() {
+        let ring = Ring {
+            obs_dim: 18,
+            act_dim: 6,
+            capacity: 500_000,
+            len: 70_000,
+            next: 70_000,
+            added: 70_000,
+        };
+        let header = Header {
+            format: FORMAT,
+            ring,
+            segment_entries: SEGMENT_ENTRIES,
+        };
+        // The header of the checkpoints written before `Ring` existed: the same fields, flat.
+        let flat = (
+            FORMAT,
+            18usize,
+            6usize,
+            500_000usize,
+            70_000usize,
+            70_000usize,
+            70_000u64,
+            SEGMENT_ENTRIES,
+        );
+        let config = bincode::config::standard();
+        assert_eq!(
+            bincode::serde::encode_to_vec(&header, config).unwrap(),
+            bincode::serde::encode_to_vec(flat, config).unwrap()
+        );
+    }
 }
