@@ -9,6 +9,7 @@
 //! - [`experiment`]: the paper's figures as grids of runs over seeds (`lnt experiment`).
 //! - [`gridworld_study`]: the paper's §5 experiments, run in-process over seeds and `Q_min`.
 //! - [`metrics`]: `metrics.csv` and TensorBoard event files of a training run.
+//! - [`plot`]: what the learner's charts share (palette, axes, legend).
 //! - [`operator`]: answers the actors' hard-reset requests (the simulator, or a person).
 //! - [`cleanup`]: removes what dead processes left in shared memory (`lnt cleanup`).
 
@@ -20,6 +21,7 @@ pub mod experiment;
 pub mod gridworld_study;
 pub mod metrics;
 pub mod operator;
+pub mod plot;
 pub mod replay;
 pub mod tabular;
 pub mod train;

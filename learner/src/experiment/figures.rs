@@ -6,7 +6,8 @@ use super::aggregate::{Band, Stat, band, grid, stat};
 use super::catalog::{Cell, Experiment, Figure};
 use super::store::RunResult;
 use crate::gridworld_study::plots as grid_plots;
-use lnt_evaluator::font::{FONT, ensure_font};
+use crate::plot::{self, Axes, PALETTE, err};
+use lnt_evaluator::font::ensure_font;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
@@ -14,22 +15,7 @@ use std::path::Path;
 /// Grid points of a band.
 const POINTS: usize = 60;
 /// The size of one panel.
-const PANEL: (u32, u32) = (560, 340);
-
-const COLORS: [RGBColor; 8] = [
-    RGBColor(31, 119, 180),
-    RGBColor(214, 39, 40),
-    RGBColor(44, 160, 44),
-    RGBColor(255, 127, 14),
-    RGBColor(148, 103, 189),
-    RGBColor(140, 86, 75),
-    RGBColor(227, 119, 194),
-    RGBColor(127, 127, 127),
-];
-
-fn err(e: impl std::fmt::Display) -> String {
-    e.to_string()
-}
+const PANEL_SIZE: (u32, u32) = (560, 340);
 
 /// A cell with the stored runs of its seeds.
 pub struct CellRuns<'a> {
@@ -104,24 +90,17 @@ fn bands_panel(
         .fold(0.0, f64::max)
         .max(1e-3)
         * 1.1;
-    let mut chart = ChartBuilder::on(area)
-        .caption(title, (FONT, 16))
-        .margin(10)
-        .x_label_area_size(36)
-        .y_label_area_size(56)
-        .build_cartesian_2d(0.0..xmax, 0.0..ymax)
-        .map_err(err)?;
-    chart
-        .configure_mesh()
-        .x_desc("env steps")
-        .y_desc(y_desc)
-        .x_labels(5)
-        .x_label_formatter(&|x| format!("{}k", (x / 1000.0).round()))
-        .label_style((FONT, 12))
-        .draw()
-        .map_err(err)?;
+    let axes = Axes {
+        caption: title,
+        x: 0.0..xmax,
+        y: 0.0..ymax,
+        x_desc: "env steps",
+        y_desc,
+        x_in_thousands: true,
+    };
+    let mut chart = plot::chart(area, axes, plot::PANEL)?;
     for (i, (label, b)) in lines.iter().enumerate() {
-        let color = COLORS[i % COLORS.len()];
+        let color = PALETTE[i % PALETTE.len()];
         let mut outline: Vec<(f64, f64)> = b.x.iter().copied().zip(b.max.iter().copied()).collect();
         outline.extend(b.x.iter().copied().zip(b.min.iter().copied()).rev());
         if outline.len() > 2 {
@@ -136,16 +115,13 @@ fn bands_panel(
             ))
             .map_err(err)?
             .label(label.as_str())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2)));
+            .legend(plot::key(color, 18));
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperLeft)
-        .label_font((FONT, 12))
-        .border_style(BLACK)
-        .background_style(WHITE.mix(0.8))
-        .draw()
-        .map_err(err)
+    plot::legend(
+        &mut chart,
+        Some(SeriesLabelPosition::UpperLeft),
+        plot::PANEL.labels,
+    )
 }
 
 fn points_panel(
@@ -157,21 +133,16 @@ fn points_panel(
 ) -> Result<(), String> {
     let xmax = points.iter().map(|p| p.0).fold(1.0, f64::max) * 1.1;
     let ymax = points.iter().map(|p| p.1.max).fold(0.0, f64::max).max(1e-3) * 1.15;
-    let mut chart = ChartBuilder::on(area)
-        .caption(title, (FONT, 16))
-        .margin(10)
-        .x_label_area_size(36)
-        .y_label_area_size(56)
-        .build_cartesian_2d(0.0..xmax, 0.0..ymax)
-        .map_err(err)?;
-    chart
-        .configure_mesh()
-        .x_desc(x_desc)
-        .y_desc(y_desc)
-        .label_style((FONT, 12))
-        .draw()
-        .map_err(err)?;
-    let color = COLORS[0];
+    let axes = Axes {
+        caption: title,
+        x: 0.0..xmax,
+        y: 0.0..ymax,
+        x_desc,
+        y_desc,
+        x_in_thousands: false,
+    };
+    let mut chart = plot::chart(area, axes, plot::PANEL)?;
+    let color = PALETTE[0];
     chart
         .draw_series(
             points
@@ -264,7 +235,10 @@ fn draw_plain(e: &Experiment, cells: &[CellRuns], path: &Path) -> Result<(), Str
         _ => None,
     };
     let cols = panels.len() + if sweep.is_some() { 2 } else { 0 };
-    let size = (PANEL.0 * cols as u32, PANEL.1 * tasks.len().max(1) as u32);
+    let size = (
+        PANEL_SIZE.0 * cols as u32,
+        PANEL_SIZE.1 * tasks.len().max(1) as u32,
+    );
     let root = BitMapBackend::new(path, size).into_drawing_area();
     root.fill(&WHITE).map_err(err)?;
     let areas = root.split_evenly((tasks.len().max(1), cols));

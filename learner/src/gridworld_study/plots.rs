@@ -2,6 +2,7 @@
 //! (hard resets and steps to solve against `Q_min`, one line per abort rule, as Fig. 3 and 11).
 
 use super::summary::{Entry, Summary};
+use crate::plot::{self, Axes, PAGE, PALETTE, Style, err};
 use lnt_controller::AbortRule;
 use lnt_envs::grid_layout::{Cell, GridLayout};
 use lnt_evaluator::font::{FONT, ensure_font};
@@ -13,9 +14,9 @@ const CELL: i32 = 40;
 
 fn rule_color(rule: AbortRule) -> RGBColor {
     match rule {
-        AbortRule::Max => RGBColor(31, 119, 180),
-        AbortRule::Mean => RGBColor(44, 160, 44),
-        AbortRule::Min => RGBColor(214, 39, 40),
+        AbortRule::Max => PALETTE[0],
+        AbortRule::Mean => PALETTE[2],
+        AbortRule::Min => PALETTE[1],
         AbortRule::None => RGBColor(60, 60, 60),
     }
 }
@@ -28,10 +29,6 @@ fn heat(v: f64, vmax: f64) -> RGBColor {
     };
     let lerp = |a: f64, b: f64| (a + (b - a) * t).round() as u8;
     RGBColor(lerp(255.0, 8.0), lerp(255.0, 69.0), lerp(255.0, 148.0))
-}
-
-fn err(e: impl std::fmt::Display) -> String {
-    e.to_string()
 }
 
 /// Draws one heat-map panel per entry: rows are abort rules, columns `Q_min` values.
@@ -181,20 +178,20 @@ fn line_chart<DB: DrawingBackend>(
         .fold(0.0, f64::max)
         .max(1.0)
         * 1.1;
-    let mut chart = ChartBuilder::on(area)
-        .caption(title, (FONT, 18))
-        .margin(12)
-        .x_label_area_size(40)
-        .y_label_area_size(64)
-        .build_cartesian_2d((qlo - pad)..(qhi + pad), 0.0..ymax)
-        .map_err(err)?;
-    chart
-        .configure_mesh()
-        .x_desc("Q_min")
-        .y_desc(y_desc)
-        .label_style((FONT, 13))
-        .draw()
-        .map_err(err)?;
+    let axes = Axes {
+        caption: title,
+        x: (qlo - pad)..(qhi + pad),
+        y: 0.0..ymax,
+        x_desc: "Q_min",
+        y_desc,
+        x_in_thousands: false,
+    };
+    let style = Style {
+        margin: 12,
+        y_label_area: 64,
+        ..PAGE
+    };
+    let mut chart = plot::chart(area, axes, style)?;
     let mut rules: Vec<AbortRule> = Vec::new();
     for e in &summary.entries {
         if !rules.contains(&e.abort_rule) {
@@ -221,13 +218,7 @@ fn line_chart<DB: DrawingBackend>(
             .draw_series(present.iter().map(|&p| Circle::new(p, 4, color.filled())))
             .map_err(err)?
             .label(rule.name())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+            .legend(plot::key(color, 20));
     }
-    chart
-        .configure_series_labels()
-        .label_font((FONT, 14))
-        .border_style(BLACK)
-        .background_style(WHITE.mix(0.8))
-        .draw()
-        .map_err(err)
+    plot::legend(&mut chart, None, 14)
 }

@@ -3,11 +3,12 @@
 
 use super::error::TrainError;
 use super::learner::Learner;
+use crate::plot::{self, Axes, Chart, PAGE, PALETTE, err};
 use iceoryx2::service::Service;
 use lnt_controller::{Counters, Mode};
-use lnt_evaluator::font::{FONT, ensure_font};
+use lnt_evaluator::font::ensure_font;
 use lnt_evaluator::reset_check::ResetEvaluation;
-use plotters::coord::types::RangedCoordf64;
+use plotters::coord::Shift;
 use plotters::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -196,40 +197,28 @@ impl TrainSummary {
     }
 }
 
-fn err(e: impl std::fmt::Display) -> String {
-    e.to_string()
-}
-
 /// The plot of the evaluations against env steps.
 pub const EVAL_PLOT: &str = "eval_reward.png";
 /// The plot of the cumulative hard resets against env steps.
 pub const HARD_RESET_PLOT: &str = "hard_resets.png";
 
-type Chart<'a> = ChartContext<'a, BitMapBackend<'a>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
-
-/// An 800×480 chart on a white `root`: env steps (0 to `xmax`) against `y_desc` (0 to `ymax`).
-fn chart<'a>(
-    root: &DrawingArea<BitMapBackend<'a>, plotters::coord::Shift>,
-    caption: String,
+/// A chart on a white `root`: env steps (0 to `xmax`) against `y_desc` (0 to `ymax`).
+fn chart<'a, 'b>(
+    root: &'a DrawingArea<BitMapBackend<'b>, Shift>,
+    caption: &str,
     (xmax, ymax): (f64, f64),
     y_desc: &str,
-) -> Result<Chart<'a>, String> {
+) -> Result<Chart<'a, BitMapBackend<'b>>, String> {
     root.fill(&WHITE).map_err(err)?;
-    let mut chart = ChartBuilder::on(root)
-        .caption(caption, (FONT, 18))
-        .margin(14)
-        .x_label_area_size(40)
-        .y_label_area_size(60)
-        .build_cartesian_2d(0.0..xmax, 0.0..ymax)
-        .map_err(err)?;
-    chart
-        .configure_mesh()
-        .x_desc("env steps")
-        .y_desc(y_desc)
-        .label_style((FONT, 13))
-        .draw()
-        .map_err(err)?;
-    Ok(chart)
+    let axes = Axes {
+        caption,
+        x: 0.0..xmax,
+        y: 0.0..ymax,
+        x_desc: "env steps",
+        y_desc,
+        x_in_thousands: false,
+    };
+    plot::chart(root, axes, PAGE)
 }
 
 /// Draws [`EVAL_PLOT`] and [`HARD_RESET_PLOT`] into `dir`.
@@ -242,9 +231,9 @@ pub fn plots(dir: &Path, s: &TrainSummary) -> Result<(), String> {
         let root = BitMapBackend::new(&path, (800, 480)).into_drawing_area();
         let ymax = s.eval_history.iter().map(|p| p.1).fold(0.0, f64::max).max(0.05) * 1.15;
         let caption = format!("Evaluation: average reward per step ({title})");
-        let mut chart = chart(&root, caption, (xmax, ymax), "reward per step")?;
+        let mut chart = chart(&root, &caption, (xmax, ymax), "reward per step")?;
         let pts: Vec<(f64, f64)> = s.eval_history.iter().map(|&(x, y)| (x as f64, y)).collect();
-        let blue = RGBColor(31, 119, 180);
+        let blue = PALETTE[0];
         chart
             .draw_series(LineSeries::new(pts.clone(), blue.stroke_width(2)))
             .map_err(err)?;
@@ -264,11 +253,11 @@ pub fn plots(dir: &Path, s: &TrainSummary) -> Result<(), String> {
         .max(1) as f64
         * 1.1;
     let caption = format!("Cumulative hard resets ({title})");
-    let mut chart = chart(&root, caption, (xmax, ymax), "hard resets")?;
+    let mut chart = chart(&root, &caption, (xmax, ymax), "hard resets")?;
     let series = [
         (
             "hard resets",
-            RGBColor(214, 39, 40),
+            PALETTE[1],
             h.iter()
                 .map(|p| (p.env_steps as f64, p.hard_resets as f64))
                 .collect::<Vec<_>>(),
@@ -286,15 +275,8 @@ pub fn plots(dir: &Path, s: &TrainSummary) -> Result<(), String> {
             .draw_series(LineSeries::new(pts, color.stroke_width(2)))
             .map_err(err)?
             .label(label)
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+            .legend(plot::key(color, 20));
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperLeft)
-        .label_font((FONT, 14))
-        .border_style(BLACK)
-        .background_style(WHITE.mix(0.8))
-        .draw()
-        .map_err(err)?;
+    plot::legend(&mut chart, Some(SeriesLabelPosition::UpperLeft), 14)?;
     root.present().map_err(err)
 }
