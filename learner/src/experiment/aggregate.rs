@@ -61,6 +61,26 @@ pub fn sample(series: &[(f64, f64)], x: f64) -> Option<f64> {
     Some(a.1 + (b.1 - a.1) * (x - a.0) / (b.0 - a.0))
 }
 
+/// The rate of a cumulative count (`cumulative` sorted by x, from x = 0) per 10 000 x, over
+/// `windows` equal windows of its span: one point per window, at the window's middle. How the
+/// hard resets per 10k env steps change over a run.
+pub fn rate_per_10k(cumulative: &[(f64, f64)], windows: usize) -> Vec<(f64, f64)> {
+    let Some(&(span, _)) = cumulative.last() else {
+        return vec![];
+    };
+    if span <= 0.0 || windows == 0 {
+        return vec![];
+    }
+    let width = span / windows as f64;
+    (0..windows)
+        .filter_map(|i| {
+            let (a, b) = (width * i as f64, width * (i + 1) as f64);
+            let rate = (sample(cumulative, b.min(span))? - sample(cumulative, a)?) / width * 1e4;
+            Some((0.5 * (a + b), rate))
+        })
+        .collect()
+}
+
 /// Seeds' series folded on a grid: at each point the mean and spread of the seeds that reach it.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Band {
@@ -123,6 +143,17 @@ mod tests {
         assert_eq!(sample(&s, 20.5), None);
         assert_eq!(sample(&[], 1.0), None);
         assert_eq!(sample(&[(4.0, 7.0)], 4.0), Some(7.0));
+    }
+
+    #[test]
+    fn a_rate_is_the_count_per_10k_in_each_window() {
+        let c = [(0.0, 0.0), (20_000.0, 10.0), (40_000.0, 12.0)];
+        assert_eq!(rate_per_10k(&c, 2), [(10_000.0, 5.0), (30_000.0, 1.0)]);
+        let r = rate_per_10k(&c, 4);
+        assert_eq!(r.len(), 4);
+        assert!((r[0].1 - 5.0).abs() < 1e-9 && (r[3].1 - 1.0).abs() < 1e-9);
+        assert!(rate_per_10k(&[], 3).is_empty());
+        assert!(rate_per_10k(&[(0.0, 0.0)], 3).is_empty());
     }
 
     #[test]

@@ -2,7 +2,7 @@
 //! seeds of each arm (its min–max spread shaded) against env steps, and for sweeps the final
 //! values against the varied setting.
 
-use super::aggregate::{Band, Stat, band, grid, stat};
+use super::aggregate::{Band, Stat, band, grid, rate_per_10k, stat};
 use super::catalog::{Cell, Experiment, Figure};
 use super::store::RunResult;
 use crate::gridworld_study::plots as grid_plots;
@@ -28,20 +28,29 @@ pub struct CellRuns<'a> {
 enum Series {
     Eval,
     HardResets,
+    /// Hard resets per 10k env steps, over tenths of the run.
+    HardResetRate,
     EpisodeLength,
+}
+
+/// A run's cumulative hard resets against env steps, from (0, 0).
+pub fn hard_reset_curve(r: &RunResult) -> Vec<(f64, f64)> {
+    let Some((s, _)) = r.train() else { return vec![] };
+    std::iter::once((0.0, 0.0))
+        .chain(
+            s.hard_reset_history
+                .iter()
+                .map(|p| (p.env_steps as f64, p.hard_resets as f64)),
+        )
+        .collect()
 }
 
 fn series(r: &RunResult, what: Series) -> Vec<(f64, f64)> {
     let Some((s, c)) = r.train() else { return vec![] };
     match what {
         Series::Eval => s.eval_history.iter().map(|&(x, y)| (x as f64, y)).collect(),
-        Series::HardResets => std::iter::once((0.0, 0.0))
-            .chain(
-                s.hard_reset_history
-                    .iter()
-                    .map(|p| (p.env_steps as f64, p.hard_resets as f64)),
-            )
-            .collect(),
+        Series::HardResets => hard_reset_curve(r),
+        Series::HardResetRate => rate_per_10k(&hard_reset_curve(r), 10),
         // The last 50 episodes' mean where the run recorded it, else the mean so far.
         Series::EpisodeLength if !c.recent_forward_episode_length.is_empty() => c
             .env_steps
@@ -228,6 +237,7 @@ fn draw_plain(e: &Experiment, cells: &[CellRuns], path: &Path) -> Result<(), Str
         _ => vec![
             ("eval reward per step", Series::Eval),
             ("cumulative hard resets", Series::HardResets),
+            ("hard resets per 10k steps", Series::HardResetRate),
         ],
     };
     let sweep = match e.figure {

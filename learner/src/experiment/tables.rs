@@ -2,8 +2,9 @@
 //! and the final values as mean ± sd and median.
 
 use super::aggregate::Stat;
+use super::aggregate::rate_per_10k;
 use super::catalog::{Experiment, Figure};
-use super::figures::{CellRuns, finals};
+use super::figures::{CellRuns, finals, hard_reset_curve};
 use super::store::{Outcome, RunResult};
 use std::fmt::Write;
 
@@ -106,9 +107,9 @@ pub fn section(e: &Experiment, cells: &[CellRuns], figure: &str) -> String {
 fn reset_table(t: &mut String, cells: &[CellRuns]) {
     let _ = writeln!(
         t,
-        "\nThe reset policy, at the end of each run: the success rate of its last 100 attempts, of all its attempts that began far from `S_reset` and of those an early abort began; the irreversible entries it made; and the last reset evaluation (the deterministic reset policy from where 10 deterministic forward episodes ended): its success rate, and the reset ensemble's value there against the return obtained.\n\n| task | arm | last 100 attempts | began far | after an abort | irreversible entries by the reset policy | eval: success | eval: Q | eval: return |"
+        "\nThe reset policy, at the end of each run: the success rate of its last 100 attempts, of all its attempts that began far from `S_reset` and of those an early abort began; the irreversible entries it made; and the last reset evaluation (the deterministic reset policy from where 10 deterministic forward episodes ended): its success rate, and the reset ensemble's value there against the return obtained. Then the hard resets per 10k env steps in the first and the last fifth of each run (they fall where the reset policy improves).\n\n| task | arm | last 100 attempts | began far | after an abort | irreversible entries by the reset policy | eval: success | eval: Q | eval: return | hard resets per 10k: first fifth | last fifth |"
     );
-    let _ = writeln!(t, "|---|---|---:|---:|---:|---:|---:|---:|---:|");
+    let _ = writeln!(t, "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     for c in cells.iter().filter(|c| c.cell.arm_trains_reset()) {
         let recent = finals(c, |r: &RunResult| {
             r.train()
@@ -121,9 +122,15 @@ fn reset_table(t: &mut String, cells: &[CellRuns]) {
         let eval = |f: fn(&lnt_evaluator::reset_check::ResetEvaluation) -> f64| {
             train_stat(c, move |s| s.final_reset_evaluation.as_ref().map(f))
         };
+        let fifth = |last: bool| {
+            finals(c, move |r: &RunResult| {
+                let rates = rate_per_10k(&hard_reset_curve(r), 5);
+                if last { rates.last() } else { rates.first() }.map(|p| p.1)
+            })
+        };
         let _ = writeln!(
             t,
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             c.cell.task,
             c.cell.arm,
             cell_text(recent, 2),
@@ -137,6 +144,8 @@ fn reset_table(t: &mut String, cells: &[CellRuns]) {
             cell_text(eval(|e| e.success_rate()), 2),
             cell_text(eval(|e| e.q_start), 1),
             cell_text(eval(|e| e.return_obtained), 1),
+            cell_text(fifth(false), 1),
+            cell_text(fifth(true), 1),
         );
     }
 }
