@@ -355,6 +355,29 @@ fn studies() -> Vec<Experiment> {
                 status_quo("cliff_cheetah"),
             ],
         },
+        Experiment {
+            name: "study-q-min",
+            title: "Cliff cheetah with two reset attempts at Q_min 10 (Fig. 6's LNT), 40 and 80",
+            claim: "With one reset attempt (Fig. 7) Q_min 80 kept the forward policy near the start, where its reset attempts succeeded; whether with Fig. 6's two attempts a higher Q_min gives fewer hard resets than the status quo's by a factor of 5, its eval, and half its pit falls.",
+            kind: Kind::Train,
+            figure: Figure::Sweep { varied: "Q_min" },
+            seeds: 3,
+            group: Group::Study,
+            steps: None,
+            cells: ["10", "40", "80"]
+                .into_iter()
+                .map(|q| {
+                    let value = q.parse().expect("a number");
+                    with(
+                        "cliff_cheetah",
+                        &format!("Q_min {q}"),
+                        Some(value),
+                        &["--q-min", q],
+                    )
+                })
+                .chain([status_quo("cliff_cheetah")])
+                .collect(),
+        },
     ]
 }
 

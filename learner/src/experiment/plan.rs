@@ -299,6 +299,7 @@ mod tests {
             "fig6".into(),
             "study-shaping".into(),
             "study-cheetah-reset".into(),
+            "study-q-min".into(),
         ])
         .unwrap();
         let runs = plan(&e, Some(1), Some(5000)).unwrap();
@@ -310,15 +311,17 @@ mod tests {
         assert_eq!(used_by("fig6 pusher LNT seed 0"), ["fig6", "study-shaping"]);
         assert_eq!(
             used_by("fig6 cliff_cheetah LNT seed 0"),
-            ["fig6", "study-cheetah-reset"]
+            ["fig6", "study-cheetah-reset", "study-q-min"],
+            "Q_min 10 is the default"
         );
         assert_eq!(
             used_by("fig6 cliff_cheetah status quo seed 0"),
-            ["fig6", "study-cheetah-reset"]
+            ["fig6", "study-cheetah-reset", "study-q-min"]
         );
         assert_eq!(used_by("study-shaping pusher w 30 seed 0"), ["study-shaping"]);
-        // fig6: 6 cells; study-shaping adds w 30 and 100 on 2 tasks; the cheetah study 2 arms.
-        assert_eq!(runs.len(), 6 + 4 + 2);
+        // fig6: 6 cells; study-shaping adds w 30 and 100 on 2 tasks; the cheetah study 2 arms;
+        // the Q_min study 40 and 80.
+        assert_eq!(runs.len(), 6 + 4 + 2 + 2);
     }
 
     #[test]
