@@ -358,7 +358,7 @@ fn studies() -> Vec<Experiment> {
         Experiment {
             name: "study-q-min",
             title: "Cliff cheetah with two reset attempts at Q_min 10 (Fig. 6's LNT), 40 and 80",
-            claim: "With one reset attempt (Fig. 7) Q_min 80 kept the forward policy near the start, where its reset attempts succeeded; whether with Fig. 6's two attempts a higher Q_min gives fewer hard resets than the status quo's by a factor of 5, its eval, and half its pit falls.",
+            claim: "With one reset attempt (Fig. 7) Q_min 80 kept the forward policy near the start, where its reset attempts succeeded, but its forward episodes fell to a few steps once the check armed; whether with Fig. 6's two attempts a higher Q_min gives a fifth of the status quo's hard resets, its eval and half its pit falls while the forward policy still acts.",
             kind: Kind::Train,
             figure: Figure::Sweep { varied: "Q_min" },
             seeds: 3,
