@@ -66,7 +66,13 @@ impl Recent {
         let attempts = now.reset_attempts - a.reset_attempts;
         let steps = now.env_steps() - s.env_steps();
         let w = Window {
-            reset_success_rate: ratio(now.reset_successes - a.reset_successes, attempts, 1.0),
+            // Over the attempts that ended in the window: one begun before it and ended in it
+            // may have succeeded in it.
+            reset_success_rate: ratio(
+                now.reset_successes - a.reset_successes,
+                now.reset_attempts_ended - a.reset_attempts_ended,
+                1.0,
+            ),
             reset_length: ratio(now.reset_steps - a.reset_steps, attempts, 1.0),
             forward_episode_length: ratio(
                 now.forward_episode_steps - e.forward_episode_steps,
@@ -100,6 +106,7 @@ mod tests {
             forward_episodes: attempts,
             forward_episode_steps: steps - attempts * 10,
             hard_resets: hard,
+            reset_attempts_ended: attempts,
             ..Counters::default()
         }
     }
@@ -124,6 +131,21 @@ mod tests {
         let w = fresh.report(totals(10, 5, 2_000, 4));
         assert_eq!(w.reset_success_rate, Some(0.5));
         assert_eq!(w.hard_resets_per_10k, Some(20.0));
+    }
+
+    #[test]
+    fn an_attempt_in_flight_at_the_window_start_counts_where_it_ends() {
+        let mut r = Recent::new(Counters::default());
+        // At the first report one attempt has begun and not ended; it succeeds later.
+        let mut base = totals(60, 59, 6_000, 1);
+        base.reset_attempts_ended = 59;
+        r.report(base);
+        let w = r.report(totals(160, 160, 16_000, 1));
+        assert_eq!(
+            w.reset_success_rate,
+            Some(1.0),
+            "101 successes of the 101 attempts that ended"
+        );
     }
 
     #[test]

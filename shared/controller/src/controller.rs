@@ -421,6 +421,7 @@ impl<E: Env> Controller<E> {
     }
 
     fn reset_failed(&mut self, tick: &mut Tick<E::Obs, E::Action>) {
+        self.counters.count_failure();
         self.failed_attempts += 1;
         tick.reset_end = Some(false);
         if self.config.mode == Mode::ResetOnly {

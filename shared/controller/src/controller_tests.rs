@@ -354,6 +354,7 @@ fn interleaved_attempts_run_forward_episodes_between_them() {
     assert_eq!(t.hard_reset, Some(HardResetCause::FailedResets));
     let n = c.counters();
     assert_eq!((n.forward_episodes, n.reset_attempts, n.hard_resets), (2, 2, 1));
+    assert_eq!(n.reset_attempts_ended, 2, "both failures ended their attempts");
 }
 
 #[test]
@@ -369,9 +370,11 @@ fn interleaved_window_restarts_after_a_success() {
         c.step(&mut p); // E, E, then the reset W fails at cell 1
     }
     assert_eq!(c.counters().reset_attempts - c.counters().reset_successes, 1);
+    assert_eq!(c.counters().reset_attempts_ended, 1, "the failed attempt");
     c.step(&mut p);
     let t = c.step(&mut p); // W, W: back at the start, so the attempt succeeds at once
     assert_eq!(t.reset_end, Some(true));
+    assert_eq!(c.counters().reset_attempts_ended, 2, "and the successful one");
     c.step(&mut p);
     c.step(&mut p);
     let t = c.step(&mut p); // E, E, reset fails: one failure since the success

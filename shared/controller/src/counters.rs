@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, ZeroCopySend)]
 #[serde(default)]
-#[type_name("lnt::Counters_v3")]
+#[type_name("lnt::Counters_v4")]
 pub struct Counters {
     /// Env steps taken by the forward policy.
     pub forward_steps: u64,
@@ -61,6 +61,10 @@ pub struct Counters {
     pub reset_successes_after_abort: u64,
     /// The part of `irreversible_entries` made while the reset policy acted.
     pub irreversible_entries_reset: u64,
+    /// Reset attempts that have ended, in `S_reset` or not. An attempt is counted in
+    /// `reset_attempts` when it begins and here when it ends, so a window's success rate divides
+    /// by these (counted from the start of a session: 0 in checkpoints made before it existed).
+    pub reset_attempts_ended: u64,
 }
 
 /// Where a reset attempt began, as [`Counters`] tallies it.
@@ -136,6 +140,7 @@ impl Counters {
 
     /// Counts the success of a reset attempt begun at `origin`, after an early abort or not.
     pub fn count_success(&mut self, origin: AttemptOrigin, after_abort: bool) {
+        self.reset_attempts_ended += 1;
         self.reset_successes += 1;
         self.reset_successes_after_abort += u64::from(after_abort);
         match origin {
@@ -144,6 +149,11 @@ impl Counters {
             AttemptOrigin::Far => self.reset_successes_far += 1,
             AttemptOrigin::Irreversible => self.reset_successes_irreversible += 1,
         }
+    }
+
+    /// Counts a reset attempt that ended outside `S_reset`.
+    pub fn count_failure(&mut self) {
+        self.reset_attempts_ended += 1;
     }
 
     /// The success rates of the reset attempts by where they began: (near, far, irreversible,
@@ -185,6 +195,7 @@ impl Counters {
         self.reset_attempts_after_abort += o.reset_attempts_after_abort;
         self.reset_successes_after_abort += o.reset_successes_after_abort;
         self.irreversible_entries_reset += o.irreversible_entries_reset;
+        self.reset_attempts_ended += o.reset_attempts_ended;
     }
 }
 
