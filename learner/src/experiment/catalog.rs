@@ -378,6 +378,31 @@ fn studies() -> Vec<Experiment> {
                 .chain([status_quo("cliff_cheetah")])
                 .collect(),
         },
+        Experiment {
+            name: "study-reset-ensemble",
+            title: "Each reset critic on its own minibatch (reset.per_critic_batches), on cliff cheetah and pusher",
+            claim: "On cliff cheetah the min of the 5 reset critics overestimated the reset return fivefold where the resets failed; whether critics that learn from different minibatches differ enough for their min to stop the forward policy where the reset policy cannot return.",
+            kind: Kind::Train,
+            figure: Figure::Curves,
+            seeds: 3,
+            group: Group::Study,
+            steps: None,
+            cells: ["cliff_cheetah", "pusher"]
+                .into_iter()
+                .flat_map(|task| {
+                    [
+                        with(task, "LNT", None, &[]),
+                        with(
+                            task,
+                            "own minibatches",
+                            None,
+                            &["--set", "reset.per_critic_batches=true"],
+                        ),
+                        status_quo(task),
+                    ]
+                })
+                .collect(),
+        },
     ]
 }
 

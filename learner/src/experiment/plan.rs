@@ -300,6 +300,7 @@ mod tests {
             "study-shaping".into(),
             "study-cheetah-reset".into(),
             "study-q-min".into(),
+            "study-reset-ensemble".into(),
         ])
         .unwrap();
         let runs = plan(&e, Some(1), Some(5000)).unwrap();
@@ -308,11 +309,19 @@ mod tests {
             r.used_by.clone()
         };
         // w 0 is the default: the study's cell resolves to fig6's LNT run.
-        assert_eq!(used_by("fig6 pusher LNT seed 0"), ["fig6", "study-shaping"]);
         assert_eq!(
             used_by("fig6 cliff_cheetah LNT seed 0"),
-            ["fig6", "study-cheetah-reset", "study-q-min"],
+            [
+                "fig6",
+                "study-cheetah-reset",
+                "study-q-min",
+                "study-reset-ensemble"
+            ],
             "Q_min 10 is the default"
+        );
+        assert_eq!(
+            used_by("fig6 pusher LNT seed 0"),
+            ["fig6", "study-shaping", "study-reset-ensemble"]
         );
         assert_eq!(
             used_by("fig6 cliff_cheetah status quo seed 0"),
@@ -320,8 +329,8 @@ mod tests {
         );
         assert_eq!(used_by("study-shaping pusher w 30 seed 0"), ["study-shaping"]);
         // fig6: 6 cells; study-shaping adds w 30 and 100 on 2 tasks; the cheetah study 2 arms;
-        // the Q_min study 40 and 80.
-        assert_eq!(runs.len(), 6 + 4 + 2 + 2);
+        // the Q_min study 40 and 80; the ensemble study one arm on 2 tasks.
+        assert_eq!(runs.len(), 6 + 4 + 2 + 2 + 2);
     }
 
     #[test]
