@@ -325,7 +325,12 @@ mod tests {
         );
         assert_eq!(
             used_by("fig6 cliff_cheetah status quo seed 0"),
-            ["fig6", "study-cheetah-reset", "study-q-min"]
+            [
+                "fig6",
+                "study-cheetah-reset",
+                "study-q-min",
+                "study-reset-ensemble"
+            ]
         );
         assert_eq!(used_by("study-shaping pusher w 30 seed 0"), ["study-shaping"]);
         // fig6: 6 cells; study-shaping adds w 30 and 100 on 2 tasks; the cheetah study 2 arms;
