@@ -5,7 +5,9 @@
 //! 1. In parallel: the actor's forward pass on the actor's minibatch (for step 2), and, per
 //!    critic, the TD targets `y = clip(r + γ·bootstrap·Q'_k(s', π'(s')))` from the target actor
 //!    and the critic's own target, the loss `mean_b (Q_k(s, a) − y)²`, its backward pass, Adam
-//!    and the Polyak update, all on that critic's slices of the arenas (one member fits in L2).
+//!    and the Polyak update, all on that critic's slices of the arenas, by one thread (a 400×300
+//!    critic's parameters are 0.5 MB; with its gradient, moments and target 2.6 MB, more than an
+//!    L2, so each update reads them from L3 or memory: `docs/results.md`, network probes).
 //!    TD3's options: `td_target = min` bootstraps every critic from the lowest `Q'_j`,
 //!    `target_noise` smooths the target actions `π'(s')`.
 //! 2. Every `policy_delay` updates, the actor's objective `mean_b combine_k Q_k(s, π(s))` over
