@@ -379,6 +379,20 @@ fn studies() -> Vec<Experiment> {
                 .collect(),
         },
         Experiment {
+            name: "study-cheetah-budget",
+            title: "Cliff cheetah's Fig. 6 arms at twice the budget (300k env steps)",
+            claim: "The paper's cheetah learned to run backwards only after about 200k steps (App. E), beyond fig6's 150k; whether with 300k the reset policy starts to reset and the hard resets per 10k steps fall late in the run.",
+            kind: Kind::Train,
+            figure: Figure::Curves,
+            seeds: 3,
+            group: Group::Study,
+            steps: Some(300_000),
+            cells: vec![
+                with("cliff_cheetah", "LNT", None, &[]),
+                status_quo("cliff_cheetah"),
+            ],
+        },
+        Experiment {
             name: "study-reset-ensemble",
             title: "Each reset critic on its own minibatch (reset.per_critic_batches), on cliff cheetah and pusher",
             claim: "On cliff cheetah the min of the 5 reset critics overestimated the reset return fivefold where the resets failed; whether critics that learn from different minibatches differ enough for their min to stop the forward policy where the reset policy cannot return.",

@@ -169,17 +169,16 @@ fn redraw(
         .map_err(|e| Failure::Runtime(format!("cannot write '{}': {e}", path.display())))
 }
 
-/// The stored runs' rates (task, [`plan::speed_variant`], env steps/s), for the estimates.
-fn stored_rates(runs: &[Run], store: &Store) -> Vec<(String, String, f64)> {
-    runs.iter()
+/// The rates of every stored run (task, [`plan::speed_variant`], env steps/s), for the
+/// estimates: a run of an experiment not yet begun is estimated from its task's other runs.
+fn stored_rates(store: &Store) -> Vec<(String, String, f64)> {
+    store
+        .all()
+        .iter()
         .filter_map(|r| {
-            let (s, _) = store
-                .get(&r.key)
-                .ok()
-                .flatten()?
-                .train()
-                .map(|(s, c)| (s.clone(), c.clone()))?;
-            Some((r.task.clone(), plan::speed_variant(&r.flags), s.env_steps_per_s))
+            let (s, _) = r.train()?;
+            let flags: Vec<String> = r.command.split_whitespace().map(str::to_string).collect();
+            Some((s.env.clone(), plan::speed_variant(&flags), s.env_steps_per_s))
         })
         .collect()
 }
@@ -196,7 +195,7 @@ fn dry_run(runs: &[Run], store: &Store, out: &Path, jobs: usize) {
             out.display()
         ));
     }
-    let rates = stored_rates(runs, store);
+    let rates = stored_rates(store);
     let (mut done, mut left) = (0, 0.0);
     for r in runs {
         let st = plan::status(r, store, out);
@@ -299,7 +298,7 @@ pub fn run(args: &Args) -> Result<(), Failure> {
         args.out.display(),
         results.display()
     ));
-    let mut progress = progress::Progress::new(runs.len(), done, jobs, stored_rates(&runs, &store));
+    let mut progress = progress::Progress::new(runs.len(), done, jobs, stored_rates(&store));
     let start = Instant::now();
     let report = exec::execute(&runs, &store, &opts, &mut progress);
     drop(progress);

@@ -118,6 +118,19 @@ impl Store {
             .map_err(|e| format!("'{}' is not a stored run: {e}", path.display()))
     }
 
+    /// Every stored run that parses (the others are left to [`Store::get`] to report).
+    pub fn all(&self) -> Vec<RunResult> {
+        let Ok(dir) = std::fs::read_dir(self.root.join("runs")) else {
+            return vec![];
+        };
+        let mut keys: Vec<String> = dir
+            .flatten()
+            .filter_map(|e| e.file_name().to_str()?.strip_suffix(".json").map(str::to_string))
+            .collect();
+        keys.sort();
+        keys.iter().filter_map(|k| self.get(k).ok().flatten()).collect()
+    }
+
     /// Stores `result` atomically (a new file renamed into place).
     pub fn put(&self, result: &RunResult) -> Result<(), String> {
         let path = self.path(&result.key);
