@@ -1,7 +1,8 @@
 //! `deploy/lnt experiment`: the paper's figures as grids of ordinary runs over seeds, run
 //! resumably, their small results stored in the repository, their figures and tables drawn.
 //!
-//! - [`catalog`]: every experiment, its cells, budget and seeds.
+//! - [`catalog`]: every experiment, its cells, budget and seeds; [`studies`]: the catalog's
+//!   studies of options for the reset policy.
 //! - [`plan`]: the runs they need, keyed by resolved configuration, and where each stands.
 //! - [`exec`]: the runs as child processes, J at a time; SIGINT stops and saves them.
 //! - [`progress`]: the display.
@@ -16,6 +17,7 @@ pub mod figures;
 pub mod plan;
 pub mod progress;
 pub mod store;
+pub mod studies;
 pub mod tables;
 
 use catalog::{Experiment, Group};

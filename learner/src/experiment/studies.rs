@@ -1,0 +1,137 @@
+//! The studies of the catalog: options of this implementation for the reset policy, each
+//! against the paper's arm of Fig. 6 (LNT, two reset attempts) and run over seeds like a figure.
+
+use super::catalog::{Experiment, Figure, Group, Kind, cell, status_quo};
+
+/// The studies of options for the reset policy, each against the paper's arm of Fig. 6 (LNT,
+/// two reset attempts), whose runs they share. What each found is in `docs/experiments.md`.
+pub fn studies() -> Vec<Experiment> {
+    let fig6_lnt = ["--mode", "lnt", "--reset-attempts", "2"];
+    let with = |task, arm: &str, value, extra: &[&str]| {
+        let mut flags = fig6_lnt.to_vec();
+        flags.extend_from_slice(extra);
+        cell(task, arm, value, &flags)
+    };
+    let shaping = ["pusher", "cliff_walker"].iter().flat_map(|&task| {
+        ["0", "30", "100"].into_iter().map(move |w| {
+            let value = w.parse().expect("a number");
+            let set = format!("reset.potential_shaping={w}");
+            (task, format!("w {w}"), value, set)
+        })
+    });
+    vec![
+        Experiment {
+            name: "study-shaping",
+            title: "Reset potential shaping on pusher and cliff walker (reset.potential_shaping; w 0 is Fig. 6's LNT)",
+            claim: "Whether paying the reset agent for each step toward the start makes the reset policy reset (fewer hard resets, fewer irreversible states).",
+            kind: Kind::Train,
+            figure: Figure::Sweep {
+                varied: "reset potential shaping w",
+            },
+            seeds: 3,
+            group: Group::Study,
+            steps: None,
+            cells: shaping
+                .map(|(task, arm, value, set)| with(task, &arm, Some(value), &["--set", &set]))
+                .collect(),
+        },
+        Experiment {
+            name: "study-cheetah-reset",
+            title: "Cliff cheetah's reset policy: shaping (w 100) with normalized observations or with more exploration noise",
+            claim: "Shaping alone, normalized observations alone and each shaping weight made one seed of three learn to reset; whether two together make every seed learn.",
+            kind: Kind::Train,
+            figure: Figure::Curves,
+            seeds: 3,
+            group: Group::Study,
+            steps: None,
+            cells: vec![
+                with("cliff_cheetah", "LNT", None, &[]),
+                with(
+                    "cliff_cheetah",
+                    "w 100, normalized obs",
+                    None,
+                    &[
+                        "--set",
+                        "reset.potential_shaping=100",
+                        "--set",
+                        "reset.normalize_obs=true",
+                    ],
+                ),
+                with(
+                    "cliff_cheetah",
+                    "w 100, noise sigma 0.4",
+                    None,
+                    &[
+                        "--set",
+                        "reset.potential_shaping=100",
+                        "--set",
+                        "reset.noise.sigma=0.4",
+                    ],
+                ),
+                status_quo("cliff_cheetah"),
+            ],
+        },
+        Experiment {
+            name: "study-q-min",
+            title: "Cliff cheetah with two reset attempts at Q_min 10 (Fig. 6's LNT), 40 and 80",
+            claim: "With one reset attempt (Fig. 7) Q_min 80 kept the forward policy near the start, where its reset attempts succeeded, but its forward episodes fell to a few steps once the check armed; whether with Fig. 6's two attempts a higher Q_min gives a fifth of the status quo's hard resets, its eval and half its pit falls while the forward policy still acts.",
+            kind: Kind::Train,
+            figure: Figure::Sweep { varied: "Q_min" },
+            seeds: 3,
+            group: Group::Study,
+            steps: None,
+            cells: ["10", "40", "80"]
+                .into_iter()
+                .map(|q| {
+                    let value = q.parse().expect("a number");
+                    with(
+                        "cliff_cheetah",
+                        &format!("Q_min {q}"),
+                        Some(value),
+                        &["--q-min", q],
+                    )
+                })
+                .chain([status_quo("cliff_cheetah")])
+                .collect(),
+        },
+        Experiment {
+            name: "study-cheetah-budget",
+            title: "Cliff cheetah's Fig. 6 arms at twice the budget (300k env steps)",
+            claim: "The paper's cheetah learned to run backwards only after about 200k steps (App. E), beyond fig6's 150k; whether with 300k the reset policy starts to reset and the hard resets per 10k steps fall late in the run.",
+            kind: Kind::Train,
+            figure: Figure::Curves,
+            seeds: 3,
+            group: Group::Study,
+            steps: Some(300_000),
+            cells: vec![
+                with("cliff_cheetah", "LNT", None, &[]),
+                status_quo("cliff_cheetah"),
+            ],
+        },
+        Experiment {
+            name: "study-reset-ensemble",
+            title: "Each reset critic on its own minibatch (reset.per_critic_batches), on cliff cheetah and pusher",
+            claim: "On cliff cheetah the min of the 5 reset critics overestimated the reset return fivefold where the resets failed; whether critics that learn from different minibatches differ enough for their min to stop the forward policy where the reset policy cannot return.",
+            kind: Kind::Train,
+            figure: Figure::Curves,
+            seeds: 3,
+            group: Group::Study,
+            steps: None,
+            cells: ["cliff_cheetah", "pusher"]
+                .into_iter()
+                .flat_map(|task| {
+                    [
+                        with(task, "LNT", None, &[]),
+                        with(
+                            task,
+                            "own minibatches",
+                            None,
+                            &["--set", "reset.per_critic_batches=true"],
+                        ),
+                        status_quo(task),
+                    ]
+                })
+                .collect(),
+        },
+    ]
+}
