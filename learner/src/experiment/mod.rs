@@ -32,7 +32,7 @@ use store::{RunResult, Store};
 #[derive(clap::Args, Debug, Clone)]
 pub struct Args {
     /// Experiments to run (the paper's fig3, fig5, fig6, fig7, fig8, fig9, fig10, fig11, fig13;
-    /// the studies study-shaping, study-cheetah-reset; smoke), or all (every figure of the
+    /// the studies named study-…; smoke), or all (every figure of the
     /// paper). --list shows what each one is.
     #[arg(required_unless_present = "list")]
     pub names: Vec<String>,

@@ -301,6 +301,7 @@ mod tests {
             "study-cheetah-reset".into(),
             "study-q-min".into(),
             "study-reset-ensemble".into(),
+            "study-reset-noise".into(),
         ])
         .unwrap();
         let runs = plan(&e, Some(1), Some(5000)).unwrap();
@@ -315,13 +316,19 @@ mod tests {
                 "fig6",
                 "study-cheetah-reset",
                 "study-q-min",
-                "study-reset-ensemble"
+                "study-reset-ensemble",
+                "study-reset-noise"
             ],
             "Q_min 10 is the default"
         );
         assert_eq!(
             used_by("fig6 pusher LNT seed 0"),
-            ["fig6", "study-shaping", "study-reset-ensemble"]
+            [
+                "fig6",
+                "study-shaping",
+                "study-reset-ensemble",
+                "study-reset-noise"
+            ]
         );
         assert_eq!(
             used_by("fig6 cliff_cheetah status quo seed 0"),
@@ -329,13 +336,15 @@ mod tests {
                 "fig6",
                 "study-cheetah-reset",
                 "study-q-min",
-                "study-reset-ensemble"
+                "study-reset-ensemble",
+                "study-reset-noise"
             ]
         );
         assert_eq!(used_by("study-shaping pusher w 30 seed 0"), ["study-shaping"]);
         // fig6: 6 cells; study-shaping adds w 30 and 100 on 2 tasks; the cheetah study 2 arms;
-        // the Q_min study 40 and 80; the ensemble study one arm on 2 tasks.
-        assert_eq!(runs.len(), 6 + 4 + 2 + 2 + 2);
+        // the Q_min study 40 and 80; the ensemble study one arm on 2 tasks; the noise study one
+        // arm on 3 tasks.
+        assert_eq!(runs.len(), 6 + 4 + 2 + 2 + 2 + 3);
     }
 
     #[test]

@@ -72,6 +72,31 @@ pub fn studies() -> Vec<Experiment> {
             ],
         },
         Experiment {
+            name: "study-reset-noise",
+            title: "More exploration for the reset agent (OU sigma 0.4, reset.noise.sigma) on cliff cheetah, cliff walker and pusher",
+            claim: "On cliff cheetah, shaping with OU sigma 0.4 made the reset policy reset from far away at every seed, but shaping alone made pusher worse; whether the noise alone makes the reset policy reset on all three tasks, without the shaping.",
+            kind: Kind::Train,
+            figure: Figure::Curves,
+            seeds: 3,
+            group: Group::Study,
+            steps: None,
+            cells: ["cliff_cheetah", "cliff_walker", "pusher"]
+                .into_iter()
+                .flat_map(|task| {
+                    [
+                        with(task, "LNT", None, &[]),
+                        with(
+                            task,
+                            "reset noise sigma 0.4",
+                            None,
+                            &["--set", "reset.noise.sigma=0.4"],
+                        ),
+                        status_quo(task),
+                    ]
+                })
+                .collect(),
+        },
+        Experiment {
             name: "study-q-min",
             title: "Cliff cheetah with two reset attempts at Q_min 10 (Fig. 6's LNT), 40 and 80",
             claim: "With one reset attempt (Fig. 7) Q_min 80 kept the forward policy near the start, where its reset attempts succeeded, but its forward episodes fell to a few steps once the check armed; whether with Fig. 6's two attempts a higher Q_min gives a fifth of the status quo's hard resets, its eval and half its pit falls while the forward policy still acts.",
