@@ -138,6 +138,10 @@ pub struct DdpgConfig {
     /// diagnostics add `w·Φ(s)` back, so `Q_min` keeps its meaning. Reset agent only; 0 (the
     /// default, the paper's) turns it off.
     pub potential_shaping: f32,
+    /// This agent's updates per env step as a multiple of `learner.updates_per_step` (default
+    /// 1). At 2 the quick preset's reset agent updates once per env step, the paper's rate,
+    /// while its forward agent keeps half an update.
+    pub update_scale: f64,
 }
 
 impl Default for DdpgConfig {
@@ -173,6 +177,7 @@ impl Default for DdpgConfig {
             reward_scale: 1.0,
             normalize_obs: false,
             potential_shaping: 0.0,
+            update_scale: 1.0,
         }
     }
 }
@@ -299,6 +304,12 @@ impl DdpgConfig {
                 self.potential_shaping
             ));
         }
+        if !(self.update_scale.is_finite() && self.update_scale > 0.0 && self.update_scale <= 16.0) {
+            return Err(format!(
+                "update_scale must lie in (0, 16], got {}",
+                self.update_scale
+            ));
+        }
         let (lo, hi) = self.reward_range;
         if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
             return Err(format!(
@@ -365,6 +376,8 @@ mod tests {
         );
         assert!(bad(|c| c.target_noise = -0.1).contains("target_noise"));
         assert!(bad(|c| c.target_noise_clip = 0.0).contains("target_noise_clip"));
+        assert!(bad(|c| c.update_scale = 0.0).contains("update_scale"));
+        assert!(bad(|c| c.update_scale = f64::NAN).contains("update_scale"));
         assert!(bad(|c| c.policy_delay = 0).contains("policy_delay"));
     }
 

@@ -302,6 +302,7 @@ mod tests {
             "study-q-min".into(),
             "study-reset-ensemble".into(),
             "study-reset-noise".into(),
+            "study-reset-updates".into(),
         ])
         .unwrap();
         let runs = plan(&e, Some(1), Some(5000)).unwrap();
@@ -317,7 +318,8 @@ mod tests {
                 "study-cheetah-reset",
                 "study-q-min",
                 "study-reset-ensemble",
-                "study-reset-noise"
+                "study-reset-noise",
+                "study-reset-updates"
             ],
             "Q_min 10 is the default"
         );
@@ -327,7 +329,8 @@ mod tests {
                 "fig6",
                 "study-shaping",
                 "study-reset-ensemble",
-                "study-reset-noise"
+                "study-reset-noise",
+                "study-reset-updates"
             ]
         );
         assert_eq!(
@@ -337,14 +340,15 @@ mod tests {
                 "study-cheetah-reset",
                 "study-q-min",
                 "study-reset-ensemble",
-                "study-reset-noise"
+                "study-reset-noise",
+                "study-reset-updates"
             ]
         );
         assert_eq!(used_by("study-shaping pusher w 30 seed 0"), ["study-shaping"]);
         // fig6: 6 cells; study-shaping adds w 30 and 100 on 2 tasks; the cheetah study 2 arms;
-        // the Q_min study 40 and 80; the ensemble study one arm on 2 tasks; the noise study one
-        // arm on 3 tasks.
-        assert_eq!(runs.len(), 6 + 4 + 2 + 2 + 2 + 3);
+        // the Q_min study 40 and 80; the ensemble study one arm on 2 tasks; the noise and the
+        // update studies one arm each on 3 tasks.
+        assert_eq!(runs.len(), 6 + 4 + 2 + 2 + 2 + 3 + 3);
     }
 
     #[test]

@@ -97,6 +97,26 @@ pub fn studies() -> Vec<Experiment> {
                 .collect(),
         },
         Experiment {
+            name: "study-reset-updates",
+            title: "The reset agent at the paper's update rate (reset.update_scale 2: an update per env step) on cliff cheetah, cliff walker and pusher",
+            claim: "The quick preset gives each agent half an update per env step, half the paper's; on cliff cheetah the reset policy's success fades as the forward policy learns to run; whether a reset agent that updates twice as often keeps up with it.",
+            kind: Kind::Train,
+            figure: Figure::Curves,
+            seeds: 3,
+            group: Group::Study,
+            steps: None,
+            cells: ["cliff_cheetah", "cliff_walker", "pusher"]
+                .into_iter()
+                .flat_map(|task| {
+                    [
+                        with(task, "LNT", None, &[]),
+                        with(task, "reset updates x2", None, &["--set", "reset.update_scale=2"]),
+                        status_quo(task),
+                    ]
+                })
+                .collect(),
+        },
+        Experiment {
             name: "study-q-min",
             title: "Cliff cheetah with two reset attempts at Q_min 10 (Fig. 6's LNT), 40 and 80",
             claim: "With one reset attempt (Fig. 7) Q_min 80 kept the forward policy near the start, where its reset attempts succeeded, but its forward episodes fell to a few steps once the check armed; whether with Fig. 6's two attempts a higher Q_min gives a fifth of the status quo's hard resets, its eval and half its pit falls while the forward policy still acts.",

@@ -2,8 +2,8 @@
 //! Plain arithmetic, records in and owed updates and the run control out (see
 //! `docs/design/update-schedule.md`).
 //!
-//! Every record taken into the replay credits `updates_per_step` updates to each agent that
-//! learns from it: both agents with `cadence = both`, only the acting phase's agent with
+//! Every record taken into the replay credits `updates_per_step` updates, times the agent's
+//! `update_scale`, to each agent that learns from it: both agents with `cadence = both`, only the acting phase's agent with
 //! `active`; none while the replay holds fewer than `max(warmup_steps, batch_size)` entries that
 //! agent may sample. An agent owes an update while its credit is at least 1.
 //!
@@ -25,6 +25,8 @@ use lnt_shared::train_config::{Cadence, TrainConfig};
 struct Credit {
     learns: bool,
     min_entries: usize,
+    /// Updates credited per record: `updates_per_step · update_scale`.
+    per_record: f64,
     owed: f64,
 }
 
@@ -50,7 +52,6 @@ impl Eligible {
 /// The update schedule of a run.
 #[derive(Clone, Debug, PartialEq)]
 pub struct UpdateSchedule {
-    updates_per_step: f64,
     cadence: Cadence,
     step_slack: u64,
     budget: u64,
@@ -62,14 +63,14 @@ impl UpdateSchedule {
     /// The schedule `config` describes: the reset agent learns only in the modes that train it
     /// ([`lnt_controller::Mode::trains_reset`]), the forward agent in all but reset-only.
     pub fn new(config: &TrainConfig) -> Self {
+        let l = &config.learner;
         let credit = |c: &DdpgConfig, learns| Credit {
             learns,
             min_entries: c.warmup_steps.max(c.batch_size),
+            per_record: l.updates_per_step * c.update_scale,
             owed: 0.0,
         };
-        let l = &config.learner;
         UpdateSchedule {
-            updates_per_step: l.updates_per_step,
             cadence: l.cadence,
             step_slack: l.step_slack,
             budget: config.run.steps,
@@ -108,7 +109,8 @@ impl UpdateSchedule {
         let both = self.cadence == Cadence::Both;
         for agent in [Phase::Forward, Phase::Reset] {
             if (both || phase == agent) && self.ready(agent, eligible) {
-                self.credit_mut(agent).owed += self.updates_per_step;
+                let c = self.credit_mut(agent);
+                c.owed += c.per_record;
             }
         }
     }
@@ -162,7 +164,8 @@ impl UpdateSchedule {
     /// The control for every rank: run (or stop), the decisions its current process may have
     /// taken, and the env steps it may take (its share less what earlier processes took).
     pub fn control(&self, actors: &[ActorView], stopping: bool) -> RunControl {
-        let owed_work = (self.credit(self.pacing()).owed.max(0.0) / self.updates_per_step) as u64;
+        let pacing = self.credit(self.pacing());
+        let owed_work = (pacing.owed.max(0.0) / pacing.per_record) as u64;
         let share = self.share(actors.len());
         let running = actors.iter().filter(|a| !a.finished(share)).count().max(1) as u64;
         let headroom = self.step_slack.saturating_sub(owed_work) / running;

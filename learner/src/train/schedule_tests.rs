@@ -65,6 +65,30 @@ fn no_credit_before_the_warmup_then_the_ratio_for_each_learning_agent() {
 }
 
 #[test]
+fn an_agents_update_scale_multiplies_its_credit_and_the_pacing_work() {
+    let overrides = Overrides {
+        steps: Some(10_000),
+        ..Overrides::default()
+    };
+    let mut c = TrainConfig::resolve(Preset::Quick, &overrides, "schedule").unwrap();
+    for agent in [&mut c.forward, &mut c.reset] {
+        (agent.warmup_steps, agent.batch_size) = (4, 2);
+    }
+    c.learner.updates_per_step = 0.5;
+    c.reset.update_scale = 2.0;
+    let mut s = UpdateSchedule::new(&c);
+    for n in 4..=7 {
+        s.record(Phase::Forward, eligible(n));
+    }
+    assert_eq!(s.owed(), (2.0, 4.0), "0.5 and 0.5 × 2 updates a record");
+    // The reset agent paces: its 100 owed updates at 1 a step are 100 steps of unpaid work.
+    s.set_owed((0.0, 100.0));
+    let actors = [actor(100, 0)];
+    let slack = c.learner.step_slack;
+    assert_eq!(s.control(&actors, false).allowance[0], 100 + slack - 100);
+}
+
+#[test]
 fn the_reset_agent_counts_only_the_entries_it_may_sample() {
     let mut s = schedule(Mode::Lnt, Cadence::Both, 1.0, 1000, 100);
     // Abort records: the forward agent has 6 entries, the reset agent 3.

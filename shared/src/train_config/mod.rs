@@ -74,8 +74,9 @@ pub struct RunSection {
 pub struct LearnerSection {
     /// Which agents learn from each env step.
     pub cadence: Cadence,
-    /// Updates of each learning agent per env step (the update-to-data ratio). Actors are held
-    /// back when they run more than `step_slack` steps ahead of it.
+    /// Updates of each learning agent per env step (the update-to-data ratio), times the
+    /// agent's `update_scale`. Actors are held back when they run more than `step_slack` steps
+    /// ahead of the pacing agent's updates.
     pub updates_per_step: f64,
     /// Env steps the actors may run ahead of the updates (and before the first update).
     pub step_slack: u64,
