@@ -62,6 +62,8 @@ const KEY_NEUTRAL: &[(&str, &str)] = &[
     ("reset.normalize_obs", "false"),
     ("forward.potential_shaping", "0.0"),
     ("reset.potential_shaping", "0.0"),
+    ("forward.update_scale", "1.0"),
+    ("reset.update_scale", "1.0"),
 ];
 
 /// Settings that do not change what a run learns or measures (how often it writes its
@@ -372,6 +374,30 @@ mod tests {
         );
         a.run.seed = 4;
         assert_ne!(config_key(&a), config_key(&b));
+    }
+
+    #[test]
+    fn a_new_setting_at_its_neutral_default_keeps_the_stored_runs_keys() {
+        // fig6's pusher LNT run of seed 0, as stored in docs/experiments/runs: a setting added
+        // without its KEY_NEUTRAL entry would give every stored run a new key, and the runner
+        // would train them all again.
+        let flags: Vec<String> = [
+            "--env",
+            "pusher",
+            "--mode",
+            "lnt",
+            "--reset-attempts",
+            "2",
+            "--steps",
+            "60000",
+            "--seed",
+            "0",
+            "--inline",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+        assert_eq!(train_key(&flags).unwrap(), "d264b3adc0e6482d");
     }
 
     #[test]
