@@ -174,7 +174,10 @@ impl ResetCheck {
                 let step = env.step(&reset_action);
                 let traced = traced(i, t, (&obs, &reset_action), &step);
                 observe(Phase::Reset, &traced);
-                ret += discount * f64::from(self.reset_agent.learned_reward(step.reward_reset));
+                let r = self
+                    .reset_agent
+                    .learning_reward(step.reward_reset, self.reset_reward_min);
+                ret += discount * f64::from(self.reset_agent.learned_reward(r));
                 discount *= gamma;
                 obs = step.obs;
                 if reached.is_none()

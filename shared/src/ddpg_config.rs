@@ -142,6 +142,15 @@ pub struct DdpgConfig {
     /// 1). At 2 the quick preset's reset agent updates once per env step, the paper's rate,
     /// while its forward agent keeps half an update.
     pub update_scale: f64,
+    /// The reset agent learns on 1 where the reset reward exceeds `r_min` (the state is in
+    /// `S_reset`) and 0 elsewhere, instead of on the reset reward: its critics then value the
+    /// discounted time spent in `S_reset`, and `Q_min` reads as a horizon — an action passes
+    /// the abort check where the critics expect to reach `S_reset` within `t` steps and stay,
+    /// `γ^t/(1−γ) ≥ Q_min` (at γ 0.99, `Q_min` 10 is about 230 steps). With the dense reset
+    /// rewards (the default, the paper's) a state far from the start is worth the reward of
+    /// standing still there, whether or not the reset policy can come back from it. Reset agent
+    /// only; `potential_shaping` applies on top.
+    pub success_reward: bool,
 }
 
 impl Default for DdpgConfig {
@@ -178,6 +187,7 @@ impl Default for DdpgConfig {
             normalize_obs: false,
             potential_shaping: 0.0,
             update_scale: 1.0,
+            success_reward: false,
         }
     }
 }
@@ -192,6 +202,16 @@ impl DdpgConfig {
             hidden2: self.hidden2,
         };
         AgentLayout::with_networks(dims, self.critics, self.activation, self.critic_action_at)
+    }
+
+    /// The reward the agent learns on for an env reward `r`, before [`DdpgConfig::learned_reward`]:
+    /// with `success_reward`, 1 where `r > r_min` and 0 elsewhere; otherwise `r`.
+    pub fn learning_reward(&self, r: f32, r_min: f32) -> f32 {
+        if self.success_reward {
+            if r > r_min { 1.0 } else { 0.0 }
+        } else {
+            r
+        }
     }
 
     /// KIM's reset agent: the defaults with minibatches of 256.

@@ -58,6 +58,13 @@ impl Minibatch {
         self.bootstrap[i] = if bootstrap { 1.0 } else { 0.0 };
     }
 
+    /// Replaces every reward `r` by `map(r)` (the agent's learning reward).
+    pub fn map_rewards(&mut self, map: impl Fn(f32) -> f32) {
+        for r in &mut self.reward[..self.size] {
+            *r = map(*r);
+        }
+    }
+
     /// Adds potential-based shaping to every reward: `r + w·(γ·Φ(s') − Φ(s))`.
     pub fn shape_rewards(&mut self, phi: impl Fn(&[f32]) -> f32, weight: f32, gamma: f32) {
         let o = self.obs_dim;
@@ -84,6 +91,20 @@ impl Minibatch {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn mapped_rewards_are_the_learning_rewards() {
+        let mut mb = Minibatch::new(3, 1, 1);
+        for (i, r) in [0.2, 0.7, 0.9].into_iter().enumerate() {
+            mb.set(i, &[0.0], &[0.0], r, &[0.0], true);
+        }
+        let cfg = lnt_shared::ddpg_config::DdpgConfig {
+            success_reward: true,
+            ..Default::default()
+        };
+        mb.map_rewards(|r| cfg.learning_reward(r, 0.7));
+        assert_eq!(mb.reward, [0.0, 0.0, 1.0], "1 only above r_min");
+    }
 
     #[test]
     fn shaping_adds_the_discounted_change_of_the_potential() {

@@ -64,6 +64,8 @@ const KEY_NEUTRAL: &[(&str, &str)] = &[
     ("reset.potential_shaping", "0.0"),
     ("forward.update_scale", "1.0"),
     ("reset.update_scale", "1.0"),
+    ("forward.success_reward", "false"),
+    ("reset.success_reward", "false"),
 ];
 
 /// Settings that do not change what a run learns or measures (how often it writes its
@@ -305,6 +307,7 @@ mod tests {
             "study-reset-ensemble".into(),
             "study-reset-noise".into(),
             "study-reset-updates".into(),
+            "study-reset-success".into(),
         ])
         .unwrap();
         let runs = plan(&e, Some(1), Some(5000)).unwrap();
@@ -321,7 +324,8 @@ mod tests {
                 "study-q-min",
                 "study-reset-ensemble",
                 "study-reset-noise",
-                "study-reset-updates"
+                "study-reset-updates",
+                "study-reset-success"
             ],
             "Q_min 10 is the default"
         );
@@ -332,7 +336,8 @@ mod tests {
                 "study-shaping",
                 "study-reset-ensemble",
                 "study-reset-noise",
-                "study-reset-updates"
+                "study-reset-updates",
+                "study-reset-success"
             ]
         );
         assert_eq!(
@@ -343,14 +348,15 @@ mod tests {
                 "study-q-min",
                 "study-reset-ensemble",
                 "study-reset-noise",
-                "study-reset-updates"
+                "study-reset-updates",
+                "study-reset-success"
             ]
         );
         assert_eq!(used_by("study-shaping pusher w 30 seed 0"), ["study-shaping"]);
         // fig6: 6 cells; study-shaping adds w 30 and 100 on 2 tasks; the cheetah study 2 arms;
-        // the Q_min study 40 and 80; the ensemble study one arm on 2 tasks; the noise and the
-        // update studies one arm each on 3 tasks.
-        assert_eq!(runs.len(), 6 + 4 + 2 + 2 + 2 + 3 + 3);
+        // the Q_min study 40 and 80; the ensemble study one arm on 2 tasks; the noise, update
+        // and success-reward studies one arm each on 3 tasks.
+        assert_eq!(runs.len(), 6 + 4 + 2 + 2 + 2 + 3 + 3 + 3);
     }
 
     #[test]

@@ -117,6 +117,31 @@ pub fn studies() -> Vec<Experiment> {
                 .collect(),
         },
         Experiment {
+            name: "study-reset-success",
+            title: "The reset agent learning on reaching S_reset (reset.success_reward: 1 in S_reset, else 0) on cliff cheetah, cliff walker and pusher",
+            claim: "With the dense reset rewards a state far from the start is worth what standing still there pays (on cliff cheetah about 13 of the critics' 12 at the attempts' starts, against Q_min 10), so the abort check approves states the reset policy cannot come back from; whether critics that value the discounted time in S_reset make Q_min a horizon that stops the forward policy in time, and the reset policy learn to return.",
+            kind: Kind::Train,
+            figure: Figure::Curves,
+            seeds: 3,
+            group: Group::Study,
+            steps: None,
+            cells: ["cliff_cheetah", "cliff_walker", "pusher"]
+                .into_iter()
+                .flat_map(|task| {
+                    [
+                        with(task, "LNT", None, &[]),
+                        with(
+                            task,
+                            "success reward",
+                            None,
+                            &["--set", "reset.success_reward=true"],
+                        ),
+                        status_quo(task),
+                    ]
+                })
+                .collect(),
+        },
+        Experiment {
             name: "study-q-min",
             title: "Cliff cheetah with two reset attempts at Q_min 10 (Fig. 6's LNT), 40 and 80",
             claim: "With one reset attempt (Fig. 7) Q_min 80 kept the forward policy near the start, where its reset attempts succeeded, but its forward episodes fell to a few steps once the check armed; whether with Fig. 6's two attempts a higher Q_min gives a fifth of the status quo's hard resets, its eval and half its pit falls while the forward policy still acts.",

@@ -380,6 +380,12 @@ impl<S: Service> Learner<S> {
         for b in &mut trainee.batches {
             self.replay.sample_into(phase, b, &mut self.rng)?;
         }
+        if phase == Phase::Reset && trainee.agent.config().success_reward {
+            let (c, r_min) = (trainee.agent.config(), self.config.lnt.reset_reward_min);
+            for b in &mut trainee.batches {
+                b.map_rewards(|r| c.learning_reward(r, r_min));
+            }
+        }
         if let (Phase::Reset, Some(phi)) = (phase, &self.reset_potential) {
             let c = trainee.agent.config();
             let (w, gamma) = (c.potential_shaping, c.gamma);

@@ -393,6 +393,9 @@ impl TrainConfig {
             .validate()
             .map_err(|e| format!("forward agent: {e}"))?;
         self.reset.validate().map_err(|e| format!("reset agent: {e}"))?;
+        if self.forward.success_reward {
+            return Err("forward agent: success_reward must be false (it makes the reset agent learn on reaching S_reset; the forward agent learns the task's own reward)".into());
+        }
         if self.forward.potential_shaping != 0.0 {
             return Err("forward agent: potential_shaping must be 0 (it shapes the reset agent's reward toward the start; the forward agent learns the task's own reward)".into());
         }
