@@ -334,6 +334,7 @@ mod tests {
             [
                 "fig6",
                 "study-shaping",
+                "study-q-min",
                 "study-reset-ensemble",
                 "study-reset-noise",
                 "study-reset-updates",
@@ -354,9 +355,9 @@ mod tests {
         );
         assert_eq!(used_by("study-shaping pusher w 30 seed 0"), ["study-shaping"]);
         // fig6: 6 cells; study-shaping adds w 30 and 100 on 2 tasks; the cheetah study 2 arms;
-        // the Q_min study 40 and 80; the ensemble study one arm on 2 tasks; the noise, update
-        // and success-reward studies one arm each on 3 tasks.
-        assert_eq!(runs.len(), 6 + 4 + 2 + 2 + 2 + 3 + 3 + 3);
+        // the Q_min study 40 and 80 on cheetah, 40 on walker and pusher; the ensemble study one
+        // arm on 2 tasks; the noise, update and success-reward studies one arm each on 3 tasks.
+        assert_eq!(runs.len(), 6 + 4 + 2 + 4 + 2 + 3 + 3 + 3);
     }
 
     #[test]

@@ -143,26 +143,29 @@ pub fn studies() -> Vec<Experiment> {
         },
         Experiment {
             name: "study-q-min",
-            title: "Cliff cheetah with two reset attempts at Q_min 10 (Fig. 6's LNT), 40 and 80",
-            claim: "With one reset attempt (Fig. 7) Q_min 80 kept the forward policy near the start, where its reset attempts succeeded, but its forward episodes fell to a few steps once the check armed; whether with Fig. 6's two attempts a higher Q_min gives a fifth of the status quo's hard resets, its eval and half its pit falls while the forward policy still acts.",
+            title: "Q_min with two reset attempts: 10 (Fig. 6's LNT), 40 and 80 on cliff cheetah, 10 and 40 on cliff walker and pusher",
+            claim: "With the dense reset rewards standing still pays 0.1 a step anywhere, so Q_min 10 approves every state where the cheetah could stand still; with one reset attempt (Fig. 7) Q_min 80 kept the forward policy near the start, but its forward episodes fell to a few steps once the check armed. Whether with Fig. 6's two attempts a higher Q_min gives a fifth of the status quo's hard resets, its eval and half its irreversible states while the forward policy still acts, on each task.",
             kind: Kind::Train,
             figure: Figure::Sweep { varied: "Q_min" },
             seeds: 3,
             group: Group::Study,
             steps: None,
-            cells: ["10", "40", "80"]
-                .into_iter()
-                .map(|q| {
-                    let value = q.parse().expect("a number");
-                    with(
-                        "cliff_cheetah",
-                        &format!("Q_min {q}"),
-                        Some(value),
-                        &["--q-min", q],
-                    )
-                })
-                .chain([status_quo("cliff_cheetah")])
-                .collect(),
+            cells: [
+                ("cliff_cheetah", &["10", "40", "80"][..]),
+                ("cliff_walker", &["10", "40"][..]),
+                ("pusher", &["10", "40"][..]),
+            ]
+            .into_iter()
+            .flat_map(|(task, q_mins)| {
+                q_mins
+                    .iter()
+                    .map(move |&q| {
+                        let value = q.parse().expect("a number");
+                        with(task, &format!("Q_min {q}"), Some(value), &["--q-min", q])
+                    })
+                    .chain([status_quo(task)])
+            })
+            .collect(),
         },
         Experiment {
             name: "study-cheetah-budget",

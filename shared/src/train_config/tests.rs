@@ -265,7 +265,10 @@ fn reset_only_trains_and_evaluates_the_reset_policy_from_away() {
 fn the_reset_agents_own_options_are_refused_for_the_forward_agent() {
     let mut c = TrainConfig::resolve(Preset::Quick, &Overrides::default(), "t").unwrap();
     c.reset.success_reward = true;
-    assert!(c.validate().is_ok(), "the reset agent may learn on reaching S_reset");
+    assert!(
+        c.validate().is_ok(),
+        "the reset agent may learn on reaching S_reset"
+    );
     c.forward.success_reward = true;
     let e = c.validate().unwrap_err();
     assert!(e.0.contains("forward agent: success_reward"), "{e}");
