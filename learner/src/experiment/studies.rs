@@ -12,6 +12,19 @@ pub fn studies() -> Vec<Experiment> {
         flags.extend_from_slice(extra);
         cell(task, arm, value, &flags)
     };
+    // One option's arm beside fig6's LNT and the status quo, on the three tasks of fig6.
+    let on_fig6_tasks = |arm: &str, set: &str| -> Vec<_> {
+        ["cliff_cheetah", "cliff_walker", "pusher"]
+            .into_iter()
+            .flat_map(|task| {
+                [
+                    with(task, "LNT", None, &[]),
+                    with(task, arm, None, &["--set", set]),
+                    status_quo(task),
+                ]
+            })
+            .collect()
+    };
     let shaping = ["pusher", "cliff_walker"].iter().flat_map(|&task| {
         ["0", "30", "100"].into_iter().map(move |w| {
             let value = w.parse().expect("a number");
@@ -80,21 +93,7 @@ pub fn studies() -> Vec<Experiment> {
             seeds: 3,
             group: Group::Study,
             steps: None,
-            cells: ["cliff_cheetah", "cliff_walker", "pusher"]
-                .into_iter()
-                .flat_map(|task| {
-                    [
-                        with(task, "LNT", None, &[]),
-                        with(
-                            task,
-                            "reset noise sigma 0.4",
-                            None,
-                            &["--set", "reset.noise.sigma=0.4"],
-                        ),
-                        status_quo(task),
-                    ]
-                })
-                .collect(),
+            cells: on_fig6_tasks("reset noise sigma 0.4", "reset.noise.sigma=0.4"),
         },
         Experiment {
             name: "study-reset-updates",
@@ -105,16 +104,7 @@ pub fn studies() -> Vec<Experiment> {
             seeds: 3,
             group: Group::Study,
             steps: None,
-            cells: ["cliff_cheetah", "cliff_walker", "pusher"]
-                .into_iter()
-                .flat_map(|task| {
-                    [
-                        with(task, "LNT", None, &[]),
-                        with(task, "reset updates x2", None, &["--set", "reset.update_scale=2"]),
-                        status_quo(task),
-                    ]
-                })
-                .collect(),
+            cells: on_fig6_tasks("reset updates x2", "reset.update_scale=2"),
         },
         Experiment {
             name: "study-reset-success",
@@ -125,21 +115,7 @@ pub fn studies() -> Vec<Experiment> {
             seeds: 3,
             group: Group::Study,
             steps: None,
-            cells: ["cliff_cheetah", "cliff_walker", "pusher"]
-                .into_iter()
-                .flat_map(|task| {
-                    [
-                        with(task, "LNT", None, &[]),
-                        with(
-                            task,
-                            "success reward",
-                            None,
-                            &["--set", "reset.success_reward=true"],
-                        ),
-                        status_quo(task),
-                    ]
-                })
-                .collect(),
+            cells: on_fig6_tasks("success reward", "reset.success_reward=true"),
         },
         Experiment {
             name: "study-q-min",
