@@ -4,10 +4,12 @@
 //! One update, with `B` samples per minibatch:
 //! 1. In parallel: the actor's forward pass on the actor's minibatch (for step 2), and, per
 //!    critic, the TD targets `y = clip(r + γ·bootstrap·Q'_k(s', π'(s')))` from the target actor
-//!    and the critic's own target, the loss `mean_b (Q_k(s, a) − y)²`, its backward pass, Adam
-//!    and the Polyak update, all on that critic's slices of the arenas, by one thread (a 400×300
-//!    critic's parameters are 0.5 MB; with its gradient, moments and target 2.6 MB, more than an
-//!    L2, so each update reads them from L3 or memory: `docs/results.md`, network probes).
+//!    and the critic's own target, the loss `mean_b (Q_k(s, a) − y)²`, its backward pass with
+//!    Adam and the Polyak update layer by layer inside it, all on that critic's slices of the
+//!    arenas, by one thread (a 400×300 critic's parameters are 0.5 MB; with its moments and
+//!    target 2.1 MB, more than an L2, so each update reads them from L3 or memory:
+//!    `docs/results.md`, network probes). Its gradient goes to a per-thread buffer
+//!    (`grad_scratch`), not the arena.
 //!    TD3's options: `td_target = min` bootstraps every critic from the lowest `Q'_j`,
 //!    `target_noise` smooths the target actions `π'(s')`.
 //! 2. Every `policy_delay` updates, the actor's objective `mean_b combine_k Q_k(s, π(s))` over
@@ -23,6 +25,7 @@ use super::actor::{self, ActorWork};
 use super::adam::{Adam, MemberState};
 use super::batch::Minibatch;
 use super::critic::{self, CriticWork};
+use super::grad_scratch::GradScratch;
 use super::obs_norm::ObsStats;
 use super::smoothing::{smooth, smoothing_stream};
 use lnt_nn::infer::Scratch;
@@ -79,84 +82,13 @@ pub struct Ddpg {
     obs_stats: Option<ObsStats>,
     /// With `normalize_obs`: the minibatches of an update, normalized.
     normed: Vec<Minibatch>,
-}
-
-/// Fills a member's parameters: hidden layers `U(±1/√fan_in)` (weights and biases, as PyTorch's
-/// `Linear`), the output layer `U(±3·10⁻³)` (Lillicrap et al.). Padding stays 0.
-fn init_member(layout: &MemberLayout, p: &mut [f32], rng: &mut seeding::Rng) {
-    for (i, l) in layout.layers.iter().enumerate() {
-        let bound = if i == 2 {
-            3e-3
-        } else {
-            1.0 / (l.inputs as f32).sqrt()
-        };
-        for r in [l.weight_range(), l.bias_range()] {
-            for x in &mut p[r] {
-                *x = rng.random_range(-bound..bound);
-            }
-        }
-    }
+    /// The critics' gradients during an update, one buffer per thread.
+    critic_grads: GradScratch,
+    /// Write the critics' gradients into `grads` instead (for gradient checks).
+    keep_critic_grads: bool,
 }
 
 impl Ddpg {
-    /// A fresh agent for observations of `obs_dim` and actions of `act_dim`. Member `i` (0 is the
-    /// actor, `1 + k` critic `k`) is initialised from the stream `["ddpg", "init"], i` of `seed`.
-    pub fn new(config: &DdpgConfig, obs_dim: usize, act_dim: usize, seed: u64) -> Result<Self, String> {
-        config.validate()?;
-        if obs_dim == 0 || act_dim == 0 {
-            return Err(format!(
-                "observation and action sizes must be at least 1, got {obs_dim} and {act_dim}"
-            ));
-        }
-        let layout = config.layout(obs_dim, act_dim);
-        let mut params = vec![0.0f32; layout.len()];
-        let (actor_p, critics_p) = params.split_at_mut(layout.actor.len);
-        init_member(
-            &layout.actor,
-            actor_p,
-            &mut seeding::rng(seed, &["ddpg", "init"], 0),
-        );
-        for (k, c) in critics_p.chunks_exact_mut(layout.critic.len).enumerate() {
-            init_member(
-                &layout.critic,
-                c,
-                &mut seeding::rng(seed, &["ddpg", "init"], 1 + k as u64),
-            );
-        }
-        let b = config.batch_size;
-        let slot = CriticSlot {
-            work: CriticWork::new(&layout.critic, layout.dims.act, b),
-            y: vec![0.0; b],
-            dq: vec![0.0; b],
-            loss: 0.0,
-            target_actor: config
-                .per_critic_batches
-                .then(|| ActorWork::new(&layout.actor, b)),
-        };
-        Ok(Ddpg {
-            config: config.clone(),
-            grads: vec![0.0; layout.len()],
-            m: vec![0.0; layout.len()],
-            v: vec![0.0; layout.len()],
-            target: params.clone(),
-            params,
-            updates: 0,
-            seed,
-            lr_scale: 1.0,
-            last_objective: 0.0,
-            actor_work: ActorWork::new(&layout.actor, b),
-            target_actor_work: ActorWork::new(&layout.actor, b),
-            slots: vec![slot; config.critics],
-            q_all: vec![0.0; config.critics * b],
-            da: vec![0.0; act_dim * b],
-            scratch: Scratch::new(layout.dims),
-            obs_stats: config.normalize_obs.then(|| ObsStats::new(obs_dim)),
-            normed: Vec::new(),
-            layout,
-            profile_group: "agent",
-        })
-    }
-
     /// The configuration.
     pub fn config(&self) -> &DdpgConfig {
         &self.config
@@ -177,10 +109,17 @@ impl Ddpg {
         &self.target
     }
 
-    /// The gradients of the last update: each critic's TD loss at its parameters before the
-    /// update, and the actor's objective at its parameters before the update.
+    /// The gradients of the last update: the actor's objective at its parameters before the
+    /// update, and (after [`Ddpg::keep_critic_grads`]) each critic's TD loss at its parameters
+    /// before the update.
     pub fn grads(&self) -> &[f32] {
         &self.grads
+    }
+
+    /// From the next update on, keeps each critic's gradient in [`Ddpg::grads`] instead of a
+    /// per-thread buffer ([`GradScratch`]): the same arithmetic, for gradient checks.
+    pub fn keep_critic_grads(&mut self) {
+        self.keep_critic_grads = true;
     }
 
     /// Scales both learning rates from the next update on (a schedule: 1 keeps the configured
@@ -255,6 +194,8 @@ impl Ddpg {
         let (actor_v, critics_v) = self.v.split_at_mut(al);
         let (actor_t, critics_t) = self.target.split_at_mut(al);
         let actor_batch = &batches[0];
+        self.critic_grads.ensure_threads();
+        let (grad_scratch, keep_grads) = (&self.critic_grads, self.keep_critic_grads);
 
         // Step 1: the actor's forward pass, alongside the critics' TD updates.
         let actor_work = &mut self.actor_work;
@@ -328,7 +269,7 @@ impl Ddpg {
                     .zip(critics_t.par_chunks_mut(cl))
                     .zip(slots.par_iter_mut())
                     .enumerate()
-                    .for_each(|(k, (((((p, g), m), v), tgt), slot))| {
+                    .for_each(|(k, (((((p, g_kept), m), v), tgt), slot))| {
                         let mb = &batches[k.min(batches.len() - 1)];
                         if !min_target {
                             let next_action: &[f32] = match slot.target_actor.as_mut() {
@@ -361,6 +302,11 @@ impl Ddpg {
                             }
                         }
                         let _s = profile::scope(group, "critic: forward, backward, adam");
+                        let mut own = (!keep_grads).then(|| grad_scratch.for_this_thread());
+                        let g: &mut [f32] = match own.as_mut() {
+                            Some(buffer) => buffer,
+                            None => g_kept,
+                        };
                         critic::forward(&layout.critic, p, &mb.obs, &mb.action, b, &mut slot.work);
                         let mut loss = 0.0f32;
                         for i in 0..b {
@@ -368,17 +314,25 @@ impl Ddpg {
                             loss += e * e;
                             slot.dq[i] = 2.0 * e / b as f32;
                         }
-                        critic::backward(&layout.critic, p, &mb.obs, &slot.dq, &mut slot.work, g);
-                        critic_adam.step(
-                            t,
-                            tau,
-                            MemberState {
+                        // Adam and the Polyak update layer by layer, inside the backward pass.
+                        let adam_layer = |r: std::ops::Range<usize>, p: &mut [f32], g: &[f32]| {
+                            let state = MemberState {
                                 params: p,
                                 grads: g,
-                                m,
-                                v,
-                                target: tgt,
-                            },
+                                m: &mut m[r.clone()],
+                                v: &mut v[r.clone()],
+                                target: &mut tgt[r],
+                            };
+                            critic_adam.step(t, tau, state);
+                        };
+                        critic::backward(
+                            &layout.critic,
+                            p,
+                            &mb.obs,
+                            &slot.dq,
+                            &mut slot.work,
+                            g,
+                            adam_layer,
                         );
                         slot.loss = loss / b as f32;
                     });
@@ -483,6 +437,9 @@ impl Ddpg {
 #[path = "agent_state.rs"]
 mod state;
 pub use state::AgentState;
+
+#[path = "agent_init.rs"]
+mod init;
 
 #[path = "agent_acting.rs"]
 mod acting;

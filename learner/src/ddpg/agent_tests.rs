@@ -126,3 +126,36 @@ fn a_normalizing_agent_learns_on_normalized_states_and_acts_on_raw_ones() {
             .contains("does not normalize")
     );
 }
+
+#[test]
+fn per_thread_gradient_buffers_train_as_the_kept_gradients_do() {
+    // The critics' gradients in per-thread buffers (the update's path) and in the arena (the
+    // gradient checks' path), over several updates on a 2-thread pool and with ReLU critics
+    // that take the action at layer 1 (another layout): the same parameters, bit for bit.
+    for cfg in [
+        small(2),
+        DdpgConfig {
+            activation: lnt_nn::Activation::Relu,
+            critic_action_at: lnt_nn::ActionAt::Layer1,
+            ..small(1)
+        },
+    ] {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+        let mut rng = seeding::rng(7, &["agent", "scratch"], 0);
+        let batches: Vec<Minibatch> = (0..5)
+            .map(|_| Minibatch::random(cfg.batch_size, 4, 2, &mut rng))
+            .collect();
+        let mut scratch = Ddpg::new(&cfg, 4, 2, 11).unwrap();
+        let mut kept = scratch.clone();
+        kept.keep_critic_grads();
+        pool.install(|| {
+            for b in &batches {
+                scratch.update(std::slice::from_ref(b));
+                kept.update(std::slice::from_ref(b));
+            }
+        });
+        assert!(kept.grads()[kept.layout().actor.len..].iter().any(|&g| g != 0.0));
+        assert_eq!(scratch.params(), kept.params());
+        assert_eq!(scratch.target_params(), kept.target_params());
+    }
+}

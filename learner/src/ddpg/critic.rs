@@ -12,6 +12,7 @@
 use super::dense::{activation_backward, bias_activate, gemm, input_grad, layer_grads, view, view_mut};
 use lnt_nn::kernels::{dot, wide};
 use lnt_shared::profile;
+use std::ops::Range;
 
 /// The profile group of the layers' scopes.
 const G: &str = "network layers";
@@ -140,32 +141,45 @@ fn head_backward(layout: &MemberLayout, p: &[f32], dq: &[f32], w: &mut CriticWor
 
 /// Backward pass to the weights, after [`forward`] on the same `obs`: writes `∂L/∂θ` into `g`
 /// (the critic's slice of the gradient arena) given `dq = ∂L/∂q` for each sample.
+///
+/// `step(span, p, g)` is called once per layer, output layer first, as soon as that layer's
+/// gradient is complete and its weights are no longer read: `span` is the layer's range in the
+/// member (padding included), `p` and `g` its slices. An element-wise optimizer step there sees
+/// the same values as one after the whole pass, while the layer's gradient is still in cache.
 pub fn backward(
     layout: &MemberLayout,
-    p: &[f32],
+    p: &mut [f32],
     obs: &[f32],
     dq: &[f32],
     w: &mut CriticWork,
     g: &mut [f32],
+    mut step: impl FnMut(Range<usize>, &mut [f32], &[f32]),
 ) {
     let [l1, l2, _] = &layout.layers;
     let (h1, ld, h2) = (l1.outputs, l2.inputs, l2.outputs);
     let b = dq.len();
     head_backward(layout, p, dq, w, Some(&mut *g));
-    let s = profile::scope(G, "critic layer 2 backward: weights");
-    layer_grads(l2, g, &w.dz2, view(&w.x2, ld, b, ld));
-    drop(s);
-    // dH1 = W2[:, ..h1]ᵀ · dZ2, then through tanh.
+    let span = layout.layer_span(2);
+    step(span.clone(), &mut p[span.clone()], &g[span]);
+    // dH1 = W2[:, ..h1]ᵀ · dZ2 (before layer 2 steps), then through tanh.
     let s = profile::scope(G, "critic layer 2 backward: input");
     input_grad(&mut w.dz1, &p[l2.weight_range()], h2, h1, &w.dz2, b);
     activation_backward(&mut w.dz1, h1, &w.x2, ld, h1, b, layout.hidden);
     drop(s);
-    let _s = profile::scope(G, "critic layer 1 backward");
+    let s = profile::scope(G, "critic layer 2 backward: weights");
+    layer_grads(l2, g, &w.dz2, view(&w.x2, ld, b, ld));
+    drop(s);
+    let span = layout.layer_span(1);
+    step(span.clone(), &mut p[span.clone()], &g[span]);
+    let s = profile::scope(G, "critic layer 1 backward");
     let input = match layout.action_at {
         ActionAt::Layer2 => obs,
         ActionAt::Layer1 => &w.x1[..l1.inputs * b],
     };
     layer_grads(l1, g, &w.dz1, view(input, l1.inputs, b, l1.inputs));
+    drop(s);
+    let span = layout.layer_span(0);
+    step(span.clone(), &mut p[span.clone()], &g[span]);
 }
 
 /// Backward pass to the action, after [`forward`]: writes `∂L/∂a` (`act × b`) into `w.da`

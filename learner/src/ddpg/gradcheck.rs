@@ -182,6 +182,7 @@ fn one_tanh_layer_gives_its_weight_bias_and_input_gradients() {
 fn check_update(cfg: &DdpgConfig, obs: usize, act: usize, per_tensor: Option<usize>) {
     let mut rng = seeding::rng(7, &["gradcheck", "update"], 0);
     let mut agent = Ddpg::new(cfg, obs, act, 11).unwrap();
+    agent.keep_critic_grads();
     let n = cfg.minibatches();
     let mut batches: Vec<Minibatch> = (0..n)
         .map(|_| Minibatch::random(cfg.batch_size, obs, act, &mut rng))

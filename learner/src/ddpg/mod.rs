@@ -4,6 +4,7 @@
 //! - [`critic`], [`actor`]: batched forward and backward passes of one network.
 //! - [`dense`]: feature-major layers on faer.
 //! - [`adam`]: Adam fused with the Polyak update of the targets.
+//! - `grad_scratch`: the critics' per-thread gradient buffers.
 //! - [`batch`]: the minibatch the networks read.
 //! - [`obs_norm`]: running observation statistics, normalized minibatches, the map folded
 //!   into the networks for acting.
@@ -16,6 +17,7 @@ pub mod agent;
 pub mod batch;
 pub mod critic;
 pub mod dense;
+mod grad_scratch;
 pub mod obs_norm;
 pub mod smoothing;
 pub mod solo;

@@ -173,6 +173,13 @@ impl MemberLayout {
         }
     }
 
+    /// Layer `i`'s range in the member, from its weight to the next layer's (or the member's
+    /// end): its weight, bias and padding. The three spans tile the member.
+    pub fn layer_span(&self, i: usize) -> std::ops::Range<usize> {
+        let end = self.layers.get(i + 1).map_or(self.len, |l| l.weight);
+        self.layers[i].weight..end
+    }
+
     /// Parameters that are not padding.
     pub fn parameter_count(&self) -> usize {
         self.layers.iter().map(|l| l.inputs * l.outputs + l.outputs).sum()
@@ -315,6 +322,23 @@ mod tests {
                 }
             }
             assert!(end <= m.len && m.len % ALIGN == 0);
+        }
+    }
+
+    #[test]
+    fn layer_spans_tile_the_member_and_hold_their_layer() {
+        let l = AgentLayout::new(NetDims::paper(17, 5), 3);
+        for m in [l.actor, l.critic, MemberLayout::critic_action_first(l.dims)] {
+            let spans: Vec<_> = (0..3).map(|i| m.layer_span(i)).collect();
+            assert_eq!(spans[0].start, 0);
+            assert_eq!(spans[2].end, m.len);
+            for (i, s) in spans.iter().enumerate() {
+                let d = m.layers[i];
+                assert!(s.start == d.weight && d.bias_range().end <= s.end);
+                if i > 0 {
+                    assert_eq!(spans[i - 1].end, s.start);
+                }
+            }
         }
     }
 
