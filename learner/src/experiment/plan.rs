@@ -6,6 +6,7 @@ use super::catalog::{Experiment, Kind, budget};
 use super::store::Store;
 use crate::train;
 use clap::Parser;
+use lnt_controller::Mode;
 use lnt_shared::cli::Failure;
 use lnt_shared::train_config::TrainConfig;
 use std::path::{Path, PathBuf};
@@ -73,6 +74,11 @@ const KEY_NEUTRAL: &[(&str, &str)] = &[
 /// a new default of one neither starts the stored runs again nor splits them.
 const KEY_FIXED: &[(&str, &str)] = &[("learner.checkpoint_every_s", "300")];
 
+/// Settings that only a Leave No Trace run reads (the abort check's threshold), hashed for runs
+/// of the other modes at the value they had when the first runs were stored: a per-task default
+/// of one does not start a task's status-quo or forward-only runs again.
+const KEY_LNT_ONLY: &[(&str, &str)] = &[("lnt.q_min", "10.0")];
+
 /// `section.key = value` lines of a TOML table, nested tables flattened, sorted.
 fn flatten(prefix: &str, table: &toml::Table, out: &mut Vec<String>) {
     for (k, v) in table {
@@ -89,17 +95,19 @@ fn flatten(prefix: &str, table: &toml::Table, out: &mut Vec<String>) {
 }
 
 /// The key of a resolved configuration: the hash of its settings, flattened and sorted, without
-/// the run name and the settings at their [`KEY_NEUTRAL`] values, the [`KEY_FIXED`] settings at
-/// their fixed values.
+/// the run name and the settings at their [`KEY_NEUTRAL`] values, the [`KEY_FIXED`] settings (and
+/// outside Leave No Trace mode the [`KEY_LNT_ONLY`] ones) at their fixed values.
 pub fn config_key(config: &TrainConfig) -> String {
     let table: toml::Table = toml::from_str(&config.to_toml()).expect("a configuration's TOML parses");
     let mut lines = Vec::new();
     flatten("", &table, &mut lines);
+    let fixed: Vec<&(&str, &str)> = if config.lnt.mode == Mode::Lnt {
+        KEY_FIXED.iter().collect()
+    } else {
+        KEY_FIXED.iter().chain(KEY_LNT_ONLY).collect()
+    };
     for line in &mut lines {
-        if let Some((k, v)) = KEY_FIXED
-            .iter()
-            .find(|(k, _)| line.starts_with(&format!("{k} = ")))
-        {
+        if let Some((k, v)) = fixed.iter().find(|(k, _)| line.starts_with(&format!("{k} = "))) {
             *line = format!("{k} = {v}");
         }
     }
@@ -315,11 +323,12 @@ mod tests {
             let r = runs.iter().find(|r| r.label.ends_with(label_end)).unwrap();
             r.used_by.clone()
         };
-        // w 0 is the default: the study's cell resolves to fig6's LNT run.
+        // Cliff cheetah's default Q_min is 80: fig6's LNT run is study-q-min's Q_min 80; the
+        // option studies keep Q_min 10 and share that run among themselves.
+        assert_eq!(used_by("fig6 cliff_cheetah LNT seed 0"), ["fig6", "study-q-min"]);
         assert_eq!(
-            used_by("fig6 cliff_cheetah LNT seed 0"),
+            used_by("study-cheetah-reset cliff_cheetah LNT seed 0"),
             [
-                "fig6",
                 "study-cheetah-reset",
                 "study-q-min",
                 "study-reset-ensemble",
@@ -327,8 +336,9 @@ mod tests {
                 "study-reset-updates",
                 "study-reset-success"
             ],
-            "Q_min 10 is the default"
+            "the option studies ran at Q_min 10"
         );
+        // w 0 is the default: the study's cell resolves to fig6's LNT run.
         assert_eq!(
             used_by("fig6 pusher LNT seed 0"),
             [
@@ -354,10 +364,11 @@ mod tests {
             ]
         );
         assert_eq!(used_by("study-shaping pusher w 30 seed 0"), ["study-shaping"]);
-        // fig6: 6 cells; study-shaping adds w 30 and 100 on 2 tasks; the cheetah study 2 arms;
-        // the Q_min study 40 and 80 on cheetah, 40 on walker and pusher; the ensemble study one
-        // arm on 2 tasks; the noise, update and success-reward studies one arm each on 3 tasks.
-        assert_eq!(runs.len(), 6 + 4 + 2 + 4 + 2 + 3 + 3 + 3);
+        // fig6: 6 cells; study-shaping adds w 30 and 100 on 2 tasks; the cheetah study 2 arms
+        // and its LNT at Q_min 10; the Q_min study 40 on cheetah, walker and pusher; the ensemble
+        // study one arm on 2 tasks; the noise, update and success-reward studies one arm each on
+        // 3 tasks.
+        assert_eq!(runs.len(), 6 + 4 + 3 + 3 + 2 + 3 + 3 + 3);
     }
 
     #[test]
@@ -405,6 +416,40 @@ mod tests {
         .map(|s| s.to_string())
         .collect();
         assert_eq!(train_key(&flags).unwrap(), "d264b3adc0e6482d");
+    }
+
+    #[test]
+    fn cliff_cheetahs_default_q_min_finds_its_stored_runs() {
+        // Fig. 6's cliff cheetah arms, as stored in docs/experiments/runs: the LNT run at the
+        // task's default Q_min 80 is the run of study-q-min's `--q-min 80`, and the status quo,
+        // which has no abort check, keeps the key it had when every task's default was 10.
+        let key = |flags: &[&str]| {
+            let mut all: Vec<String> = [
+                "--env",
+                "cliff_cheetah",
+                "--steps",
+                "150000",
+                "--seed",
+                "0",
+                "--inline",
+            ]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+            all.extend(flags.iter().map(|s| s.to_string()));
+            train_key(&all).unwrap()
+        };
+        let fig6_lnt = ["--mode", "lnt", "--reset-attempts", "2"];
+        assert_eq!(key(&fig6_lnt), "0cc7b6818b1e4fbd");
+        assert_eq!(
+            key(&[&fig6_lnt[..], &["--q-min", "80"]].concat()),
+            "0cc7b6818b1e4fbd"
+        );
+        assert_eq!(
+            key(&[&fig6_lnt[..], &["--q-min", "10"]].concat()),
+            "ef4cb1747b110d5a"
+        );
+        assert_eq!(key(&["--mode", "status-quo"]), "73490e133b909e2d");
     }
 
     #[test]

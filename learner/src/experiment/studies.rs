@@ -5,13 +5,20 @@ use super::catalog::{Experiment, Figure, Group, Kind, cell, status_quo};
 
 /// The studies of options for the reset policy, each against the paper's arm of Fig. 6 (LNT,
 /// two reset attempts), whose runs they share. What each found is in `docs/experiments.md`.
+///
+/// The option studies ran at `Q_min` 10, every task's default then, and keep it (so they keep
+/// their runs); cliff cheetah's default is now 80 (`study-q-min`). The Q_min study names its
+/// values, and `study-cheetah-budget` takes Fig. 6's arms as they are.
 pub fn studies() -> Vec<Experiment> {
-    let fig6_lnt = ["--mode", "lnt", "--reset-attempts", "2"];
-    let with = |task, arm: &str, value, extra: &[&str]| {
-        let mut flags = fig6_lnt.to_vec();
+    let lnt_at = |task, arm: &str, value, q_min: Option<&str>, extra: &[&str]| {
+        let mut flags = vec!["--mode", "lnt", "--reset-attempts", "2"];
+        if let Some(q) = q_min {
+            flags.extend(["--q-min", q]);
+        }
         flags.extend_from_slice(extra);
         cell(task, arm, value, &flags)
     };
+    let with = |task, arm: &str, value, extra: &[&str]| lnt_at(task, arm, value, Some("10"), extra);
     // One option's arm beside fig6's LNT and the status quo, on the three tasks of fig6.
     let on_fig6_tasks = |arm: &str, set: &str| -> Vec<_> {
         ["cliff_cheetah", "cliff_walker", "pusher"]
@@ -137,7 +144,7 @@ pub fn studies() -> Vec<Experiment> {
                     .iter()
                     .map(move |&q| {
                         let value = q.parse().expect("a number");
-                        with(task, &format!("Q_min {q}"), Some(value), &["--q-min", q])
+                        lnt_at(task, &format!("Q_min {q}"), Some(value), Some(q), &[])
                     })
                     .chain([status_quo(task)])
             })
@@ -153,7 +160,7 @@ pub fn studies() -> Vec<Experiment> {
             group: Group::Study,
             steps: Some(300_000),
             cells: vec![
-                with("cliff_cheetah", "LNT", None, &[]),
+                lnt_at("cliff_cheetah", "LNT", None, None, &[]),
                 status_quo("cliff_cheetah"),
             ],
         },

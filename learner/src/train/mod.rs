@@ -87,7 +87,8 @@ pub struct Args {
     #[arg(long)]
     pub seed: Option<u64>,
     /// Q_min: a forward action whose folded reset Q-value is below this is aborted (Q lies in
-    /// [0, 100) with rewards in [0, 1] and γ = 0.99) [default: 10].
+    /// [0, 100) with rewards in [0, 1] and γ = 0.99) [default: 80 on cliff_cheetah, whose reset
+    /// reward pays for standing still anywhere; 10 elsewhere].
     #[arg(long, allow_hyphen_values = true, value_parser = run_dir::finite_f32)]
     pub q_min: Option<f32>,
     /// Critics of the reset agent's ensemble [default: 5 quick, 20 paper].

@@ -186,6 +186,23 @@ fn absolute_module(hooks: &str) -> Result<String, String> {
 /// The default task of `deploy/lnt train`.
 pub const DEFAULT_ENV: &str = "pusher";
 
+/// The default `Q_min` of a task: 80 on cliff cheetah, 10 elsewhere (the paper's scale, with
+/// `Q` in [0, 100)).
+///
+/// Cliff cheetah's reset reward pays at least 0.1 a step for standing still anywhere (its
+/// control term), so its reset critics value every upright state at 10 or more, and at
+/// `Q_min` 10 the check refuses only where a fall is near, however far the cheetah has run.
+/// Measured over 3 seeds with two reset attempts (`study-q-min`, `docs/results.md`): 80 was the
+/// only value of 10, 40 and 80 that met all three cliff cheetah targets (hard resets, eval,
+/// pit falls against the status quo); on cliff walker and pusher 40 was worse than 10.
+pub fn default_q_min(env: &str) -> f32 {
+    if env == lnt_envs::cliff_cheetah::NAME {
+        80.0
+    } else {
+        10.0
+    }
+}
+
 impl TrainConfig {
     /// The run's env, as every process of the run makes it.
     pub fn make_env(&self) -> Result<Box<dyn Task>, TaskError> {
@@ -295,6 +312,7 @@ impl TrainConfig {
         // Quick: 60k steps, a budget at which pusher's LNT run mostly comes within 20% of the
         // status quo's eval with at most half its hard resets (`docs/results.md`).
         let steps = overrides.steps.unwrap_or(if quick { 60_000 } else { 1_000_000 });
+        let q_min = overrides.q_min.unwrap_or(default_q_min(&env));
         let config = TrainConfig {
             run: RunSection {
                 name: name.to_string(),
@@ -312,7 +330,7 @@ impl TrainConfig {
                 forward_steps: episode,
                 reset_steps: episode,
                 abort_rule: overrides.abort_rule.unwrap_or(AbortRule::Min),
-                q_min: overrides.q_min.unwrap_or(10.0),
+                q_min,
                 reset_reward_min: RESET_THRESHOLD,
                 reset_attempts: overrides.reset_attempts.unwrap_or(1),
                 // The continuous tasks' first refusals come in storms at the start states, as
