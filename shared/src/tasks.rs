@@ -20,9 +20,10 @@ pub fn make(name: &str, config: &TaskConfig, needs_reset_reward: bool) -> Result
         || config.start_x.is_some()
         || config.start.is_some()
         || config.reset_location.is_some()
+        || config.irreversible_reset_reward.is_some()
     {
         return Err(TaskError::BadConfig(format!(
-            "{name}: init_noise_scale, start_x, start and reset_location apply only to lnt's own tasks; a Gymnasium env samples its own starts and scores its own reset reward"
+            "{name}: init_noise_scale, start_x, start, reset_location and irreversible_reset_reward apply only to lnt's own tasks; a Gymnasium env samples its own starts and scores its own reset reward"
         )));
     }
     if spec.target.is_empty() {
@@ -106,6 +107,14 @@ mod tests {
             }),
             "gym:Pusher-v5",
             "start_x",
+        );
+        refused(
+            gym(TaskConfig {
+                irreversible_reset_reward: Some(0.0),
+                ..TaskConfig::default()
+            }),
+            "gym:Pusher-v5",
+            "irreversible_reset_reward",
         );
         refused(
             gym(TaskConfig {

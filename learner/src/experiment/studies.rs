@@ -125,6 +125,20 @@ pub fn studies() -> Vec<Experiment> {
             cells: on_fig6_tasks("success reward", "reset.success_reward=true"),
         },
         Experiment {
+            name: "study-irreversible-reset",
+            title: "No reset reward in irreversible states (task.irreversible_reset_reward 0) on cliff cheetah, cliff walker and pusher",
+            claim: "Pusher's reset reward still pays for reaching a fallen puck and keeping still (up to about 0.46 a step), so its reset critics value a fallen puck near the fall like a reachable state, the abort check does not stop the forward policy before it, and LNT knocks the puck off twice as often as the status quo; whether a reset reward of 0 once the state is irreversible (what it is worth to the reset task) makes the check stop the forward policy in time.",
+            kind: Kind::Train,
+            figure: Figure::Curves,
+            seeds: 3,
+            group: Group::Study,
+            steps: None,
+            cells: on_fig6_tasks(
+                "no reset reward when irreversible",
+                "task.irreversible_reset_reward=0.0",
+            ),
+        },
+        Experiment {
             name: "study-q-min",
             title: "Q_min with two reset attempts: 10 (Fig. 6's LNT), 40 and 80 on cliff cheetah, 10 and 40 on cliff walker and pusher",
             claim: "With the dense reset rewards standing still pays 0.1 a step anywhere, so Q_min 10 approves every state where the cheetah could stand still; with one reset attempt (Fig. 7) Q_min 80 kept the forward policy near the start, but its forward episodes fell to a few steps once the check armed. Whether with Fig. 6's two attempts a higher Q_min gives a fifth of the status quo's hard resets, its eval and half its irreversible states while the forward policy still acts, on each task.",

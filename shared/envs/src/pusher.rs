@@ -292,6 +292,55 @@ mod tests {
     }
 
     #[test]
+    fn the_configured_irreversible_reset_reward_replaces_the_tasks_once_the_puck_is_off() {
+        let config = TaskConfig {
+            irreversible_reset_reward: Some(0.0),
+            ..TaskConfig::default()
+        };
+        let (mut plain, mut zeroed) = (
+            TaskEnv::<Pusher>::new(&TaskConfig::default()).unwrap(),
+            TaskEnv::<Pusher>::new(&config).unwrap(),
+        );
+        let mut rng = seeding::rng(4, &["pusher", "test"], 0);
+        let mut random = || -> Vec<f32> { (0..3).map(|_| rng.random_range(-1.0..=1.0)).collect() };
+        let (mut before, mut after) = (0, 0);
+        for seed in 0..400 {
+            plain.reset(Some(seed));
+            zeroed.reset(Some(seed));
+            for _ in 0..100 {
+                let a = random();
+                let (p, z) = (plain.step(&a), zeroed.step(&a));
+                assert_eq!(p.obs, z.obs, "the option changes no physics");
+                assert_eq!(p.reward_forward, z.reward_forward);
+                if p.truth.irreversible {
+                    assert_eq!(z.reward_reset, 0.0);
+                    after += usize::from(p.reward_reset > 0.0);
+                } else {
+                    assert_eq!(p.reward_reset, z.reward_reset);
+                    before += 1;
+                }
+            }
+            if after > 0 && before > 0 {
+                break;
+            }
+        }
+        assert!(
+            after > 0,
+            "a fallen puck's own reset reward pays (the task's), so the test sees a change"
+        );
+        for bad in [-0.1, 1.5, f64::NAN] {
+            let e = TaskEnv::<Pusher>::new(&TaskConfig {
+                irreversible_reset_reward: Some(bad),
+                ..TaskConfig::default()
+            })
+            .err()
+            .expect("refused")
+            .to_string();
+            assert!(e.contains("irreversible_reset_reward"), "{e}");
+        }
+    }
+
+    #[test]
     fn s_reset_wants_the_puck_back_and_the_arm_home() {
         let mut env = TaskEnv::<Pusher>::new(&TaskConfig::default()).unwrap();
         let start = env.reset(Some(2));

@@ -65,6 +65,13 @@ pub struct TaskConfig {
     /// Cliff tasks only: how the reset reward scores the distance from the start; `None` is
     /// [`ResetLocation::NearStart`].
     pub reset_location: Option<ResetLocation>,
+    /// The reset reward in an irreversible state (the puck off the table, a fall into the pit),
+    /// in [0, 1]; `None` keeps the task's own. The tasks' dense reset rewards still pay there
+    /// (pusher's for reaching the fallen puck and keeping still, up to about 0.46 a step), so
+    /// the reset critics value an irreversible state like a reachable one and the abort check
+    /// does not stop the forward policy before it; 0 makes it worth nothing, as it is for the
+    /// reset task: no reset policy can reach `S_reset` from it.
+    pub irreversible_reset_reward: Option<f64>,
 }
 
 /// How a cliff task's reset reward scores the distance `|x|` from the start
@@ -135,6 +142,8 @@ pub struct Options {
     pub away: bool,
     /// How a cliff task's reset reward scores the distance from the start.
     pub reset_location: ResetLocation,
+    /// The reset reward in an irreversible state, when the config sets it.
+    pub irreversible_reset_reward: Option<f32>,
 }
 
 impl TaskConfig {
@@ -191,7 +200,17 @@ impl TaskConfig {
                 "{task}: reset_location applies only to the cliff tasks (cliff_cheetah, cliff_walker)"
             )));
         }
+        let irreversible_reset_reward = match self.irreversible_reset_reward {
+            None => None,
+            Some(r) if r.is_finite() && (0.0..=1.0).contains(&r) => Some(r as f32),
+            Some(r) => {
+                return Err(TaskError::BadConfig(format!(
+                    "{task}: irreversible_reset_reward must be a finite number in [0, 1] (the reset rewards' range), got {r}"
+                )));
+            }
+        };
         Ok(Options {
+            irreversible_reset_reward,
             episode_steps,
             init_noise_scale: scale as f32,
             start_x,
@@ -356,11 +375,16 @@ impl<M: Model> Env for TaskEnv<M> {
             let ok = self.model.step(&a);
             self.model.observe(&mut obs);
             self.broken = !ok || !obs.iter().all(|v| v.is_finite());
-            let (reward_forward, reward_reset) = if self.broken {
+            let (reward_forward, mut reward_reset) = if self.broken {
                 (0.0, 0.0)
             } else {
                 self.model.rewards(&obs, &a, &self.options)
             };
+            if let Some(r) = self.options.irreversible_reset_reward
+                && self.model.irreversible()
+            {
+                reward_reset = r;
+            }
             self.action = a;
             if !self.broken {
                 self.last_obs.clone_from(&obs);
