@@ -20,8 +20,8 @@ pub fn studies() -> Vec<Experiment> {
     };
     let with = |task, arm: &str, value, extra: &[&str]| lnt_at(task, arm, value, Some("10"), extra);
     // One option's arm beside fig6's LNT and the status quo, on the three tasks of fig6.
-    let on_fig6_tasks = |arm: &str, set: &str| -> Vec<_> {
-        ["cliff_cheetah", "cliff_walker", "pusher"]
+    let on_tasks = |tasks: [&'static str; 3], arm: &str, set: &str| -> Vec<_> {
+        tasks
             .into_iter()
             .flat_map(|task| {
                 [
@@ -32,6 +32,8 @@ pub fn studies() -> Vec<Experiment> {
             })
             .collect()
     };
+    let on_fig6_tasks =
+        |arm: &str, set: &str| on_tasks(["cliff_cheetah", "cliff_walker", "pusher"], arm, set);
     let shaping = ["pusher", "cliff_walker"].iter().flat_map(|&task| {
         ["0", "30", "100"].into_iter().map(move |w| {
             let value = w.parse().expect("a number");
@@ -133,7 +135,9 @@ pub fn studies() -> Vec<Experiment> {
             seeds: 3,
             group: Group::Study,
             steps: None,
-            cells: on_fig6_tasks(
+            // Pusher first: the task the claim is about, and the quickest to run.
+            cells: on_tasks(
+                ["pusher", "cliff_walker", "cliff_cheetah"],
                 "no reset reward when irreversible",
                 "task.irreversible_reset_reward=0.0",
             ),
