@@ -394,12 +394,18 @@ mod tests {
         assert_ne!(config_key(&a), config_key(&b));
     }
 
+    /// The key of a training run with `flags`.
+    fn key_of(flags: &[&str]) -> String {
+        let flags: Vec<String> = flags.iter().map(|s| s.to_string()).collect();
+        train_key(&flags).unwrap()
+    }
+
     #[test]
     fn a_new_setting_at_its_neutral_default_keeps_the_stored_runs_keys() {
         // fig6's pusher LNT run of seed 0, as stored in docs/experiments/runs: a setting added
         // without its KEY_NEUTRAL entry would give every stored run a new key, and the runner
         // would train them all again.
-        let flags: Vec<String> = [
+        let flags = [
             "--env",
             "pusher",
             "--mode",
@@ -411,11 +417,8 @@ mod tests {
             "--seed",
             "0",
             "--inline",
-        ]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
-        assert_eq!(train_key(&flags).unwrap(), "d264b3adc0e6482d");
+        ];
+        assert_eq!(key_of(&flags), "d264b3adc0e6482d");
     }
 
     #[test]
@@ -424,7 +427,7 @@ mod tests {
         // task's default Q_min 80 is the run of study-q-min's `--q-min 80`, and the status quo,
         // which has no abort check, keeps the key it had when every task's default was 10.
         let key = |flags: &[&str]| {
-            let mut all: Vec<String> = [
+            let cheetah = [
                 "--env",
                 "cliff_cheetah",
                 "--steps",
@@ -432,12 +435,8 @@ mod tests {
                 "--seed",
                 "0",
                 "--inline",
-            ]
-            .iter()
-            .map(|s| s.to_string())
-            .collect();
-            all.extend(flags.iter().map(|s| s.to_string()));
-            train_key(&all).unwrap()
+            ];
+            key_of(&[&cheetah[..], flags].concat())
         };
         let fig6_lnt = ["--mode", "lnt", "--reset-attempts", "2"];
         assert_eq!(key(&fig6_lnt), "0cc7b6818b1e4fbd");

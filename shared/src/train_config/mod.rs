@@ -186,23 +186,6 @@ fn absolute_module(hooks: &str) -> Result<String, String> {
 /// The default task of `deploy/lnt train`.
 pub const DEFAULT_ENV: &str = "pusher";
 
-/// The default `Q_min` of a task: 80 on cliff cheetah, 10 elsewhere (the paper's scale, with
-/// `Q` in [0, 100)).
-///
-/// Cliff cheetah's reset reward pays at least 0.1 a step for standing still anywhere (its
-/// control term), so its reset critics value every upright state at 10 or more, and at
-/// `Q_min` 10 the check refuses only where a fall is near, however far the cheetah has run.
-/// Measured over 3 seeds with two reset attempts (`study-q-min`, `docs/results.md`): 80 was the
-/// only value of 10, 40 and 80 that met all three cliff cheetah targets (hard resets, eval,
-/// pit falls against the status quo); on cliff walker and pusher 40 was worse than 10.
-pub fn default_q_min(env: &str) -> f32 {
-    if env == lnt_envs::cliff_cheetah::NAME {
-        80.0
-    } else {
-        10.0
-    }
-}
-
 impl TrainConfig {
     /// The run's env, as every process of the run makes it.
     pub fn make_env(&self) -> Result<Box<dyn Task>, TaskError> {
@@ -503,6 +486,8 @@ impl TrainConfig {
 }
 
 mod settings;
+mod task_defaults;
+pub use task_defaults::default_q_min;
 
 #[cfg(test)]
 mod tests;
