@@ -471,3 +471,7 @@ impl<E: Env> Controller<E> {
 #[cfg(test)]
 #[path = "controller_tests.rs"]
 mod tests;
+
+#[cfg(test)]
+#[path = "controller_mode_tests.rs"]
+mod mode_tests;
