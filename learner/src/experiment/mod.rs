@@ -43,6 +43,10 @@ pub struct Args {
     /// Env steps of every training run, overriding each task's budget.
     #[arg(long)]
     pub steps: Option<u64>,
+    /// Only the runs on these tasks (comma-separated, e.g. pusher,cliff_walker; gridworld
+    /// experiments name their layouts) [default: every task of the selected experiments].
+    #[arg(long, value_delimiter = ',')]
+    pub tasks: Vec<String>,
     /// Runs at once, the cores split between them [default: one a core: on 2 cores two one-thread
     /// runs gave 1.29x the throughput of one two-thread run].
     #[arg(long)]
@@ -63,6 +67,24 @@ pub struct Args {
     /// List the experiments and exit.
     #[arg(long)]
     pub list: bool,
+}
+
+/// The runs on `tasks` (all of them if `tasks` is empty); a task that none of the runs is on is
+/// refused by name, with the tasks they are on.
+fn on_tasks(runs: Vec<Run>, tasks: &[String]) -> Result<Vec<Run>, String> {
+    if tasks.is_empty() {
+        return Ok(runs);
+    }
+    let mut known: Vec<&str> = runs.iter().map(|r| r.task.as_str()).collect();
+    known.sort_unstable();
+    known.dedup();
+    if let Some(t) = tasks.iter().find(|t| !known.contains(&t.as_str())) {
+        return Err(format!(
+            "--tasks: no run of the selected experiments is on '{t}' (their tasks: {})",
+            known.join(", ")
+        ));
+    }
+    Ok(runs.into_iter().filter(|r| tasks.contains(&r.task)).collect())
 }
 
 /// Prints one line to standard output.
@@ -264,7 +286,7 @@ pub fn run(args: &Args) -> Result<(), Failure> {
     checked_dir("--out", &args.out)?;
     checked_dir("--results", &results)?;
     let store = Store::new(&results);
-    let runs = plan::plan(&experiments, args.seeds, args.steps)?;
+    let runs = on_tasks(plan::plan(&experiments, args.seeds, args.steps)?, &args.tasks).map_err(input)?;
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     let jobs = args.jobs.unwrap_or(cores).min(runs.len().max(1));
     if args.plot_only {
@@ -336,4 +358,47 @@ pub fn run(args: &Args) -> Result<(), Failure> {
         ));
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn runs_on(tasks: &[&str]) -> Vec<Run> {
+        let e = catalog::select(&["fig6".to_string()]).unwrap();
+        let runs = plan::plan(&e, Some(1), Some(1000)).unwrap();
+        on_tasks(runs, &tasks.iter().map(|t| t.to_string()).collect::<Vec<_>>()).unwrap()
+    }
+
+    #[test]
+    fn the_task_filter_keeps_only_the_runs_on_the_tasks_named() {
+        let all = runs_on(&[]);
+        let pusher = runs_on(&["pusher"]);
+        assert!(!pusher.is_empty() && pusher.len() < all.len());
+        assert!(pusher.iter().all(|r| r.task == "pusher"));
+        let two = runs_on(&["pusher", "cliff_walker"]);
+        let expected = all
+            .iter()
+            .filter(|r| r.task == "pusher" || r.task == "cliff_walker")
+            .count();
+        assert_eq!(two.len(), expected);
+        let keys: Vec<&str> = all
+            .iter()
+            .filter(|r| r.task == "pusher")
+            .map(|r| r.key.as_str())
+            .collect();
+        assert_eq!(
+            pusher.iter().map(|r| r.key.as_str()).collect::<Vec<_>>(),
+            keys,
+            "in the plan's order"
+        );
+    }
+
+    #[test]
+    fn a_task_no_run_is_on_is_refused_by_name() {
+        let e = catalog::select(&["fig6".to_string()]).unwrap();
+        let runs = plan::plan(&e, Some(1), Some(1000)).unwrap();
+        let err = on_tasks(runs, &["ball_in_cup".to_string()]).unwrap_err();
+        assert!(err.contains("'ball_in_cup'") && err.contains("pusher"), "{err}");
+    }
 }
