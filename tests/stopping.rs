@@ -51,7 +51,7 @@ fn a_killed_actor_is_restarted_and_training_goes_on() {
         s["actor_processes"], 2,
         "a second process took over the rank: {s}"
     );
-    assert!(processes_of(&dir).is_empty());
+    assert!(processes_of(&dir).is_empty(), "{:?}", processes_of(&dir));
 }
 
 #[test]
@@ -85,7 +85,7 @@ fn the_budget_is_exact_however_often_actors_are_restarted() {
         s["total_env_steps"], 12000,
         "after {kills} restarts the run ends at its budget: {s}"
     );
-    assert!(processes_of(&dir).is_empty());
+    assert!(processes_of(&dir).is_empty(), "{:?}", processes_of(&dir));
 }
 
 #[test]
@@ -227,30 +227,38 @@ fn a_signal_stops_every_process_and_keeps_the_checkpoint() {
 
 #[test]
 fn an_actor_never_outlives_a_dead_learner() {
-    let dir = scratch("dead-learner");
-    let run_dir = dir.join("run");
-    let mut learner = ready_learner(
-        &run_dir,
-        &dir.join("launch"),
-        &["--set", "forward.warmup_steps=100000"],
-    );
-    let actor = Command::new(bin("lnt-actor"))
-        .args(["run", "--run-dir", run_dir.to_str().unwrap(), "--rank", "0"])
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    std::thread::sleep(Duration::from_secs(2));
-    send_signal("-9", &learner.id().to_string());
-    let _ = learner.wait();
-    let started = Instant::now();
-    let out = actor.wait_with_output().unwrap();
-    assert!(
-        started.elapsed() < Duration::from_secs(40),
-        "the actor gave up in time"
-    );
-    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
-    assert!(stderr(&out).contains("the learner is gone"), "{}", stderr(&out));
+    // Killed early, the learner leaves the actor waiting for its first hard reset (a request to
+    // a dead process can stay connected); killed later, stepping through the decisions a
+    // warm-up allows ahead.
+    for (i, after) in [Duration::from_millis(100), Duration::from_secs(2)]
+        .into_iter()
+        .enumerate()
+    {
+        let dir = scratch(&format!("dead-learner-{i}"));
+        let run_dir = dir.join("run");
+        let mut learner = ready_learner(
+            &run_dir,
+            &dir.join("launch"),
+            &["--set", "forward.warmup_steps=100000"],
+        );
+        let actor = Command::new(bin("lnt-actor"))
+            .args(["run", "--run-dir", run_dir.to_str().unwrap(), "--rank", "0"])
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(after);
+        send_signal("-9", &learner.id().to_string());
+        let _ = learner.wait();
+        let started = Instant::now();
+        let out = actor.wait_with_output().unwrap();
+        assert!(
+            started.elapsed() < Duration::from_secs(40),
+            "killed after {after:?}: the actor gave up in time"
+        );
+        assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
+        assert!(stderr(&out).contains("the learner is gone"), "{}", stderr(&out));
+    }
 }
 
 #[test]

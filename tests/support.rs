@@ -109,9 +109,16 @@ pub fn processes_of(dir: &Path) -> Vec<String> {
         .args(["-af", &dir.to_string_lossy()])
         .output()
         .expect("pgrep runs");
+    // The directory as a whole path: scratch directories share prefixes ("restart",
+    // "restarts-budget"), and the tests of one binary run at once.
+    let dir = dir.to_string_lossy();
+    let names_dir = |l: &str| {
+        l.match_indices(dir.as_ref())
+            .any(|(i, _)| matches!(l[i + dir.len()..].chars().next(), None | Some('/' | ' ')))
+    };
     String::from_utf8_lossy(&out.stdout)
         .lines()
-        .filter(|l| l.contains("lnt-actor") || l.contains("lnt-learner"))
+        .filter(|l| (l.contains("lnt-actor") || l.contains("lnt-learner")) && names_dir(l))
         .map(String::from)
         .collect()
 }

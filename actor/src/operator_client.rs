@@ -10,14 +10,18 @@ use iceoryx2::port::client::Client;
 use iceoryx2::service::Service;
 use iceoryx2::service::port_factory::request_response::PortFactory;
 use lnt_envs::env::{Env, Reset, Space, Step};
-use lnt_shared::ipc::IpcError;
 use lnt_shared::ipc::messages::{HardResetRequest, HardResetResponse};
+use lnt_shared::ipc::{IpcError, RunName, is_alive};
 use lnt_shared::profile;
 use std::rc::Rc;
 use std::time::{Duration, Instant};
 
 /// How long a hard-reset request may stay unconnected before the operator counts as gone.
 const OPERATOR_GRACE: Duration = Duration::from_secs(1);
+
+/// How often a wait for the answer asks whether the learner, which hosts the operator, lives: a
+/// request to a killed learner can stay connected (nothing removes a dead process's ports).
+const LEARNER_CHECK_EVERY: Duration = Duration::from_secs(1);
 
 /// Why a hard-reset request ended without the world reset.
 #[derive(Debug)]
@@ -44,15 +48,19 @@ pub struct OperatorClient<S: Service> {
     rank: u32,
     count: u64,
     pump: Option<Pump>,
+    /// The run whose learner process hosts the operator, when it is another process.
+    learner: Option<RunName>,
 }
 
 impl<S: Service> OperatorClient<S> {
-    /// A client for actor `rank`; `pump` serves an operator in this thread while it waits.
+    /// A client for actor `rank`; `pump` serves an operator in this thread while it waits;
+    /// `learner` names the run whose learner process hosts the operator (waits end if it dies).
     pub fn new(
         node: Rc<Node<S>>,
         factory: &PortFactory<S, HardResetRequest, (), HardResetResponse, ()>,
         rank: u32,
         pump: Option<Pump>,
+        learner: Option<RunName>,
     ) -> Result<Self, IpcError> {
         let client = factory
             .client_builder()
@@ -64,6 +72,7 @@ impl<S: Service> OperatorClient<S> {
             rank,
             count: 0,
             pump,
+            learner,
         })
     }
 
@@ -78,7 +87,7 @@ impl<S: Service> OperatorClient<S> {
             .client
             .send_copy(req)
             .map_err(|e| failed(format!("cannot send a hard-reset request: {e:?}")))?;
-        let (mut unconnected_since, mut pumped) = (None, 0);
+        let (mut unconnected_since, mut pumped, mut checked) = (None, 0, Instant::now());
         loop {
             // Asked before the answer is looked for: the operator answers, then lets go of the
             // request, so an answer that came in between is still read below.
@@ -100,6 +109,15 @@ impl<S: Service> OperatorClient<S> {
             } else if unconnected_since.get_or_insert_with(Instant::now).elapsed() > OPERATOR_GRACE {
                 let why = "no operator left to hard reset the world".to_string();
                 return Err(Unanswered::Failed(ActorError::LearnerGone(Some(why))));
+            }
+            if let Some(run) = &self.learner
+                && checked.elapsed() > LEARNER_CHECK_EVERY
+            {
+                if !is_alive::<S>(run, "learner") {
+                    let why = "no operator left to hard reset the world".to_string();
+                    return Err(Unanswered::Failed(ActorError::LearnerGone(Some(why))));
+                }
+                checked = Instant::now();
             }
             // A pumped operator that can answer at once (the simulator) has answered by the next
             // look; one that waits for a person is looked at every millisecond.

@@ -79,7 +79,9 @@ impl<S: Service> Actor<S> {
         let (obs, act) = (env.observation_space().size(), env.action_space().size());
         let layout = config.snapshot_layout(obs, act);
         let factory = services::hard_reset(node, &run, limits)?;
-        let client = OperatorClient::new(node.clone(), &factory, rank, pump)?;
+        // Without a pump the operator lives in the learner's process, whose death ends a wait.
+        let learner = pump.is_none().then(|| run.clone());
+        let client = OperatorClient::new(node.clone(), &factory, rank, pump, learner)?;
         let transitions = services::transitions(node, &run, limits)?;
         let adder = Adder::new(&transitions, rank, incarnation, obs, act)?;
         let snapshot = services::snapshot(node, &run, limits)?;
@@ -208,6 +210,14 @@ impl<S: Service> Actor<S> {
         let env_steps = self.controller.counters().env_steps();
         let (rank, incarnation) = (self.rank as usize, self.adder.incarnation());
         let allowed = self.latest.allows(rank, incarnation, env_steps, self.work());
+        // Checked while stepping too: in warm-up the learner allows many decisions ahead, and an
+        // actor must not go on acting for them once the learner is dead.
+        if self.heard.elapsed() > LEARNER_SILENCE {
+            if !is_alive::<S>(&self.run, "learner") {
+                return Err(ActorError::LearnerGone(None));
+            }
+            self.heard = Instant::now();
+        }
         let Some(policies) = self.policies.as_mut().filter(|_| allowed) else {
             // The learner may be waiting for exactly these records to pay for its next updates;
             // a restarted process must make itself known (a batch of nothing but its counts,
@@ -215,12 +225,6 @@ impl<S: Service> Actor<S> {
             let unknown = !self.latest.counts(rank, incarnation) && self.adder.silent_for(HELLO_EVERY);
             if unknown || self.adder.unreported(self.controller.counters()) {
                 self.adder.flush(self.controller.counters())?;
-            }
-            if self.heard.elapsed() > LEARNER_SILENCE {
-                if !is_alive::<S>(&self.run, "learner") {
-                    return Err(ActorError::LearnerGone(None));
-                }
-                self.heard = Instant::now();
             }
             return Ok(Progress::Waiting);
         };

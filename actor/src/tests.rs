@@ -153,7 +153,7 @@ fn hard_resets_wait_for_the_operator_and_fail_without_one() {
     let operator = operator_thread(&run, 2);
     let node = Rc::new(NodeBuilder::new().create::<local_threadsafe::Service>().unwrap());
     let factory = services::hard_reset(&node, &run, LIMITS).unwrap();
-    let client = OperatorClient::new(node.clone(), &factory, 0, None).unwrap();
+    let client = OperatorClient::new(node.clone(), &factory, 0, None, None).unwrap();
     let mut env = OperatedEnv::new(
         Gridworld::new(GridLayout::builtin("absorbing").unwrap()),
         Some(client),
@@ -171,7 +171,7 @@ fn hard_resets_wait_for_the_operator_and_fail_without_one() {
     let client_factory = services::hard_reset(&node, &run, LIMITS).unwrap();
     let mut alone = OperatedEnv::new(
         Gridworld::new(GridLayout::builtin("absorbing").unwrap()),
-        Some(OperatorClient::new(node.clone(), &client_factory, 0, None).unwrap()),
+        Some(OperatorClient::new(node.clone(), &client_factory, 0, None, None).unwrap()),
     );
     alone.reset(None);
     match alone.take_failure() {
@@ -181,7 +181,7 @@ fn hard_resets_wait_for_the_operator_and_fail_without_one() {
     // After the process's last step no hard reset is asked for, so none can fail.
     let mut spent = OperatedEnv::new(
         Gridworld::new(GridLayout::builtin("absorbing").unwrap()),
-        Some(OperatorClient::new(node.clone(), &client_factory, 0, None).unwrap()),
+        Some(OperatorClient::new(node.clone(), &client_factory, 0, None, None).unwrap()),
     );
     spent.set_steps_left(1);
     spent.reset(None);
@@ -205,7 +205,7 @@ fn an_operator_that_answers_at_once_is_never_taken_for_gone() {
     let operator = operator_thread(&run, REQUESTS);
     let node = Rc::new(NodeBuilder::new().create::<local_threadsafe::Service>().unwrap());
     let factory = services::hard_reset(&node, &run, LIMITS).unwrap();
-    let mut client = OperatorClient::new(node.clone(), &factory, 0, None).unwrap();
+    let mut client = OperatorClient::new(node.clone(), &factory, 0, None, None).unwrap();
     for i in 0..REQUESTS {
         if let Err(e) = client.request(HardResetRequest::PROTOCOL) {
             panic!("request {i} went unanswered: {e:?}");
