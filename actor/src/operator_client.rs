@@ -41,6 +41,12 @@ fn failed(what: String) -> Unanswered {
     Unanswered::Failed(ActorError::Ipc(IpcError(what)))
 }
 
+/// The operator went away while a request waited.
+fn operator_gone() -> Unanswered {
+    let why = "no operator left to hard reset the world".to_string();
+    Unanswered::Failed(ActorError::LearnerGone(Some(why)))
+}
+
 /// Asks the operator for hard resets.
 pub struct OperatorClient<S: Service> {
     node: Rc<Node<S>>,
@@ -107,15 +113,13 @@ impl<S: Service> OperatorClient<S> {
             if connected {
                 unconnected_since = None;
             } else if unconnected_since.get_or_insert_with(Instant::now).elapsed() > OPERATOR_GRACE {
-                let why = "no operator left to hard reset the world".to_string();
-                return Err(Unanswered::Failed(ActorError::LearnerGone(Some(why))));
+                return Err(operator_gone());
             }
             if let Some(run) = &self.learner
                 && checked.elapsed() > LEARNER_CHECK_EVERY
             {
                 if !is_alive::<S>(run, "learner") {
-                    let why = "no operator left to hard reset the world".to_string();
-                    return Err(Unanswered::Failed(ActorError::LearnerGone(Some(why))));
+                    return Err(operator_gone());
                 }
                 checked = Instant::now();
             }

@@ -364,10 +364,17 @@ pub fn run(args: &Args) -> Result<(), Failure> {
 mod tests {
     use super::*;
 
-    fn runs_on(tasks: &[&str]) -> Vec<Run> {
+    fn fig6_runs() -> Vec<Run> {
         let e = catalog::select(&["fig6".to_string()]).unwrap();
-        let runs = plan::plan(&e, Some(1), Some(1000)).unwrap();
-        on_tasks(runs, &tasks.iter().map(|t| t.to_string()).collect::<Vec<_>>()).unwrap()
+        plan::plan(&e, Some(1), Some(1000)).unwrap()
+    }
+
+    fn runs_on(tasks: &[&str]) -> Vec<Run> {
+        on_tasks(
+            fig6_runs(),
+            &tasks.iter().map(|t| t.to_string()).collect::<Vec<_>>(),
+        )
+        .unwrap()
     }
 
     #[test]
@@ -396,9 +403,7 @@ mod tests {
 
     #[test]
     fn a_task_no_run_is_on_is_refused_by_name() {
-        let e = catalog::select(&["fig6".to_string()]).unwrap();
-        let runs = plan::plan(&e, Some(1), Some(1000)).unwrap();
-        let err = on_tasks(runs, &["ball_in_cup".to_string()]).unwrap_err();
+        let err = on_tasks(fig6_runs(), &["ball_in_cup".to_string()]).unwrap_err();
         assert!(err.contains("'ball_in_cup'") && err.contains("pusher"), "{err}");
     }
 }
