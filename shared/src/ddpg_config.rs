@@ -151,6 +151,14 @@ pub struct DdpgConfig {
     /// standing still there, whether or not the reset policy can come back from it. Reset agent
     /// only; `potential_shaping` applies on top.
     pub success_reward: bool,
+    /// The reset agent does not bootstrap past a state the task flags irreversible: it learns
+    /// such a state as absorbing, worth nothing to the reset task beyond the step's own reward
+    /// (`S_reset` cannot be reached from it). Without it (the default, the paper's) the critics
+    /// bootstrap through fallen states and value them, from the few falls a run makes, like the
+    /// reachable states around them, and the abort check approves the actions that lead there.
+    /// The agent then observes the task's failure signal (the `irreversible` ground truth), as
+    /// safe-RL methods with a constraint signal do; the paper's agent does not. Reset agent only.
+    pub irreversible_terminal: bool,
 }
 
 impl Default for DdpgConfig {
@@ -188,6 +196,7 @@ impl Default for DdpgConfig {
             potential_shaping: 0.0,
             update_scale: 1.0,
             success_reward: false,
+            irreversible_terminal: false,
         }
     }
 }

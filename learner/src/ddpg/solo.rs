@@ -69,7 +69,7 @@ where
         if t + 1 >= config.warmup_steps && replay.len() >= config.batch_size {
             for b in &mut batches {
                 replay
-                    .sample_into(Phase::Forward, b, &mut rng)
+                    .sample_into(Phase::Forward, false, b, &mut rng)
                     .map_err(|e| e.to_string())?;
             }
             agent.update(&batches);

@@ -67,6 +67,8 @@ const KEY_NEUTRAL: &[(&str, &str)] = &[
     ("reset.update_scale", "1.0"),
     ("forward.success_reward", "false"),
     ("reset.success_reward", "false"),
+    ("forward.irreversible_terminal", "false"),
+    ("reset.irreversible_terminal", "false"),
 ];
 
 /// Settings that do not change what a run learns or measures (how often it writes its

@@ -143,6 +143,22 @@ pub fn studies() -> Vec<Experiment> {
             ),
         },
         Experiment {
+            name: "study-irreversible-terminal",
+            title: "The reset agent learning irreversible states as absorbing (reset.irreversible_terminal) on pusher, cliff walker and cliff cheetah",
+            claim: "Pusher's reset critics value a fallen puck near its start like the start itself (about 50), so no Q_min the start meets stops the push off the table; a reward of 0 there (study-irreversible-reset) did not help, since the critics still bootstrap through the few falls a run makes. Whether critics that learn a fall as the end of the reset task (worth only the step's reward, about 0.5) make the check stop the forward policy before the edge.",
+            kind: Kind::Train,
+            figure: Figure::Curves,
+            seeds: 3,
+            group: Group::Study,
+            steps: None,
+            // Pusher first: the task the claim is about, and the quickest to run.
+            cells: on_tasks(
+                ["pusher", "cliff_walker", "cliff_cheetah"],
+                "irreversible terminal",
+                "reset.irreversible_terminal=true",
+            ),
+        },
+        Experiment {
             name: "study-q-min",
             title: "Q_min with two reset attempts: 10 (Fig. 6's LNT), 40 and 80 on cliff cheetah, 10 and 40 on cliff walker and pusher",
             claim: "With the dense reset rewards standing still pays 0.1 a step anywhere, so Q_min 10 approves every state where the cheetah could stand still; with one reset attempt (Fig. 7) Q_min 80 kept the forward policy near the start, but its forward episodes fell to a few steps once the check armed. Whether with Fig. 6's two attempts a higher Q_min gives a fifth of the status quo's hard resets, its eval and half its irreversible states while the forward policy still acts, on each task.",

@@ -9,7 +9,8 @@
 //! Each agent samples uniformly over the entries it may learn from, with its own reward and its
 //! own bootstrap mask: the forward agent does not bootstrap past `terminated` or an abort; the
 //! reset task goes on past a forward terminal (the controller starts a reset from there), so the
-//! reset agent always bootstraps. Truncations never stop bootstrapping. Entries with a
+//! reset agent bootstraps everywhere, except past an irreversible state when the sampler asks for
+//! it (`reset.irreversible_terminal`). Truncations never stop bootstrapping. Entries with a
 //! non-finite value (a broken simulation) are refused.
 //!
 //! Files: a checkpoint holds the replay in segments of ring slots and writes only those that
@@ -243,8 +244,15 @@ impl Replay {
     }
 
     /// Fills `batch` with entries drawn uniformly (with replacement) from those `agent` learns
-    /// from, with `agent`'s reward and bootstrap mask.
-    pub fn sample_into(&self, agent: Phase, batch: &mut Minibatch, rng: &mut Rng) -> Result<(), ReplayError> {
+    /// from, with `agent`'s reward and bootstrap mask; with `reset_stops_at_irreversible` the
+    /// reset agent does not bootstrap past a `next_obs` flagged [`flags::IRREVERSIBLE`].
+    pub fn sample_into(
+        &self,
+        agent: Phase,
+        reset_stops_at_irreversible: bool,
+        batch: &mut Minibatch,
+        rng: &mut Rng,
+    ) -> Result<(), ReplayError> {
         let c = &self.c;
         if (batch.obs_dim, batch.act_dim) != (c.ring.obs_dim, c.ring.act_dim) {
             return Err(ReplayError(format!(
@@ -272,7 +280,10 @@ impl Replay {
             };
             let (reward, bootstrap) = match agent {
                 Phase::Forward => (c.reward_forward[j], c.flags[j] & flags::TERMINATED == 0),
-                Phase::Reset => (c.reward_reset[j], true),
+                Phase::Reset => (
+                    c.reward_reset[j],
+                    !reset_stops_at_irreversible || c.flags[j] & flags::IRREVERSIBLE == 0,
+                ),
             };
             batch.set(
                 i,

@@ -75,14 +75,14 @@ fn each_agent_samples_its_own_entries_rewards_and_masks() {
     }
     let mut rng = seeding::rng(1, &["test"], 0);
     let mut b = Minibatch::new(256, 2, 1);
-    r.sample_into(Phase::Reset, &mut b, &mut rng).unwrap();
+    r.sample_into(Phase::Reset, false, &mut b, &mut rng).unwrap();
     for i in 0..256 {
         let m = b.obs[2 * i];
         assert!(m < 10.0, "the reset agent drew an abort record");
         assert_eq!(b.reward[i], 1.0 - m / 100.0);
         assert_eq!(b.bootstrap[i], 1.0);
     }
-    r.sample_into(Phase::Forward, &mut b, &mut rng).unwrap();
+    r.sample_into(Phase::Forward, false, &mut b, &mut rng).unwrap();
     let mut saw_abort = false;
     for i in 0..256 {
         let m = b.obs[2 * i];
@@ -99,6 +99,29 @@ fn each_agent_samples_its_own_entries_rewards_and_masks() {
 }
 
 #[test]
+fn the_reset_agent_stops_at_irreversible_states_only_when_asked() {
+    let mut r = Replay::new(2, 1, 100).unwrap();
+    for m in 0..10 {
+        let mut t = transition(Phase::Reset, m as f32, false);
+        t.truth.irreversible = m >= 7;
+        r.push(&TransitionRecord::executed(&t, 0)).unwrap();
+    }
+    let mut rng = seeding::rng(3, &["test"], 0);
+    let mut b = Minibatch::new(256, 2, 1);
+    for stop in [false, true] {
+        r.sample_into(Phase::Reset, stop, &mut b, &mut rng).unwrap();
+        for i in 0..256 {
+            let fallen = b.obs[2 * i] >= 7.0;
+            let expected = if stop && fallen { 0.0 } else { 1.0 };
+            assert_eq!(b.bootstrap[i], expected, "stop {stop}, marker {}", b.obs[2 * i]);
+        }
+        // The forward agent's mask never reads the flag.
+        r.sample_into(Phase::Forward, stop, &mut b, &mut rng).unwrap();
+        assert!(b.bootstrap.iter().all(|&m| m == 1.0));
+    }
+}
+
+#[test]
 fn sampling_is_uniform_and_refuses_an_empty_choice() {
     let mut r = Replay::new(2, 1, 8).unwrap();
     for m in 0..4 {
@@ -109,7 +132,7 @@ fn sampling_is_uniform_and_refuses_an_empty_choice() {
     let mut b = Minibatch::new(1000, 2, 1);
     let mut counts = [0usize; 4];
     for _ in 0..40 {
-        r.sample_into(Phase::Reset, &mut b, &mut rng).unwrap();
+        r.sample_into(Phase::Reset, false, &mut b, &mut rng).unwrap();
         for i in 0..1000 {
             counts[b.obs[2 * i] as usize] += 1;
         }
@@ -120,11 +143,11 @@ fn sampling_is_uniform_and_refuses_an_empty_choice() {
     let mut only_aborts = Replay::new(2, 1, 4).unwrap();
     only_aborts.push(&abort([1.0, 1.0], 0.0, 0)).unwrap();
     let e = only_aborts
-        .sample_into(Phase::Reset, &mut b, &mut rng)
+        .sample_into(Phase::Reset, false, &mut b, &mut rng)
         .unwrap_err();
     assert!(e.0.contains("no entries"), "{e}");
     let e = r
-        .sample_into(Phase::Forward, &mut Minibatch::new(4, 3, 1), &mut rng)
+        .sample_into(Phase::Forward, false, &mut Minibatch::new(4, 3, 1), &mut rng)
         .unwrap_err();
     assert!(e.0.contains("differ"), "{e}");
 }

@@ -377,8 +377,10 @@ impl<S: Service> Learner<S> {
             Phase::Reset => "sample reset minibatch",
         };
         let _s = profile::scope("learner", sample);
+        let stop_at_irreversible = trainee.agent.config().irreversible_terminal;
         for b in &mut trainee.batches {
-            self.replay.sample_into(phase, b, &mut self.rng)?;
+            self.replay
+                .sample_into(phase, stop_at_irreversible, b, &mut self.rng)?;
         }
         if phase == Phase::Reset && trainee.agent.config().success_reward {
             let (c, r_min) = (trainee.agent.config(), self.config.lnt.reset_reward_min);

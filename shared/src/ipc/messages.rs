@@ -23,7 +23,8 @@ pub mod flags {
     pub const TRUNCATED: u32 = 1 << 1;
     /// `next_obs` lies in `S_reset`.
     pub const IN_RESET_REGION: u32 = 1 << 2;
-    /// `next_obs` is irreversible (ground truth, for metrics only).
+    /// `next_obs` is irreversible (ground truth: for metrics, and for the reset agent's
+    /// bootstrap mask only with `reset.irreversible_terminal`).
     pub const IRREVERSIBLE: u32 = 1 << 3;
     /// The reset policy acted (otherwise the forward policy).
     pub const RESET_PHASE: u32 = 1 << 4;

@@ -397,6 +397,9 @@ impl TrainConfig {
         if self.forward.success_reward {
             return Err("forward agent: success_reward must be false (it makes the reset agent learn on reaching S_reset; the forward agent learns the task's own reward)".into());
         }
+        if self.forward.irreversible_terminal {
+            return Err("forward agent: irreversible_terminal must be false (it makes the reset agent learn irreversible states as absorbing; the forward agent bootstraps as its task does)".into());
+        }
         if self.forward.potential_shaping != 0.0 {
             return Err("forward agent: potential_shaping must be 0 (it shapes the reset agent's reward toward the start; the forward agent learns the task's own reward)".into());
         }

@@ -272,4 +272,13 @@ fn the_reset_agents_own_options_are_refused_for_the_forward_agent() {
     c.forward.success_reward = true;
     let e = c.validate().unwrap_err();
     assert!(e.0.contains("forward agent: success_reward"), "{e}");
+    c.forward.success_reward = false;
+    c.reset.irreversible_terminal = true;
+    assert!(
+        c.validate().is_ok(),
+        "the reset agent may stop at irreversible states"
+    );
+    c.forward.irreversible_terminal = true;
+    let e = c.validate().unwrap_err();
+    assert!(e.0.contains("forward agent: irreversible_terminal"), "{e}");
 }
