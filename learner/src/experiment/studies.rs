@@ -20,9 +20,10 @@ pub fn studies() -> Vec<Experiment> {
     };
     let with = |task, arm: &str, value, extra: &[&str]| lnt_at(task, arm, value, Some("10"), extra);
     // One option's arm beside fig6's LNT and the status quo, on the three tasks of fig6.
-    let on_tasks = |tasks: [&'static str; 3], arm: &str, set: &str| -> Vec<_> {
+    let on_tasks = |tasks: &[&'static str], arm: &str, set: &str| -> Vec<_> {
         tasks
-            .into_iter()
+            .iter()
+            .copied()
             .flat_map(|task| {
                 [
                     with(task, "LNT", None, &[]),
@@ -33,7 +34,7 @@ pub fn studies() -> Vec<Experiment> {
             .collect()
     };
     let on_fig6_tasks =
-        |arm: &str, set: &str| on_tasks(["cliff_cheetah", "cliff_walker", "pusher"], arm, set);
+        |arm: &str, set: &str| on_tasks(&["cliff_cheetah", "cliff_walker", "pusher"], arm, set);
     let shaping = ["pusher", "cliff_walker"].iter().flat_map(|&task| {
         ["0", "30", "100"].into_iter().map(move |w| {
             let value = w.parse().expect("a number");
@@ -137,23 +138,25 @@ pub fn studies() -> Vec<Experiment> {
             steps: None,
             // Pusher first: the task the claim is about, and the quickest to run.
             cells: on_tasks(
-                ["pusher", "cliff_walker", "cliff_cheetah"],
+                &["pusher", "cliff_walker", "cliff_cheetah"],
                 "no reset reward when irreversible",
                 "task.irreversible_reset_reward=0.0",
             ),
         },
         Experiment {
             name: "study-irreversible-terminal",
-            title: "The reset agent learning irreversible states as absorbing (reset.irreversible_terminal) on pusher, cliff walker and cliff cheetah",
+            title: "The reset agent learning irreversible states as absorbing (reset.irreversible_terminal) on pusher and cliff cheetah",
             claim: "Pusher's reset critics value a fallen puck near its start like the start itself (about 50), so no Q_min the start meets stops the push off the table; a reward of 0 there (study-irreversible-reset) did not help, since the critics still bootstrap through the few falls a run makes. Whether critics that learn a fall as the end of the reset task (worth only the step's reward, about 0.5) make the check stop the forward policy before the edge.",
             kind: Kind::Train,
             figure: Figure::Curves,
             seeds: 3,
             group: Group::Study,
             steps: None,
-            // Pusher first: the task the claim is about, and the quickest to run.
+            // Pusher first: the task the claim is about, and the quickest to run. Not cliff
+            // walker: fig6's LNT runs there enter no irreversible state, and until one does the
+            // option changes nothing (the in-process run would be fig6's, step for step).
             cells: on_tasks(
-                ["pusher", "cliff_walker", "cliff_cheetah"],
+                &["pusher", "cliff_cheetah"],
                 "irreversible terminal",
                 "reset.irreversible_terminal=true",
             ),
