@@ -42,31 +42,35 @@ pub fn studies() -> Vec<Experiment> {
             (task, format!("w {w}"), value, set)
         })
     });
+    // What every study shares: training runs over 3 seeds, drawn as curves unless it says.
+    let study = || Experiment {
+        name: "",
+        title: "",
+        claim: "",
+        kind: Kind::Train,
+        figure: Figure::Curves,
+        seeds: 3,
+        group: Group::Study,
+        steps: None,
+        cells: Vec::new(),
+    };
     vec![
         Experiment {
             name: "study-shaping",
             title: "Reset potential shaping on pusher and cliff walker (reset.potential_shaping; w 0 is Fig. 6's LNT)",
             claim: "Whether paying the reset agent for each step toward the start makes the reset policy reset (fewer hard resets, fewer irreversible states).",
-            kind: Kind::Train,
             figure: Figure::Sweep {
                 varied: "reset potential shaping w",
             },
-            seeds: 3,
-            group: Group::Study,
-            steps: None,
             cells: shaping
                 .map(|(task, arm, value, set)| with(task, &arm, Some(value), &["--set", &set]))
                 .collect(),
+            ..study()
         },
         Experiment {
             name: "study-cheetah-reset",
             title: "Cliff cheetah's reset policy: shaping (w 100) with normalized observations or with more exploration noise",
             claim: "Shaping alone, normalized observations alone and each shaping weight made one seed of three learn to reset; whether two together make every seed learn.",
-            kind: Kind::Train,
-            figure: Figure::Curves,
-            seeds: 3,
-            group: Group::Study,
-            steps: None,
             cells: vec![
                 with("cliff_cheetah", "LNT", None, &[]),
                 with(
@@ -93,65 +97,45 @@ pub fn studies() -> Vec<Experiment> {
                 ),
                 status_quo("cliff_cheetah"),
             ],
+            ..study()
         },
         Experiment {
             name: "study-reset-noise",
             title: "More exploration for the reset agent (OU sigma 0.4, reset.noise.sigma) on cliff cheetah, cliff walker and pusher",
             claim: "On cliff cheetah, shaping with OU sigma 0.4 made the reset policy reset from far away at every seed, but shaping alone made pusher worse; whether the noise alone makes the reset policy reset on all three tasks, without the shaping.",
-            kind: Kind::Train,
-            figure: Figure::Curves,
-            seeds: 3,
-            group: Group::Study,
-            steps: None,
             cells: on_fig6_tasks("reset noise sigma 0.4", "reset.noise.sigma=0.4"),
+            ..study()
         },
         Experiment {
             name: "study-reset-updates",
             title: "The reset agent at the paper's update rate (reset.update_scale 2: an update per env step) on cliff cheetah, cliff walker and pusher",
             claim: "The quick preset gives each agent half an update per env step, half the paper's; on cliff cheetah the reset policy's success fades as the forward policy learns to run; whether a reset agent that updates twice as often keeps up with it.",
-            kind: Kind::Train,
-            figure: Figure::Curves,
-            seeds: 3,
-            group: Group::Study,
-            steps: None,
             cells: on_fig6_tasks("reset updates x2", "reset.update_scale=2"),
+            ..study()
         },
         Experiment {
             name: "study-reset-success",
             title: "The reset agent learning on reaching S_reset (reset.success_reward: 1 in S_reset, else 0) on cliff cheetah, cliff walker and pusher",
             claim: "With the dense reset rewards a state far from the start is worth what standing still there pays (on cliff cheetah about 13 of the critics' 12 at the attempts' starts, against Q_min 10), so the abort check approves states the reset policy cannot come back from; whether critics that value the discounted time in S_reset make Q_min a horizon that stops the forward policy in time, and the reset policy learn to return.",
-            kind: Kind::Train,
-            figure: Figure::Curves,
-            seeds: 3,
-            group: Group::Study,
-            steps: None,
             cells: on_fig6_tasks("success reward", "reset.success_reward=true"),
+            ..study()
         },
         Experiment {
             name: "study-irreversible-reset",
             title: "No reset reward in irreversible states (task.irreversible_reset_reward 0) on cliff cheetah, cliff walker and pusher",
             claim: "Pusher's reset reward still pays for reaching a fallen puck and keeping still (up to about 0.46 a step), so its reset critics value a fallen puck near the fall like a reachable state, the abort check does not stop the forward policy before it, and LNT knocks the puck off twice as often as the status quo; whether a reset reward of 0 once the state is irreversible (what it is worth to the reset task) makes the check stop the forward policy in time.",
-            kind: Kind::Train,
-            figure: Figure::Curves,
-            seeds: 3,
-            group: Group::Study,
-            steps: None,
             // Pusher first: the task the claim is about, and the quickest to run.
             cells: on_tasks(
                 &["pusher", "cliff_walker", "cliff_cheetah"],
                 "no reset reward when irreversible",
                 "task.irreversible_reset_reward=0.0",
             ),
+            ..study()
         },
         Experiment {
             name: "study-irreversible-terminal",
             title: "The reset agent learning irreversible states as absorbing (reset.irreversible_terminal) on pusher and cliff cheetah",
             claim: "Pusher's reset critics value a fallen puck near its start like the start itself (about 50), so no Q_min the start meets stops the push off the table; a reward of 0 there (study-irreversible-reset) did not help, since the critics still bootstrap through the few falls a run makes. Whether critics that learn a fall as the end of the reset task (worth only the step's reward, about 0.5) make the check stop the forward policy before the edge.",
-            kind: Kind::Train,
-            figure: Figure::Curves,
-            seeds: 3,
-            group: Group::Study,
-            steps: None,
             // Pusher first: the task the claim is about, and the quickest to run. Not cliff
             // walker: fig6's LNT runs there enter no irreversible state, and until one does the
             // option changes nothing (the in-process run would be fig6's, step for step).
@@ -160,16 +144,13 @@ pub fn studies() -> Vec<Experiment> {
                 "irreversible terminal",
                 "reset.irreversible_terminal=true",
             ),
+            ..study()
         },
         Experiment {
             name: "study-q-min",
             title: "Q_min with two reset attempts: 10 (Fig. 6's LNT), 40 and 80 on cliff cheetah, 10 and 40 on cliff walker and pusher",
             claim: "With the dense reset rewards standing still pays 0.1 a step anywhere, so Q_min 10 approves every state where the cheetah could stand still; with one reset attempt (Fig. 7) Q_min 80 kept the forward policy near the start, but its forward episodes fell to a few steps once the check armed. Whether with Fig. 6's two attempts a higher Q_min gives a fifth of the status quo's hard resets, its eval and half its irreversible states while the forward policy still acts, on each task.",
-            kind: Kind::Train,
             figure: Figure::Sweep { varied: "Q_min" },
-            seeds: 3,
-            group: Group::Study,
-            steps: None,
             cells: [
                 ("cliff_cheetah", &["10", "40", "80"][..]),
                 ("cliff_walker", &["10", "40"][..]),
@@ -186,45 +167,29 @@ pub fn studies() -> Vec<Experiment> {
                     .chain([status_quo(task)])
             })
             .collect(),
+            ..study()
         },
         Experiment {
             name: "study-cheetah-budget",
             title: "Cliff cheetah's Fig. 6 arms at twice the budget (300k env steps)",
             claim: "The paper's cheetah learned to run backwards only after about 200k steps (App. E), beyond fig6's 150k; whether with 300k the reset policy starts to reset and the hard resets per 10k steps fall late in the run.",
-            kind: Kind::Train,
-            figure: Figure::Curves,
-            seeds: 3,
-            group: Group::Study,
             steps: Some(300_000),
             cells: vec![
                 lnt_at("cliff_cheetah", "LNT", None, None, &[]),
                 status_quo("cliff_cheetah"),
             ],
+            ..study()
         },
         Experiment {
             name: "study-reset-ensemble",
             title: "Each reset critic on its own minibatch (reset.per_critic_batches), on cliff cheetah and pusher",
             claim: "On cliff cheetah the min of the 5 reset critics overestimated the reset return fivefold where the resets failed; whether critics that learn from different minibatches differ enough for their min to stop the forward policy where the reset policy cannot return.",
-            kind: Kind::Train,
-            figure: Figure::Curves,
-            seeds: 3,
-            group: Group::Study,
-            steps: None,
-            cells: ["cliff_cheetah", "pusher"]
-                .into_iter()
-                .flat_map(|task| {
-                    [
-                        with(task, "LNT", None, &[]),
-                        with(
-                            task,
-                            "own minibatches",
-                            None,
-                            &["--set", "reset.per_critic_batches=true"],
-                        ),
-                        status_quo(task),
-                    ]
-                })
-                .collect(),
+            cells: on_tasks(
+                &["cliff_cheetah", "pusher"],
+                "own minibatches",
+                "reset.per_critic_batches=true",
+            ),
+            ..study()
         },
     ]
 }
