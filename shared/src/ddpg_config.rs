@@ -159,6 +159,16 @@ pub struct DdpgConfig {
     /// The agent then observes the task's failure signal (the `irreversible` ground truth), as
     /// safe-RL methods with a constraint signal do; the paper's agent does not. Reset agent only.
     pub irreversible_terminal: bool,
+    /// Randomized prior functions (Osband et al. 2018): the first `prior_units` units of both
+    /// hidden layers of every critic form a fixed random network of the critic's own, never
+    /// trained, whose value adds to the trained part's. The members then agree where the replay
+    /// holds data and disagree where it holds little, which the abort check's `min` reads as
+    /// danger. 0 (the default, the paper's) has no prior; at most `min(hidden1, hidden2) − 1`.
+    pub prior_units: usize,
+    /// The size of the critics' priors: each prior output weight has a standard deviation of
+    /// `prior_scale/√prior_units`, so a prior's value has a standard deviation of `prior_scale`
+    /// times the RMS of its second-layer units (under 1). Read only with `prior_units` > 0.
+    pub prior_scale: f32,
 }
 
 impl Default for DdpgConfig {
@@ -197,6 +207,8 @@ impl Default for DdpgConfig {
             update_scale: 1.0,
             success_reward: false,
             irreversible_terminal: false,
+            prior_units: 0,
+            prior_scale: 0.0,
         }
     }
 }
@@ -339,6 +351,18 @@ impl DdpgConfig {
                 self.update_scale
             ));
         }
+        if self.prior_units > 0 && self.prior_units >= self.hidden1.min(self.hidden2) {
+            return Err(format!(
+                "prior_units must leave trained units in both hidden layers: {} of widths {} and {}",
+                self.prior_units, self.hidden1, self.hidden2
+            ));
+        }
+        if !(self.prior_scale.is_finite() && self.prior_scale >= 0.0) {
+            return Err(format!(
+                "prior_scale must be a number >= 0, got {}",
+                self.prior_scale
+            ));
+        }
         let (lo, hi) = self.reward_range;
         if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
             return Err(format!(
@@ -408,6 +432,8 @@ mod tests {
         assert!(bad(|c| c.update_scale = 0.0).contains("update_scale"));
         assert!(bad(|c| c.update_scale = f64::NAN).contains("update_scale"));
         assert!(bad(|c| c.policy_delay = 0).contains("policy_delay"));
+        assert!(bad(|c| c.prior_units = 300).contains("prior_units"));
+        assert!(bad(|c| c.prior_scale = -1.0).contains("prior_scale"));
     }
 
     #[test]

@@ -29,6 +29,9 @@ pub struct MemberState<'a> {
     pub v: &'a mut [f32],
     /// The target network's copy.
     pub target: &'a mut [f32],
+    /// Multiplies the gradient before the step: 0 freezes a parameter (its moments stay 0, so
+    /// neither it nor its target copy moves), 1 trains it. `None` trains every one.
+    pub mask: Option<&'a [f32]>,
 }
 
 impl Adam {
@@ -44,6 +47,12 @@ impl Adam {
         let step = self.lr / (1.0 - self.beta1.powi(t));
         let inv_bias2 = 1.0 / (1.0 - self.beta2.powi(t)).sqrt();
         let (b1, b2, eps) = (self.beta1, self.beta2, self.eps);
+        let step_one = |p: &mut f32, g: f32, m: &mut f32, v: &mut f32, tp: &mut f32| {
+            *m = b1 * *m + (1.0 - b1) * g;
+            *v = b2 * *v + (1.0 - b2) * g * g;
+            *p -= step * *m / (v.sqrt() * inv_bias2 + eps);
+            *tp += tau * (*p - *tp);
+        };
         wide(|| {
             let it = s
                 .params
@@ -52,11 +61,18 @@ impl Adam {
                 .zip(s.m.iter_mut())
                 .zip(s.v.iter_mut())
                 .zip(s.target.iter_mut());
-            for ((((p, g), m), v), tp) in it {
-                *m = b1 * *m + (1.0 - b1) * g;
-                *v = b2 * *v + (1.0 - b2) * g * g;
-                *p -= step * *m / (v.sqrt() * inv_bias2 + eps);
-                *tp += tau * (*p - *tp);
+            match s.mask {
+                None => {
+                    for ((((p, g), m), v), tp) in it {
+                        step_one(p, *g, m, v, tp);
+                    }
+                }
+                Some(mask) => {
+                    assert_eq!(mask.len(), n);
+                    for (((((p, g), m), v), tp), k) in it.zip(mask) {
+                        step_one(p, g * k, m, v, tp);
+                    }
+                }
             }
         })
     }
@@ -90,6 +106,7 @@ mod tests {
                 m: &mut m,
                 v: &mut v,
                 target: &mut tgt,
+                mask: None,
             },
         );
         // Step 1: m̂ = g, v̂ = g², so θ moves by lr·sign(g) (up to ε).
@@ -110,6 +127,7 @@ mod tests {
                 m: &mut m,
                 v: &mut v,
                 target: &mut tgt,
+                mask: None,
             },
         );
         let m_hat = 0.195f64 / (1.0 - 0.81);
@@ -117,5 +135,40 @@ mod tests {
         let want = 0.9 - 0.1 * m_hat / (v_hat.sqrt() + 1e-8);
         assert!((f64::from(p[0]) - want).abs() < 1e-6, "{} vs {want}", p[0]);
         assert!((f64::from(tgt[0]) - (0.45 + 0.5 * (want - 0.45))).abs() < 1e-6);
+    }
+
+    #[test]
+    fn a_masked_parameter_and_its_target_stay_put() {
+        let adam = Adam {
+            lr: 0.1,
+            beta1: 0.9,
+            beta2: 0.999,
+            eps: 1e-8,
+        };
+        let (mut p, mut m, mut v, mut tgt) = (
+            vec![1.0f32, -2.0],
+            vec![0.0f32; 2],
+            vec![0.0f32; 2],
+            vec![1.0f32, -2.0],
+        );
+        for t in 1..=3 {
+            adam.step(
+                t,
+                0.5,
+                MemberState {
+                    params: &mut p,
+                    grads: &[0.5, -4.0],
+                    m: &mut m,
+                    v: &mut v,
+                    target: &mut tgt,
+                    mask: Some(&[1.0, 0.0]),
+                },
+            );
+        }
+        assert_eq!((p[1], tgt[1], m[1], v[1]), (-2.0, -2.0, 0.0, 0.0));
+        assert!(
+            p[0] < 0.8 && tgt[0] < 1.0,
+            "the unmasked one trains: {p:?} {tgt:?}"
+        );
     }
 }

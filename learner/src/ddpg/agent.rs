@@ -86,6 +86,8 @@ pub struct Ddpg {
     critic_grads: GradScratch,
     /// Write the critics' gradients into `grads` instead (for gradient checks).
     keep_critic_grads: bool,
+    /// With `prior_units`: a critic's gradient mask, 0 on its prior's frozen parameters.
+    prior_mask: Option<Vec<f32>>,
 }
 
 impl Ddpg {
@@ -196,6 +198,7 @@ impl Ddpg {
         let actor_batch = &batches[0];
         self.critic_grads.ensure_threads();
         let (grad_scratch, keep_grads) = (&self.critic_grads, self.keep_critic_grads);
+        let prior_mask = self.prior_mask.as_deref();
 
         // Step 1: the actor's forward pass, alongside the critics' TD updates.
         let actor_work = &mut self.actor_work;
@@ -321,7 +324,8 @@ impl Ddpg {
                                 grads: g,
                                 m: &mut m[r.clone()],
                                 v: &mut v[r.clone()],
-                                target: &mut tgt[r],
+                                target: &mut tgt[r.clone()],
+                                mask: prior_mask.map(|mask| &mask[r]),
                             };
                             critic_adam.step(t, tau, state);
                         };
@@ -424,6 +428,7 @@ impl Ddpg {
                 m: actor_m,
                 v: actor_v,
                 target: actor_t,
+                mask: None,
             },
         );
         self.last_objective = objective_sum / b as f32;

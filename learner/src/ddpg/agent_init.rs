@@ -1,6 +1,7 @@
 //! A fresh agent: its arenas, initialised from the seed, and its work buffers.
 
 use super::*;
+use crate::ddpg::prior;
 
 /// Fills a member's parameters: hidden layers `U(±1/√fan_in)` (weights and biases, as PyTorch's
 /// `Linear`), the output layer `U(±3·10⁻³)` (Lillicrap et al.). Padding stays 0.
@@ -43,6 +44,16 @@ impl Ddpg {
                 c,
                 &mut seeding::rng(seed, &["ddpg", "init"], 1 + k as u64),
             );
+            if config.prior_units > 0 {
+                prior::init_prior(
+                    &layout.critic,
+                    config.prior_units,
+                    config.prior_scale,
+                    c,
+                    seed,
+                    k as u64,
+                );
+            }
         }
         let b = config.batch_size;
         let slot = CriticSlot {
@@ -75,6 +86,8 @@ impl Ddpg {
             normed: Vec::new(),
             critic_grads: GradScratch::new(layout.critic.len),
             keep_critic_grads: false,
+            prior_mask: (config.prior_units > 0)
+                .then(|| prior::frozen_mask(&layout.critic, config.prior_units)),
             layout,
             profile_group: "agent",
         })

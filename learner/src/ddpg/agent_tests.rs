@@ -159,3 +159,53 @@ fn per_thread_gradient_buffers_train_as_the_kept_gradients_do() {
         assert_eq!(scratch.target_params(), kept.target_params());
     }
 }
+
+#[test]
+fn a_critics_prior_never_trains_and_differs_between_members() {
+    let cfg = DdpgConfig {
+        prior_units: 4,
+        prior_scale: 20.0,
+        ..small(1)
+    };
+    let mut rng = seeding::rng(7, &["agent", "prior"], 0);
+    let mut agent = Ddpg::new(&cfg, 4, 2, 11).unwrap();
+    let layout = *agent.layout();
+    let mask = crate::ddpg::prior::frozen_mask(&layout.critic, 4);
+    let (start, start_target) = (agent.params().to_vec(), agent.target_params().to_vec());
+    for _ in 0..5 {
+        agent.update(&[Minibatch::random(cfg.batch_size, 4, 2, &mut rng)]);
+    }
+    let mut heads = Vec::new();
+    for k in 0..cfg.critics {
+        let at = layout.critic_offset(k);
+        let (mut frozen_moved, mut trained_moved) = (false, false);
+        for (i, m) in mask.iter().enumerate() {
+            let (now, was, target) = (
+                agent.params()[at + i],
+                start[at + i],
+                agent.target_params()[at + i],
+            );
+            if *m == 0.0 {
+                frozen_moved |= now != was || target != start_target[at + i];
+            } else {
+                trained_moved |= now != was;
+            }
+        }
+        assert!(!frozen_moved, "critic {k}: a frozen weight or its target moved");
+        assert!(trained_moved, "critic {k}: its trained part learns");
+        let w3 = layout.critic.layers[2].weight;
+        heads.push(start[at + w3..at + w3 + 4].to_vec());
+    }
+    assert!(
+        heads[0] != heads[1] && heads[1] != heads[2],
+        "every member draws its own prior"
+    );
+    // Without a prior nothing is frozen, and the same seed draws the same trained start.
+    let plain = Ddpg::new(&small(1), 4, 2, 11).unwrap();
+    let at = layout.critic_offset(0);
+    let l1 = layout.critic.layers[0];
+    assert_eq!(
+        plain.params()[at + l1.weight..at + l1.weight + 4],
+        start[at + l1.weight..at + l1.weight + 4]
+    );
+}

@@ -8,6 +8,7 @@
 //! - [`batch`]: the minibatch the networks read.
 //! - [`obs_norm`]: running observation statistics, normalized minibatches, the map folded
 //!   into the networks for acting.
+//! - [`prior`]: randomized prior functions inside the critics (frozen random units).
 //! - [`smoothing`]: TD3's target policy smoothing.
 //! - [`solo`]: a plain single-agent DDPG loop on an env (no Leave No Trace).
 
@@ -19,6 +20,7 @@ pub mod critic;
 pub mod dense;
 mod grad_scratch;
 pub mod obs_norm;
+pub mod prior;
 pub mod smoothing;
 pub mod solo;
 

@@ -69,6 +69,10 @@ const KEY_NEUTRAL: &[(&str, &str)] = &[
     ("reset.success_reward", "false"),
     ("forward.irreversible_terminal", "false"),
     ("reset.irreversible_terminal", "false"),
+    ("forward.prior_units", "0"),
+    ("reset.prior_units", "0"),
+    ("forward.prior_scale", "0.0"),
+    ("reset.prior_scale", "0.0"),
 ];
 
 /// Settings that do not change what a run learns or measures (how often it writes its

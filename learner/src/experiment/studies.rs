@@ -147,6 +147,27 @@ pub fn studies() -> Vec<Experiment> {
             ..study()
         },
         Experiment {
+            name: "study-reset-prior",
+            title: "Randomized prior functions in the reset critics (reset.prior_units 64, prior_scale 50), alone and with no reset reward when irreversible, on pusher, cliff walker and cliff cheetah",
+            claim: "The reset critics learn the edge of the table from the few falls a run makes and value the states around it like the reachable ones, so their min approves the pushes that knock the puck off. Whether critics that each carry a fixed random prior (Osband et al. 2018) disagree where the replay holds little, so that the min refuses the unfamiliar actions near the edge before the fall, alone and with a fallen puck worth no reset reward.",
+            // Pusher first: the task the claim is about, and the quickest to run.
+            cells: ["pusher", "cliff_walker", "cliff_cheetah"]
+                .into_iter()
+                .flat_map(|task| {
+                    let prior = ["--set", "reset.prior_units=64", "--set", "reset.prior_scale=50"];
+                    let mut no_reward = prior.to_vec();
+                    no_reward.extend(["--set", "task.irreversible_reset_reward=0.0"]);
+                    [
+                        with(task, "LNT", None, &[]),
+                        with(task, "prior", None, &prior),
+                        with(task, "prior, no reset reward when irreversible", None, &no_reward),
+                        status_quo(task),
+                    ]
+                })
+                .collect(),
+            ..study()
+        },
+        Experiment {
             name: "study-q-min",
             title: "Q_min with two reset attempts: 10 (Fig. 6's LNT), 40 and 80 on cliff cheetah, 10 and 40 on cliff walker and pusher",
             claim: "With the dense reset rewards standing still pays 0.1 a step anywhere, so Q_min 10 approves every state where the cheetah could stand still; with one reset attempt (Fig. 7) Q_min 80 kept the forward policy near the start, but its forward episodes fell to a few steps once the check armed. Whether with Fig. 6's two attempts a higher Q_min gives a fifth of the status quo's hard resets, its eval and half its irreversible states while the forward policy still acts, on each task.",
