@@ -114,6 +114,17 @@ pub fn studies() -> Vec<Experiment> {
             ..study()
         },
         Experiment {
+            name: "study-cheetah-reset-updates",
+            title: "Cliff cheetah at its default Q_min 80 with the reset agent at the paper's update rate (reset.update_scale 2)",
+            claim: "At Q_min 80 the abort check arms only at 68-90k env steps, when the reset critics first value the start at 80, and most of the hard resets and every pit fall come before; at Q_min 10 a reset agent that updated twice as often reset from far at one seed in three and fell less. Whether at Q_min 80 it arms the check earlier, with fewer hard resets and pit falls before it.",
+            cells: vec![
+                lnt_at("cliff_cheetah", "LNT", None, None, &[]),
+                lnt_at("cliff_cheetah", "reset updates x2", None, None, &["--set", "reset.update_scale=2"]),
+                status_quo("cliff_cheetah"),
+            ],
+            ..study()
+        },
+        Experiment {
             name: "study-reset-success",
             title: "The reset agent learning on reaching S_reset (reset.success_reward: 1 in S_reset, else 0) on cliff cheetah, cliff walker and pusher",
             claim: "With the dense reset rewards a state far from the start is worth what standing still there pays (on cliff cheetah about 13 of the critics' 12 at the attempts' starts, against Q_min 10), so the abort check approves states the reset policy cannot come back from; whether critics that value the discounted time in S_reset make Q_min a horizon that stops the forward policy in time, and the reset policy learn to return.",
@@ -122,11 +133,13 @@ pub fn studies() -> Vec<Experiment> {
         },
         Experiment {
             name: "study-irreversible-reset",
-            title: "No reset reward in irreversible states (task.irreversible_reset_reward 0) on cliff cheetah, cliff walker and pusher",
+            title: "No reset reward in irreversible states (task.irreversible_reset_reward 0) on pusher and cliff cheetah",
             claim: "Pusher's reset reward still pays for reaching a fallen puck and keeping still (up to about 0.46 a step), so its reset critics value a fallen puck near the fall like a reachable state, the abort check does not stop the forward policy before it, and LNT knocks the puck off twice as often as the status quo; whether a reset reward of 0 once the state is irreversible (what it is worth to the reset task) makes the check stop the forward policy in time.",
-            // Pusher first: the task the claim is about, and the quickest to run.
+            // Pusher first: the task the claim is about, and the quickest to run. Not cliff
+            // walker: fig6's LNT runs there enter no irreversible state, and until one does the
+            // option changes nothing (the in-process run would be fig6's, step for step).
             cells: on_tasks(
-                &["pusher", "cliff_walker", "cliff_cheetah"],
+                &["pusher", "cliff_cheetah"],
                 "no reset reward when irreversible",
                 "task.irreversible_reset_reward=0.0",
             ),
