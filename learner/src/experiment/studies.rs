@@ -119,7 +119,13 @@ pub fn studies() -> Vec<Experiment> {
             claim: "At Q_min 80 the abort check arms only at 68-90k env steps, when the reset critics first value the start at 80, and most of the hard resets and every pit fall come before; at Q_min 10 a reset agent that updated twice as often reset from far at one seed in three and fell less. Whether at Q_min 80 it arms the check earlier, with fewer hard resets and pit falls before it.",
             cells: vec![
                 lnt_at("cliff_cheetah", "LNT", None, None, &[]),
-                lnt_at("cliff_cheetah", "reset updates x2", None, None, &["--set", "reset.update_scale=2"]),
+                lnt_at(
+                    "cliff_cheetah",
+                    "reset updates x2",
+                    None,
+                    None,
+                    &["--set", "reset.update_scale=2"],
+                ),
                 status_quo("cliff_cheetah"),
             ],
             ..study()
@@ -161,23 +167,25 @@ pub fn studies() -> Vec<Experiment> {
         },
         Experiment {
             name: "study-reset-prior",
-            title: "Randomized prior functions in the reset critics (reset.prior_units 64, prior_scale 50), alone and with no reset reward when irreversible, on pusher, cliff walker and cliff cheetah",
+            title: "Randomized prior functions in the reset critics (reset.prior_units 64, prior_scale 50), alone and with no reset reward when irreversible, on pusher",
             claim: "The reset critics learn the edge of the table from the few falls a run makes and value the states around it like the reachable ones, so their min approves the pushes that knock the puck off. Whether critics that each carry a fixed random prior (Osband et al. 2018) disagree where the replay holds little, so that the min refuses the unfamiliar actions near the edge before the fall, alone and with a fallen puck worth no reset reward.",
-            // Pusher first: the task the claim is about, and the quickest to run.
-            cells: ["pusher", "cliff_walker", "cliff_cheetah"]
-                .into_iter()
-                .flat_map(|task| {
-                    let prior = ["--set", "reset.prior_units=64", "--set", "reset.prior_scale=50"];
-                    let mut no_reward = prior.to_vec();
-                    no_reward.extend(["--set", "task.irreversible_reset_reward=0.0"]);
-                    [
-                        with(task, "LNT", None, &[]),
-                        with(task, "prior", None, &prior),
-                        with(task, "prior, no reset reward when irreversible", None, &no_reward),
-                        status_quo(task),
-                    ]
-                })
-                .collect(),
+            // Pusher only: the task the claim is about. It made pusher worse on every count, and
+            // the other tasks' falls are mostly the reset policy's, which the check never judges.
+            cells: {
+                let prior = ["--set", "reset.prior_units=64", "--set", "reset.prior_scale=50"];
+                let no_reward = [&prior[..], &["--set", "task.irreversible_reset_reward=0.0"]].concat();
+                vec![
+                    with("pusher", "LNT", None, &[]),
+                    with("pusher", "prior", None, &prior),
+                    with(
+                        "pusher",
+                        "prior, no reset reward when irreversible",
+                        None,
+                        &no_reward,
+                    ),
+                    status_quo("pusher"),
+                ]
+            },
             ..study()
         },
         Experiment {
