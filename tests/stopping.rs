@@ -292,9 +292,15 @@ fn a_signal_in_the_first_moments_leaves_nothing_behind() {
                 break status;
             }
             if started.elapsed() > Duration::from_secs(60) {
+                // What was running (were actors started, so the script never saw the signal?)
+                // and what the script said, for the next one who meets this.
+                let running = processes_of(&dir);
                 send_signal("-KILL", &format!("-{}", child.id()));
-                let _ = child.wait();
-                panic!("{signal} after {after_ms} ms: the run did not end within 60 s");
+                let out = child.wait_with_output().expect("deploy/lnt can be waited for");
+                panic!(
+                    "{signal} after {after_ms} ms: the run did not end within 60 s; running then: {running:?}; its stderr: {}",
+                    stderr(&out)
+                );
             }
             std::thread::sleep(Duration::from_millis(50));
         };
