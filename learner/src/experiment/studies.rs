@@ -167,21 +167,33 @@ pub fn studies() -> Vec<Experiment> {
         },
         Experiment {
             name: "study-reset-prior",
-            title: "Randomized prior functions in the reset critics (reset.prior_units 64, prior_scale 50), alone and with no reset reward when irreversible, on pusher",
+            title: "Randomized prior functions in the reset critics (reset.prior_units 64; prior_scale 50, 10 and 0), and with no reset reward when irreversible, on pusher",
             claim: "The reset critics learn the edge of the table from the few falls a run makes and value the states around it like the reachable ones, so their min approves the pushes that knock the puck off. Whether critics that each carry a fixed random prior (Osband et al. 2018) disagree where the replay holds little, so that the min refuses the unfamiliar actions near the edge before the fall, alone and with a fallen puck worth no reset reward.",
             // Pusher only: the task the claim is about. It made pusher worse on every count, and
             // the other tasks' falls are mostly the reset policy's, which the check never judges.
+            // Scale 10 and scale 0 (the 64 units frozen, but no prior in the value) tell the
+            // prior's cost to the reset policy from that of the units it takes from training.
             cells: {
-                let prior = ["--set", "reset.prior_units=64", "--set", "reset.prior_scale=50"];
-                let no_reward = [&prior[..], &["--set", "task.irreversible_reset_reward=0.0"]].concat();
+                let prior = |scale| ["--set", "reset.prior_units=64", "--set", scale];
                 vec![
                     with("pusher", "LNT", None, &[]),
-                    with("pusher", "prior", None, &prior),
+                    with("pusher", "prior, scale 50", None, &prior("reset.prior_scale=50")),
+                    with("pusher", "prior, scale 10", None, &prior("reset.prior_scale=10")),
                     with(
                         "pusher",
-                        "prior, no reset reward when irreversible",
+                        "64 frozen units, no prior (scale 0)",
                         None,
-                        &no_reward,
+                        &prior("reset.prior_scale=0"),
+                    ),
+                    with(
+                        "pusher",
+                        "prior, scale 50, no reset reward when irreversible",
+                        None,
+                        &[
+                            &prior("reset.prior_scale=50")[..],
+                            &["--set", "task.irreversible_reset_reward=0.0"],
+                        ]
+                        .concat(),
                     ),
                     status_quo("pusher"),
                 ]
