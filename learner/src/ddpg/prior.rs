@@ -66,9 +66,11 @@ pub fn init_prior(layout: &MemberLayout, units: usize, scale: f32, p: &mut [f32]
     for b in &mut p[l2.bias..l2.bias + units] {
         *b = rng.random_range(-bound..bound);
     }
+    // At scale 0 the prior is silent and only takes units from training: its output weights are
+    // zero (an empty range has no draw; these are the stream's last draws).
     let out = scale * (3.0 / units as f32).sqrt();
     for w in &mut p[l3.weight..l3.weight + units] {
-        *w = rng.random_range(-out..out);
+        *w = if out > 0.0 { rng.random_range(-out..out) } else { 0.0 };
     }
 }
 
@@ -167,5 +169,17 @@ mod tests {
         init_prior(&l, 2, 10.0, &mut a, 7, 1);
         init_prior(&l, 2, 10.0, &mut b, 7, 2);
         assert_ne!(a, b);
+    }
+
+    #[test]
+    fn a_prior_of_scale_zero_is_silent_and_draws_its_hidden_units_as_before() {
+        let l = critic(ActionAt::Layer2);
+        let (mut silent, mut loud) = (vec![0.5f32; l.len], vec![0.5f32; l.len]);
+        init_prior(&l, 2, 0.0, &mut silent, 7, 1);
+        init_prior(&l, 2, 10.0, &mut loud, 7, 1);
+        let l3 = &l.layers[2];
+        assert_eq!(&silent[l3.weight..l3.weight + 2], &[0.0, 0.0]);
+        assert_eq!(prior_value(&l, 2, &silent, &[0.3, -1.2, 0.7], &[0.4, -0.9]), 0.0);
+        assert_eq!(&silent[..l3.weight], &loud[..l3.weight], "the hidden units' draws");
     }
 }
