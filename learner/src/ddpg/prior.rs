@@ -70,7 +70,11 @@ pub fn init_prior(layout: &MemberLayout, units: usize, scale: f32, p: &mut [f32]
     // zero (an empty range has no draw; these are the stream's last draws).
     let out = scale * (3.0 / units as f32).sqrt();
     for w in &mut p[l3.weight..l3.weight + units] {
-        *w = if out > 0.0 { rng.random_range(-out..out) } else { 0.0 };
+        *w = if out > 0.0 {
+            rng.random_range(-out..out)
+        } else {
+            0.0
+        };
     }
 }
 
@@ -180,6 +184,10 @@ mod tests {
         let l3 = &l.layers[2];
         assert_eq!(&silent[l3.weight..l3.weight + 2], &[0.0, 0.0]);
         assert_eq!(prior_value(&l, 2, &silent, &[0.3, -1.2, 0.7], &[0.4, -0.9]), 0.0);
-        assert_eq!(&silent[..l3.weight], &loud[..l3.weight], "the hidden units' draws");
+        assert_eq!(
+            &silent[..l3.weight],
+            &loud[..l3.weight],
+            "the hidden units' draws"
+        );
     }
 }
