@@ -322,6 +322,7 @@ mod tests {
             "study-reset-noise".into(),
             "study-reset-updates".into(),
             "study-reset-success".into(),
+            "study-cheetah-reset-updates".into(),
         ])
         .unwrap();
         let runs = plan(&e, Some(1), Some(5000)).unwrap();
@@ -329,9 +330,17 @@ mod tests {
             let r = runs.iter().find(|r| r.label.ends_with(label_end)).unwrap();
             r.used_by.clone()
         };
-        // Cliff cheetah's default Q_min is 80: fig6's LNT run is study-q-min's Q_min 80; the
-        // option studies keep Q_min 10 and share that run among themselves.
-        assert_eq!(used_by("fig6 cliff_cheetah LNT seed 0"), ["fig6", "study-q-min"]);
+        // Cliff cheetah's defaults are Q_min 80 and a reset update rate of 2: fig6's LNT run is
+        // study-cheetah-reset-updates' x2 arm, its x1 arm study-q-min's Q_min 80; the option
+        // studies keep Q_min 10 and the rate 1 and share that run among themselves.
+        assert_eq!(
+            used_by("fig6 cliff_cheetah LNT seed 0"),
+            ["fig6", "study-cheetah-reset-updates"]
+        );
+        assert_eq!(
+            used_by("study-q-min cliff_cheetah Q_min 80 seed 0"),
+            ["study-q-min", "study-cheetah-reset-updates"]
+        );
         assert_eq!(
             used_by("study-cheetah-reset cliff_cheetah LNT seed 0"),
             [
@@ -366,15 +375,16 @@ mod tests {
                 "study-reset-ensemble",
                 "study-reset-noise",
                 "study-reset-updates",
-                "study-reset-success"
+                "study-reset-success",
+                "study-cheetah-reset-updates"
             ]
         );
         assert_eq!(used_by("study-shaping pusher w 30 seed 0"), ["study-shaping"]);
         // fig6: 6 cells; study-shaping adds w 30 and 100 on 2 tasks; the cheetah study 2 arms
         // and its LNT at Q_min 10; the Q_min study 40 on cheetah, walker and pusher; the ensemble
         // study one arm on 2 tasks; the noise, update and success-reward studies one arm each on
-        // 3 tasks.
-        assert_eq!(runs.len(), 6 + 4 + 3 + 3 + 2 + 3 + 3 + 3);
+        // 3 tasks; study-q-min's 80 on cheetah, no longer fig6's run.
+        assert_eq!(runs.len(), 6 + 4 + 3 + 3 + 2 + 3 + 3 + 3 + 1);
     }
 
     #[test]
@@ -428,10 +438,12 @@ mod tests {
     }
 
     #[test]
-    fn cliff_cheetahs_default_q_min_finds_its_stored_runs() {
+    fn cliff_cheetahs_defaults_find_their_stored_runs() {
         // Fig. 6's cliff cheetah arms, as stored in docs/experiments/runs: the LNT run at the
-        // task's default Q_min 80 is the run of study-q-min's `--q-min 80`, and the status quo,
-        // which has no abort check, keeps the key it had when every task's default was 10.
+        // task's defaults (Q_min 80, reset.update_scale 2) is the run of
+        // study-cheetah-reset-updates, the one at the reset update rate 1 that of study-q-min's
+        // `--q-min 80`, and the status quo, which has neither an abort check nor a reset agent,
+        // keeps the key it had when every task's defaults were those of pusher.
         let key = |flags: &[&str]| {
             let cheetah = [
                 "--env",
@@ -445,13 +457,16 @@ mod tests {
             key_of(&[&cheetah[..], flags].concat())
         };
         let fig6_lnt = ["--mode", "lnt", "--reset-attempts", "2"];
-        assert_eq!(key(&fig6_lnt), "0cc7b6818b1e4fbd");
+        let at = |extra: &[&str]| key(&[&fig6_lnt[..], extra].concat());
+        // At the task's default reset update rate, the runs of study-cheetah-reset-updates.
+        assert_eq!(key(&fig6_lnt), "d6b240368e1ab477");
+        assert_eq!(at(&["--set", "reset.update_scale=2"]), "d6b240368e1ab477");
         assert_eq!(
-            key(&[&fig6_lnt[..], &["--q-min", "80"]].concat()),
+            at(&["--q-min", "80", "--set", "reset.update_scale=1"]),
             "0cc7b6818b1e4fbd"
         );
         assert_eq!(
-            key(&[&fig6_lnt[..], &["--q-min", "10"]].concat()),
+            at(&["--q-min", "10", "--set", "reset.update_scale=1"]),
             "ef4cb1747b110d5a"
         );
         assert_eq!(key(&["--mode", "status-quo"]), "73490e133b909e2d");

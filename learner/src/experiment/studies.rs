@@ -8,12 +8,19 @@ use super::catalog::{Experiment, Figure, Group, Kind, cell, status_quo};
 ///
 /// The option studies ran at `Q_min` 10, every task's default then, and keep it (so they keep
 /// their runs); cliff cheetah's default is now 80 (`study-q-min`). The Q_min study names its
-/// values, and `study-cheetah-budget` takes Fig. 6's arms as they are.
+/// values, and `study-cheetah-budget` takes Fig. 6's arms as they are. Likewise every study
+/// ran cliff cheetah's reset agent at the update rate 1, the default until
+/// `study-cheetah-reset-updates` made it 2 there, and keeps it unless it names a rate.
 pub fn studies() -> Vec<Experiment> {
+    let fig6_lnt = ["--mode", "lnt", "--reset-attempts", "2"];
     let lnt_at = |task, arm: &str, value, q_min: Option<&str>, extra: &[&str]| {
-        let mut flags = vec!["--mode", "lnt", "--reset-attempts", "2"];
+        let mut flags = fig6_lnt.to_vec();
         if let Some(q) = q_min {
             flags.extend(["--q-min", q]);
+        }
+        let names_rate = extra.iter().any(|f| f.starts_with("reset.update_scale="));
+        if task == "cliff_cheetah" && !names_rate {
+            flags.extend(["--set", "reset.update_scale=1"]);
         }
         flags.extend_from_slice(extra);
         cell(task, arm, value, &flags)
@@ -118,7 +125,7 @@ pub fn studies() -> Vec<Experiment> {
             title: "Cliff cheetah at its default Q_min 80 with the reset agent at the paper's update rate (reset.update_scale 2)",
             claim: "At Q_min 80 the abort check arms only at 68-90k env steps, when the reset critics first value the start at 80, and most of the hard resets and every pit fall come before; at Q_min 10 a reset agent that updated twice as often reset from far at one seed in three and fell less. Whether at Q_min 80 it arms the check earlier, with fewer hard resets and pit falls before it.",
             cells: vec![
-                lnt_at("cliff_cheetah", "LNT", None, None, &[]),
+                lnt_at("cliff_cheetah", "LNT, reset updates x1", None, None, &[]),
                 lnt_at(
                     "cliff_cheetah",
                     "reset updates x2",
@@ -229,7 +236,7 @@ pub fn studies() -> Vec<Experiment> {
             claim: "The paper's cheetah learned to run backwards only after about 200k steps (App. E), beyond fig6's 150k; whether with 300k the reset policy starts to reset and the hard resets per 10k steps fall late in the run.",
             steps: Some(300_000),
             cells: vec![
-                lnt_at("cliff_cheetah", "LNT", None, None, &[]),
+                cell("cliff_cheetah", "LNT", None, &fig6_lnt),
                 status_quo("cliff_cheetah"),
             ],
             ..study()

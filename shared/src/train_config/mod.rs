@@ -286,10 +286,18 @@ impl TrainConfig {
             policy_delay: if quick { 2 } else { 1 },
             ..DdpgConfig::default()
         };
+        // A reset agent's per-task update rate, where one learns (in the other modes the value is
+        // unread, and stays 1 so that their runs keep their keys).
+        let update_scale = if quick && mode.trains_reset() {
+            default_reset_update_scale(&env)
+        } else {
+            1.0
+        };
         let reset = DdpgConfig {
             critics: overrides.ensemble.unwrap_or(if quick { 5 } else { 20 }),
             noise,
             tau,
+            update_scale,
             ..DdpgConfig::default()
         };
         // Quick: 60k steps, a budget at which pusher's LNT run mostly comes within 20% of the
@@ -490,7 +498,7 @@ impl TrainConfig {
 
 mod settings;
 mod task_defaults;
-pub use task_defaults::default_q_min;
+pub use task_defaults::{default_q_min, default_reset_update_scale};
 
 #[cfg(test)]
 mod tests;

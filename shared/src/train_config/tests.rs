@@ -282,3 +282,28 @@ fn the_reset_agents_own_options_are_refused_for_the_forward_agent() {
     let e = c.validate().unwrap_err();
     assert!(e.0.contains("forward agent: irreversible_terminal"), "{e}");
 }
+
+#[test]
+fn cliff_cheetahs_reset_agent_updates_once_per_env_step_where_it_learns() {
+    let scale = |preset, env: &str, mode| {
+        let o = Overrides {
+            env: Some(env.into()),
+            mode: Some(mode),
+            ..Overrides::default()
+        };
+        let c = TrainConfig::resolve(preset, &o, "t").unwrap();
+        c.learner.updates_per_step * c.reset.update_scale
+    };
+    assert_eq!(scale(Preset::Quick, "cliff_cheetah", Mode::Lnt), 1.0);
+    assert_eq!(scale(Preset::Paper, "cliff_cheetah", Mode::Lnt), 1.0);
+    assert_eq!(scale(Preset::Quick, "pusher", Mode::Lnt), 0.5);
+    assert_eq!(scale(Preset::Quick, "cliff_walker", Mode::Lnt), 0.5);
+    // The status quo trains no reset agent: its value stays the plain default.
+    let sq = Overrides {
+        env: Some("cliff_cheetah".into()),
+        mode: Some(Mode::StatusQuo),
+        ..Overrides::default()
+    };
+    let c = TrainConfig::resolve(Preset::Quick, &sq, "t").unwrap();
+    assert_eq!(c.reset.update_scale, 1.0);
+}
