@@ -139,8 +139,9 @@ pub struct DdpgConfig {
     /// default, the paper's) turns it off.
     pub potential_shaping: f32,
     /// This agent's updates per env step as a multiple of `learner.updates_per_step` (default
-    /// 1). At 2 the quick preset's reset agent updates once per env step, the paper's rate,
-    /// while its forward agent keeps half an update.
+    /// 1; cliff cheetah's reset agent 2 in the quick preset, see
+    /// `train_config::default_reset_update_scale`). At 2 the quick preset's reset agent updates
+    /// once per env step, the paper's rate, while its forward agent keeps half an update.
     pub update_scale: f64,
     /// The reset agent learns on 1 where the reset reward exceeds `r_min` (the state is in
     /// `S_reset`) and 0 elsewhere, instead of on the reset reward: its critics then value the
