@@ -286,13 +286,8 @@ impl TrainConfig {
             policy_delay: if quick { 2 } else { 1 },
             ..DdpgConfig::default()
         };
-        // A reset agent's per-task update rate, where one learns (in the other modes the value is
-        // unread, and stays 1 so that their runs keep their keys).
-        let update_scale = if quick && mode.trains_reset() {
-            default_reset_update_scale(&env)
-        } else {
-            1.0
-        };
+        // In the modes with no reset agent the rate is unread, and stays 1 (their runs' keys).
+        let update_scale = default_reset_update_scale(&env, quick && mode.trains_reset());
         let reset = DdpgConfig {
             critics: overrides.ensemble.unwrap_or(if quick { 5 } else { 20 }),
             noise,

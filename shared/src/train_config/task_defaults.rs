@@ -17,16 +17,17 @@ pub fn default_q_min(env: &str) -> f32 {
     }
 }
 
-/// The default `update_scale` of a task's reset agent in the quick preset, whose
-/// `updates_per_step` is 0.5: 2 on cliff cheetah (an update of the reset agent per env step,
-/// the paper's rate and the paper preset's), 1 elsewhere.
+/// The default `update_scale` of a task's reset agent: where `quick` (the quick preset, whose
+/// `updates_per_step` is 0.5, and a mode whose reset agent learns), 2 on cliff cheetah (an
+/// update of the reset agent per env step, the paper's rate and the paper preset's); 1
+/// elsewhere.
 ///
 /// Measured over 3 seeds at cliff cheetah's `Q_min` 80 with two reset attempts
 /// (`study-cheetah-reset-updates`, `docs/results.md`): fewer hard resets and pit falls and a
 /// higher reward than at 1 at every seed. At `Q_min` 10 on pusher (`study-reset-updates`) it
 /// was worse, and on cliff walker it brought pit falls where there were none.
-pub fn default_reset_update_scale(env: &str) -> f64 {
-    if env == lnt_envs::cliff_cheetah::NAME {
+pub fn default_reset_update_scale(env: &str, quick: bool) -> f64 {
+    if quick && env == lnt_envs::cliff_cheetah::NAME {
         2.0
     } else {
         1.0
