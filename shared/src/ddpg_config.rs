@@ -170,6 +170,15 @@ pub struct DdpgConfig {
     /// `prior_scale/√prior_units`, so a prior's value has a standard deviation of `prior_scale`
     /// times the RMS of its second-layer units (under 1). Read only with `prior_units` > 0.
     pub prior_scale: f32,
+    /// Hindsight relabeling (Andrychowicz et al. 2017) for the reset agent: its networks also
+    /// take a reset target (the task's [`lnt_envs::rewards::ResetGoal`]: pusher's puck
+    /// position), and this fraction of every minibatch learns toward the target a later state of
+    /// the same stretch of steps achieved, with the reset reward measured against it; the rest
+    /// toward the start, as without. A reset from far then learns from every push the run made,
+    /// not only from the few that ended near the start. The actors and the evaluator get the
+    /// networks with the start folded in, so the abort check reads `Q(s, a; start)`. 0 (the
+    /// default, the paper's) conditions on nothing; reset agent only, at most 1.
+    pub goal_relabel: f32,
 }
 
 impl Default for DdpgConfig {
@@ -210,6 +219,7 @@ impl Default for DdpgConfig {
             irreversible_terminal: false,
             prior_units: 0,
             prior_scale: 0.0,
+            goal_relabel: 0.0,
         }
     }
 }
@@ -364,6 +374,12 @@ impl DdpgConfig {
                 self.prior_scale
             ));
         }
+        if !(self.goal_relabel.is_finite() && (0.0..=1.0).contains(&self.goal_relabel)) {
+            return Err(format!(
+                "goal_relabel must be a fraction in [0, 1], got {}",
+                self.goal_relabel
+            ));
+        }
         let (lo, hi) = self.reward_range;
         if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
             return Err(format!(
@@ -435,6 +451,8 @@ mod tests {
         assert!(bad(|c| c.policy_delay = 0).contains("policy_delay"));
         assert!(bad(|c| c.prior_units = 300).contains("prior_units"));
         assert!(bad(|c| c.prior_scale = -1.0).contains("prior_scale"));
+        assert!(bad(|c| c.goal_relabel = 1.5).contains("goal_relabel"));
+        assert!(bad(|c| c.goal_relabel = f32::NAN).contains("goal_relabel"));
     }
 
     #[test]

@@ -88,6 +88,11 @@ pub struct Ddpg {
     keep_critic_grads: bool,
     /// With `prior_units`: a critic's gradient mask, 0 on its prior's frozen parameters.
     prior_mask: Option<Vec<f32>>,
+    /// A goal-conditioned agent's goal outside the learner (the reset agent's start, with
+    /// `goal_relabel`): its networks read `[obs; goal]` ([`super::goal_input`]).
+    goal: Option<Vec<f32>>,
+    /// The networks as they act, on the observation alone: `layout` without a goal.
+    acting_layout: AgentLayout,
 }
 
 impl Ddpg {
@@ -96,9 +101,19 @@ impl Ddpg {
         &self.config
     }
 
-    /// The arena layout.
+    /// The arena layout (with a goal, of the inputs `[obs; goal]`).
     pub fn layout(&self) -> &AgentLayout {
         &self.layout
+    }
+
+    /// The layout of [`Ddpg::acting_params`]: the networks on the observation alone.
+    pub fn acting_layout(&self) -> &AgentLayout {
+        &self.acting_layout
+    }
+
+    /// A goal-conditioned agent's goal for acting.
+    pub fn goal(&self) -> Option<&[f32]> {
+        self.goal.as_deref()
     }
 
     /// The parameter arena `[actor | critic 0 | …]`.

@@ -2,6 +2,7 @@
 //! `normalize_obs` they are the trained ones with the observation map folded in
 //! ([`super::super::obs_norm`]); without, the trained ones as they are.
 
+use super::super::goal_input;
 use super::super::obs_norm::{self, ObsStats};
 use super::Ddpg;
 use lnt_nn::infer::{PolicyNet, actor_action};
@@ -41,8 +42,17 @@ impl Ddpg {
         }
     }
 
-    /// The parameter arena `[actor | critic 0 | …]` as it acts on raw observations.
+    /// The parameter arena `[actor | critic 0 | …]` as it acts on raw observations, in
+    /// [`Ddpg::acting_layout`] (a goal-conditioned agent's with its goal folded in).
     pub fn acting_params(&self) -> Cow<'_, [f32]> {
+        if let Some(goal) = &self.goal {
+            return Cow::Owned(goal_input::fold(
+                &self.layout,
+                &self.acting_layout,
+                &self.params,
+                goal,
+            ));
+        }
         match &self.obs_stats {
             None => Cow::Borrowed(&self.params),
             Some(stats) => {
@@ -54,12 +64,17 @@ impl Ddpg {
 
     /// A copy of the policy, for acting on raw observations.
     pub fn policy(&self) -> PolicyNet {
-        PolicyNet::new(&self.layout, &self.acting_params())
+        PolicyNet::new(&self.acting_layout, &self.acting_params())
     }
 
-    /// The deterministic action for the raw observation `obs`, written into `out`.
+    /// The deterministic action for the raw observation `obs`, written into `out` (a
+    /// goal-conditioned agent's toward its goal).
     pub fn act(&mut self, obs: &[f32], out: &mut [f32]) {
         let p = self.layout.actor_params(&self.params);
+        if let Some(goal) = &self.goal {
+            let x: Vec<f32> = obs.iter().chain(goal).copied().collect();
+            return actor_action(&self.layout.actor, p, &x, out, &mut self.scratch);
+        }
         match &self.obs_stats {
             None => actor_action(&self.layout.actor, p, obs, out, &mut self.scratch),
             Some(stats) => {

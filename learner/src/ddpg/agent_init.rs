@@ -24,12 +24,30 @@ impl Ddpg {
     /// A fresh agent for observations of `obs_dim` and actions of `act_dim`. Member `i` (0 is the
     /// actor, `1 + k` critic `k`) is initialised from the stream `["ddpg", "init"], i` of `seed`.
     pub fn new(config: &DdpgConfig, obs_dim: usize, act_dim: usize, seed: u64) -> Result<Self, String> {
+        Self::new_conditioned(config, obs_dim, act_dim, None, seed)
+    }
+
+    /// [`Ddpg::new`], with `goal` a goal-conditioned agent: its networks read `[obs; goal]`,
+    /// and act outside the learner with `goal` folded in ([`super::super::goal_input`]).
+    pub fn new_conditioned(
+        config: &DdpgConfig,
+        obs_dim: usize,
+        act_dim: usize,
+        goal: Option<Vec<f32>>,
+        seed: u64,
+    ) -> Result<Self, String> {
         config.validate()?;
         if obs_dim == 0 || act_dim == 0 {
             return Err(format!(
                 "observation and action sizes must be at least 1, got {obs_dim} and {act_dim}"
             ));
         }
+        let goal_dim = goal.as_ref().map_or(0, Vec::len);
+        if goal_dim > 0 && config.normalize_obs {
+            return Err("a goal-conditioned agent cannot normalize observations".into());
+        }
+        let acting_layout = config.layout(obs_dim, act_dim);
+        let obs_dim = obs_dim + goal_dim;
         let layout = config.layout(obs_dim, act_dim);
         let mut params = vec![0.0f32; layout.len()];
         let (actor_p, critics_p) = params.split_at_mut(layout.actor.len);
@@ -89,6 +107,8 @@ impl Ddpg {
             prior_mask: (config.prior_units > 0)
                 .then(|| prior::frozen_mask(&layout.critic, config.prior_units)),
             layout,
+            acting_layout,
+            goal: goal.filter(|g| !g.is_empty()),
             profile_group: "agent",
         })
     }

@@ -209,3 +209,47 @@ fn a_critics_prior_never_trains_and_differs_between_members() {
         start[at + l1.weight..at + l1.weight + 4]
     );
 }
+
+#[test]
+fn a_goal_conditioned_agent_learns_on_goals_and_acts_toward_its_own() {
+    let cfg = small(2);
+    let goal = vec![0.5, -0.25];
+    let mut agent = Ddpg::new_conditioned(&cfg, 4, 2, Some(goal.clone()), 3).unwrap();
+    assert_eq!(
+        agent.layout().dims.obs,
+        6,
+        "the networks read the goal after the state"
+    );
+    assert_eq!(
+        *agent.acting_layout(),
+        Ddpg::new(&cfg, 4, 2, 3).unwrap().layout().clone()
+    );
+    assert_eq!(agent.goal(), Some(&goal[..]));
+    let mut rng = seeding::rng(4, &["agent", "goal"], 0);
+    for _ in 0..3 {
+        let batches = vec![Minibatch::random(cfg.batch_size, 6, 2, &mut rng); cfg.minibatches()];
+        agent.update(&batches);
+    }
+    let params = agent.acting_params();
+    assert_eq!(params.len(), agent.acting_layout().len());
+    // Acting on the state alone: the agent's own act (the goal appended) and the folded policy.
+    let s = [0.3, -1.0, 0.7, 0.1];
+    let (mut a, mut b) = ([0.0; 2], [0.0; 2]);
+    agent.act(&s, &mut a);
+    agent.policy().act(&s, &mut b);
+    for (x, y) in a.iter().zip(&b) {
+        assert!((x - y).abs() < 1e-5, "{a:?} vs {b:?}");
+    }
+    let e = Ddpg::new_conditioned(
+        &DdpgConfig {
+            normalize_obs: true,
+            ..cfg
+        },
+        4,
+        2,
+        Some(goal),
+        3,
+    )
+    .unwrap_err();
+    assert!(e.contains("normalize"), "{e}");
+}

@@ -8,6 +8,7 @@
 //! - [`batch`]: the minibatch the networks read.
 //! - [`obs_norm`]: running observation statistics, normalized minibatches, the map folded
 //!   into the networks for acting.
+//! - [`goal_input`]: a goal-conditioned agent's goal inputs, folded in for acting.
 //! - [`prior`]: randomized prior functions inside the critics (frozen random units).
 //! - [`smoothing`]: TD3's target policy smoothing.
 //! - [`solo`]: a plain single-agent DDPG loop on an env (no Leave No Trace).
@@ -18,6 +19,7 @@ pub mod agent;
 pub mod batch;
 pub mod critic;
 pub mod dense;
+pub mod goal_input;
 mod grad_scratch;
 pub mod obs_norm;
 pub mod prior;

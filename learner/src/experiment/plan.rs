@@ -73,6 +73,8 @@ const KEY_NEUTRAL: &[(&str, &str)] = &[
     ("reset.prior_units", "0"),
     ("forward.prior_scale", "0.0"),
     ("reset.prior_scale", "0.0"),
+    ("forward.goal_relabel", "0.0"),
+    ("reset.goal_relabel", "0.0"),
 ];
 
 /// Settings that do not change what a run learns or measures (how often it writes its

@@ -242,6 +242,29 @@ pub fn studies() -> Vec<Experiment> {
             ..study()
         },
         Experiment {
+            name: "study-reset-goals",
+            title: "A reset agent conditioned on the puck's target, with hindsight relabeling (reset.goal_relabel 0.5 and 0.8), on pusher",
+            claim: "Fig. 6's pusher resets seldom work where a forward episode ended away from the start (its resets succeed mostly from where an abort stopped the forward policy), and the reset critics learn a return to the start only from the few pushes that ended there. Whether a reset agent that also learns to bring the puck to wherever a later step of the replay took it (Andrychowicz et al. 2017), acting toward the start, resets more often, with fewer hard resets over the run and fewer pucks off the table.",
+            // Pusher only: the one task with a reset target (the puck's position) today.
+            cells: vec![
+                with("pusher", "LNT", None, &[]),
+                with(
+                    "pusher",
+                    "relabel 0.5",
+                    None,
+                    &["--set", "reset.goal_relabel=0.5"],
+                ),
+                with(
+                    "pusher",
+                    "relabel 0.8",
+                    None,
+                    &["--set", "reset.goal_relabel=0.8"],
+                ),
+                status_quo("pusher"),
+            ],
+            ..study()
+        },
+        Experiment {
             name: "study-reset-ensemble",
             title: "Each reset critic on its own minibatch (reset.per_critic_batches), on cliff cheetah and pusher",
             claim: "On cliff cheetah the min of the 5 reset critics overestimated the reset return fivefold where the resets failed; whether critics that learn from different minibatches differ enough for their min to stop the forward policy where the reset policy cannot return.",

@@ -25,6 +25,7 @@ use rand::Rng as _;
 use serde::{Deserialize, Serialize};
 
 mod file;
+mod later;
 pub mod segments;
 
 pub use segments::SavedReplay;
@@ -253,6 +254,22 @@ impl Replay {
         batch: &mut Minibatch,
         rng: &mut Rng,
     ) -> Result<(), ReplayError> {
+        self.sample_slots_into(agent, reset_stops_at_irreversible, batch, rng, None)
+    }
+
+    /// [`Replay::sample_into`], writing into `slots` (when given) the ring slot each sample
+    /// came from, for [`Replay::later_state`].
+    pub fn sample_slots_into(
+        &self,
+        agent: Phase,
+        reset_stops_at_irreversible: bool,
+        batch: &mut Minibatch,
+        rng: &mut Rng,
+        mut slots: Option<&mut Vec<usize>>,
+    ) -> Result<(), ReplayError> {
+        if let Some(s) = slots.as_deref_mut() {
+            s.clear();
+        }
         let c = &self.c;
         if (batch.obs_dim, batch.act_dim) != (c.ring.obs_dim, c.ring.act_dim) {
             return Err(ReplayError(format!(
@@ -285,6 +302,9 @@ impl Replay {
                     !reset_stops_at_irreversible || c.flags[j] & flags::IRREVERSIBLE == 0,
                 ),
             };
+            if let Some(s) = slots.as_deref_mut() {
+                s.push(j);
+            }
             batch.set(
                 i,
                 &c.obs[j * o..(j + 1) * o],

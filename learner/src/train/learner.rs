@@ -10,7 +10,8 @@ use super::checkpointing::Resumed;
 use super::error::TrainError;
 use super::schedule::{Eligible, UpdateSchedule};
 use super::snapshots::SnapshotPublisher;
-use crate::ddpg::{Ddpg, Minibatch, UpdateStats};
+use super::trainee::Trainee;
+use crate::ddpg::{Ddpg, UpdateStats};
 use crate::replay::Replay;
 use iceoryx2::node::Node;
 use iceoryx2::port::publisher::Publisher;
@@ -27,27 +28,6 @@ use lnt_shared::ipc::messages::{RunControl, TransitionBatch, TransitionRecord, f
 use lnt_shared::ipc::{IpcError, RunName, services};
 use lnt_shared::profile;
 use lnt_shared::train_config::TrainConfig;
-
-/// One agent with the minibatches it reads.
-struct Trainee {
-    agent: Ddpg,
-    batches: Vec<Minibatch>,
-    last: Option<UpdateStats>,
-}
-
-impl Trainee {
-    fn new(agent: Ddpg, obs: usize, act: usize) -> Self {
-        let c = agent.config();
-        let batches = (0..c.minibatches())
-            .map(|_| Minibatch::new(c.batch_size, obs, act))
-            .collect();
-        Trainee {
-            agent,
-            batches,
-            last: None,
-        }
-    }
-}
 
 /// Counts of the records taken, for the metrics.
 #[derive(Clone, Copy, Debug, Default)]
@@ -92,16 +72,22 @@ impl<S: Service> Learner<S> {
         let (obs, act) = (probe.observation_space().size(), probe.action_space().size());
         let layout = config.snapshot_layout(obs, act);
         let root = config.run.seed;
-        let agent = |c, name| {
-            Ddpg::new(c, obs, act, seeding::derive(root, &["learner", name], 0)).map_err(TrainError::Agent)
+        let reset_goal = config.reset_goal(probe.as_ref())?;
+        let agent = |c, name, goal| {
+            let seed = seeding::derive(root, &["learner", name], 0);
+            Ddpg::new_conditioned(c, obs, act, goal, seed).map_err(TrainError::Agent)
         };
-        let mut forward = agent(&config.forward, "forward")?;
-        let mut reset = agent(&config.reset, "reset")?;
+        let mut forward = agent(&config.forward, "forward", None)?;
+        let mut reset = agent(
+            &config.reset,
+            "reset",
+            reset_goal.as_ref().map(|g| g.start.clone()),
+        )?;
         forward.set_profile_group("forward agent");
         reset.set_profile_group("reset agent");
         // The snapshot's layout is what actors and the evaluator read the arenas by.
         assert!(
-            *forward.layout() == layout.forward && *reset.layout() == layout.reset,
+            *forward.acting_layout() == layout.forward && *reset.acting_layout() == layout.reset,
             "the agents' networks are the snapshot layout's"
         );
         let reset_potential = config.reset_shaping_potential(probe.as_ref())?;
@@ -124,8 +110,8 @@ impl<S: Service> Learner<S> {
             config: config.clone(),
             layout,
             replay,
-            forward: Trainee::new(forward, obs, act),
-            reset: Trainee::new(reset, obs, act),
+            forward: Trainee::new(forward, None),
+            reset: Trainee::new(reset, reset_goal.map(|g| (g, probe.episode_steps(), obs, act))),
             rng: seeding::rng(root, &["learner", "sample"], 0),
             schedule: UpdateSchedule::new(config),
             actors: vec![ActorView::default(); config.run.actors],
@@ -377,11 +363,7 @@ impl<S: Service> Learner<S> {
             Phase::Reset => "sample reset minibatch",
         };
         let _s = profile::scope("learner", sample);
-        let stop_at_irreversible = trainee.agent.config().irreversible_terminal;
-        for b in &mut trainee.batches {
-            self.replay
-                .sample_into(phase, stop_at_irreversible, b, &mut self.rng)?;
-        }
+        trainee.sample(&self.replay, phase, &mut self.rng)?;
         if phase == Phase::Reset && trainee.agent.config().success_reward {
             let (c, r_min) = (trainee.agent.config(), self.config.lnt.reset_reward_min);
             for b in &mut trainee.batches {

@@ -27,11 +27,13 @@ pub mod error;
 pub mod eval_worker;
 pub mod learner;
 pub mod progress;
+mod relabel;
 pub mod report;
 pub mod run_dir;
 pub mod schedule;
 pub mod session;
 pub mod snapshots;
+mod trainee;
 
 use crate::operator::{Operator, OperatorMode, SharedOperator};
 use driver::{Actors, Ending};

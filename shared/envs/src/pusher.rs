@@ -5,7 +5,7 @@
 
 use super::articulation::{self, ArmLink, Articulation, Hinge};
 use super::physics::{self, OBJECT, ROBOT, Settings, Sim, Snapshot};
-use super::rewards::{self, ResetPotential};
+use super::rewards::{self, ResetGoal, ResetPotential};
 use super::scene::{Role, Scene};
 use super::task::{Model, Options};
 use lnt_seeding::Rng;
@@ -205,16 +205,12 @@ impl Model for Pusher {
     }
 
     fn rewards(&self, obs: &[f32], action: &[f32], _: &Options) -> (f32, f32) {
-        let d = |a: &[f32], b: &[f32]| ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt();
         let (tip, puck) = (&obs[6..8], &obs[8..10]);
-        let reach = rewards::closeness(d(tip, puck), 1.0);
-        let forward = (2.0 * rewards::closeness(d(puck, &GOAL), 0.6) + reach) / 3.0;
-        let back = rewards::closeness(d(puck, &PUCK_START), 0.6);
-        let home = rewards::closeness(obs[..3].iter().map(|q| q * q).sum::<f32>().sqrt(), 1.0);
-        let reset = 0.6 * back + 0.4 * (back * home + (1.0 - back) * reach);
+        let reach = rewards::closeness(distance(tip, puck), 1.0);
+        let forward = (2.0 * rewards::closeness(distance(puck, &GOAL), 0.6) + reach) / 3.0;
         (
             rewards::with_control(forward, action),
-            rewards::with_control(reset, action),
+            reset_reward_to(obs, action, &PUCK_START),
         )
     }
 
@@ -258,13 +254,36 @@ impl Model for Pusher {
             scale: 0.6,
         })
     }
+
+    /// The puck's position: a reset to any target position of the puck, with the arm home.
+    fn reset_goal() -> Option<ResetGoal> {
+        Some(ResetGoal {
+            dims: vec![8, 9],
+            start: PUCK_START.to_vec(),
+            reward: reset_reward_to,
+        })
+    }
+}
+
+fn distance(a: &[f32], b: &[f32]) -> f32 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
+}
+
+/// `r_r` with the puck's target at `target` (the task's own is [`PUCK_START`]).
+fn reset_reward_to(obs: &[f32], action: &[f32], target: &[f32]) -> f32 {
+    let (tip, puck) = (&obs[6..8], &obs[8..10]);
+    let reach = rewards::closeness(distance(tip, puck), 1.0);
+    let back = rewards::closeness(distance(puck, target), 0.6);
+    let home = rewards::closeness(obs[..3].iter().map(|q| q * q).sum::<f32>().sqrt(), 1.0);
+    let reset = 0.6 * back + 0.4 * (back * home + (1.0 - back) * reach);
+    rewards::with_control(reset, action)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::env::Env;
-    use crate::task::{TaskConfig, TaskEnv};
+    use crate::task::{Task, TaskConfig, TaskEnv};
     use lnt_seeding as seeding;
 
     #[test]
@@ -390,5 +409,32 @@ mod tests {
         // The puck just past the table's edge falls on the next step.
         env.model_mut().place_puck([TABLE_X[1] + 0.01, 0.0]);
         assert!(env.step(&vec![0.0; 3]).truth.irreversible);
+    }
+
+    #[test]
+    fn the_reset_goal_scores_a_reset_to_any_target_and_to_the_start_as_the_task_does() {
+        let mut env = TaskEnv::<Pusher>::new(&TaskConfig::default()).unwrap();
+        let goal = env.reset_goal().expect("pusher has a reset goal");
+        env.reset(Some(4));
+        let mut achieved = Vec::new();
+        for t in 0..30 {
+            let a = vec![0.3 * (t as f32 * 0.4).sin(), -0.5, 0.2];
+            let s = env.step(&a);
+            let own = (goal.reward)(&s.obs, &a, &goal.start);
+            assert_eq!(
+                own, s.reward_reset,
+                "step {t}: the start as target is the task's r_r"
+            );
+            goal.achieved(&s.obs, &mut achieved);
+            assert_eq!(achieved, s.obs[8..10], "the achieved target is the puck");
+            let there = (goal.reward)(&s.obs, &a, &achieved);
+            assert!(there >= own, "step {t}: the puck is where it is: {there} < {own}");
+        }
+        // A target 0.6 m from the puck pays nothing for the puck's place.
+        let s = env.step(&vec![0.0; 3]);
+        let far = [s.obs[8] + 0.6, s.obs[9]];
+        let reach = rewards::closeness(distance(&s.obs[6..8], &s.obs[8..10]), 1.0);
+        let want = rewards::with_control(0.4 * reach, &[0.0; 3]);
+        assert!(((goal.reward)(&s.obs, &[0.0; 3], &far) - want).abs() < 1e-6);
     }
 }

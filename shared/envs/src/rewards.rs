@@ -82,6 +82,30 @@ impl ResetPotential {
     }
 }
 
+/// The reset reward of a state measured against a reset target other than the start: for a
+/// reset agent conditioned on its target (hindsight relabeling, Andrychowicz et al. 2017).
+/// `reward(obs, action, target)` is the task's `r_r` of the state observed as `obs` after
+/// `action`, with `target` in place of the start's values of the observation entries `dims`;
+/// at `target = start` it is the task's own `r_r`.
+#[derive(Clone, Debug)]
+pub struct ResetGoal {
+    /// The observation entries the target names (the achieved target of a state is its values
+    /// of them).
+    pub dims: Vec<usize>,
+    /// The reset task's own target: their values at the start.
+    pub start: Vec<f32>,
+    /// The reset reward against a target.
+    pub reward: fn(obs: &[f32], action: &[f32], target: &[f32]) -> f32,
+}
+
+impl ResetGoal {
+    /// The target a state observed as `obs` achieves.
+    pub fn achieved(&self, obs: &[f32], out: &mut Vec<f32>) {
+        out.clear();
+        out.extend(self.dims.iter().map(|&i| obs[i]));
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -2,7 +2,7 @@
 //! also draw itself), the generic [`TaskEnv`] that turns a physics [`Model`] into one, its
 //! [`TaskConfig`], and the registry [`make`].
 
-use super::rewards::ResetPotential;
+use super::rewards::{ResetGoal, ResetPotential};
 use super::scene::Scene;
 use super::{ball_in_cup, cliff_cheetah, cliff_walker, peg_insertion, pusher};
 use crate::env::{Env, GroundTruth, Reset, Space, Step};
@@ -41,6 +41,11 @@ pub trait Task: Env<Obs = Vec<f32>, Action = Vec<f32>> + Send {
     /// The reset potential `Φ` that `reset.potential_shaping` shapes the reset agent's reward
     /// with; `None` for a task without one (a Gymnasium env).
     fn reset_potential(&self) -> Option<ResetPotential> {
+        None
+    }
+    /// The reset target that `reset.goal_relabel` conditions the reset agent on; `None` for a
+    /// task without one.
+    fn reset_goal(&self) -> Option<ResetGoal> {
         None
     }
 }
@@ -274,6 +279,10 @@ pub trait Model: Send + Sized {
     fn reset_potential() -> Option<ResetPotential> {
         None
     }
+    /// The reset target ([`Task::reset_goal`]).
+    fn reset_goal() -> Option<ResetGoal> {
+        None
+    }
 }
 
 /// A [`Model`] made an [`Env`] and a [`Task`].
@@ -428,5 +437,9 @@ impl<M: Model> Task for TaskEnv<M> {
 
     fn reset_potential(&self) -> Option<ResetPotential> {
         M::reset_potential()
+    }
+
+    fn reset_goal(&self) -> Option<ResetGoal> {
+        M::reset_goal()
     }
 }

@@ -408,6 +408,7 @@ impl TrainConfig {
         }
         self.reset_shaping_potential(env.as_ref())
             .map_err(|e| e.to_string())?;
+        self.reset_goal(env.as_ref()).map_err(|e| e.to_string())?;
         if self.reset.reward_shift != 0.0 {
             return Err(
                 "reset agent: reward_shift must be 0 (Q_min is a value of the reset reward itself)".into(),
@@ -491,6 +492,7 @@ impl TrainConfig {
     }
 }
 
+mod reset_goal;
 mod settings;
 mod task_defaults;
 pub use task_defaults::{default_q_min, default_reset_update_scale};

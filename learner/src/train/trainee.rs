@@ -1,0 +1,51 @@
+//! One agent of the learner with the minibatches it reads, and how it draws them.
+
+use super::relabel::Relabel;
+use crate::ddpg::{Ddpg, Minibatch, UpdateStats};
+use crate::replay::{Replay, ReplayError};
+use lnt_controller::Phase;
+use lnt_envs::rewards::ResetGoal;
+use lnt_seeding::Rng;
+
+/// One agent with the minibatches it reads.
+pub(super) struct Trainee {
+    pub agent: Ddpg,
+    pub batches: Vec<Minibatch>,
+    pub last: Option<UpdateStats>,
+    /// A goal-conditioned agent's relabeling.
+    relabel: Option<Relabel>,
+}
+
+impl Trainee {
+    /// `agent`, goal-conditioned with `relabel`: the reset target, the task's episode length
+    /// (the relabeling's horizon) and the replay's observation and action sizes.
+    pub fn new(agent: Ddpg, relabel: Option<(ResetGoal, usize, usize, usize)>) -> Self {
+        let c = agent.config();
+        let d = agent.layout().dims;
+        let batches = (0..c.minibatches())
+            .map(|_| Minibatch::new(c.batch_size, d.obs, d.act))
+            .collect();
+        let relabel = relabel.map(|(goal, horizon, obs, act)| {
+            Relabel::new(goal, c.goal_relabel, horizon, obs, act, c.batch_size)
+        });
+        Trainee {
+            agent,
+            batches,
+            last: None,
+            relabel,
+        }
+    }
+
+    /// Draws the agent's minibatches of `phase` from `replay`, with their goals when the agent
+    /// is goal-conditioned.
+    pub fn sample(&mut self, replay: &Replay, phase: Phase, rng: &mut Rng) -> Result<(), ReplayError> {
+        let stop_at_irreversible = self.agent.config().irreversible_terminal;
+        for b in &mut self.batches {
+            match &mut self.relabel {
+                None => replay.sample_into(phase, stop_at_irreversible, b, rng)?,
+                Some(r) => r.sample_into(replay, stop_at_irreversible, b, rng)?,
+            }
+        }
+        Ok(())
+    }
+}
