@@ -242,6 +242,14 @@ pub fn studies() -> Vec<Experiment> {
             ..study()
         },
         Experiment {
+            name: "study-pusher-budget",
+            title: "Pusher's Fig. 6 arms at more than three times the budget (200k env steps)",
+            claim: "At fig6's 60k steps pusher's reset policy resets mostly from where an abort stopped the forward policy, and its hard resets per 10k steps do not fall over the run; the paper's budgets were about 1M steps. Whether with 200k the reset policy learns to bring the puck back from where forward episodes end, the hard resets per 10k fall late in the run, and the forward reward and the pucks off the table come nearer the status quo's.",
+            steps: Some(200_000),
+            cells: vec![cell("pusher", "LNT", None, &fig6_lnt), status_quo("pusher")],
+            ..study()
+        },
+        Experiment {
             name: "study-reset-goals",
             title: "A reset agent conditioned on the puck's target, with hindsight relabeling (reset.goal_relabel 0.5 and 0.8), on pusher",
             claim: "Fig. 6's pusher resets seldom work where a forward episode ended away from the start (its resets succeed mostly from where an abort stopped the forward policy), and the reset critics learn a return to the start only from the few pushes that ended there. Whether a reset agent that also learns to bring the puck to wherever a later step of the replay took it (Andrychowicz et al. 2017), acting toward the start, resets more often, with fewer hard resets over the run and fewer pucks off the table.",
