@@ -10,7 +10,7 @@ use super::checkpointing::Resumed;
 use super::error::TrainError;
 use super::schedule::{Eligible, UpdateSchedule};
 use super::snapshots::SnapshotPublisher;
-use super::trainee::Trainee;
+use super::trainee::{Relabel, Trainee};
 use crate::ddpg::{Ddpg, UpdateStats};
 use crate::replay::Replay;
 use iceoryx2::node::Node;
@@ -91,6 +91,10 @@ impl<S: Service> Learner<S> {
             "the agents' networks are the snapshot layout's"
         );
         let reset_potential = config.reset_shaping_potential(probe.as_ref())?;
+        let relabel = reset_goal.map(|g| {
+            let c = &config.reset;
+            Relabel::new(g, c.goal_relabel, probe.episode_steps(), obs, act, c.batch_size)
+        });
         let capacity = config.forward.replay_capacity.max(config.reset.replay_capacity);
         let replay = Replay::new(obs, act, capacity)?;
         let transitions = services::transitions(node, &run, limits)?
@@ -111,7 +115,7 @@ impl<S: Service> Learner<S> {
             layout,
             replay,
             forward: Trainee::new(forward, None),
-            reset: Trainee::new(reset, reset_goal.map(|g| (g, probe.episode_steps(), obs, act))),
+            reset: Trainee::new(reset, relabel),
             rng: seeding::rng(root, &["learner", "sample"], 0),
             schedule: UpdateSchedule::new(config),
             actors: vec![ActorView::default(); config.run.actors],

@@ -1,10 +1,9 @@
 //! One agent of the learner with the minibatches it reads, and how it draws them.
 
-use super::relabel::Relabel;
+pub(super) use super::relabel::Relabel;
 use crate::ddpg::{Ddpg, Minibatch, UpdateStats};
 use crate::replay::{Replay, ReplayError};
 use lnt_controller::Phase;
-use lnt_envs::rewards::ResetGoal;
 use lnt_seeding::Rng;
 
 /// One agent with the minibatches it reads.
@@ -17,17 +16,14 @@ pub(super) struct Trainee {
 }
 
 impl Trainee {
-    /// `agent`, goal-conditioned with `relabel`: the reset target, the task's episode length
-    /// (the relabeling's horizon) and the replay's observation and action sizes.
-    pub fn new(agent: Ddpg, relabel: Option<(ResetGoal, usize, usize, usize)>) -> Self {
+    /// `agent`, goal-conditioned with `relabel` (its minibatches then hold the goal after the
+    /// state).
+    pub fn new(agent: Ddpg, relabel: Option<Relabel>) -> Self {
         let c = agent.config();
         let d = agent.layout().dims;
         let batches = (0..c.minibatches())
             .map(|_| Minibatch::new(c.batch_size, d.obs, d.act))
             .collect();
-        let relabel = relabel.map(|(goal, horizon, obs, act)| {
-            Relabel::new(goal, c.goal_relabel, horizon, obs, act, c.batch_size)
-        });
         Trainee {
             agent,
             batches,

@@ -6,7 +6,6 @@ use crate::ddpg_config::{DdpgConfig, TdTarget};
 use crate::footprint;
 use crate::tasks;
 use lnt_controller::{AbortRecord, AbortRule, LntConfig, Mode};
-use lnt_envs::rewards::ResetPotential;
 use lnt_envs::spec::RESET_THRESHOLD;
 use lnt_envs::task::{Start, Task, TaskConfig, TaskError};
 use lnt_nn::noise::NoiseKind;
@@ -190,35 +189,6 @@ impl TrainConfig {
     /// The run's env, as every process of the run makes it.
     pub fn make_env(&self) -> Result<Box<dyn Task>, TaskError> {
         tasks::make(&self.run.env, &self.task, self.lnt.mode.trains_reset())
-    }
-
-    /// The potential `Φ` that `reset.potential_shaping` shapes the reset reward with: `None`
-    /// without shaping, an error when the task `env` has none.
-    pub fn reset_shaping_potential(&self, env: &dyn Task) -> Result<Option<ResetPotential>, TaskError> {
-        if self.reset.potential_shaping == 0.0 {
-            return Ok(None);
-        }
-        env.reset_potential().map(Some).ok_or_else(|| {
-            TaskError::BadConfig(format!(
-                "reset agent: potential_shaping needs a reset potential, and the task {} has none (the cliff tasks and pusher have one)",
-                self.run.env
-            ))
-        })
-    }
-
-    /// What the reset critics leave out of `Q` in each state, `w·Φ(s)` with
-    /// `reset.potential_shaping` w, for the ensembles that read them; `None` without shaping.
-    pub fn reset_value_offset(&self) -> Result<Option<lnt_nn::ValueOffset>, TaskError> {
-        if self.reset.potential_shaping == 0.0 {
-            return Ok(None);
-        }
-        let Some(potential) = self.reset_shaping_potential(self.make_env()?.as_ref())? else {
-            return Ok(None);
-        };
-        let agent = self.reset.clone();
-        Ok(Some(lnt_nn::ValueOffset::new(move |obs: &[f32]| {
-            agent.value_offset(potential.value(obs))
-        })))
     }
 
     /// The task configuration of the evaluation env: the run's, starting away from `S_reset`
@@ -492,7 +462,7 @@ impl TrainConfig {
     }
 }
 
-mod reset_goal;
+mod reset_signals;
 mod settings;
 mod task_defaults;
 pub use task_defaults::{default_q_min, default_reset_update_scale};

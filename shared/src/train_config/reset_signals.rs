@@ -1,10 +1,40 @@
-//! The reset target a goal-conditioned reset agent learns toward (`reset.goal_relabel`).
+//! What the reset agent's options take from the task: the potential `reset.potential_shaping`
+//! shapes its reward with, and the reset target `reset.goal_relabel` conditions it on.
 
 use super::TrainConfig;
-use lnt_envs::rewards::ResetGoal;
+use lnt_envs::rewards::{ResetGoal, ResetPotential};
 use lnt_envs::task::{Task, TaskError};
 
 impl TrainConfig {
+    /// The potential `Φ` that `reset.potential_shaping` shapes the reset reward with: `None`
+    /// without shaping, an error when the task `env` has none.
+    pub fn reset_shaping_potential(&self, env: &dyn Task) -> Result<Option<ResetPotential>, TaskError> {
+        if self.reset.potential_shaping == 0.0 {
+            return Ok(None);
+        }
+        env.reset_potential().map(Some).ok_or_else(|| {
+            TaskError::BadConfig(format!(
+                "reset agent: potential_shaping needs a reset potential, and the task {} has none (the cliff tasks and pusher have one)",
+                self.run.env
+            ))
+        })
+    }
+
+    /// What the reset critics leave out of `Q` in each state, `w·Φ(s)` with
+    /// `reset.potential_shaping` w, for the ensembles that read them; `None` without shaping.
+    pub fn reset_value_offset(&self) -> Result<Option<lnt_nn::ValueOffset>, TaskError> {
+        if self.reset.potential_shaping == 0.0 {
+            return Ok(None);
+        }
+        let Some(potential) = self.reset_shaping_potential(self.make_env()?.as_ref())? else {
+            return Ok(None);
+        };
+        let agent = self.reset.clone();
+        Ok(Some(lnt_nn::ValueOffset::new(move |obs: &[f32]| {
+            agent.value_offset(potential.value(obs))
+        })))
+    }
+
     /// The reset target `reset.goal_relabel` conditions the reset agent on: `None` without
     /// relabeling; an error when the task `env` has none, on the forward agent, or beside the
     /// options that read the observation as the task gives it (`normalize_obs`, whose statistics
