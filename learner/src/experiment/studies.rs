@@ -243,10 +243,14 @@ pub fn studies() -> Vec<Experiment> {
         },
         Experiment {
             name: "study-pusher-budget",
-            title: "Pusher's Fig. 6 arms at more than three times the budget (200k env steps)",
-            claim: "At fig6's 60k steps pusher's reset policy resets mostly from where an abort stopped the forward policy, and its hard resets per 10k steps do not fall over the run; the paper's budgets were about 1M steps. Whether with 200k the reset policy learns to bring the puck back from where forward episodes end, the hard resets per 10k fall late in the run, and the forward reward and the pucks off the table come nearer the status quo's.",
+            title: "Pusher's Fig. 6 arms, and LNT with one reset attempt (Fig. 8's N = 1), at more than three times the budget (200k env steps)",
+            claim: "At fig6's 60k steps pusher's reset policy resets mostly from where an abort stopped the forward policy, and its hard resets per 10k steps do not fall over the run; the paper's budgets were about 1M steps. Whether with 200k the reset policy learns to bring the puck back from where forward episodes end, the hard resets per 10k fall late in the run, and the forward reward and the pucks off the table come nearer the status quo's; and with one reset attempt (the paper's §6.4: 64% fewer hard resets than the status quo), whose forward episodes begin from a hard reset whenever the attempt fails.",
             steps: Some(200_000),
-            cells: vec![cell("pusher", "LNT", None, &fig6_lnt), status_quo("pusher")],
+            cells: vec![
+                cell("pusher", "LNT", None, &fig6_lnt),
+                cell("pusher", "LNT, one attempt", None, &["--mode", "lnt"]),
+                status_quo("pusher"),
+            ],
             ..study()
         },
         Experiment {
