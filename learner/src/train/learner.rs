@@ -8,9 +8,10 @@
 use super::actors::{self, ActorView};
 use super::checkpointing::Resumed;
 use super::error::TrainError;
+use super::relabel::Relabel;
 use super::schedule::{Eligible, UpdateSchedule};
 use super::snapshots::SnapshotPublisher;
-use super::trainee::{Relabel, Trainee};
+use super::trainee::Trainee;
 use crate::ddpg::{Ddpg, UpdateStats};
 use crate::replay::Replay;
 use iceoryx2::node::Node;

@@ -1,6 +1,6 @@
 //! One agent of the learner with the minibatches it reads, and how it draws them.
 
-pub(super) use super::relabel::Relabel;
+use super::relabel::Relabel;
 use crate::ddpg::{Ddpg, Minibatch, UpdateStats};
 use crate::replay::{Replay, ReplayError};
 use lnt_controller::Phase;
