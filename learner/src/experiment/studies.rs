@@ -233,10 +233,16 @@ pub fn studies() -> Vec<Experiment> {
         Experiment {
             name: "study-cheetah-budget",
             title: "Cliff cheetah's Fig. 6 arms at twice the budget (300k env steps)",
-            claim: "The paper's cheetah learned to run backwards only after about 200k steps (App. E), beyond fig6's 150k; whether with 300k the reset policy starts to reset and the hard resets per 10k steps fall late in the run.",
+            claim: "The paper's cheetah learned to run backwards only after about 200k steps (App. E), beyond fig6's 150k; whether with 300k the reset policy starts to reset and the hard resets per 10k steps fall late in the run. And whether a looser check (Q_min 40, which study-q-min measured at 150k and the reset agent's update rate 1) lets the forward policy run far enough to keep learning, at the hard resets and pit falls the issue allows.",
             steps: Some(300_000),
             cells: vec![
                 cell("cliff_cheetah", "LNT", None, &fig6_lnt),
+                cell(
+                    "cliff_cheetah",
+                    "LNT, Q_min 40",
+                    None,
+                    &[&fig6_lnt[..], &["--q-min", "40"]].concat(),
+                ),
                 status_quo("cliff_cheetah"),
             ],
             ..study()
