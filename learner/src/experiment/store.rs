@@ -27,6 +27,10 @@ pub struct Curve {
     pub recent_reset_success_rate: Vec<Option<f64>>,
     #[serde(default)]
     pub hard_resets_per_10k: Vec<Option<f64>>,
+    /// The training forward reward per forward step (`recent_forward_reward`), empty for runs
+    /// made before it was recorded.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub recent_forward_reward: Vec<Option<f64>>,
     /// Every reset evaluation of the run (not thinned; empty for runs without one).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub reset_evals: Vec<ResetEvalPoint>,
@@ -164,6 +168,7 @@ pub fn curve_of_metrics(csv_text: &str) -> Result<Curve, String> {
         header.iter().position(|h| h == "recent_reset_success_rate"),
         header.iter().position(|h| h == "hard_resets_per_10k"),
     ];
+    let forward_reward = header.iter().position(|h| h == "recent_forward_reward");
     let reset_eval = [
         "eval_reset_success_rate",
         "eval_reset_steps",
@@ -174,7 +179,7 @@ pub fn curve_of_metrics(csv_text: &str) -> Result<Curve, String> {
     .map(|name| header.iter().position(|h| h == name));
     let mut reset_evals = Vec::new();
     let mut rows = Vec::new();
-    let mut recent: Vec<[Option<f64>; 3]> = Vec::new();
+    let mut recent: Vec<[Option<f64>; 4]> = Vec::new();
     for record in reader.records() {
         let record = record.map_err(|e| format!("metrics.csv: {e}"))?;
         let num = |i: usize| -> Result<f64, String> {
@@ -187,7 +192,12 @@ pub fn curve_of_metrics(csv_text: &str) -> Result<Curve, String> {
         let row = [num(0)?, num(1)?, num(2)?, num(3)?];
         rows.push(row);
         let maybe = |c: Option<usize>| c.and_then(|c| record.get(c)).and_then(|v| v.parse::<f64>().ok());
-        recent.push([maybe(optional[0]), maybe(optional[1]), maybe(optional[2])]);
+        recent.push([
+            maybe(optional[0]),
+            maybe(optional[1]),
+            maybe(optional[2]),
+            maybe(forward_reward),
+        ]);
         let [success, steps, q, ret, spread] = reset_eval.map(maybe);
         if let (Some(success_rate), Some(q), Some(return_obtained), Some(q_spread)) =
             (success, q, ret, spread)
@@ -219,6 +229,9 @@ pub fn curve_of_metrics(csv_text: &str) -> Result<Curve, String> {
                 curve.recent_forward_episode_length.push(recent[i][0]);
                 curve.recent_reset_success_rate.push(recent[i][1]);
                 curve.hard_resets_per_10k.push(recent[i][2]);
+            }
+            if forward_reward.is_some() {
+                curve.recent_forward_reward.push(recent[i][3]);
             }
         }
     }
@@ -252,7 +265,11 @@ mod tests {
         assert_eq!(c.recent_forward_episode_length, [None, Some(25.0)]);
         assert_eq!(c.hard_resets_per_10k, [None, Some(3.0)]);
         assert_eq!(c.recent_reset_success_rate, [None, None]);
+        assert!(c.recent_forward_reward.is_empty(), "a run made before the column");
         assert!(c.reset_evals.is_empty());
+        let rewarded = "env_steps,forward_episode_length,reset_success_rate,irreversible_entries,recent_forward_reward\n0,0,0,0,\n100,20,0.5,1,0.75\n";
+        let c = curve_of_metrics(rewarded).unwrap();
+        assert_eq!(c.recent_forward_reward, [None, Some(0.75)]);
         let evals = "env_steps,forward_episode_length,reset_success_rate,irreversible_entries,eval_reset_success_rate,eval_reset_steps,eval_reset_q,eval_reset_return,eval_reset_q_spread\n0,0,0,0,,,,,\n100,20,0.5,1,0.5,12,30,25,2\n200,20,0.5,1,0,,31,20,3\n";
         let c = curve_of_metrics(evals).unwrap();
         assert_eq!(c.reset_evals.len(), 2, "the rows with a reset evaluation");

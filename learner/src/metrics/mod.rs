@@ -57,6 +57,9 @@ pub struct MetricsRow {
     pub hard_resets_per_10k: Option<f64>,
     /// Irreversible entries per 10k env steps, over the last [`recent::STEPS`].
     pub irreversible_per_10k: Option<f64>,
+    /// The forward reward per executed forward step in training (exploration noise included),
+    /// over the last [`recent::STEPS`] env steps.
+    pub recent_forward_reward: Option<f64>,
     /// Reset attempts begun near `S_reset` (reset reward at least half of `r_min`) that
     /// reached it, over all so far.
     pub reset_success_near: Option<f64>,
@@ -88,6 +91,7 @@ impl MetricsRow {
             recent_forward_episode_length: w.forward_episode_length,
             hard_resets_per_10k: w.hard_resets_per_10k,
             irreversible_per_10k: w.irreversible_per_10k,
+            recent_forward_reward: w.forward_reward,
             ..self
         }
     }
@@ -171,6 +175,7 @@ impl MetricsRow {
             ),
             ("lnt/hard_resets_per_10k", self.hard_resets_per_10k),
             ("lnt/irreversible_per_10k", self.irreversible_per_10k),
+            ("train/forward_reward", self.recent_forward_reward),
             ("lnt/reset_success_near", self.reset_success_near),
             ("lnt/reset_success_far", self.reset_success_far),
             ("lnt/reset_success_irreversible", self.reset_success_irreversible),

@@ -1,7 +1,7 @@
 //! Statistics of a run's recent past, from the totals at each report: the reset attempts'
 //! success rate and length over the last [`ATTEMPTS`] attempts, the forward episodes' length over
-//! the last [`EPISODES`], and hard resets and irreversible entries per 10k env steps over the last
-//! [`STEPS`] env steps. Each window reaches back to the latest report at least that far back (or
+//! the last [`EPISODES`], and hard resets and irreversible entries per 10k env steps and the
+//! forward reward per forward step over the last [`STEPS`] env steps. Each window reaches back to the latest report at least that far back (or
 //! to the start of the session, when none is).
 
 use lnt_controller::Counters;
@@ -29,6 +29,9 @@ pub struct Window {
     pub forward_episode_length: Option<f64>,
     pub hard_resets_per_10k: Option<f64>,
     pub irreversible_per_10k: Option<f64>,
+    /// The mean forward reward of the forward steps executed in the window (training, noise
+    /// included; `None` if the window has none).
+    pub forward_reward: Option<f64>,
 }
 
 /// The totals at past reports, as far back as the windows need.
@@ -81,6 +84,11 @@ impl Recent {
             ),
             hard_resets_per_10k: ratio(now.hard_resets - s.hard_resets, steps, 1e4),
             irreversible_per_10k: ratio(now.irreversible_entries - s.irreversible_entries, steps, 1e4),
+            forward_reward: {
+                let n = now.forward_steps - s.forward_steps;
+                (n > 0)
+                    .then(|| (now.forward_reward_micros - s.forward_reward_micros) as f64 * 1e-6 / n as f64)
+            },
         };
         self.past.push_back(now);
         // The oldest totals go once the next ones reach far enough back for every window.
@@ -131,6 +139,25 @@ mod tests {
         let w = fresh.report(totals(10, 5, 2_000, 4));
         assert_eq!(w.reset_success_rate, Some(0.5));
         assert_eq!(w.hard_resets_per_10k, Some(20.0));
+    }
+
+    #[test]
+    fn the_forward_reward_is_per_forward_step_of_the_window() {
+        let mut r = Recent::new(Counters::default());
+        let at = |steps: u64, micros: i64| Counters {
+            forward_steps: steps,
+            forward_reward_micros: micros,
+            ..Counters::default()
+        };
+        assert_eq!(r.report(at(0, 0)).forward_reward, None, "no forward step yet");
+        r.report(at(4_000, 4_000_000_000));
+        // Reward 1 a step for 4000 steps, then 0.25 a step for the 10k steps of the window.
+        let w = r.report(at(14_000, 6_500_000_000));
+        assert_eq!(w.forward_reward, Some(0.25));
+        let mut c = Counters::default();
+        c.count_forward_reward(0.1234567);
+        c.count_forward_reward(-0.5);
+        assert_eq!(c.forward_reward_micros, 123_457 - 500_000, "millionths, rounded");
     }
 
     #[test]

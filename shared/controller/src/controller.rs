@@ -280,6 +280,7 @@ impl<E: Env> Controller<E> {
         }
         let (mut transition, broken) = self.execute(Phase::Forward, action);
         self.counters.forward_steps += 1;
+        self.counters.count_forward_reward(transition.reward_forward);
         self.status_quo_steps += 1;
         if transition.terminated || self.status_quo_steps >= self.config.forward_steps {
             self.counters.status_quo_hard_resets += 1;

@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, ZeroCopySend)]
 #[serde(default)]
-#[type_name("lnt::Counters_v4")]
+#[type_name("lnt::Counters_v5")]
 pub struct Counters {
     /// Env steps taken by the forward policy.
     pub forward_steps: u64,
@@ -65,6 +65,10 @@ pub struct Counters {
     /// `reset_attempts` when it begins and here when it ends, so a window's success rate divides
     /// by these (counted from the start of a session: 0 in checkpoints made before it existed).
     pub reset_attempts_ended: u64,
+    /// The forward reward summed over the executed forward steps, in millionths: an integer, so
+    /// that sums over actors are exact in any order (a run's totals do not depend on which
+    /// actor's batch came first). Divided by `forward_steps`, the training reward per step.
+    pub forward_reward_micros: i64,
 }
 
 /// Where a reset attempt began, as [`Counters`] tallies it.
@@ -196,6 +200,12 @@ impl Counters {
         self.reset_successes_after_abort += o.reset_successes_after_abort;
         self.irreversible_entries_reset += o.irreversible_entries_reset;
         self.reset_attempts_ended += o.reset_attempts_ended;
+        self.forward_reward_micros += o.forward_reward_micros;
+    }
+
+    /// Counts the forward reward `r` of one executed forward step.
+    pub fn count_forward_reward(&mut self, r: f32) {
+        self.forward_reward_micros += (f64::from(r) * 1e6).round() as i64;
     }
 }
 
