@@ -1,8 +1,8 @@
 //! Statistics of a run's recent past, from the totals at each report: the reset attempts'
 //! success rate and length over the last [`ATTEMPTS`] attempts, the forward episodes' length over
 //! the last [`EPISODES`], and hard resets and irreversible entries per 10k env steps and the
-//! forward reward per forward step over the last [`STEPS`] env steps. Each window reaches back to the latest report at least that far back (or
-//! to the start of the session, when none is).
+//! forward reward per forward step over the last [`STEPS`] env steps. Each window reaches back
+//! to the latest report at least that far back (or to the start of the session, when none is).
 
 use lnt_controller::Counters;
 use std::collections::VecDeque;
