@@ -167,8 +167,8 @@ pub fn curve_of_metrics(csv_text: &str) -> Result<Curve, String> {
         header.iter().position(|h| h == "recent_forward_episode_length"),
         header.iter().position(|h| h == "recent_reset_success_rate"),
         header.iter().position(|h| h == "hard_resets_per_10k"),
+        header.iter().position(|h| h == "recent_forward_reward"),
     ];
-    let forward_reward = header.iter().position(|h| h == "recent_forward_reward");
     let reset_eval = [
         "eval_reset_success_rate",
         "eval_reset_steps",
@@ -192,12 +192,7 @@ pub fn curve_of_metrics(csv_text: &str) -> Result<Curve, String> {
         let row = [num(0)?, num(1)?, num(2)?, num(3)?];
         rows.push(row);
         let maybe = |c: Option<usize>| c.and_then(|c| record.get(c)).and_then(|v| v.parse::<f64>().ok());
-        recent.push([
-            maybe(optional[0]),
-            maybe(optional[1]),
-            maybe(optional[2]),
-            maybe(forward_reward),
-        ]);
+        recent.push(optional.map(maybe));
         let [success, steps, q, ret, spread] = reset_eval.map(maybe);
         if let (Some(success_rate), Some(q), Some(return_obtained), Some(q_spread)) =
             (success, q, ret, spread)
@@ -212,7 +207,8 @@ pub fn curve_of_metrics(csv_text: &str) -> Result<Curve, String> {
             });
         }
     }
-    let windowed = optional.iter().any(Option::is_some);
+    // The first three came together; the forward reward came later and is kept only where recorded.
+    let windowed = optional[..3].iter().any(Option::is_some);
     let stride = rows.len().div_ceil(CURVE_ROWS).max(1);
     let last = rows.len().saturating_sub(1);
     let mut curve = Curve {
@@ -230,7 +226,7 @@ pub fn curve_of_metrics(csv_text: &str) -> Result<Curve, String> {
                 curve.recent_reset_success_rate.push(recent[i][1]);
                 curve.hard_resets_per_10k.push(recent[i][2]);
             }
-            if forward_reward.is_some() {
+            if optional[3].is_some() {
                 curve.recent_forward_reward.push(recent[i][3]);
             }
         }

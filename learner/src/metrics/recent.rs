@@ -154,10 +154,6 @@ mod tests {
         // Reward 1 a step for 4000 steps, then 0.25 a step for the 10k steps of the window.
         let w = r.report(at(14_000, 6_500_000_000));
         assert_eq!(w.forward_reward, Some(0.25));
-        let mut c = Counters::default();
-        c.count_forward_reward(0.1234567);
-        c.count_forward_reward(-0.5);
-        assert_eq!(c.forward_reward_micros, 123_457 - 500_000, "millionths, rounded");
     }
 
     #[test]

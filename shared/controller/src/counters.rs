@@ -270,6 +270,22 @@ mod tests {
     }
 
     #[test]
+    fn the_forward_reward_is_counted_in_rounded_millionths() {
+        let mut c = Counters::default();
+        c.count_forward_reward(0.1234567);
+        c.count_forward_reward(-0.5);
+        assert_eq!(c.forward_reward_micros, 123_457 - 500_000);
+        let mut sum = Counters::default();
+        sum.add(&c);
+        sum.add(&c);
+        assert_eq!(
+            sum.forward_reward_micros,
+            2 * (123_457 - 500_000),
+            "sums over actors"
+        );
+    }
+
+    #[test]
     fn derived_figures_never_divide_by_zero() {
         let c = Counters::default();
         assert_eq!(c.mean_forward_episode_length(), 0.0);
