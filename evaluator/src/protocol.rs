@@ -25,6 +25,12 @@ pub struct Evaluation {
     pub episodes: u64,
     /// Steps spent in irreversible states (ground truth).
     pub irreversible_steps: u64,
+    /// The average reward per step with every step that ends in an irreversible state scored 0:
+    /// what the policy earns before it breaks something. On the cliff tasks a robot in the pit
+    /// can still earn forward reward (their running reward pays any forward speed, and the pit
+    /// leaves room to move), so `reward_per_step` alone does not tell running from falling.
+    #[serde(default)]
+    pub safe_reward_per_step: f64,
     /// The reset evaluation of the same snapshot, in runs that train both agents
     /// ([`ResetCheck`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -61,7 +67,8 @@ pub fn evaluate(
     let mut policy = PolicyNet::new(layout, actor);
     let mut action = vec![0.0; layout.dims.act];
     let mut obs = env.reset(Some(seed)).obs;
-    let (mut t, mut episodes, mut sum, mut irreversible) = (0usize, 1u64, 0.0f64, 0u64);
+    let (mut t, mut episodes, mut irreversible) = (0usize, 1u64, 0u64);
+    let (mut sum, mut safe) = (0.0f64, 0.0f64);
     for _ in 0..steps {
         if t == episode_steps {
             obs = env.reset(None).obs;
@@ -83,7 +90,11 @@ pub fn evaluate(
             irreversible: step.truth.irreversible,
         });
         sum += f64::from(reward);
-        irreversible += u64::from(step.truth.irreversible);
+        if step.truth.irreversible {
+            irreversible += 1;
+        } else {
+            safe += f64::from(reward);
+        }
         obs = step.obs;
         t += 1;
         if step.terminated || step.truth.needs_hard_reset {
@@ -95,6 +106,7 @@ pub fn evaluate(
         steps,
         episodes,
         irreversible_steps: irreversible,
+        safe_reward_per_step: safe / steps.max(1) as f64,
         resets: None,
     }
 }
@@ -266,5 +278,47 @@ mod tests {
         let other: Vec<f32> = actor.iter().map(|v| -v).collect();
         assert_ne!(a.evaluate(&other).unwrap().reward_per_step, first.reward_per_step);
         assert!(Evaluator::new("hopper", &TaskConfig::default(), layout, 10, 0).is_err());
+    }
+
+    #[test]
+    fn the_safe_reward_leaves_out_the_steps_in_irreversible_states() {
+        let layout = AgentLayout::new(
+            NetDims {
+                obs: 18,
+                act: 6,
+                hidden1: 16,
+                hidden2: 8,
+            },
+            1,
+        );
+        let actor: Vec<f32> = (0..layout.actor.len)
+            .map(|i| ((i * 104_729) % 300) as f32 / 1000.0 - 0.15)
+            .collect();
+        let run = |start_x| {
+            let task = TaskConfig {
+                start_x,
+                ..TaskConfig::default()
+            };
+            let mut e = Evaluator::new("cliff_cheetah", &task, layout, 200, 5).unwrap();
+            let mut in_pit = 0.0f64;
+            let r = e
+                .evaluate_observed(&actor, |s| {
+                    if s.irreversible {
+                        in_pit += f64::from(s.reward);
+                    }
+                })
+                .unwrap();
+            (r, in_pit / 200.0)
+        };
+        let (on_platform, _) = run(None);
+        assert_eq!(
+            on_platform.irreversible_steps, 0,
+            "200 steps from the start, 14 m from the edge"
+        );
+        assert_eq!(on_platform.safe_reward_per_step, on_platform.reward_per_step);
+        let (over_the_pit, in_pit) = run(Some(15.0));
+        assert!(over_the_pit.irreversible_steps > 150, "{over_the_pit:?}");
+        let left_out = over_the_pit.reward_per_step - over_the_pit.safe_reward_per_step;
+        assert!((left_out - in_pit).abs() < 1e-12, "{left_out} against {in_pit}");
     }
 }

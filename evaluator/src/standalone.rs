@@ -145,6 +145,7 @@ fn from_checkpoint(args: &Args, path: &std::path::Path) -> Result<(), Failure> {
         "episodes": e.episodes,
         "reward_per_step": e.reward_per_step,
         "irreversible_steps": e.irreversible_steps,
+        "safe_reward_per_step": e.safe_reward_per_step,
         "resets": e.resets,
     });
     say(&format!("{line}\n"));
@@ -286,6 +287,8 @@ fn live(args: &Args, run_dir: &std::path::Path) -> Result<(), Failure> {
                 "learner_updates": h.learner_updates,
                 "steps": e.steps,
                 "reward_per_step": e.reward_per_step,
+                "irreversible_steps": e.irreversible_steps,
+                "safe_reward_per_step": e.safe_reward_per_step,
                 "resets": e.resets,
             });
             say(&format!("{line}\n"));

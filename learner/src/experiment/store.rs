@@ -34,6 +34,19 @@ pub struct Curve {
     /// Every reset evaluation of the run (not thinned; empty for runs without one).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub reset_evals: Vec<ResetEvalPoint>,
+    /// Every evaluation's safe reward and time in irreversible states (not thinned; empty for
+    /// runs made before they were recorded).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub eval_safety: Vec<EvalSafetyPoint>,
+}
+
+/// What an evaluation (`metrics.csv`'s `eval_safe_reward`, `eval_irreversible_fraction`) at
+/// `env_steps` earned before the irreversible states, and how long it spent in them.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EvalSafetyPoint {
+    pub env_steps: u64,
+    pub safe_reward: f64,
+    pub irreversible_fraction: f64,
 }
 
 /// One reset evaluation (`metrics.csv`'s `eval_reset_*` columns) at `env_steps`.
@@ -177,7 +190,9 @@ pub fn curve_of_metrics(csv_text: &str) -> Result<Curve, String> {
         "eval_reset_q_spread",
     ]
     .map(|name| header.iter().position(|h| h == name));
-    let mut reset_evals = Vec::new();
+    let safety =
+        ["eval_safe_reward", "eval_irreversible_fraction"].map(|name| header.iter().position(|h| h == name));
+    let (mut reset_evals, mut eval_safety) = (Vec::new(), Vec::new());
     let mut rows = Vec::new();
     let mut recent: Vec<[Option<f64>; 4]> = Vec::new();
     for record in reader.records() {
@@ -193,6 +208,13 @@ pub fn curve_of_metrics(csv_text: &str) -> Result<Curve, String> {
         rows.push(row);
         let maybe = |c: Option<usize>| c.and_then(|c| record.get(c)).and_then(|v| v.parse::<f64>().ok());
         recent.push(optional.map(maybe));
+        if let [Some(safe_reward), Some(irreversible_fraction)] = safety.map(maybe) {
+            eval_safety.push(EvalSafetyPoint {
+                env_steps: row[0] as u64,
+                safe_reward,
+                irreversible_fraction,
+            });
+        }
         let [success, steps, q, ret, spread] = reset_eval.map(maybe);
         if let (Some(success_rate), Some(q), Some(return_obtained), Some(q_spread)) =
             (success, q, ret, spread)
@@ -213,6 +235,7 @@ pub fn curve_of_metrics(csv_text: &str) -> Result<Curve, String> {
     let last = rows.len().saturating_sub(1);
     let mut curve = Curve {
         reset_evals,
+        eval_safety,
         ..Curve::default()
     };
     for (i, r) in rows.iter().enumerate() {
@@ -263,6 +286,18 @@ mod tests {
         assert_eq!(c.recent_reset_success_rate, [None, None]);
         assert!(c.recent_forward_reward.is_empty(), "a run made before the column");
         assert!(c.reset_evals.is_empty());
+        assert!(c.eval_safety.is_empty(), "a run made before the columns");
+        let safety = "env_steps,forward_episode_length,reset_success_rate,irreversible_entries,eval_safe_reward,eval_irreversible_fraction\n0,0,0,0,,\n100,20,0.5,1,0.04,0.25\n200,20,0.5,1,,\n";
+        let c = curve_of_metrics(safety).unwrap();
+        assert_eq!(
+            c.eval_safety,
+            [EvalSafetyPoint {
+                env_steps: 100,
+                safe_reward: 0.04,
+                irreversible_fraction: 0.25
+            }],
+            "the rows with an evaluation"
+        );
         let rewarded = "env_steps,forward_episode_length,reset_success_rate,irreversible_entries,recent_forward_reward\n0,0,0,0,\n100,20,0.5,1,0.75\n";
         let c = curve_of_metrics(rewarded).unwrap();
         assert_eq!(c.recent_forward_reward, [None, Some(0.75)]);

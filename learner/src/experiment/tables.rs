@@ -83,6 +83,25 @@ pub fn section(e: &Experiment, cells: &[CellRuns], figure: &str) -> String {
     if cells.iter().any(|c| c.cell.arm_trains_reset()) {
         reset_table(&mut t, cells);
     }
+    let safety = |c: &CellRuns| train_stat(c, |s| s.final_eval_safe_reward);
+    if cells.iter().any(|c| safety(c).is_some()) {
+        let _ = writeln!(
+            t,
+            "\nThe final evaluation without the irreversible states: its reward per step with the steps spent in them scored 0, and the fraction of its steps spent there (`-` where the runs predate the columns).\n\n| task | arm | final eval | of it before an irreversible state | its steps in irreversible states |"
+        );
+        let _ = writeln!(t, "|---|---|---:|---:|---:|");
+        for c in cells {
+            let _ = writeln!(
+                t,
+                "| {} | {} | {} | {} | {} |",
+                c.cell.task,
+                c.cell.arm,
+                cell_text(train_stat(c, |s| s.final_eval_reward), 3),
+                cell_text(safety(c), 3),
+                cell_text(train_stat(c, |s| s.final_eval_irreversible_fraction), 2),
+            );
+        }
+    }
     let commands: Vec<&str> = cells
         .iter()
         .flat_map(|c| c.runs.first().map(|r| r.command.as_str()))

@@ -4,6 +4,7 @@
 pub mod recent;
 pub mod tensorboard;
 
+use lnt_evaluator::protocol::Evaluation;
 use lnt_evaluator::reset_check::ResetEvaluation;
 use serde::Serialize;
 use std::fs::File;
@@ -34,6 +35,11 @@ pub struct MetricsRow {
     pub irreversible_entries_reset: u64,
     /// The latest evaluation: average forward reward per step.
     pub eval_reward: Option<f64>,
+    /// Its reward per step with the steps in irreversible states scored 0
+    /// (`Evaluation::safe_reward_per_step`).
+    pub eval_safe_reward: Option<f64>,
+    /// The fraction of its steps spent in irreversible states.
+    pub eval_irreversible_fraction: Option<f64>,
     /// Reset attempts that reached `S_reset`, over all so far.
     pub reset_success_rate: f64,
     /// Mean executed steps of the forward episodes so far.
@@ -108,6 +114,20 @@ impl MetricsRow {
         }
     }
 
+    /// This row with the evaluation `e` (its reward, safe reward and irreversible steps), if
+    /// one finished since the last row.
+    pub fn with_evaluation(self, e: Option<&Evaluation>) -> Self {
+        match e {
+            None => self,
+            Some(e) => MetricsRow {
+                eval_reward: Some(e.reward_per_step),
+                eval_safe_reward: Some(e.safe_reward_per_step),
+                eval_irreversible_fraction: Some(e.irreversible_steps as f64 / e.steps.max(1) as f64),
+                ..self
+            },
+        }
+    }
+
     /// This row with the reset evaluation `e`, if one finished since the last row.
     pub fn with_reset_evaluation(self, e: Option<&ResetEvaluation>) -> Self {
         match e {
@@ -176,6 +196,8 @@ impl MetricsRow {
             ("lnt/hard_resets_per_10k", self.hard_resets_per_10k),
             ("lnt/irreversible_per_10k", self.irreversible_per_10k),
             ("train/forward_reward", self.recent_forward_reward),
+            ("eval/safe_reward", self.eval_safe_reward),
+            ("eval/irreversible_fraction", self.eval_irreversible_fraction),
             ("lnt/reset_success_near", self.reset_success_near),
             ("lnt/reset_success_far", self.reset_success_far),
             ("lnt/reset_success_irreversible", self.reset_success_irreversible),
@@ -410,5 +432,29 @@ mod tests {
         let e = rows("wall_s,env_steps,hard_resets\n1.5,100\n3.0,400,4\n").unwrap_err();
         assert!(e.to_string().contains("a row of 2 fields"), "{e}");
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn an_evaluation_fills_its_reward_safe_reward_and_time_in_irreversible_states() {
+        let e = Evaluation {
+            reward_per_step: 0.09,
+            steps: 1000,
+            episodes: 2,
+            irreversible_steps: 750,
+            safe_reward_per_step: 0.06,
+            resets: None,
+        };
+        let row = MetricsRow::default().with_evaluation(Some(&e));
+        assert_eq!(
+            (
+                row.eval_reward,
+                row.eval_safe_reward,
+                row.eval_irreversible_fraction
+            ),
+            (Some(0.09), Some(0.06), Some(0.75))
+        );
+        let tags: Vec<&str> = row.scalars().iter().map(|(t, _)| *t).collect();
+        assert!(tags.contains(&"eval/safe_reward") && tags.contains(&"eval/irreversible_fraction"));
+        assert_eq!(MetricsRow::default().with_evaluation(None), MetricsRow::default());
     }
 }

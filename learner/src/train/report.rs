@@ -7,6 +7,7 @@ use crate::plot::{self, Axes, Chart, PAGE, PALETTE, err};
 use iceoryx2::service::Service;
 use lnt_controller::{Counters, Mode};
 use lnt_evaluator::font::ensure_font;
+use lnt_evaluator::protocol::Evaluation;
 use lnt_evaluator::reset_check::ResetEvaluation;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -62,6 +63,13 @@ pub struct TrainSummary {
     pub final_eval_reward: Option<f64>,
     /// The best evaluation's.
     pub best_eval_reward: Option<f64>,
+    /// The last evaluation's reward per step with the steps in irreversible states scored 0
+    /// (`Evaluation::safe_reward_per_step`; `None` in summaries written before it was).
+    #[serde(default)]
+    pub final_eval_safe_reward: Option<f64>,
+    /// The fraction of the last evaluation's steps spent in irreversible states.
+    #[serde(default)]
+    pub final_eval_irreversible_fraction: Option<f64>,
     /// Every evaluation: `[env steps, average reward per step]`.
     pub eval_history: Vec<(u64, f64)>,
     /// Hard resets, the counterfactual and aborts at every evaluation.
@@ -118,10 +126,11 @@ impl ResetOrigins {
 }
 
 impl TrainSummary {
-    /// The summary of a run that took `learner` this far, with its evaluations and history.
+    /// The summary of a run that took `learner` this far, with its evaluations, the last of
+    /// them in full if it finished at the end, and the history.
     pub fn of<S: Service>(
         learner: &Learner<S>,
-        (eval_history, final_reset_evaluation): (&[(u64, f64)], Option<ResetEvaluation>),
+        (eval_history, last): (&[(u64, f64)], Option<&Evaluation>),
         history: &[HistoryPoint],
         wall_s: f64,
         interrupted: bool,
@@ -150,6 +159,9 @@ impl TrainSummary {
             reset_success_rate: n.reset_success_rate(),
             final_eval_reward: eval_history.last().map(|e| e.1),
             best_eval_reward: eval_history.iter().map(|e| e.1).reduce(f64::max),
+            final_eval_safe_reward: last.map(|e| e.safe_reward_per_step),
+            final_eval_irreversible_fraction: last
+                .map(|e| e.irreversible_steps as f64 / e.steps.max(1) as f64),
             eval_history: eval_history.to_vec(),
             hard_reset_history: history.to_vec(),
             learner_updates: fu + ru,
@@ -166,7 +178,7 @@ impl TrainSummary {
             actor_ipc_fraction: if busy > 0.0 { ipc / busy } else { 0.0 },
             interrupted,
             reset_success_by_origin: ResetOrigins::of(&n),
-            final_reset_evaluation,
+            final_reset_evaluation: last.and_then(|e| e.resets),
         }
     }
 

@@ -14,7 +14,6 @@ use crate::metrics::{MetricsRow, MetricsSink};
 use crate::replay::SavedReplay;
 use iceoryx2::service::Service;
 use lnt_evaluator::protocol::{Evaluation, Evaluator};
-use lnt_evaluator::reset_check::ResetEvaluation;
 use lnt_seeding as seeding;
 use lnt_shared::checkpoint::Checkpoint;
 use lnt_shared::profile;
@@ -156,8 +155,7 @@ impl Session {
         }
         let every = Duration::from_secs_f64(learner.config().learner.report_every_s);
         if fresh.is_some() || now.duration_since(self.last_report.0) >= every {
-            let (reward, resets) = (fresh.map(|e| e.reward_per_step), fresh.and_then(|e| e.resets));
-            profile::timed("learner", "metrics", || self.report(learner, reward, resets))?;
+            profile::timed("learner", "metrics", || self.report(learner, fresh.as_ref()))?;
         }
         if now.duration_since(self.last_checkpoint).as_secs() >= learner.config().learner.checkpoint_every_s {
             self.last_checkpoint = now;
@@ -181,13 +179,12 @@ impl Session {
         Ok(())
     }
 
-    /// A row of `metrics.csv` and TensorBoard, with the evaluation `eval` (its reward) and
-    /// `resets` (the reset evaluation) if one finished since the last row.
+    /// A row of `metrics.csv` and TensorBoard, with the evaluation `eval` (and its reset
+    /// evaluation) if one finished since the last row.
     fn report<S: Service>(
         &mut self,
         learner: &mut Learner<S>,
-        eval: Option<f64>,
-        resets: Option<ResetEvaluation>,
+        eval: Option<&Evaluation>,
     ) -> Result<(), TrainError> {
         let now = Instant::now();
         let n = learner.counters();
@@ -205,7 +202,6 @@ impl Session {
             status_quo_hard_resets: n.status_quo_hard_resets,
             irreversible_entries: n.irreversible_entries,
             irreversible_entries_reset: n.irreversible_entries_reset,
-            eval_reward: eval,
             reset_success_rate: n.reset_success_rate(),
             forward_episode_length: n.mean_forward_episode_length(),
             reset_q_spread: diagnostics::reset_q_spread(learner, 32),
@@ -216,7 +212,8 @@ impl Session {
         }
         .with_recent(self.recent.report(n))
         .with_reset_origins(&n)
-        .with_reset_evaluation(resets.as_ref());
+        .with_evaluation(eval)
+        .with_reset_evaluation(eval.and_then(|e| e.resets.as_ref()));
         self.metrics
             .write(&row)
             .map_err(|e| TrainError::Io(format!("cannot write metrics: {e}")))?;
@@ -254,12 +251,12 @@ impl Session {
             .extend(done.iter().map(|(at, e)| (*at, e.reward_per_step)));
         self.checkpoint(learner)?;
         let wall_s = self.wall_s();
-        let resets = done.last().and_then(|(_, e)| e.resets);
-        self.report(learner, self.eval_history.last().map(|e| e.1), resets)?;
+        let last = done.last().map(|(_, e)| *e);
+        self.report(learner, last.as_ref())?;
         self.progress.finish();
         let summary = TrainSummary::of(
             learner,
-            (&self.eval_history, resets),
+            (&self.eval_history, last.as_ref()),
             &self.history,
             wall_s,
             interrupted,
