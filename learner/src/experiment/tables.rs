@@ -180,4 +180,36 @@ mod tests {
         assert_eq!(cell_text(super::super::aggregate::stat(&[0.5]), 2), "0.50");
         assert_eq!(cell_text(None, 2), "-");
     }
+
+    #[test]
+    fn the_safe_reward_gets_its_table_only_where_runs_recorded_it() {
+        use super::super::catalog::catalog;
+        use super::super::store::{Outcome, Store};
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/experiments");
+        let store = Store::new(&root);
+        // fig6's cliff cheetah status quo, seed 0, stored before the column existed.
+        let old = store.get("73490e133b909e2d").unwrap().expect("a stored run");
+        let mut new = old.clone();
+        if let Outcome::Train { summary, .. } = &mut new.outcome {
+            summary.final_eval_safe_reward = Some(0.0604);
+            summary.final_eval_irreversible_fraction = Some(0.506);
+        }
+        let fig6 = catalog().into_iter().find(|e| e.name == "fig6").unwrap();
+        let cell = &fig6.cells[0];
+        let text = |run| {
+            section(
+                &fig6,
+                &[CellRuns {
+                    cell,
+                    runs: vec![run],
+                }],
+                "fig6.png",
+            )
+        };
+        let heading = "of it before an irreversible state";
+        assert!(!text(&old).contains(heading));
+        let with = text(&new);
+        assert!(with.contains(heading), "{with}");
+        assert!(with.contains("| 0.060 | 0.51 |"), "{with}");
+    }
 }
