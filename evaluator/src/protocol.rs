@@ -37,6 +37,13 @@ pub struct Evaluation {
     pub resets: Option<ResetEvaluation>,
 }
 
+impl Evaluation {
+    /// The fraction of its steps spent in irreversible states.
+    pub fn irreversible_fraction(&self) -> f64 {
+        self.irreversible_steps as f64 / self.steps.max(1) as f64
+    }
+}
+
 /// One step of an evaluation, as [`evaluate`] shows it to its observer.
 #[derive(Clone, Copy, Debug)]
 pub struct TracedStep<'a> {

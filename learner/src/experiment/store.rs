@@ -164,12 +164,8 @@ impl Store {
 pub fn curve_of_metrics(csv_text: &str) -> Result<Curve, String> {
     let mut reader = csv::Reader::from_reader(csv_text.as_bytes());
     let header = reader.headers().map_err(|e| format!("metrics.csv: {e}"))?.clone();
-    let col = |name: &str| {
-        header
-            .iter()
-            .position(|h| h == name)
-            .ok_or_else(|| format!("metrics.csv has no column '{name}'"))
-    };
+    let find = |name: &str| header.iter().position(|h| h == name);
+    let col = |name: &str| find(name).ok_or_else(|| format!("metrics.csv has no column '{name}'"));
     let cols = [
         col("env_steps")?,
         col("forward_episode_length")?,
@@ -177,10 +173,10 @@ pub fn curve_of_metrics(csv_text: &str) -> Result<Curve, String> {
         col("irreversible_entries")?,
     ];
     let optional = [
-        header.iter().position(|h| h == "recent_forward_episode_length"),
-        header.iter().position(|h| h == "recent_reset_success_rate"),
-        header.iter().position(|h| h == "hard_resets_per_10k"),
-        header.iter().position(|h| h == "recent_forward_reward"),
+        find("recent_forward_episode_length"),
+        find("recent_reset_success_rate"),
+        find("hard_resets_per_10k"),
+        find("recent_forward_reward"),
     ];
     let reset_eval = [
         "eval_reset_success_rate",
@@ -189,9 +185,8 @@ pub fn curve_of_metrics(csv_text: &str) -> Result<Curve, String> {
         "eval_reset_return",
         "eval_reset_q_spread",
     ]
-    .map(|name| header.iter().position(|h| h == name));
-    let safety =
-        ["eval_safe_reward", "eval_irreversible_fraction"].map(|name| header.iter().position(|h| h == name));
+    .map(find);
+    let safety = ["eval_safe_reward", "eval_irreversible_fraction"].map(find);
     let (mut reset_evals, mut eval_safety) = (Vec::new(), Vec::new());
     let mut rows = Vec::new();
     let mut recent: Vec<[Option<f64>; 4]> = Vec::new();

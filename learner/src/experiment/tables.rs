@@ -184,7 +184,7 @@ mod tests {
     #[test]
     fn the_safe_reward_gets_its_table_only_where_runs_recorded_it() {
         use super::super::catalog::catalog;
-        use super::super::store::{Outcome, Store};
+        use super::super::store::Store;
         let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/experiments");
         let store = Store::new(&root);
         // fig6's cliff cheetah status quo, seed 0, stored before the column existed.

@@ -122,7 +122,7 @@ impl MetricsRow {
             Some(e) => MetricsRow {
                 eval_reward: Some(e.reward_per_step),
                 eval_safe_reward: Some(e.safe_reward_per_step),
-                eval_irreversible_fraction: Some(e.irreversible_steps as f64 / e.steps.max(1) as f64),
+                eval_irreversible_fraction: Some(e.irreversible_fraction()),
                 ..self
             },
         }

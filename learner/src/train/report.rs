@@ -160,8 +160,7 @@ impl TrainSummary {
             final_eval_reward: eval_history.last().map(|e| e.1),
             best_eval_reward: eval_history.iter().map(|e| e.1).reduce(f64::max),
             final_eval_safe_reward: last.map(|e| e.safe_reward_per_step),
-            final_eval_irreversible_fraction: last
-                .map(|e| e.irreversible_steps as f64 / e.steps.max(1) as f64),
+            final_eval_irreversible_fraction: last.map(Evaluation::irreversible_fraction),
             eval_history: eval_history.to_vec(),
             hard_reset_history: history.to_vec(),
             learner_updates: fu + ru,
