@@ -1,0 +1,156 @@
+#!/usr/bin/env python3
+"""Where a run entered irreversible states, read from its checkpoint's replay, as one JSON line:
+the entries by the policy that acted (forward or reset), by the env-step clock and by each
+policy's own step clock, and the steps each policy spent in irreversible states.
+
+    deploy/replay_entries.py RUN_DIR [--every STEPS] [--list] [--obs I,J,...]
+
+--every sets the width of the clock's bins (10000 env steps). --list adds one JSON line per
+entry: its env step, the policy, that policy's steps so far, the steps into its phase, and the
+observation values named by --obs (indices into the observation; on pusher 8,9 is the puck's
+centre) before and after the step. An entry is a step whose next state is flagged irreversible
+from a state that was not (the replay stores the task's ground truth as a flag). The replay must
+hold the whole run (fewer env steps than its capacity). The counts hold for any number of
+actors; the clocks are exact with one (the replay keeps the order in which the learner received
+the steps, and with several actors their steps interleave). The format read is `learner/src/replay/segments.rs`'s. Only the Python
+standard library is needed.
+"""
+
+import array
+import json
+import os
+import struct
+import sys
+
+IRREVERSIBLE, RESET_PHASE, ABORT = 1 << 3, 1 << 4, 1 << 5
+
+
+def varints(data, count):
+    """The first `count` unsigned integers of bincode 2's standard (varint) encoding."""
+    out, i = [], 0
+    widths = {251: 2, 252: 4, 253: 8}
+    for _ in range(count):
+        b = data[i]
+        if b < 251:
+            out.append(b)
+            i += 1
+        elif b in widths:
+            w = widths[b]
+            out.append(int.from_bytes(data[i + 1 : i + 1 + w], "little"))
+            i += 1 + w
+        else:
+            raise ValueError(f"replay header: unsupported integer tag {b}")
+    return out
+
+
+def load(checkpoint):
+    """The replay's records in push order: (obs, next_obs, flags), each a list per record."""
+    with open(os.path.join(checkpoint, "replay-header.bin"), "rb") as f:
+        fmt, od, ad, capacity, length, nxt, added, per = varints(f.read(), 8)
+    if fmt != 1:
+        raise ValueError(f"replay header: format {fmt}, this script reads format 1")
+    if added > capacity:
+        raise ValueError(f"the replay wrapped ({added} pushes into {capacity} slots): the run's start is gone")
+    obs, nobs, flags = [], [], []
+    for k in range((length + per - 1) // per):
+        n = min(per, length - k * per)
+        with open(os.path.join(checkpoint, f"replay-{k:05d}.bin"), "rb") as f:
+            data = f.read()
+        want = n * (4 * (2 * od + ad + 3) + 8)
+        if len(data) != want:
+            raise ValueError(f"replay-{k:05d}.bin: {len(data)} bytes, expected {want}")
+        cols, p = [], 0
+        for width, code, size in [(od, "f", 4), (ad, "f", 4), (od, "f", 4), (1, "f", 4), (1, "f", 4), (1, "I", 4)]:
+            a = array.array(code)
+            a.frombytes(data[p : p + n * width * size])
+            if sys.byteorder != "little":
+                a.byteswap()
+            cols.append(a)
+            p += n * width * size
+        o, _, no, _, _, fl = cols
+        obs += [o[i * od : (i + 1) * od] for i in range(n)]
+        nobs += [no[i * od : (i + 1) * od] for i in range(n)]
+        flags += list(fl)
+    return obs, nobs, flags
+
+
+def main(argv):
+    if not argv or argv[0] in ("-h", "--help"):
+        print(__doc__.strip())
+        return 0 if argv else 2
+    run, rest = argv[0], argv[1:]
+    every, listing, picks = 10000, "--list" in rest, []
+    try:
+        if "--every" in rest:
+            every = int(rest[rest.index("--every") + 1])
+            if every <= 0:
+                raise ValueError("--every must be positive")
+        if "--obs" in rest:
+            picks = [int(x) for x in rest[rest.index("--obs") + 1].split(",")]
+    except (IndexError, ValueError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    checkpoint = os.path.join(run, "checkpoint")
+    try:
+        obs, nobs, flags = load(checkpoint if os.path.isdir(checkpoint) else run)
+    except (OSError, ValueError) as e:
+        print(f"error: {run}: {e}", file=sys.stderr)
+        return 2
+    if picks and max(picks) >= len(obs[0] if obs else []):
+        print(f"error: --obs {max(picks)} is past the observation's {len(obs[0])} values", file=sys.stderr)
+        return 2
+    steps = {"forward": 0, "reset": 0}
+    inside = {"forward": 0, "reset": 0}
+    entries, phase_start, prev, irreversible_next = [], 0, None, set()
+    for i, fl in enumerate(flags):
+        if fl & ABORT:
+            continue
+        who = "reset" if fl & RESET_PHASE else "forward"
+        cont = prev is not None and list(nobs[prev]) == list(obs[i])
+        if not cont or (flags[prev] & RESET_PHASE) != (fl & RESET_PHASE):
+            phase_start = steps["forward"] + steps["reset"]
+        # The state acted in was irreversible if some step flagged irreversible ended in it: with
+        # several actors that step need not be the record just before.
+        was = tuple(obs[i]) in irreversible_next
+        env_step = steps["forward"] + steps["reset"]
+        if fl & IRREVERSIBLE:
+            inside[who] += 1
+            irreversible_next.add(tuple(nobs[i]))
+            if not was:
+                e = {"env_step": env_step, "policy": who, "policy_step": steps[who], "phase_step": env_step - phase_start}
+                if picks:
+                    e["obs"] = [round(obs[i][j], 4) for j in picks]
+                    e["next_obs"] = [round(nobs[i][j], 4) for j in picks]
+                entries.append(e)
+        steps[who] += 1
+        prev = i
+
+    def bins(key, who=None):
+        out = {}
+        for e in entries:
+            if who is None or e["policy"] == who:
+                b = e[key] // every * every
+                out[b] = out.get(b, 0) + 1
+        return {str(k): v for k, v in sorted(out.items())}
+
+    summary = {
+        "run": run,
+        "env_steps": steps["forward"] + steps["reset"],
+        "steps": steps,
+        "entries": len(entries),
+        "entries_by_policy": {w: sum(e["policy"] == w for e in entries) for w in steps},
+        "steps_in_irreversible_states": inside,
+        "every": every,
+        "entries_by_env_step": bins("env_step"),
+        "forward_entries_by_forward_step": bins("policy_step", "forward"),
+        "reset_entries_by_reset_step": bins("policy_step", "reset"),
+    }
+    print(json.dumps(summary))
+    if listing:
+        for e in entries:
+            print(json.dumps(e))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

@@ -1,0 +1,79 @@
+//! `deploy/replay_entries.py` against the run it reads: a short cliff cheetah run with two
+//! in-process actors, started 0.3 m from the edge so that its robot falls into the pit in every
+//! forward episode, read back from its checkpoint's replay.
+
+use lnt_tests::{SHORT, bin, run, scratch, stderr, stdout, summary};
+use serde_json::Value;
+
+fn script(args: &[&str]) -> std::process::Output {
+    let mut all = vec!["deploy/replay_entries.py"];
+    all.extend_from_slice(args);
+    run(std::path::Path::new("python3"), &all)
+}
+
+#[test]
+fn the_replay_tells_the_same_irreversible_entries_as_the_run() {
+    let dir = scratch("replay-entries");
+    let d = dir.to_str().unwrap();
+    let mut args = vec![
+        "train",
+        "--inline",
+        "--env",
+        "cliff_cheetah",
+        "--steps",
+        "2000",
+        "--actors",
+        "1",
+        "--seed",
+        "3",
+        "--set",
+        "task.start_x=13.7",
+    ];
+    args.extend_from_slice(SHORT);
+    args.extend_from_slice(&["--run-dir", d]);
+    let out = run(&bin("lnt-learner"), &args);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let s = summary(&dir);
+
+    let out = script(&[d, "--list", "--obs", "0", "--every", "500"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = stdout(&out);
+    let lines: Vec<Value> = text
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("a JSON line"))
+        .collect();
+    let head = &lines[0];
+    let entries = head["entries"].as_u64().unwrap();
+    assert!(
+        entries >= 1,
+        "a robot started 0.3 m from the edge never fell: {text}"
+    );
+    assert_eq!(head["entries"], s["irreversible_entries"], "{text}");
+    assert_eq!(
+        head["entries_by_policy"]["reset"], s["irreversible_entries_reset"],
+        "{text}"
+    );
+    assert_eq!(head["env_steps"], s["total_env_steps"]);
+    assert_eq!(head["steps"]["forward"], s["forward_steps"]);
+    assert_eq!(head["steps"]["reset"], s["reset_steps"]);
+    let binned: u64 = head["entries_by_env_step"]
+        .as_object()
+        .unwrap()
+        .values()
+        .map(|v| v.as_u64().unwrap())
+        .sum();
+    assert_eq!(binned, entries);
+    assert_eq!(lines.len() as u64, 1 + entries, "one line per entry");
+    for e in &lines[1..] {
+        // An entry is the step into the pit: the robot's x after it lies past the cliff at 14 m.
+        assert!(e["next_obs"][0].as_f64().unwrap() > 14.0, "{e}");
+        assert!(e["env_step"].as_u64().unwrap() < 3000, "{e}");
+    }
+
+    let out = script(&[dir.join("no-such").to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2), "{}", stdout(&out));
+    assert!(stderr(&out).contains("replay-header.bin"), "{}", stderr(&out));
+    let out = script(&[d, "--obs", "99"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(stderr(&out).contains("--obs 99"), "{}", stderr(&out));
+}
