@@ -75,6 +75,7 @@ const KEY_NEUTRAL: &[(&str, &str)] = &[
     ("reset.prior_scale", "0.0"),
     ("forward.goal_relabel", "0.0"),
     ("reset.goal_relabel", "0.0"),
+    ("lnt.reset_check", "false"),
 ];
 
 /// Settings that do not change what a run learns or measures (how often it writes its

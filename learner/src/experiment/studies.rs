@@ -283,6 +283,30 @@ pub fn studies() -> Vec<Experiment> {
             ..study()
         },
         Experiment {
+            name: "study-reset-check",
+            title: "The check judging the reset policy's actions too (lnt.reset_check), alone and with no reset reward when irreversible, on pusher",
+            claim: "Per forward step LNT's forward policy knocks pusher's puck off as often as the status quo's, and the reset policy's own falls, which the check never judges, come on top. Whether refusing the reset actions that the reset critics value below Q_min, with a hard reset at once in place of the fall, cuts the reset policy's falls, alone (its critics value a fallen puck near the start like the start) and with critics that value a fallen puck at 0 (task.irreversible_reset_reward 0, which halved the forward policy's falls at two seeds of three).",
+            // Pusher only: the task whose falls are counted against the status quo's; the two arms
+            // without the check are fig6's LNT and study-irreversible-reset's, whose runs it shares.
+            cells: {
+                let check = ["--set", "lnt.reset_check=true"];
+                let irr0 = ["--set", "task.irreversible_reset_reward=0.0"];
+                vec![
+                    with("pusher", "LNT", None, &[]),
+                    with("pusher", "reset check", None, &check),
+                    with("pusher", "no reset reward when irreversible", None, &irr0),
+                    with(
+                        "pusher",
+                        "reset check, no reset reward when irreversible",
+                        None,
+                        &[&check[..], &irr0[..]].concat(),
+                    ),
+                    status_quo("pusher"),
+                ]
+            },
+            ..study()
+        },
+        Experiment {
             name: "study-reset-ensemble",
             title: "Each reset critic on its own minibatch (reset.per_critic_batches), on cliff cheetah and pusher",
             claim: "On cliff cheetah the min of the 5 reset critics overestimated the reset return fivefold where the resets failed; whether critics that learn from different minibatches differ enough for their min to stop the forward policy where the reset policy cannot return.",

@@ -185,6 +185,7 @@ pub fn study_config(args: &Args) -> Result<StudyConfig, Failure> {
         abort_grace_steps: 0,
         // The reset episode ends on reaching the start, so an attempt begun there is over (§5).
         reset_min_steps: 0,
+        reset_check: false,
     };
     lnt.validate()?;
     Ok(StudyConfig {

@@ -57,6 +57,9 @@ pub struct TrainSummary {
     /// The part of them made while the reset policy acted.
     #[serde(default)]
     pub irreversible_entries_reset: u64,
+    /// Reset actions refused by the check, each a hard reset (`lnt.reset_check`).
+    #[serde(default)]
+    pub reset_refusals: u64,
     /// Reset attempts that reached `S_reset`.
     pub reset_success_rate: f64,
     /// The last evaluation's average reward per step.
@@ -156,6 +159,7 @@ impl TrainSummary {
             status_quo_hard_resets: n.status_quo_hard_resets,
             irreversible_entries: n.irreversible_entries,
             irreversible_entries_reset: n.irreversible_entries_reset,
+            reset_refusals: n.reset_refusals,
             reset_success_rate: n.reset_success_rate(),
             final_eval_reward: eval_history.last().map(|e| e.1),
             best_eval_reward: eval_history.iter().map(|e| e.1).reduce(f64::max),

@@ -226,6 +226,14 @@ pub struct LntConfig {
     /// states where they happen.
     #[serde(default)]
     pub reset_min_steps: u32,
+    /// Whether the abort check also judges the reset policy's actions (only in [`Mode::Lnt`],
+    /// once the check is armed). A reset action whose folded reset value is below `Q_min` is not
+    /// taken: the reset critics say that not even the reset policy gets back from where it
+    /// leads, so the attempt fails and the env is hard reset at once, before the reset policy
+    /// itself enters an irreversible state (which would end in a hard reset too). The paper
+    /// checks forward actions only (`false`).
+    #[serde(default)]
+    pub reset_check: bool,
 }
 
 impl Default for LntConfig {
@@ -245,6 +253,7 @@ impl Default for LntConfig {
             abort_log_capacity: 100_000,
             abort_grace_steps: 0,
             reset_min_steps: 0,
+            reset_check: false,
         }
     }
 }

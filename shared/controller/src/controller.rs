@@ -72,7 +72,9 @@ pub struct Transition<O, A> {
     pub truth: GroundTruth,
 }
 
-/// A forward action refused by the reset ensemble. It was never executed.
+/// An action refused by the reset ensemble: a forward action, or with
+/// [`LntConfig::reset_check`] a reset action (the tick's phase tells which). It was never
+/// executed.
 #[derive(Clone, Debug, PartialEq)]
 pub struct AbortEvent<O, A> {
     /// The state in which the action was proposed.
@@ -91,7 +93,7 @@ pub struct AbortEvent<O, A> {
 pub enum Event<O, A> {
     /// The action was executed.
     Executed(Transition<O, A>),
-    /// The forward action was aborted.
+    /// The action was refused (an early abort of a forward action, or a refused reset action).
     Aborted(AbortEvent<O, A>),
 }
 
@@ -129,6 +131,8 @@ pub enum HardResetCause {
     Episodic,
     /// The simulation broke.
     EnvBroken,
+    /// The check refused a reset action ([`LntConfig::reset_check`]).
+    ResetRefused,
 }
 
 /// What one call of [`Controller::step`] did. The bookkeeping after the decision (ends of
@@ -255,14 +259,8 @@ impl<E: Env> Controller<E> {
     ) -> Tick<E::Obs, E::Action> {
         self.counters.forward_decisions += 1;
         let action = policies.forward_action(&self.obs);
-        let checking = self.config.mode == Mode::Lnt
-            && self.config.abort_rule != AbortRule::None
-            && self.counters.env_steps() >= self.config.abort_grace_steps
-            && policies.aborts_armed();
-        if checking {
-            self.q_buf.clear();
-            policies.reset_q_values(&self.obs, &action, &mut self.q_buf);
-            let (approved, q) = self.config.abort_rule.approves(&self.q_buf, self.config.q_min);
+        if self.checking(policies) {
+            let (approved, q) = self.judge(policies, &action);
             if !approved {
                 self.counters.early_aborts += 1;
                 self.abort_log
@@ -312,6 +310,23 @@ impl<E: Env> Controller<E> {
         policies: &mut P,
     ) -> Tick<E::Obs, E::Action> {
         let action = policies.reset_action(&self.obs);
+        if self.config.reset_check && self.checking(policies) {
+            let (approved, q) = self.judge(policies, &action);
+            if !approved {
+                self.counters.reset_refusals += 1;
+                let event = Event::Aborted(AbortEvent {
+                    obs: self.obs.clone(),
+                    action,
+                    q,
+                    teach_forward: false,
+                });
+                let mut tick = self.tick(Phase::Reset, event);
+                self.counters.count_failure();
+                tick.reset_end = Some(false);
+                self.hard_reset(HardResetCause::ResetRefused, &mut tick);
+                return tick;
+            }
+        }
         let (mut transition, broken) = self.execute(Phase::Reset, action);
         self.counters.reset_steps += 1;
         let done_min = self.phase_steps >= self.config.reset_min_steps;
@@ -328,6 +343,22 @@ impl<E: Env> Controller<E> {
             self.reset_failed(&mut tick);
         }
         tick
+    }
+
+    /// Whether the abort check judges actions now: Leave No Trace with a folding rule, past the
+    /// grace steps, and armed by the policies.
+    fn checking<P: Policies<E::Obs, E::Action>>(&self, policies: &mut P) -> bool {
+        self.config.mode == Mode::Lnt
+            && self.config.abort_rule != AbortRule::None
+            && self.counters.env_steps() >= self.config.abort_grace_steps
+            && policies.aborts_armed()
+    }
+
+    /// The check's verdict on `action` in the current state, and the folded value it judged.
+    fn judge<P: Policies<E::Obs, E::Action>>(&mut self, policies: &mut P, action: &E::Action) -> (bool, f32) {
+        self.q_buf.clear();
+        policies.reset_q_values(&self.obs, action, &mut self.q_buf);
+        self.config.abort_rule.approves(&self.q_buf, self.config.q_min)
     }
 
     /// Executes `action` in the env and updates what every step updates. Returns the transition

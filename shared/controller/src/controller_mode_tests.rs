@@ -1,5 +1,6 @@
 //! The controller's modes (the status quo, forward-only, reset-only), its counterfactual count,
-//! broken simulations, refused configurations and who made an irreversible entry.
+//! broken simulations, refused configurations, who made an irreversible entry, and the check of
+//! reset actions (`reset_check`).
 
 use super::tests::*;
 use super::*;
@@ -196,4 +197,117 @@ fn irreversible_entries_are_told_apart_by_the_policy_that_made_them() {
     assert!(executed(&t).truth.irreversible, "the reset policy walked into X");
     let n = c.counters();
     assert_eq!((n.irreversible_entries, n.irreversible_entries_reset), (1, 1));
+}
+
+#[test]
+fn with_the_reset_check_a_refused_reset_action_ends_the_attempt_in_a_hard_reset() {
+    // Moving east from cell 1 would enter X; the ensemble says so for either policy's action.
+    fn q(s: usize, a: usize) -> Vec<f32> {
+        if s == 1 && a == E {
+            vec![0.1, 0.3]
+        } else {
+            vec![0.9, 0.8]
+        }
+    }
+    for reset_check in [true, false] {
+        let mut c = controller(
+            "S.X.G",
+            LntConfig {
+                reset_check,
+                ..config(10, 5)
+            },
+        );
+        // Forward: east to cell 1, then east again (aborted). Reset: east, into X.
+        let mut p = Script::new(&[E, E], &[E], q);
+        c.step(&mut p);
+        let t = c.step(&mut p);
+        assert!(matches!(t.event, Event::Aborted(_)));
+        assert_eq!(c.phase(), Phase::Reset);
+        let t = c.step(&mut p);
+        let n = *c.counters();
+        if reset_check {
+            assert_eq!(t.phase, Phase::Reset);
+            match &t.event {
+                Event::Aborted(a) => {
+                    assert_eq!((a.obs, a.action), (1, E));
+                    assert!((a.q - 0.3).abs() < 1e-6, "max rule folds to 0.3");
+                    assert!(
+                        !a.teach_forward,
+                        "a refused reset action teaches the forward agent nothing"
+                    );
+                }
+                e => panic!("expected a refused reset action, got {e:?}"),
+            }
+            assert_eq!(
+                (t.reset_end, t.hard_reset),
+                (Some(false), Some(HardResetCause::ResetRefused))
+            );
+            assert_eq!(
+                c.env().position(),
+                0,
+                "the refused action was never executed; the env was hard reset"
+            );
+            assert_eq!(c.phase(), Phase::Forward);
+            assert_eq!((n.reset_refusals, n.hard_resets, n.reset_steps), (1, 1, 0));
+            assert_eq!(
+                (n.reset_attempts, n.reset_attempts_ended, n.reset_successes),
+                (1, 1, 0)
+            );
+            assert_eq!(n.irreversible_entries, 0);
+        } else {
+            let tr = executed(&t);
+            assert_eq!(
+                (tr.phase, tr.next_obs, tr.truth.irreversible),
+                (Phase::Reset, 2, true)
+            );
+            assert_eq!((n.reset_refusals, n.hard_resets, n.reset_steps), (0, 0, 1));
+            assert_eq!((n.irreversible_entries, n.irreversible_entries_reset), (1, 1));
+        }
+    }
+}
+
+#[test]
+fn the_reset_check_waits_for_the_grace_steps_and_approves_good_reset_actions() {
+    fn q(s: usize, a: usize) -> Vec<f32> {
+        if s == 1 && a == E {
+            vec![0.1, 0.3]
+        } else {
+            vec![0.9, 0.8]
+        }
+    }
+    // Within the grace steps nothing is checked: the forward policy's east from 1 is taken too,
+    // and the reset policy's east from X is not refused.
+    let grace = LntConfig {
+        reset_check: true,
+        abort_grace_steps: 100,
+        ..config(2, 1)
+    };
+    let mut c = controller("S.X.G", grace);
+    let mut p = Script::new(&[E, E], &[E], q);
+    for _ in 0..3 {
+        c.step(&mut p);
+    }
+    assert_eq!(p.q_queries, 0);
+    assert_eq!(c.counters().reset_refusals, 0);
+    // Armed, an approved reset action is executed: west from 1 reaches the start.
+    let mut c = controller(
+        "S.X.G",
+        LntConfig {
+            reset_check: true,
+            ..config(10, 5)
+        },
+    );
+    let mut p = Script::new(&[E, E], &[W], q);
+    for _ in 0..3 {
+        c.step(&mut p);
+    }
+    let n = *c.counters();
+    assert_eq!(
+        (n.reset_refusals, n.reset_successes, n.hard_resets, n.reset_steps),
+        (0, 1, 0, 1)
+    );
+    assert_eq!(
+        p.q_queries, 3,
+        "two forward actions and one reset action were judged"
+    );
 }

@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, ZeroCopySend)]
 #[serde(default)]
-#[type_name("lnt::Counters_v5")]
+#[type_name("lnt::Counters_v6")]
 pub struct Counters {
     /// Env steps taken by the forward policy.
     pub forward_steps: u64,
@@ -69,6 +69,9 @@ pub struct Counters {
     /// that sums over actors are exact in any order (a run's totals do not depend on which
     /// actor's batch came first). Divided by `forward_steps`, the training reward per step.
     pub forward_reward_micros: i64,
+    /// Reset actions refused by the reset ensemble (`lnt.reset_check`), each ending its attempt
+    /// in a hard reset.
+    pub reset_refusals: u64,
 }
 
 /// Where a reset attempt began, as [`Counters`] tallies it.
@@ -201,6 +204,7 @@ impl Counters {
         self.irreversible_entries_reset += o.irreversible_entries_reset;
         self.reset_attempts_ended += o.reset_attempts_ended;
         self.forward_reward_micros += o.forward_reward_micros;
+        self.reset_refusals += o.reset_refusals;
     }
 
     /// Counts the forward reward `r` of one executed forward step.
