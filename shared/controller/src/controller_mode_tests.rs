@@ -199,16 +199,17 @@ fn irreversible_entries_are_told_apart_by_the_policy_that_made_them() {
     assert_eq!((n.irreversible_entries, n.irreversible_entries_reset), (1, 1));
 }
 
+/// Moving east from cell 1 would enter X; the ensemble says so for either policy's action.
+fn east_of_1_is_unsafe(s: usize, a: usize) -> Vec<f32> {
+    if s == 1 && a == E {
+        vec![0.1, 0.3]
+    } else {
+        vec![0.9, 0.8]
+    }
+}
+
 #[test]
 fn with_the_reset_check_a_refused_reset_action_ends_the_attempt_in_a_hard_reset() {
-    // Moving east from cell 1 would enter X; the ensemble says so for either policy's action.
-    fn q(s: usize, a: usize) -> Vec<f32> {
-        if s == 1 && a == E {
-            vec![0.1, 0.3]
-        } else {
-            vec![0.9, 0.8]
-        }
-    }
     for reset_check in [true, false] {
         let mut c = controller(
             "S.X.G",
@@ -218,7 +219,7 @@ fn with_the_reset_check_a_refused_reset_action_ends_the_attempt_in_a_hard_reset(
             },
         );
         // Forward: east to cell 1, then east again (aborted). Reset: east, into X.
-        let mut p = Script::new(&[E, E], &[E], q);
+        let mut p = Script::new(&[E, E], &[E], east_of_1_is_unsafe);
         c.step(&mut p);
         let t = c.step(&mut p);
         assert!(matches!(t.event, Event::Aborted(_)));
@@ -268,13 +269,6 @@ fn with_the_reset_check_a_refused_reset_action_ends_the_attempt_in_a_hard_reset(
 
 #[test]
 fn the_reset_check_waits_for_the_grace_steps_and_approves_good_reset_actions() {
-    fn q(s: usize, a: usize) -> Vec<f32> {
-        if s == 1 && a == E {
-            vec![0.1, 0.3]
-        } else {
-            vec![0.9, 0.8]
-        }
-    }
     // Within the grace steps nothing is checked: the forward policy's east from 1 is taken too,
     // and the reset policy's east from X is not refused.
     let grace = LntConfig {
@@ -283,7 +277,7 @@ fn the_reset_check_waits_for_the_grace_steps_and_approves_good_reset_actions() {
         ..config(2, 1)
     };
     let mut c = controller("S.X.G", grace);
-    let mut p = Script::new(&[E, E], &[E], q);
+    let mut p = Script::new(&[E, E], &[E], east_of_1_is_unsafe);
     for _ in 0..3 {
         c.step(&mut p);
     }
@@ -297,7 +291,7 @@ fn the_reset_check_waits_for_the_grace_steps_and_approves_good_reset_actions() {
             ..config(10, 5)
         },
     );
-    let mut p = Script::new(&[E, E], &[W], q);
+    let mut p = Script::new(&[E, E], &[W], east_of_1_is_unsafe);
     for _ in 0..3 {
         c.step(&mut p);
     }
