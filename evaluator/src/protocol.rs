@@ -5,7 +5,7 @@
 //! skill is the reset (peg insertion, §6.6) evaluates its reset policy the same way, from the
 //! task's start away from `S_reset`, scoring the reset reward ([`EvalPolicy::Reset`]).
 
-use crate::reset_check::{ResetCheck, ResetEvaluation};
+use crate::reset_eval::{ResetEvaluation, ResetEvaluator};
 use lnt_controller::Phase;
 use lnt_envs::task::{Task, TaskConfig};
 use lnt_nn::PolicyNet;
@@ -32,7 +32,7 @@ pub struct Evaluation {
     #[serde(default)]
     pub safe_reward_per_step: f64,
     /// The reset evaluation of the same snapshot, in runs that train both agents
-    /// ([`ResetCheck`]).
+    /// ([`ResetEvaluator`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub resets: Option<ResetEvaluation>,
 }
@@ -126,7 +126,7 @@ pub struct Evaluator {
     seed: u64,
     policy: EvalPolicy,
     episode_steps: usize,
-    reset_check: Option<ResetCheck>,
+    reset_eval: Option<ResetEvaluator>,
 }
 
 impl Evaluator {
@@ -149,7 +149,7 @@ impl Evaluator {
             seed,
             policy: EvalPolicy::Forward,
             episode_steps,
-            reset_check: None,
+            reset_eval: None,
         })
     }
 
@@ -170,7 +170,7 @@ impl Evaluator {
         let env = lnt_shared::tasks::make(&config.run.env, &config.eval_task(), needs_reset_reward)
             .map_err(|e| e.to_string())?;
         let episode_steps = episode_steps.unwrap_or_else(|| env.episode_steps());
-        let reset_check = ResetCheck::of_run(config, *layout, config.learner.reset_eval_attempts, seed)?;
+        let reset_eval = ResetEvaluator::of_run(config, *layout, config.learner.reset_eval_attempts, seed)?;
         Ok(Evaluator {
             env,
             layout: agent,
@@ -178,7 +178,7 @@ impl Evaluator {
             seed,
             policy,
             episode_steps,
-            reset_check,
+            reset_eval,
         })
     }
 
@@ -213,9 +213,9 @@ impl Evaluator {
         Ok(e)
     }
 
-    /// Whether the run has a reset evaluation ([`ResetCheck::of_run`]).
+    /// Whether the run has a reset evaluation ([`ResetEvaluator::of_run`]).
     pub fn has_reset_evaluation(&self) -> bool {
-        self.reset_check.is_some()
+        self.reset_eval.is_some()
     }
 
     /// The reset evaluation of `snapshot`, where the run has one, with `observe` seeing every
@@ -225,7 +225,7 @@ impl Evaluator {
         snapshot: &[f32],
         observe: impl FnMut(Phase, &TracedStep<'_>),
     ) -> Result<Option<ResetEvaluation>, String> {
-        self.reset_check
+        self.reset_eval
             .as_mut()
             .map(|c| c.run_observed(snapshot, observe))
             .transpose()

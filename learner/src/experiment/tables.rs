@@ -138,7 +138,7 @@ fn reset_table(t: &mut String, cells: &[CellRuns]) {
             train_stat(c, move |s| f(&s.reset_success_by_origin))
         };
         let with_origins = |s: &crate::train::report::TrainSummary| s.final_reset_evaluation.is_some();
-        let eval = |f: fn(&lnt_evaluator::reset_check::ResetEvaluation) -> f64| {
+        let eval = |f: fn(&lnt_evaluator::reset_eval::ResetEvaluation) -> f64| {
             train_stat(c, move |s| s.final_reset_evaluation.as_ref().map(f))
         };
         let fifth = |last: bool| {

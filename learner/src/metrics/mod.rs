@@ -5,7 +5,7 @@ pub mod recent;
 pub mod tensorboard;
 
 use lnt_evaluator::protocol::Evaluation;
-use lnt_evaluator::reset_check::ResetEvaluation;
+use lnt_evaluator::reset_eval::ResetEvaluation;
 use serde::Serialize;
 use std::fs::File;
 use std::path::Path;
@@ -75,7 +75,7 @@ pub struct MetricsRow {
     pub reset_success_irreversible: Option<f64>,
     /// The same, of the attempts an early abort began.
     pub reset_success_after_abort: Option<f64>,
-    /// The latest reset evaluation (`evaluator/src/reset_check.rs`): the fraction of its
+    /// The latest reset evaluation (`evaluator/src/reset_eval.rs`): the fraction of its
     /// attempts, from where deterministic forward episodes end, that reached `S_reset`.
     pub eval_reset_success_rate: Option<f64>,
     /// Its mean steps to reach `S_reset`, over the attempts that did.

@@ -8,7 +8,7 @@ use iceoryx2::service::Service;
 use lnt_controller::{Counters, Mode};
 use lnt_evaluator::font::ensure_font;
 use lnt_evaluator::protocol::Evaluation;
-use lnt_evaluator::reset_check::ResetEvaluation;
+use lnt_evaluator::reset_eval::ResetEvaluation;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use serde::{Deserialize, Serialize};

@@ -94,7 +94,7 @@ pub struct LearnerSection {
     pub eval_policy: EvalPolicy,
     /// Reset attempts of each reset evaluation (runs that train both agents; 0 turns it off):
     /// the deterministic reset policy from where deterministic forward episodes end
-    /// (`evaluator/src/reset_check.rs`). It does not change training.
+    /// (`evaluator/src/reset_eval.rs`). It does not change training.
     #[serde(default = "default_reset_eval_attempts")]
     pub reset_eval_attempts: u64,
     /// Seconds between checkpoints (one is also written at the end).

@@ -54,7 +54,7 @@ impl ResetEvaluation {
 }
 
 /// The reset evaluation of one run: its own env of the run's task, and its settings.
-pub struct ResetCheck {
+pub struct ResetEvaluator {
     env: Box<dyn Task>,
     layout: SnapshotLayout,
     attempts: u64,
@@ -68,7 +68,7 @@ pub struct ResetCheck {
     seed: u64,
 }
 
-impl ResetCheck {
+impl ResetEvaluator {
     /// The reset evaluation of the run `config` (of snapshot layout `layout`), `attempts`
     /// attempts from the start states `seed` draws; `Ok(None)` where it means nothing: a run
     /// that does not train both agents, or `attempts` 0. An error if the env cannot be made.
@@ -83,7 +83,7 @@ impl ResetCheck {
             return Ok(None);
         }
         let env = lnt_shared::tasks::make(&config.run.env, &config.task, true).map_err(|e| e.to_string())?;
-        Ok(Some(ResetCheck {
+        Ok(Some(ResetEvaluator {
             env,
             layout,
             attempts,
@@ -104,7 +104,7 @@ impl ResetCheck {
         self.run_observed(snapshot, |_, _| {})
     }
 
-    /// [`ResetCheck::run`], with `observe` seeing every step of both phases (the episode is
+    /// [`ResetEvaluator::run`], with `observe` seeing every step of both phases (the episode is
     /// the attempt, the reward the reset reward).
     pub fn run_observed(
         &mut self,
@@ -302,15 +302,15 @@ mod tests {
         let c = config(Mode::Lnt);
         let layout = c.snapshot_layout(12, 3);
         assert!(
-            ResetCheck::of_run(&config(Mode::StatusQuo), layout, 4, 1)
+            ResetEvaluator::of_run(&config(Mode::StatusQuo), layout, 4, 1)
                 .unwrap()
                 .is_none()
         );
-        assert!(ResetCheck::of_run(&c, layout, 0, 1).unwrap().is_none());
+        assert!(ResetEvaluator::of_run(&c, layout, 0, 1).unwrap().is_none());
         let snapshot: Vec<f32> = (0..layout.floats())
             .map(|i| ((i * 7919) % 200) as f32 / 2000.0 - 0.05)
             .collect();
-        let mut check = ResetCheck::of_run(&c, layout, 4, 1).unwrap().unwrap();
+        let mut check = ResetEvaluator::of_run(&c, layout, 4, 1).unwrap().unwrap();
         let (mut forward, mut reset) = (0, 0);
         let e = check
             .run_observed(&snapshot, |phase, _| match phase {
