@@ -285,7 +285,7 @@ pub fn studies() -> Vec<Experiment> {
         Experiment {
             name: "study-reset-check",
             title: "The check judging the reset policy's actions too (lnt.reset_check), alone and with no reset reward when irreversible, on pusher",
-            claim: "Per forward step LNT's forward policy knocks pusher's puck off as often as the status quo's, and the reset policy's own falls, which the check never judges, come on top. Whether refusing the reset actions that the reset critics value below Q_min, with a hard reset at once in place of the fall, cuts the reset policy's falls, alone (its critics value a fallen puck near the start like the start) and with critics that value a fallen puck at 0 (task.irreversible_reset_reward 0, which halved the forward policy's falls at two seeds of three).",
+            claim: "In their first 20k forward steps LNT's forward policy knocks pusher's puck off as often as the status quo's (and after them more often at three seeds of five), and the reset policy's own falls, which the check never judges, come on top. Whether refusing the reset actions that the reset critics value below Q_min, with a hard reset at once in place of the fall, cuts the reset policy's falls, alone (its critics value a fallen puck near the start like the start) and with critics that value a fallen puck at 0 (task.irreversible_reset_reward 0, which halved the forward policy's falls at two seeds of three).",
             // Pusher only: the task whose falls are counted against the status quo's; the two arms
             // without the check are fig6's LNT and study-irreversible-reset's, whose runs it shares.
             cells: {
