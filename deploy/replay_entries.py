@@ -8,7 +8,7 @@ policy's own step clock, and the steps each policy spent in irreversible states.
 --every sets the width of the clock's bins (10000 env steps). --list adds one JSON line per
 entry: its env step, the policy, that policy's steps so far, the steps into its phase, and the
 observation values named by --obs (indices into the observation; on pusher 8,9 is the puck's
-centre) before and after the step. An entry is a step whose next state is flagged irreversible
+centre) before and after the step and where its phase (forward episode or reset attempt) began. An entry is a step whose next state is flagged irreversible
 from a state that was not (the replay stores the task's ground truth as a flag). The replay must
 hold the whole run (fewer env steps than its capacity). The counts hold for any number of
 actors; the clocks are exact with one (the replay keeps the order in which the learner received
@@ -101,7 +101,7 @@ def main(argv):
         return 2
     steps = {"forward": 0, "reset": 0}
     inside = {"forward": 0, "reset": 0}
-    entries, phase_start, prev, irreversible_next = [], 0, None, set()
+    entries, phase_start, start_obs, prev, irreversible_next = [], 0, None, None, set()
     for i, fl in enumerate(flags):
         if fl & ABORT:
             continue
@@ -109,6 +109,7 @@ def main(argv):
         cont = prev is not None and list(nobs[prev]) == list(obs[i])
         if not cont or (flags[prev] & RESET_PHASE) != (fl & RESET_PHASE):
             phase_start = steps["forward"] + steps["reset"]
+            start_obs = obs[i]
         # The state acted in was irreversible if some step flagged irreversible ended in it: with
         # several actors that step need not be the record just before.
         was = tuple(obs[i]) in irreversible_next
@@ -121,6 +122,7 @@ def main(argv):
                 if picks:
                     e["obs"] = [round(obs[i][j], 4) for j in picks]
                     e["next_obs"] = [round(nobs[i][j], 4) for j in picks]
+                    e["phase_start_obs"] = [round(start_obs[j], 4) for j in picks]
                 entries.append(e)
         steps[who] += 1
         prev = i

@@ -67,6 +67,7 @@ fn the_replay_tells_the_same_irreversible_entries_as_the_run() {
     for e in &lines[1..] {
         // An entry is the step into the pit: the robot's x after it lies past the cliff at 14 m.
         assert!(e["next_obs"][0].as_f64().unwrap() > 14.0, "{e}");
+        assert_eq!(e["phase_start_obs"].as_array().map(Vec::len), Some(1), "{e}");
         assert!(e["env_step"].as_u64().unwrap() < 3000, "{e}");
     }
 
