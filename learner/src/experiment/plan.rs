@@ -76,6 +76,7 @@ const KEY_NEUTRAL: &[(&str, &str)] = &[
     ("forward.goal_relabel", "0.0"),
     ("reset.goal_relabel", "0.0"),
     ("lnt.reset_check", "false"),
+    ("lnt.reset_check_grace_steps", "0"),
 ];
 
 /// Settings that do not change what a run learns or measures (how often it writes its

@@ -294,6 +294,14 @@ pub fn studies() -> Vec<Experiment> {
                 vec![
                     with("pusher", "LNT", None, &[]),
                     with("pusher", "reset check", None, &check),
+                    // After the storm of refusals that the check of reset actions met when it
+                    // armed (8-15k steps) in the arm above.
+                    with(
+                        "pusher",
+                        "reset check from 20k steps",
+                        None,
+                        &[&check[..], &["--set", "lnt.reset_check_grace_steps=20000"]].concat(),
+                    ),
                     with("pusher", "no reset reward when irreversible", None, &irr0),
                     with(
                         "pusher",

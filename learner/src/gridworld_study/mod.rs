@@ -186,6 +186,7 @@ pub fn study_config(args: &Args) -> Result<StudyConfig, Failure> {
         // The reset episode ends on reaching the start, so an attempt begun there is over (§5).
         reset_min_steps: 0,
         reset_check: false,
+        reset_check_grace_steps: 0,
     };
     lnt.validate()?;
     Ok(StudyConfig {

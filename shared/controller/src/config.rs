@@ -234,6 +234,12 @@ pub struct LntConfig {
     /// checks forward actions only (`false`).
     #[serde(default)]
     pub reset_check: bool,
+    /// Env steps of this controller before [`LntConfig::reset_check`] starts judging reset
+    /// actions (besides the forward check's own arming). The critics that first value the start
+    /// above `Q_min` still value the reset policy's actions elsewhere below it, and a check of
+    /// them from then on refuses them in a storm of hard resets (`docs/results.md`).
+    #[serde(default)]
+    pub reset_check_grace_steps: u64,
 }
 
 impl Default for LntConfig {
@@ -254,6 +260,7 @@ impl Default for LntConfig {
             abort_grace_steps: 0,
             reset_min_steps: 0,
             reset_check: false,
+            reset_check_grace_steps: 0,
         }
     }
 }

@@ -310,7 +310,10 @@ impl<E: Env> Controller<E> {
         policies: &mut P,
     ) -> Tick<E::Obs, E::Action> {
         let action = policies.reset_action(&self.obs);
-        if self.config.reset_check && self.checking(policies) {
+        let reset_checking = self.config.reset_check
+            && self.counters.env_steps() >= self.config.reset_check_grace_steps
+            && self.checking(policies);
+        if reset_checking {
             let (approved, q) = self.judge(policies, &action);
             if !approved {
                 self.counters.reset_refusals += 1;

@@ -283,6 +283,27 @@ fn the_reset_check_waits_for_the_grace_steps_and_approves_good_reset_actions() {
     }
     assert_eq!(p.q_queries, 0);
     assert_eq!(c.counters().reset_refusals, 0);
+    // Past the forward check's grace but within the reset check's own, only forward actions are
+    // judged: the forward policy's east from 1 is refused, the reset policy's east is taken.
+    let later = LntConfig {
+        reset_check: true,
+        reset_check_grace_steps: 100,
+        ..config(10, 5)
+    };
+    let mut c = controller("S.X.G", later);
+    let mut p = Script::new(&[E, E], &[E], east_of_1_is_unsafe);
+    for _ in 0..3 {
+        c.step(&mut p);
+    }
+    let n = *c.counters();
+    assert_eq!(
+        (n.early_aborts, n.reset_refusals, n.irreversible_entries_reset),
+        (1, 0, 1)
+    );
+    assert_eq!(
+        p.q_queries, 2,
+        "the two forward actions were judged, the reset action not"
+    );
     // Armed, an approved reset action is executed: west from 1 reaches the start.
     let mut c = controller(
         "S.X.G",
