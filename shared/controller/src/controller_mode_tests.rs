@@ -267,6 +267,17 @@ fn with_the_reset_check_a_refused_reset_action_ends_the_attempt_in_a_hard_reset(
     }
 }
 
+/// Runs three decisions of the scripted policies (forward east, forward east, reset `reset`)
+/// under `config` on `S.X.G`, returning the controller and the policies.
+fn three_steps(config: LntConfig, reset: usize) -> (Controller<Gridworld>, Script) {
+    let mut c = controller("S.X.G", config);
+    let mut p = Script::new(&[E, E], &[reset], east_of_1_is_unsafe);
+    for _ in 0..3 {
+        c.step(&mut p);
+    }
+    (c, p)
+}
+
 #[test]
 fn the_reset_check_waits_for_the_grace_steps_and_approves_good_reset_actions() {
     // Within the grace steps nothing is checked: the forward policy's east from 1 is taken too,
@@ -276,11 +287,7 @@ fn the_reset_check_waits_for_the_grace_steps_and_approves_good_reset_actions() {
         abort_grace_steps: 100,
         ..config(2, 1)
     };
-    let mut c = controller("S.X.G", grace);
-    let mut p = Script::new(&[E, E], &[E], east_of_1_is_unsafe);
-    for _ in 0..3 {
-        c.step(&mut p);
-    }
+    let (c, p) = three_steps(grace, E);
     assert_eq!(p.q_queries, 0);
     assert_eq!(c.counters().reset_refusals, 0);
     // Past the forward check's grace but within the reset check's own, only forward actions are
@@ -290,11 +297,7 @@ fn the_reset_check_waits_for_the_grace_steps_and_approves_good_reset_actions() {
         reset_check_grace_steps: 100,
         ..config(10, 5)
     };
-    let mut c = controller("S.X.G", later);
-    let mut p = Script::new(&[E, E], &[E], east_of_1_is_unsafe);
-    for _ in 0..3 {
-        c.step(&mut p);
-    }
+    let (c, p) = three_steps(later, E);
     let n = *c.counters();
     assert_eq!(
         (n.early_aborts, n.reset_refusals, n.irreversible_entries_reset),
@@ -305,17 +308,11 @@ fn the_reset_check_waits_for_the_grace_steps_and_approves_good_reset_actions() {
         "the two forward actions were judged, the reset action not"
     );
     // Armed, an approved reset action is executed: west from 1 reaches the start.
-    let mut c = controller(
-        "S.X.G",
-        LntConfig {
-            reset_check: true,
-            ..config(10, 5)
-        },
-    );
-    let mut p = Script::new(&[E, E], &[W], east_of_1_is_unsafe);
-    for _ in 0..3 {
-        c.step(&mut p);
-    }
+    let armed = LntConfig {
+        reset_check: true,
+        ..config(10, 5)
+    };
+    let (c, p) = three_steps(armed, W);
     let n = *c.counters();
     assert_eq!(
         (n.reset_refusals, n.reset_successes, n.hard_resets, n.reset_steps),
