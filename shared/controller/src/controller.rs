@@ -4,7 +4,9 @@
 //! acting policy's action and, before every forward action in [`Mode::Lnt`], for the reset
 //! ensemble's Q-values of `(s, a)`; it folds them by the [`AbortRule`] and refuses the action if
 //! the result is below `Q_min` (an *early abort*: the action is never executed and the reset
-//! policy takes over). A reset attempt runs up to `T_r` steps and ends early on reaching
+//! policy takes over). With `reset_check` it judges the reset policy's actions the same way, a
+//! refused one ending the attempt in a hard reset. What a decision did is a
+//! [`Tick`]. A reset attempt runs up to `T_r` steps and ends early on reaching
 //! `S_reset = {s : r_r(s) > r_min}`; after N failed attempts (counted by the
 //! [`HardResetRule`]) the env is hard reset.
 //!
@@ -15,7 +17,8 @@
 
 use super::config::{AbortRecord, AbortRule, ConfigError, HardResetRule, LntConfig, Mode};
 use super::counters::{AbortLog, AttemptOrigin, Counters};
-use lnt_envs::env::{Env, GroundTruth};
+use super::tick::{AbortEvent, Event, ForwardEnd, ForwardEndCause, HardResetCause, Tick, Transition};
+use lnt_envs::env::Env;
 
 /// Which policy acts.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -44,112 +47,6 @@ pub trait Policies<O, A> {
     fn aborts_armed(&mut self) -> bool {
         true
     }
-}
-
-/// One executed env step, with everything either agent learns from.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Transition<O, A> {
-    /// Which policy acted.
-    pub phase: Phase,
-    /// The state the action was taken in.
-    pub obs: O,
-    /// The executed action.
-    pub action: A,
-    /// The state reached.
-    pub next_obs: O,
-    /// `r_f` of the step.
-    pub reward_forward: f32,
-    /// `r_r` of the state reached.
-    pub reward_reset: f32,
-    /// The forward task terminated here (the forward agent does not bootstrap past it).
-    pub terminated: bool,
-    /// The acting phase's episode was cut here by a limit (`T_f`, `T_r`, the env's own limit or a
-    /// broken simulation). An episode cut by an abort ends on the abort, not on a transition.
-    pub truncated: bool,
-    /// `next_obs` lies in `S_reset` (`r_r > r_min`).
-    pub in_reset_region: bool,
-    /// Ground truth of the state reached.
-    pub truth: GroundTruth,
-}
-
-/// An action refused by the reset ensemble: a forward action, or with
-/// [`LntConfig::reset_check`] a reset action (the tick's phase tells which). It was never
-/// executed.
-#[derive(Clone, Debug, PartialEq)]
-pub struct AbortEvent<O, A> {
-    /// The state in which the action was proposed.
-    pub obs: O,
-    /// The refused action.
-    pub action: A,
-    /// The folded reset Q-value that fell below `Q_min` (NaN counts as below).
-    pub q: f32,
-    /// Whether the forward agent should learn `(obs, action)` as a zero-reward terminal
-    /// ([`AbortRecord::ZeroTerminal`]). The reset agent never learns from an abort.
-    pub teach_forward: bool,
-}
-
-/// What the decision of one tick did.
-#[derive(Clone, Debug, PartialEq)]
-pub enum Event<O, A> {
-    /// The action was executed.
-    Executed(Transition<O, A>),
-    /// The action was refused (an early abort of a forward action, or a refused reset action).
-    Aborted(AbortEvent<O, A>),
-}
-
-/// Why a forward episode ended.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum ForwardEndCause {
-    /// The forward task terminated.
-    Terminated,
-    /// `T_f` steps, or the env's own limit.
-    TimeLimit,
-    /// An early abort (a truncation, for the reset agent and for every count).
-    Aborted,
-    /// The simulation broke.
-    EnvBroken,
-}
-
-/// The end of one forward episode.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct ForwardEnd {
-    /// Why it ended.
-    pub cause: ForwardEndCause,
-    /// Executed steps in it (0 if its first action was aborted).
-    pub length: u32,
-}
-
-/// Why the env was hard reset.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum HardResetCause {
-    /// N reset attempts failed ([`Mode::Lnt`]).
-    FailedResets,
-    /// After every forward episode ([`Mode::StatusQuo`]), or every reset episode
-    /// ([`Mode::ResetOnly`]).
-    Episodic,
-    /// The simulation broke.
-    EnvBroken,
-    /// The check refused a reset action ([`LntConfig::reset_check`]).
-    ResetRefused,
-}
-
-/// What one call of [`Controller::step`] did. The bookkeeping after the decision (ends of
-/// episodes, hard resets) is reported here too, in the order: forward end, reset end, hard reset.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Tick<O, A> {
-    /// The phase whose policy decided.
-    pub phase: Phase,
-    /// The decision's effect.
-    pub event: Event<O, A>,
-    /// A forward episode ended with this tick.
-    pub forward_end: Option<ForwardEnd>,
-    /// A reset attempt ended with this tick: `Some(true)` if it reached `S_reset` (possibly in 0
-    /// steps, when the forward episode ended inside `S_reset`).
-    pub reset_end: Option<bool>,
-    /// The env was hard reset at the end of this tick.
-    pub hard_reset: Option<HardResetCause>,
 }
 
 /// The Leave No Trace controller of one env.

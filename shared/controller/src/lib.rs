@@ -4,16 +4,17 @@
 //! - [`config`]: the knobs of Algorithm 1 (modes, time limits, abort rule and `Q_min`, the hard
 //!   reset rule, how the forward agent learns from an abort).
 //! - [`controller`]: Algorithm 1 as a state machine that an actor drives one decision at a time.
+//! - [`tick`]: what one decision reports (the executed step or the refused action, episode ends,
+//!   hard resets).
 //! - [`counters`]: what the controller counts (steps, hard resets, aborts, resets, the status-quo
 //!   counterfactual).
 
 pub mod config;
 pub mod controller;
 pub mod counters;
+pub mod tick;
 
 pub use config::{AbortRecord, AbortRule, ConfigError, HardResetRule, LntConfig, Mode};
-pub use controller::{
-    AbortEvent, Controller, Event, ForwardEnd, ForwardEndCause, HardResetCause, Phase, Policies, Tick,
-    Transition,
-};
+pub use controller::{Controller, Phase, Policies};
 pub use counters::{AbortLog, AttemptOrigin, Counters};
+pub use tick::{AbortEvent, Event, ForwardEnd, ForwardEndCause, HardResetCause, Tick, Transition};
