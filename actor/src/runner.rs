@@ -184,6 +184,7 @@ impl<S: Service> Actor<S> {
                         self.config.lnt.abort_rule,
                         self.config.lnt.q_min,
                         self.value_offset.clone(),
+                        self.config.lnt.fall_q_min,
                     );
                     let start = self.start.clone();
                     let p = SnapshotPolicies::new(

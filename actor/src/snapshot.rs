@@ -2,7 +2,8 @@
 //! latest one, refusing any whose layout differs from the one this actor was built for, and
 //! [`SnapshotPolicies`] are the networks built from it, which the controller asks: the forward
 //! policy and the reset policy (each with its exploration noise) and the reset agent's
-//! Q-ensemble, which approves every forward action (`docs/design/snapshot.md`).
+//! Q-ensemble, which approves every forward action, and with `lnt.fall_check` the fall agent's
+//! critics, which approve them too (`docs/design/snapshot.md`).
 //!
 //! The abort check is armed once a snapshot's ensemble deems the initial state safe: its folded
 //! `Q(s₀, π_reset(s₀)) ≥ Q_min` (the paper's safety argument starts from a safe `s₀`, App. A).
@@ -28,11 +29,14 @@ pub struct SnapshotPolicies {
     forward: PolicyNet,
     reset: PolicyNet,
     ensemble: QEnsemble,
+    /// The fall agent's critics, when the snapshot has them.
+    fall: Option<QEnsemble>,
     forward_noise: ExplorationNoise,
     reset_noise: ExplorationNoise,
     rule: AbortRule,
     q_min: f32,
     offset: Option<ValueOffset>,
+    fall_q_min: f32,
     version: u64,
     checks: u64,
     recomputed: u64,
@@ -47,13 +51,14 @@ impl SnapshotPolicies {
     /// The policies of `snapshot` (version `version`, taken after `learner_updates` updates),
     /// exploring with the given noise processes; abort checks fold by `rule` against `q_min` once
     /// armed at the initial observation `start`, the critics' values taken with `offset` (the
-    /// part a shaped reset agent's critics leave out). The agents `random_warmup` names (forward,
+    /// part a shaped reset agent's critics leave out), and the fall critics' against
+    /// `fall_q_min`. The agents `random_warmup` names (forward,
     /// reset) act uniformly at random until a snapshot of a trained learner arrives.
     pub fn new(
         layout: SnapshotLayout,
         (snapshot, version, learner_updates): (&[f32], u64, u64),
         noise: (ExplorationNoise, ExplorationNoise),
-        (rule, q_min, offset): (AbortRule, f32, Option<ValueOffset>),
+        (rule, q_min, offset, fall_q_min): (AbortRule, f32, Option<ValueOffset>, f32),
         start: Vec<f32>,
         random_warmup: (bool, bool),
     ) -> Self {
@@ -62,12 +67,14 @@ impl SnapshotPolicies {
             forward: PolicyNet::new(&layout.forward, layout.forward_actor(snapshot)),
             reset: PolicyNet::new(&layout.reset, reset_arena),
             ensemble: QEnsemble::new(&layout.reset, reset_arena).with_offset(offset.clone()),
+            fall: fall_ensemble(&layout, snapshot),
             layout,
             forward_noise: noise.0,
             reset_noise: noise.1,
             rule,
             q_min,
             offset,
+            fall_q_min,
             version,
             checks: 0,
             recomputed: 0,
@@ -107,6 +114,7 @@ impl SnapshotPolicies {
         self.forward = PolicyNet::new(&l.forward, l.forward_actor(snapshot));
         self.reset = PolicyNet::new(&l.reset, l.reset_arena(snapshot));
         self.ensemble = QEnsemble::new(&l.reset, l.reset_arena(snapshot)).with_offset(self.offset.clone());
+        self.fall = fall_ensemble(&l, snapshot);
         self.version = version;
         self.try_to_arm();
     }
@@ -165,6 +173,22 @@ impl Policies<Vec<f32>, Vec<f32>> for SnapshotPolicies {
         self.checks += 1;
         self.recomputed += u64::from(check.recomputed);
     }
+
+    fn fall_q_values(&mut self, obs: &Vec<f32>, action: &Vec<f32>, out: &mut Vec<f32>) {
+        let Some(fall) = &mut self.fall else {
+            return;
+        };
+        let _s = profile::scope("actor", "fall check");
+        let check = fall.q_values_for_abort(obs, action, self.rule, self.fall_q_min, out);
+        self.checks += 1;
+        self.recomputed += u64::from(check.recomputed);
+    }
+}
+
+/// The fall agent's critics in `snapshot`, if its layout has them.
+fn fall_ensemble(layout: &SnapshotLayout, snapshot: &[f32]) -> Option<QEnsemble> {
+    let arena = layout.fall_arena(snapshot)?;
+    layout.fall.map(|l| QEnsemble::new(&l, arena))
 }
 
 /// The latest snapshot received, copied out of shared memory.

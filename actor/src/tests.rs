@@ -234,7 +234,7 @@ fn a_random_warm_up_acts_uniformly_until_the_learner_has_trained() {
         layout,
         (&params, 1, 0),
         (noise(0), noise(1)),
-        (AbortRule::None, 0.0, None),
+        (AbortRule::None, 0.0, None, -0.5),
         vec![0.0; 3],
         (true, false),
     );

@@ -65,6 +65,14 @@ impl Minibatch {
         }
     }
 
+    /// The fall agent's rewards: `−1` where the sample is a terminal (drawn with the bootstrap
+    /// stopping at irreversible states, it enters one), 0 elsewhere.
+    pub fn fall_rewards(&mut self) {
+        for (r, b) in self.reward[..self.size].iter_mut().zip(&self.bootstrap) {
+            *r = if *b == 0.0 { -1.0 } else { 0.0 };
+        }
+    }
+
     /// Adds potential-based shaping to every reward: `r + w·(γ·Φ(s') − Φ(s))`.
     pub fn shape_rewards(&mut self, phi: impl Fn(&[f32]) -> f32, weight: f32, gamma: f32) {
         let o = self.obs_dim;
@@ -104,6 +112,16 @@ mod tests {
         };
         mb.map_rewards(|r| cfg.learning_reward(r, 0.7));
         assert_eq!(mb.reward, [0.0, 0.0, 1.0], "1 only above r_min");
+    }
+
+    #[test]
+    fn a_fall_is_worth_minus_one_and_every_other_step_nothing() {
+        let mut mb = Minibatch::new(3, 1, 1);
+        for (i, (r, bootstrap)) in [(0.9, true), (0.4, false), (0.0, true)].into_iter().enumerate() {
+            mb.set(i, &[0.0], &[0.0], r, &[0.0], bootstrap);
+        }
+        mb.fall_rewards();
+        assert_eq!(mb.reward, [0.0, -1.0, 0.0]);
     }
 
     #[test]

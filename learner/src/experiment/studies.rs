@@ -315,6 +315,28 @@ pub fn studies() -> Vec<Experiment> {
             ..study()
         },
         Experiment {
+            name: "study-fall-check",
+            title: "A check by critics of their own that learn the falls (lnt.fall_check), alone and judging the reset policy's actions too, on pusher",
+            claim: "The reset critics value a fallen puck near the start like the start, so the paper's check refuses neither policy's pushes off the table, and every change of the reset reward that valued a fall lower made the reset policy worse. Whether a second ensemble that learns only the falls (-1 on entering an irreversible state, as its end; 0 elsewhere), asked beside the reset critics, cuts the forward policy's falls while the reset policy keeps the paper's reward, and with lnt.reset_check the reset policy's falls too, each refused reset action a hard reset.",
+            // Pusher only: the task whose falls are counted against the status quo's; the arm
+            // without it is fig6's LNT, whose runs it shares.
+            cells: {
+                let fall = ["--set", "lnt.fall_check=true"];
+                vec![
+                    with("pusher", "LNT", None, &[]),
+                    with("pusher", "fall check", None, &fall),
+                    with(
+                        "pusher",
+                        "fall check of reset actions too",
+                        None,
+                        &[&fall[..], &["--set", "lnt.reset_check=true"]].concat(),
+                    ),
+                    status_quo("pusher"),
+                ]
+            },
+            ..study()
+        },
+        Experiment {
             name: "study-reset-ensemble",
             title: "Each reset critic on its own minibatch (reset.per_critic_batches), on cliff cheetah and pusher",
             claim: "On cliff cheetah the min of the 5 reset critics overestimated the reset return fivefold where the resets failed; whether critics that learn from different minibatches differ enough for their min to stop the forward policy where the reset policy cannot return.",

@@ -187,6 +187,9 @@ pub fn study_config(args: &Args) -> Result<StudyConfig, Failure> {
         reset_min_steps: 0,
         reset_check: false,
         reset_check_grace_steps: 0,
+        fall_check: false,
+        fall_q_min: -0.5,
+        fall_critics: 1,
     };
     lnt.validate()?;
     Ok(StudyConfig {

@@ -22,6 +22,8 @@ use std::path::Path;
 /// The agents' files.
 const FORWARD_FILE: &str = "forward.bin";
 const RESET_FILE: &str = "reset.bin";
+/// The fall agent's, in a checkpoint of a run with `lnt.fall_check` only.
+const FALL_FILE: &str = "fall.bin";
 /// An agent's observation statistics, in a checkpoint of an agent with `normalize_obs` only (so
 /// that checkpoints of the other runs keep their files).
 const FORWARD_OBS_FILE: &str = "forward_obs_stats.bin";
@@ -51,13 +53,15 @@ pub fn write<S: Service>(
     };
     let layout = *learner.layout();
     let (forward, reset) = learner.agents();
-    let mut snapshot = vec![0.0; layout.floats()];
-    layout.write(&forward.acting_params(), &reset.acting_params(), &mut snapshot);
+    let snapshot = learner.current_snapshot();
     let mut w = CheckpointWriter::begin(&dir).map_err(err)?;
     w.add_bytes(SNAPSHOT_FILE, &f32_bytes(&snapshot)).map_err(err)?;
     w.add_bytes(FORWARD_FILE, &encode(&forward.state())?)
         .map_err(err)?;
     w.add_bytes(RESET_FILE, &encode(&reset.state())?).map_err(err)?;
+    if let Some(fall) = learner.fall_agent() {
+        w.add_bytes(FALL_FILE, &encode(&fall.state())?).map_err(err)?;
+    }
     for (name, agent) in [(FORWARD_OBS_FILE, forward), (RESET_OBS_FILE, reset)] {
         if let Some(stats) = agent.obs_stats() {
             w.add_bytes(name, &encode(stats)?).map_err(err)?;
@@ -122,8 +126,9 @@ pub fn restore<S: Service>(checkpoint: &Checkpoint, learner: &mut Learner<S>) ->
     }
     let (obs, act) = learner.replay().dims();
     let m = &checkpoint.manifest;
+    let lists = |name: &str| checkpoint.manifest.files.iter().any(|f| f.name == name);
     let stats = |name: &str| -> Result<Option<ObsStats>, CheckpointError> {
-        if checkpoint.manifest.files.iter().any(|f| f.name == name) {
+        if lists(name) {
             decode(checkpoint, name).map(Some)
         } else {
             Ok(None)
@@ -132,6 +137,9 @@ pub fn restore<S: Service>(checkpoint: &Checkpoint, learner: &mut Learner<S>) ->
     learner.resume(Resumed {
         forward: decode::<AgentState>(checkpoint, FORWARD_FILE)?,
         reset: decode::<AgentState>(checkpoint, RESET_FILE)?,
+        fall: lists(FALL_FILE)
+            .then(|| decode(checkpoint, FALL_FILE))
+            .transpose()?,
         obs_stats: (stats(FORWARD_OBS_FILE)?, stats(RESET_OBS_FILE)?),
         replay: read_replay(checkpoint, obs, act)?,
         rng: decode(checkpoint, RNG_FILE)?,
@@ -158,6 +166,8 @@ pub struct Resumed {
     pub forward: AgentState,
     /// The reset agent.
     pub reset: AgentState,
+    /// The fall agent, in a checkpoint of a run with `lnt.fall_check`.
+    pub fall: Option<AgentState>,
     /// The forward and reset agents' observation statistics, for agents with `normalize_obs`.
     pub obs_stats: (Option<ObsStats>, Option<ObsStats>),
     /// The replay.

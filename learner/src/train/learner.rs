@@ -46,6 +46,9 @@ pub struct Learner<S: Service> {
     replay: Replay,
     forward: Trainee,
     reset: Trainee,
+    /// The fall agent, with `lnt.fall_check`: it learns beside the reset agent, update for update,
+    /// on the reset agent's kind of minibatch, and its critics judge actions for the fall check.
+    fall: Option<Trainee>,
     rng: Rng,
     schedule: UpdateSchedule,
     actors: Vec<ActorView>,
@@ -86,9 +89,20 @@ impl<S: Service> Learner<S> {
         )?;
         forward.set_profile_group("forward agent");
         reset.set_profile_group("reset agent");
+        let fall_config = config.fall_agent();
+        let fall = match &fall_config {
+            Some(c) => {
+                let mut a = agent(c, "fall", None)?;
+                a.set_profile_group("fall agent");
+                Some(a)
+            }
+            None => None,
+        };
         // The snapshot's layout is what actors and the evaluator read the arenas by.
         assert!(
-            *forward.acting_layout() == layout.forward && *reset.acting_layout() == layout.reset,
+            *forward.acting_layout() == layout.forward
+                && *reset.acting_layout() == layout.reset
+                && fall.as_ref().map(|f| *f.acting_layout()) == layout.fall,
             "the agents' networks are the snapshot layout's"
         );
         let reset_potential = config.reset_shaping_potential(probe.as_ref())?;
@@ -117,6 +131,7 @@ impl<S: Service> Learner<S> {
             replay,
             forward: Trainee::new(forward, None),
             reset: Trainee::new(reset, relabel),
+            fall: fall.map(|a| Trainee::new(a, None)),
             rng: seeding::rng(root, &["learner", "sample"], 0),
             schedule: UpdateSchedule::new(config),
             actors: vec![ActorView::default(); config.run.actors],
@@ -184,6 +199,24 @@ impl<S: Service> Learner<S> {
         (&self.forward.agent, &self.reset.agent)
     }
 
+    /// The fall agent, with `lnt.fall_check`.
+    pub fn fall_agent(&self) -> Option<&Ddpg> {
+        self.fall.as_ref().map(|t| &t.agent)
+    }
+
+    /// The current networks as a snapshot of [`Learner::layout`].
+    pub fn current_snapshot(&self) -> Vec<f32> {
+        let mut out = vec![0.0; self.layout.floats()];
+        let fall = self.fall.as_ref().map(|t| t.agent.acting_params());
+        self.layout.write(
+            &self.forward.agent.acting_params(),
+            &self.reset.agent.acting_params(),
+            fall.as_deref(),
+            &mut out,
+        );
+        out
+    }
+
     /// The update schedule.
     pub fn schedule(&self) -> &UpdateSchedule {
         &self.schedule
@@ -221,6 +254,21 @@ impl<S: Service> Learner<S> {
                 .restore(state)
                 .and_then(|()| agent.restore_obs_stats(stats))
                 .map_err(|e| CheckpointError(format!("the checkpoint's {name} agent: {e}")))?;
+        }
+        match (&mut self.fall, saved.fall) {
+            (Some(t), Some(state)) => t
+                .agent
+                .restore(state)
+                .map_err(|e| CheckpointError(format!("the checkpoint's fall agent: {e}")))?,
+            (None, None) => {}
+            (mine, _) => {
+                let e = if mine.is_some() {
+                    "the run has a fall agent (lnt.fall_check) and the checkpoint none"
+                } else {
+                    "the checkpoint has a fall agent and the run none (lnt.fall_check)"
+                };
+                return Err(CheckpointError(e.into()).into());
+            }
         }
         self.replay = saved.replay;
         self.rng = saved.rng;
@@ -403,7 +451,28 @@ impl<S: Service> Learner<S> {
         let _s = profile::scope("learner", update);
         trainee.last = Some(trainee.agent.update(&trainee.batches));
         drop(_s);
+        if phase == Phase::Reset {
+            self.update_fall()?;
+        }
         self.updated(phase)
+    }
+
+    /// One update of the fall agent, if there is one, after the reset agent's: minibatches of
+    /// every executed step, each worth `−1` where it enters an irreversible state (its end) and
+    /// 0 elsewhere.
+    fn update_fall(&mut self) -> Result<(), TrainError> {
+        let Some(fall) = &mut self.fall else {
+            return Ok(());
+        };
+        profile::timed("learner", "sample fall minibatch", || {
+            fall.sample(&self.replay, Phase::Reset, &mut self.rng)
+        })?;
+        for b in &mut fall.batches {
+            b.fall_rewards();
+        }
+        let _s = profile::scope("learner", "update fall agent");
+        fall.last = Some(fall.agent.update(&fall.batches));
+        Ok(())
     }
 
     /// Both agents' updates at once, sharing the pool's threads, so that neither agent's
@@ -418,6 +487,7 @@ impl<S: Service> Learner<S> {
         let (fs, rs) = rayon::join(|| f.agent.update(&f.batches), || r.agent.update(&r.batches));
         drop(_s);
         (f.last, r.last) = (Some(fs), Some(rs));
+        self.update_fall()?;
         self.updated(Phase::Forward)?;
         self.updated(Phase::Reset)
     }
@@ -427,11 +497,8 @@ impl<S: Service> Learner<S> {
         let _s = profile::scope("learner", "publish snapshot");
         let updates = self.forward.agent.updates() + self.reset.agent.updates();
         let steps = self.counters().env_steps();
-        let (forward, reset) = (
-            self.forward.agent.acting_params(),
-            self.reset.agent.acting_params(),
-        );
-        Ok(self.snapshots.publish(&forward, &reset, updates, steps)?)
+        let snapshot = self.current_snapshot();
+        Ok(self.snapshots.publish(&snapshot, updates, steps)?)
     }
 
     fn publish_control(&mut self) -> Result<(), TrainError> {

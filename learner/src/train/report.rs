@@ -60,6 +60,9 @@ pub struct TrainSummary {
     /// Reset actions refused by the check, each a hard reset (`lnt.reset_check`).
     #[serde(default)]
     pub reset_refusals: u64,
+    /// Actions the fall critics alone refused (`lnt.fall_check`).
+    #[serde(default)]
+    pub fall_refusals: u64,
     /// Reset attempts that reached `S_reset`.
     pub reset_success_rate: f64,
     /// The last evaluation's average reward per step.
@@ -160,6 +163,7 @@ impl TrainSummary {
             irreversible_entries: n.irreversible_entries,
             irreversible_entries_reset: n.irreversible_entries_reset,
             reset_refusals: n.reset_refusals,
+            fall_refusals: n.fall_refusals,
             reset_success_rate: n.reset_success_rate(),
             final_eval_reward: eval_history.last().map(|e| e.1),
             best_eval_reward: eval_history.iter().map(|e| e.1).reduce(f64::max),

@@ -117,10 +117,7 @@ impl Session {
             status_quo_hard_resets: n.status_quo_hard_resets,
             early_aborts: n.early_aborts,
         });
-        let (forward, reset) = learner.agents();
-        let layout = learner.layout();
-        let mut snapshot = vec![0.0; layout.floats()];
-        layout.write(&forward.acting_params(), &reset.acting_params(), &mut snapshot);
+        let snapshot = learner.current_snapshot();
         if let Some(w) = &mut self.evals {
             w.request(n.env_steps(), snapshot);
         }

@@ -1,5 +1,5 @@
 //! The snapshot publisher: the learner's side of `lnt/<run>/snapshot`. A snapshot is the forward
-//! agent's actor and the whole reset agent in one flat `[f32]` (`lnt_nn::snapshot`), published
+//! agent's actor and the whole reset agent (and fall agent) in one flat `[f32]` (`lnt_nn::snapshot`), published
 //! as the latest value every `snapshot_every` updates of the pacing agent; actors and the
 //! evaluator read the newest one whenever they look (see `docs/design/snapshot.md`).
 
@@ -60,16 +60,15 @@ impl<S: Service> SnapshotPublisher<S> {
         self.since >= self.every
     }
 
-    /// Publishes the two agents' parameter arenas as the next version. `learner_updates` and
-    /// `env_steps` go into the header.
+    /// Publishes `snapshot` (of the publisher's layout) as the next version. `learner_updates`
+    /// and `env_steps` go into the header.
     pub fn publish(
         &mut self,
-        forward: &[f32],
-        reset: &[f32],
+        snapshot: &[f32],
         learner_updates: u64,
         env_steps: u64,
     ) -> Result<(), IpcError> {
-        self.layout.write(forward, reset, &mut self.latest);
+        self.latest.copy_from_slice(snapshot);
         self.version += 1;
         self.since = 0;
         let mut sample = self

@@ -240,6 +240,30 @@ pub struct LntConfig {
     /// them from then on refuses them in a storm of hard resets (`docs/results.md`).
     #[serde(default)]
     pub reset_check_grace_steps: u64,
+    /// Whether a second ensemble, the learner's fall critics, judges the same actions as the
+    /// reset critics (the forward actions, and with [`LntConfig::reset_check`] the reset ones):
+    /// an action whose folded fall value is below [`LntConfig::fall_q_min`] is refused as the
+    /// reset critics' refusals are. The fall critics learn `−1` on entering a state the task
+    /// flags irreversible, as its end, and 0 on every other step; their value is about minus the
+    /// discounted chance of a fall even when acting to avoid one. They need no arming: fresh,
+    /// they value everything near 0 and refuse nothing. The paper has no such check (`false`).
+    #[serde(default)]
+    pub fall_check: bool,
+    /// The fall critics' threshold, in `(−1, 0)`: `−0.5` refuses an action after which even the
+    /// best avoiding policy falls within about 70 steps at γ 0.99.
+    #[serde(default = "default_fall_q_min")]
+    pub fall_q_min: f32,
+    /// Critics in the learner's fall ensemble (with [`LntConfig::fall_check`]).
+    #[serde(default = "default_fall_critics")]
+    pub fall_critics: usize,
+}
+
+fn default_fall_q_min() -> f32 {
+    -0.5
+}
+
+fn default_fall_critics() -> usize {
+    2
 }
 
 impl Default for LntConfig {
@@ -261,6 +285,9 @@ impl Default for LntConfig {
             reset_min_steps: 0,
             reset_check: false,
             reset_check_grace_steps: 0,
+            fall_check: false,
+            fall_q_min: default_fall_q_min(),
+            fall_critics: default_fall_critics(),
         }
     }
 }
@@ -304,6 +331,15 @@ impl LntConfig {
                 "reset_reward_min (r_min) must be a finite number, got {}",
                 self.reset_reward_min
             ));
+        }
+        if !(self.fall_q_min > -1.0 && self.fall_q_min < 0.0) {
+            return err(format!(
+                "fall_q_min must lie between -1 and 0 (the fall critics' values), got {}",
+                self.fall_q_min
+            ));
+        }
+        if self.fall_critics == 0 {
+            return err("fall_critics must be at least 1".into());
         }
         Ok(())
     }

@@ -5,7 +5,8 @@
 //! ensemble's Q-values of `(s, a)`; it folds them by the [`AbortRule`] and refuses the action if
 //! the result is below `Q_min` (an *early abort*: the action is never executed and the reset
 //! policy takes over). With `reset_check` it judges the reset policy's actions the same way, a
-//! refused one ending the attempt in a hard reset. What a decision did is a
+//! refused one ending the attempt in a hard reset; with `fall_check` a second ensemble, the fall
+//! critics, judges the same actions against `fall_q_min`. What a decision did is a
 //! [`Tick`]. A reset attempt runs up to `T_r` steps and ends early on reaching
 //! `S_reset = {s : r_r(s) > r_min}`; after N failed attempts (counted by the
 //! [`HardResetRule`]) the env is hard reset.
@@ -40,6 +41,11 @@ pub trait Policies<O, A> {
     /// Writes the Q-value of `(obs, action)` of every member of the reset ensemble into `out`
     /// (which the controller clears first).
     fn reset_q_values(&mut self, obs: &O, action: &A, out: &mut Vec<f32>);
+    /// Writes the Q-value of `(obs, action)` of every fall critic into `out` (asked only with
+    /// `fall_check`). Policies without fall critics write none, and an empty ensemble approves.
+    fn fall_q_values(&mut self, obs: &O, action: &A, out: &mut Vec<f32>) {
+        let _ = (obs, action, out);
+    }
     /// Whether the ensemble's values mean anything yet. Before a learned reset Q-function deems
     /// even the initial state safe (the premise of the paper's safety argument, App. A), it
     /// would refuse every action, and the reset agent would never see a transition to learn
@@ -156,8 +162,9 @@ impl<E: Env> Controller<E> {
     ) -> Tick<E::Obs, E::Action> {
         self.counters.forward_decisions += 1;
         let action = policies.forward_action(&self.obs);
-        if self.checking(policies) {
-            let (approved, q) = self.judge(policies, &action);
+        let (reset_armed, fall) = (self.checking(policies), self.fall_checking());
+        if reset_armed || fall {
+            let (approved, q) = self.judge(policies, &action, reset_armed, fall);
             if !approved {
                 self.counters.early_aborts += 1;
                 self.abort_log
@@ -207,11 +214,14 @@ impl<E: Env> Controller<E> {
         policies: &mut P,
     ) -> Tick<E::Obs, E::Action> {
         let action = policies.reset_action(&self.obs);
-        let reset_checking = self.config.reset_check
-            && self.counters.env_steps() >= self.config.reset_check_grace_steps
-            && self.checking(policies);
-        if reset_checking {
-            let (approved, q) = self.judge(policies, &action);
+        let reset_checking =
+            self.config.reset_check && self.counters.env_steps() >= self.config.reset_check_grace_steps;
+        let (reset_armed, fall) = (
+            reset_checking && self.checking(policies),
+            reset_checking && self.fall_checking(),
+        );
+        if reset_armed || fall {
+            let (approved, q) = self.judge(policies, &action, reset_armed, fall);
             if !approved {
                 self.counters.reset_refusals += 1;
                 let event = Event::Aborted(AbortEvent {
@@ -254,11 +264,41 @@ impl<E: Env> Controller<E> {
             && policies.aborts_armed()
     }
 
-    /// The check's verdict on `action` in the current state, and the folded value it judged.
-    fn judge<P: Policies<E::Obs, E::Action>>(&mut self, policies: &mut P, action: &E::Action) -> (bool, f32) {
+    /// Whether the fall critics judge actions now: Leave No Trace with a folding rule and
+    /// `fall_check`, past the grace steps (they need no arming).
+    fn fall_checking(&self) -> bool {
+        self.config.mode == Mode::Lnt
+            && self.config.fall_check
+            && self.config.abort_rule != AbortRule::None
+            && self.counters.env_steps() >= self.config.abort_grace_steps
+    }
+
+    /// The check's verdict on `action` in the current state, by the reset critics (when `reset`)
+    /// and the fall critics (when `fall`), and the reset critics' folded value (reported even
+    /// when only the fall critics judged). A refusal by the fall critics alone is counted.
+    fn judge<P: Policies<E::Obs, E::Action>>(
+        &mut self,
+        policies: &mut P,
+        action: &E::Action,
+        reset: bool,
+        fall: bool,
+    ) -> (bool, f32) {
         self.q_buf.clear();
         policies.reset_q_values(&self.obs, action, &mut self.q_buf);
-        self.config.abort_rule.approves(&self.q_buf, self.config.q_min)
+        let (by_reset, q) = self.config.abort_rule.approves(&self.q_buf, self.config.q_min);
+        let by_reset = by_reset || !reset;
+        if !fall || !by_reset {
+            return (by_reset, q);
+        }
+        self.q_buf.clear();
+        policies.fall_q_values(&self.obs, action, &mut self.q_buf);
+        let by_fall = self
+            .config
+            .abort_rule
+            .approves(&self.q_buf, self.config.fall_q_min)
+            .0;
+        self.counters.fall_refusals += u64::from(!by_fall);
+        (by_fall, q)
     }
 
     /// Executes `action` in the env and updates what every step updates. Returns the transition

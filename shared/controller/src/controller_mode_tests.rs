@@ -1,6 +1,6 @@
 //! The controller's modes (the status quo, forward-only, reset-only), its counterfactual count,
-//! broken simulations, refused configurations, who made an irreversible entry, and the check of
-//! reset actions (`reset_check`).
+//! broken simulations, refused configurations, who made an irreversible entry, the check of
+//! reset actions (`reset_check`) and the fall critics' check (`fall_check`).
 
 use super::tests::*;
 use super::*;
@@ -322,4 +322,100 @@ fn the_reset_check_waits_for_the_grace_steps_and_approves_good_reset_actions() {
         p.q_queries, 3,
         "two forward actions and one reset action were judged"
     );
+}
+
+/// The fall critics' view of `S.X.G`: east from cell 1 falls into X at once.
+fn fall_east_of_1(s: usize, a: usize) -> Vec<f32> {
+    if s == 1 && a == E {
+        vec![-0.95, -0.9]
+    } else {
+        vec![-0.1, 0.0]
+    }
+}
+
+#[test]
+fn the_fall_check_refuses_what_the_reset_critics_approve_and_needs_no_arming() {
+    for fall_check in [true, false] {
+        let mut c = controller(
+            "S.X.G",
+            LntConfig {
+                fall_check,
+                fall_q_min: -0.5,
+                ..config(10, 5)
+            },
+        );
+        // The reset critics approve everything and are not even armed.
+        let mut p = Script::new(&[E, E], &[], high);
+        (p.fall, p.armed) = (Some(fall_east_of_1 as fn(usize, usize) -> Vec<f32>), false);
+        c.step(&mut p);
+        let t = c.step(&mut p);
+        let n = *c.counters();
+        if fall_check {
+            assert!(matches!(t.event, Event::Aborted(_)), "east from 1 is refused");
+            assert_eq!(
+                (n.early_aborts, n.fall_refusals, n.irreversible_entries),
+                (1, 1, 0)
+            );
+            assert_eq!(c.phase(), Phase::Reset);
+            assert_eq!(p.fall_queries, 2, "both forward actions were judged");
+        } else {
+            assert!(executed(&t).truth.irreversible, "unchecked, east from 1 enters X");
+            assert_eq!(
+                (n.early_aborts, n.fall_refusals, p.q_queries, p.fall_queries),
+                (0, 0, 0, 0)
+            );
+        }
+    }
+}
+
+#[test]
+fn with_the_reset_check_the_fall_critics_judge_reset_actions_too() {
+    let fall = LntConfig {
+        fall_check: true,
+        reset_check: true,
+        ..config(10, 5)
+    };
+    let mut c = controller("S.X.G", fall);
+    // Forward east to 1, east again (refused by the fall critics alone), then the reset policy's
+    // east (refused too: a hard reset at once).
+    let mut p = Script::new(&[E, E], &[E], high);
+    p.fall = Some(fall_east_of_1);
+    for _ in 0..3 {
+        c.step(&mut p);
+    }
+    let n = *c.counters();
+    assert_eq!(
+        (n.early_aborts, n.reset_refusals, n.fall_refusals, n.hard_resets),
+        (1, 1, 2, 1)
+    );
+    assert_eq!((n.irreversible_entries, c.env().position()), (0, 0));
+    // The reset critics refuse first: the fall critics are not asked.
+    let mut c = controller(
+        "S.X.G",
+        LntConfig {
+            fall_check: true,
+            ..config(10, 5)
+        },
+    );
+    let mut p = Script::new(&[E, E], &[], east_of_1_is_unsafe);
+    p.fall = Some(fall_east_of_1);
+    c.step(&mut p);
+    c.step(&mut p);
+    assert_eq!((c.counters().early_aborts, c.counters().fall_refusals), (1, 0));
+    assert_eq!(
+        p.fall_queries, 1,
+        "only the approved first action went on to the fall critics"
+    );
+}
+
+#[test]
+fn a_fall_threshold_outside_the_fall_values_is_refused() {
+    for fall_q_min in [0.0, -1.0, 0.5, f32::NAN] {
+        let c = LntConfig {
+            fall_q_min,
+            ..LntConfig::default()
+        };
+        let e = c.validate().unwrap_err();
+        assert!(e.0.contains("fall_q_min"), "{e:?}");
+    }
 }

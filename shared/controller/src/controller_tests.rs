@@ -17,6 +17,11 @@ pub(super) struct Script {
     pub(super) reset: VecDeque<usize>,
     pub(super) q: fn(usize, usize) -> Vec<f32>,
     pub(super) q_queries: usize,
+    /// The fall critics' values, if the script has fall critics.
+    pub(super) fall: Option<fn(usize, usize) -> Vec<f32>>,
+    pub(super) fall_queries: usize,
+    /// What `aborts_armed` answers.
+    pub(super) armed: bool,
 }
 
 impl Script {
@@ -26,6 +31,9 @@ impl Script {
             reset: reset.iter().copied().collect(),
             q,
             q_queries: 0,
+            fall: None,
+            fall_queries: 0,
+            armed: true,
         }
     }
 }
@@ -40,6 +48,15 @@ impl Policies<usize, usize> for Script {
     fn reset_q_values(&mut self, obs: &usize, action: &usize, out: &mut Vec<f32>) {
         self.q_queries += 1;
         out.extend((self.q)(*obs, *action));
+    }
+    fn fall_q_values(&mut self, obs: &usize, action: &usize, out: &mut Vec<f32>) {
+        if let Some(fall) = self.fall {
+            self.fall_queries += 1;
+            out.extend(fall(*obs, *action));
+        }
+    }
+    fn aborts_armed(&mut self) -> bool {
+        self.armed
     }
 }
 

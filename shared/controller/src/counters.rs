@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, ZeroCopySend)]
 #[serde(default)]
-#[type_name("lnt::Counters_v6")]
+#[type_name("lnt::Counters_v7")]
 pub struct Counters {
     /// Env steps taken by the forward policy.
     pub forward_steps: u64,
@@ -72,6 +72,9 @@ pub struct Counters {
     /// Reset actions refused by the reset ensemble (`lnt.reset_check`), each ending its attempt
     /// in a hard reset.
     pub reset_refusals: u64,
+    /// Actions the fall critics refused (`lnt.fall_check`) that the reset critics approved or
+    /// did not judge: early aborts, and with `reset_check` reset refusals, of the fall check's.
+    pub fall_refusals: u64,
 }
 
 /// Where a reset attempt began, as [`Counters`] tallies it.
@@ -205,6 +208,7 @@ impl Counters {
         self.reset_attempts_ended += o.reset_attempts_ended;
         self.forward_reward_micros += o.forward_reward_micros;
         self.reset_refusals += o.reset_refusals;
+        self.fall_refusals += o.fall_refusals;
     }
 
     /// Counts the forward reward `r` of one executed forward step.

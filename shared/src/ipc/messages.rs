@@ -145,7 +145,7 @@ impl TransitionRecord {
 /// Up to [`BATCH_LEN`] transitions of one actor, with its running totals at the last of them.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, ZeroCopySend)]
-#[type_name("lnt::TransitionBatch_v6")]
+#[type_name("lnt::TransitionBatch_v7")]
 pub struct TransitionBatch {
     /// The sending actor's rank.
     pub actor: u32,

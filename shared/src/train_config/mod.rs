@@ -206,6 +206,29 @@ impl TrainConfig {
     /// The layout of the snapshots the learner publishes, for a task of `obs` × `act` dimensions.
     pub fn snapshot_layout(&self, obs: usize, act: usize) -> SnapshotLayout {
         SnapshotLayout::new(self.forward.layout(obs, act), self.reset.layout(obs, act))
+            .with_fall(self.fall_agent().map(|c| c.layout(obs, act)))
+    }
+
+    /// The fall agent, with `lnt.fall_check` in Leave No Trace: the reset agent's settings with
+    /// `lnt.fall_critics` critics, learning `−1` on entering an irreversible state, as its end,
+    /// and 0 on every other step, without any of the reset agent's changes to its reward or
+    /// inputs. Its critics are the fall check's ensemble.
+    pub fn fall_agent(&self) -> Option<DdpgConfig> {
+        (self.lnt.fall_check && self.lnt.mode == Mode::Lnt).then(|| DdpgConfig {
+            critics: self.lnt.fall_critics,
+            reward_range: (-1.0, 0.0),
+            reward_shift: 0.0,
+            reward_scale: 1.0,
+            irreversible_terminal: true,
+            success_reward: false,
+            potential_shaping: 0.0,
+            normalize_obs: false,
+            prior_units: 0,
+            prior_scale: 0.0,
+            goal_relabel: 0.0,
+            per_critic_batches: false,
+            ..self.reset.clone()
+        })
     }
 
     /// The configuration of `preset` with `overrides`, for a run named `name`; checked.
@@ -344,6 +367,12 @@ impl TrainConfig {
             return Err("manual resets need actor processes: drop --inline or --manual-resets".into());
         }
         self.lnt.validate().map_err(|e| e.to_string())?;
+        if self.lnt.mode != Mode::Lnt && (self.lnt.reset_check || self.lnt.fall_check) {
+            return Err(format!(
+                "reset_check and fall_check are options of the abort check, which mode {} does not run (mode lnt does)",
+                self.lnt.mode
+            ));
+        }
         if self.lnt.mode == Mode::ResetOnly && self.task.start != Some(Start::Away) {
             return Err("mode reset-only trains the reset policy from the task's start away from S_reset: task.start must be \"away\"".into());
         }
@@ -398,6 +427,11 @@ impl TrainConfig {
                 ("replay", footprint::replay_bytes(obs, act, capacity)),
                 ("forward agent", footprint::agent_bytes(&self.forward, obs, act)),
                 ("reset agent", footprint::agent_bytes(&self.reset, obs, act)),
+                (
+                    "fall agent",
+                    self.fall_agent()
+                        .map_or(0, |c| footprint::agent_bytes(&c, obs, act)),
+                ),
             ],
             footprint::physical_memory(),
             "replay_capacity, critics (--ensemble), hidden1 and hidden2, or batch_size",
