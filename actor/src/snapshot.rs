@@ -10,6 +10,12 @@
 //! Freshly initialized critics value everything near 0; checked before, they would refuse every
 //! forward action, the reset agent would get no transition to learn from, and the forward agent
 //! would learn only that every action at the start ends the try.
+//!
+//! The fall critics judge only while they deem the initial state safe as well (their folded value
+//! of the reset policy's action there at least `fall_q_min`), asked anew of every snapshot:
+//! critics that hold even the start for lost would refuse every action there, the forward ones
+//! and with `reset_check` the reset ones, each refusal a hard reset back to the same start, a
+//! storm of refusals without an env step.
 
 use crate::error::ActorError;
 use iceoryx2::port::subscriber::Subscriber;
@@ -31,6 +37,8 @@ pub struct SnapshotPolicies {
     ensemble: QEnsemble,
     /// The fall agent's critics, when the snapshot has them.
     fall: Option<QEnsemble>,
+    /// Whether this snapshot's fall critics deem the initial state safe (they judge only then).
+    fall_armed: bool,
     forward_noise: ExplorationNoise,
     reset_noise: ExplorationNoise,
     rule: AbortRule,
@@ -68,6 +76,7 @@ impl SnapshotPolicies {
             reset: PolicyNet::new(&layout.reset, reset_arena),
             ensemble: QEnsemble::new(&layout.reset, reset_arena).with_offset(offset.clone()),
             fall: fall_ensemble(&layout, snapshot),
+            fall_armed: false,
             layout,
             forward_noise: noise.0,
             reset_noise: noise.1,
@@ -84,7 +93,21 @@ impl SnapshotPolicies {
             untrained: learner_updates == 0,
         };
         p.try_to_arm();
+        p.arm_fall();
         p
+    }
+
+    /// Arms the fall critics if this snapshot's deem the initial state safe, else disarms them.
+    fn arm_fall(&mut self) {
+        self.fall_armed = false;
+        let Some(fall) = &mut self.fall else {
+            return;
+        };
+        let mut a = vec![0.0; self.layout.reset.dims.act];
+        self.reset.act(&self.start, &mut a);
+        let mut q = Vec::new();
+        fall.q_values_exact(&self.start, &a, &mut q);
+        self.fall_armed = self.rule.approves(&q, self.fall_q_min).0;
     }
 
     /// Arms the abort check if this snapshot's ensemble deems the initial state safe.
@@ -117,6 +140,7 @@ impl SnapshotPolicies {
         self.fall = fall_ensemble(&l, snapshot);
         self.version = version;
         self.try_to_arm();
+        self.arm_fall();
     }
 
     /// The snapshot version the policies come from.
@@ -175,7 +199,7 @@ impl Policies<Vec<f32>, Vec<f32>> for SnapshotPolicies {
     }
 
     fn fall_q_values(&mut self, obs: &Vec<f32>, action: &Vec<f32>, out: &mut Vec<f32>) {
-        let Some(fall) = &mut self.fall else {
+        let Some(fall) = self.fall.as_mut().filter(|_| self.fall_armed) else {
             return;
         };
         let _s = profile::scope("actor", "fall check");

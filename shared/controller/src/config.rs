@@ -227,7 +227,8 @@ pub struct LntConfig {
     #[serde(default)]
     pub reset_min_steps: u32,
     /// Whether the abort check also judges the reset policy's actions (only in [`Mode::Lnt`],
-    /// once the check is armed). A reset action whose folded reset value is below `Q_min` is not
+    /// once the check is armed, and not before the env's first step after a hard reset, where a
+    /// refusal would only hard reset it to the same state again). A reset action whose folded reset value is below `Q_min` is not
     /// taken: the reset critics say that not even the reset policy gets back from where it
     /// leads, so the attempt fails and the env is hard reset at once, before the reset policy
     /// itself enters an irreversible state (which would end in a hard reset too). The paper

@@ -42,7 +42,8 @@ pub trait Policies<O, A> {
     /// (which the controller clears first).
     fn reset_q_values(&mut self, obs: &O, action: &A, out: &mut Vec<f32>);
     /// Writes the Q-value of `(obs, action)` of every fall critic into `out` (asked only with
-    /// `fall_check`). Policies without fall critics write none, and an empty ensemble approves.
+    /// `fall_check`). Policies without fall critics, or whose fall critics do not judge now,
+    /// write none, and an empty ensemble approves.
     fn fall_q_values(&mut self, obs: &O, action: &A, out: &mut Vec<f32>) {
         let _ = (obs, action, out);
     }
@@ -65,6 +66,11 @@ pub struct Controller<E: Env> {
     /// `r_r` of the current state.
     reset_reward: f32,
     irreversible: bool,
+    /// Whether the env has taken no step since it was placed in its initial state (at the start
+    /// or by a hard reset). A reset action refused there would end in a hard reset back to the
+    /// same state, and the next refusal in another, without an env step: the reset check does
+    /// not judge reset actions until the env has stepped.
+    at_start: bool,
     /// Where the current reset attempt began, and whether an early abort began it.
     attempt: (AttemptOrigin, bool),
     /// Executed steps in the current forward episode or reset attempt.
@@ -109,6 +115,7 @@ impl<E: Env> Controller<E> {
             in_reset_region,
             reset_reward: start.reward_reset,
             irreversible: start.truth.irreversible,
+            at_start: true,
             attempt: (origin, false),
             phase_steps: 0,
             failed_attempts: 0,
@@ -214,8 +221,9 @@ impl<E: Env> Controller<E> {
         policies: &mut P,
     ) -> Tick<E::Obs, E::Action> {
         let action = policies.reset_action(&self.obs);
-        let reset_checking =
-            self.config.reset_check && self.counters.env_steps() >= self.config.reset_check_grace_steps;
+        let reset_checking = self.config.reset_check
+            && !self.at_start
+            && self.counters.env_steps() >= self.config.reset_check_grace_steps;
         let (reset_armed, fall) = (
             reset_checking && self.checking(policies),
             reset_checking && self.fall_checking(),
@@ -306,6 +314,7 @@ impl<E: Env> Controller<E> {
     fn execute(&mut self, phase: Phase, action: E::Action) -> (Transition<E::Obs, E::Action>, bool) {
         let step = self.env.step(&action);
         self.phase_steps += 1;
+        self.at_start = false;
         if step.truth.irreversible && !self.irreversible {
             self.counters.irreversible_entries += 1;
             self.counters.irreversible_entries_reset += u64::from(phase == Phase::Reset);
@@ -420,6 +429,7 @@ impl<E: Env> Controller<E> {
         self.in_reset_region = start.reward_reset > self.config.reset_reward_min;
         self.reset_reward = start.reward_reset;
         self.irreversible = start.truth.irreversible;
+        self.at_start = true;
         self.failed_attempts = 0;
         self.counters.hard_resets += 1;
         if cause == HardResetCause::EnvBroken {

@@ -419,3 +419,32 @@ fn a_fall_threshold_outside_the_fall_values_is_refused() {
         assert!(e.0.contains("fall_q_min"), "{e:?}");
     }
 }
+
+#[test]
+fn no_reset_action_is_judged_before_the_first_step_after_a_hard_reset() {
+    // Every action from the start falls, say the fall critics. The forward action there is
+    // refused; the reset attempt then takes one step from the start (reset_min_steps 1), which
+    // the reset check leaves alone: refused, it would hard reset the env to the same start.
+    fn all_fall_at_0(s: usize, _: usize) -> Vec<f32> {
+        if s == 0 { vec![-0.9, -0.9] } else { vec![0.0, 0.0] }
+    }
+    let c = LntConfig {
+        fall_check: true,
+        reset_check: true,
+        reset_min_steps: 1,
+        ..config(10, 5)
+    };
+    let mut c = controller("S.X.G", c);
+    let mut p = Script::new(&[E], &[E], high);
+    p.fall = Some(all_fall_at_0 as fn(usize, usize) -> Vec<f32>);
+    let t = c.step(&mut p);
+    assert!(matches!(t.event, Event::Aborted(_)));
+    let t = c.step(&mut p);
+    assert_eq!(
+        executed(&t).next_obs,
+        1,
+        "the reset action from the start was taken"
+    );
+    let n = *c.counters();
+    assert_eq!((n.fall_refusals, n.reset_refusals, n.hard_resets), (1, 0, 0));
+}

@@ -1,0 +1,91 @@
+//! The fall check (`lnt.fall_check`) end to end: cliff cheetah started 1 m from the edge, so
+//! that its robot falls into the pit within its first forward episodes and the fall critics have
+//! falls to learn from (started nearer, at 0.3 m, the critics soon hold the start itself for lost
+//! and do not judge); in process and with actor processes, its checkpoint resumed and evaluated,
+//! and refused where no abort check runs.
+
+use lnt_tests::{
+    SHORT, assert_trained, bin, deploy, refused, run, scratch, stderr, stdout, summary, train_args,
+};
+use serde_json::Value;
+
+const NEAR_THE_EDGE: &[&str] = &["--env", "cliff_cheetah", "--set", "task.start_x=13.0"];
+const FALL: &[&str] = &["--set", "lnt.fall_check=true", "--set", "lnt.reset_check=true"];
+
+/// An in-process run of `steps` near the edge with `extra`, its summary without the timings.
+fn inline_near_the_edge(tag: &str, steps: &str, extra: &[&str]) -> Value {
+    let dir = scratch(tag);
+    let mut args = vec!["train", "--inline", "--steps", steps, "--seed", "3"];
+    args.extend_from_slice(NEAR_THE_EDGE);
+    args.extend_from_slice(SHORT);
+    args.extend_from_slice(extra);
+    args.extend_from_slice(&["--run-dir", dir.to_str().unwrap()]);
+    let out = run(&bin("lnt-learner"), &args);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let mut s = summary(&dir);
+    for timing in ["wall_s", "env_steps_per_s", "updates_per_s", "actor_ipc_fraction"] {
+        s.as_object_mut().unwrap().remove(timing);
+    }
+    s
+}
+
+#[test]
+fn a_fall_checked_run_repeats_refuses_falls_resumes_and_evaluates() {
+    let a = inline_near_the_edge("fall-a", "2000", FALL);
+    let b = inline_near_the_edge("fall-b", "2000", FALL);
+    assert_eq!(a, b, "the same seed gives the same run");
+    let plain = inline_near_the_edge("fall-plain", "2000", &[]);
+    assert_eq!(plain["fall_refusals"], 0);
+    let refusals = a["fall_refusals"].as_u64().unwrap();
+    assert!(refusals > 0, "the fall critics refused nothing: {a}");
+    assert!(plain["irreversible_entries"].as_u64() > Some(0), "{plain}");
+    assert!(
+        a["irreversible_entries"].as_u64() <= plain["irreversible_entries"].as_u64(),
+        "the fall check let the robot into the pit more often: {a} {plain}"
+    );
+
+    let dir = std::env::temp_dir().join(format!("lnt-tests-{}-fall-a", std::process::id()));
+    assert!(
+        dir.join("checkpoint/fall.bin").is_file(),
+        "the checkpoint keeps the fall agent"
+    );
+    let d = dir.to_str().unwrap();
+    let resumed = run(
+        &bin("lnt-learner"),
+        &["train", "--resume", "--run-dir", d, "--steps", "2600"],
+    );
+    assert!(resumed.status.success(), "{}", stderr(&resumed));
+    let s = summary(&dir);
+    assert_eq!(s["total_env_steps"], 2600);
+    assert!(s["fall_refusals"].as_u64().unwrap() >= refusals);
+
+    let eval = deploy(&["eval", "--checkpoint", d, "--steps", "200"]);
+    assert!(eval.status.success(), "{}", stderr(&eval));
+    let line: Value = serde_json::from_str(stdout(&eval).trim()).unwrap();
+    assert_eq!(line["steps"].as_u64(), Some(200));
+}
+
+#[test]
+fn actor_processes_run_the_fall_check_and_the_status_quo_refuses_it() {
+    let dir = scratch("fall-processes");
+    let d = dir.to_str().unwrap();
+    let mut extra = vec!["--steps", "1500", "--actors", "2"];
+    extra.extend_from_slice(NEAR_THE_EDGE);
+    extra.extend_from_slice(FALL);
+    let out = deploy(&train_args(d, &extra));
+    assert!(out.status.success(), "{}", stderr(&out));
+    let s = summary(&dir);
+    assert_eq!(
+        (s["total_env_steps"].as_u64(), s["actor_processes"].as_u64()),
+        (Some(1500), Some(2)),
+        "{s}"
+    );
+    assert!(s["learner_updates"].as_u64() > Some(100), "{s}");
+    assert!(s["fall_refusals"].as_u64().is_some(), "{s}");
+
+    let sq = scratch("fall-status-quo");
+    let mut args = vec!["train", "--inline", "--mode", "status-quo", "--steps", "100"];
+    args.extend_from_slice(FALL);
+    args.extend_from_slice(&["--run-dir", sq.to_str().unwrap()]);
+    refused(&run(&bin("lnt-learner"), &args), &["fall_check", "status-quo"]);
+}
