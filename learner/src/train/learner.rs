@@ -24,7 +24,6 @@ use lnt_envs::rewards::ResetPotential;
 use lnt_nn::snapshot::SnapshotLayout;
 use lnt_seeding::{self as seeding, Rng};
 use lnt_shared::checkpoint::CheckpointError;
-use lnt_shared::ddpg_config::LrDecay;
 use lnt_shared::ipc::messages::{RunControl, TransitionBatch, TransitionRecord, flags};
 use lnt_shared::ipc::{IpcError, RunName, services};
 use lnt_shared::profile;
@@ -393,105 +392,6 @@ impl<S: Service> Learner<S> {
         Ok(took || rounds > 0)
     }
 
-    /// Sets the agent's learning rate for the step and samples its minibatches.
-    fn prepare(&mut self, phase: Phase) -> Result<(), TrainError> {
-        let trainee = match phase {
-            Phase::Forward => &self.forward,
-            Phase::Reset => &self.reset,
-        };
-        // The actors' counters are summed only for a decaying rate (the quick preset's is
-        // constant), off the update's path otherwise.
-        let decay = trainee.agent.config().lr_decay;
-        let lr_scale = (decay != LrDecay::Constant)
-            .then(|| decay.factor(self.counters().env_steps(), self.config.run.steps));
-        let trainee = match phase {
-            Phase::Forward => &mut self.forward,
-            Phase::Reset => &mut self.reset,
-        };
-        if let Some(scale) = lr_scale {
-            trainee.agent.set_lr_scale(scale);
-        }
-        let sample = match phase {
-            Phase::Forward => "sample forward minibatch",
-            Phase::Reset => "sample reset minibatch",
-        };
-        let _s = profile::scope("learner", sample);
-        trainee.sample(&self.replay, phase, &mut self.rng)?;
-        if phase == Phase::Reset && trainee.agent.config().success_reward {
-            let (c, r_min) = (trainee.agent.config(), self.config.lnt.reset_reward_min);
-            for b in &mut trainee.batches {
-                b.map_rewards(|r| c.learning_reward(r, r_min));
-            }
-        }
-        if let (Phase::Reset, Some(phi)) = (phase, &self.reset_potential) {
-            let c = trainee.agent.config();
-            let (w, gamma) = (c.potential_shaping, c.gamma);
-            for b in &mut trainee.batches {
-                b.shape_rewards(|s| phi.value(s), w, gamma);
-            }
-        }
-        Ok(())
-    }
-
-    /// Counts the update of `phase` and publishes a snapshot when one is due.
-    fn updated(&mut self, phase: Phase) -> Result<(), TrainError> {
-        self.schedule.paid(phase);
-        if phase == self.schedule.pacing() && self.snapshots.count_update() {
-            self.publish_snapshot()?;
-        }
-        Ok(())
-    }
-
-    fn update(&mut self, phase: Phase) -> Result<(), TrainError> {
-        self.prepare(phase)?;
-        let (trainee, update) = match phase {
-            Phase::Forward => (&mut self.forward, "update forward agent"),
-            Phase::Reset => (&mut self.reset, "update reset agent"),
-        };
-        let _s = profile::scope("learner", update);
-        trainee.last = Some(trainee.agent.update(&trainee.batches));
-        drop(_s);
-        if phase == Phase::Reset {
-            self.update_fall()?;
-        }
-        self.updated(phase)
-    }
-
-    /// One update of the fall agent, if there is one, after the reset agent's: minibatches of
-    /// every executed step, each worth `−1` where it enters an irreversible state (its end) and
-    /// 0 elsewhere.
-    fn update_fall(&mut self) -> Result<(), TrainError> {
-        let Some(fall) = &mut self.fall else {
-            return Ok(());
-        };
-        profile::timed("learner", "sample fall minibatch", || {
-            fall.sample(&self.replay, Phase::Reset, &mut self.rng)
-        })?;
-        for b in &mut fall.batches {
-            b.fall_rewards();
-        }
-        let _s = profile::scope("learner", "update fall agent");
-        fall.last = Some(fall.agent.update(&fall.batches));
-        Ok(())
-    }
-
-    /// Both agents' updates at once, sharing the pool's threads, so that neither agent's
-    /// critics leave a core idle (5 critics on 2 cores, say). The minibatches are drawn in the
-    /// order of two single updates, and each agent's arithmetic does not depend on the threads:
-    /// the run is the one [`Learner::update`] after [`Learner::update`] would give.
-    fn update_both(&mut self) -> Result<(), TrainError> {
-        self.prepare(Phase::Forward)?;
-        self.prepare(Phase::Reset)?;
-        let (f, r) = (&mut self.forward, &mut self.reset);
-        let _s = profile::scope("learner", "update both agents at once");
-        let (fs, rs) = rayon::join(|| f.agent.update(&f.batches), || r.agent.update(&r.batches));
-        drop(_s);
-        (f.last, r.last) = (Some(fs), Some(rs));
-        self.update_fall()?;
-        self.updated(Phase::Forward)?;
-        self.updated(Phase::Reset)
-    }
-
     /// Publishes the current networks as the next snapshot version.
     pub fn publish_snapshot(&mut self) -> Result<(), TrainError> {
         let _s = profile::scope("learner", "publish snapshot");
@@ -545,3 +445,6 @@ impl<S: Service> Learner<S> {
         self.heartbeat()
     }
 }
+
+#[path = "learner_updates.rs"]
+mod updates;
