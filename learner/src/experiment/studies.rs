@@ -331,6 +331,23 @@ pub fn studies() -> Vec<Experiment> {
                         None,
                         &[&fall[..], &["--set", "lnt.reset_check=true"]].concat(),
                     ),
+                    // After the storm of reset refusals in the arm above's first 12k steps, while
+                    // the fall critics generalize from their first falls.
+                    with(
+                        "pusher",
+                        "fall check of reset actions from 20k steps",
+                        None,
+                        &[
+                            &fall[..],
+                            &[
+                                "--set",
+                                "lnt.reset_check=true",
+                                "--set",
+                                "lnt.reset_check_grace_steps=20000",
+                            ],
+                        ]
+                        .concat(),
+                    ),
                     status_quo("pusher"),
                 ]
             },
