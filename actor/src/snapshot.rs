@@ -11,11 +11,8 @@
 //! forward action, the reset agent would get no transition to learn from, and the forward agent
 //! would learn only that every action at the start ends the try.
 //!
-//! The fall critics judge only while they deem the initial state safe as well, asked anew of
-//! every snapshot: their folded value of the fall agent's own action there (the action that
-//! avoids a fall best, as far as they know) at least `fall_q_min`. Critics that hold even the
-//! start for lost would refuse every action there, and with `reset_check` each refusal would be
-//! a hard reset back to the same start.
+//! The fall critics are not armed: fresh, they value everything near 0, above any `fall_q_min`,
+//! and they judge from the first snapshot on (`docs/design/snapshot.md`).
 
 use crate::error::ActorError;
 use iceoryx2::port::subscriber::Subscriber;
@@ -37,10 +34,6 @@ pub struct SnapshotPolicies {
     ensemble: QEnsemble,
     /// The fall agent's critics, when the snapshot has them.
     fall: Option<QEnsemble>,
-    /// Whether this snapshot's fall critics deem the initial state safe (they judge only then).
-    fall_armed: bool,
-    /// The fall agent's actor, the policy its critics' values are of.
-    fall_actor: Option<PolicyNet>,
     forward_noise: ExplorationNoise,
     reset_noise: ExplorationNoise,
     rule: AbortRule,
@@ -78,8 +71,6 @@ impl SnapshotPolicies {
             reset: PolicyNet::new(&layout.reset, reset_arena),
             ensemble: QEnsemble::new(&layout.reset, reset_arena).with_offset(offset.clone()),
             fall: fall_ensemble(&layout, snapshot),
-            fall_armed: false,
-            fall_actor: fall_actor(&layout, snapshot),
             layout,
             forward_noise: noise.0,
             reset_noise: noise.1,
@@ -96,21 +87,7 @@ impl SnapshotPolicies {
             untrained: learner_updates == 0,
         };
         p.try_to_arm();
-        p.arm_fall();
         p
-    }
-
-    /// Arms the fall critics if this snapshot's deem the initial state safe, else disarms them.
-    fn arm_fall(&mut self) {
-        self.fall_armed = false;
-        let (Some(fall), Some(actor)) = (&mut self.fall, &mut self.fall_actor) else {
-            return;
-        };
-        let mut a = vec![0.0; self.layout.reset.dims.act];
-        actor.act(&self.start, &mut a);
-        let mut q = Vec::new();
-        fall.q_values_exact(&self.start, &a, &mut q);
-        self.fall_armed = self.rule.approves(&q, self.fall_q_min).0;
     }
 
     /// Arms the abort check if this snapshot's ensemble deems the initial state safe.
@@ -141,10 +118,8 @@ impl SnapshotPolicies {
         self.reset = PolicyNet::new(&l.reset, l.reset_arena(snapshot));
         self.ensemble = QEnsemble::new(&l.reset, l.reset_arena(snapshot)).with_offset(self.offset.clone());
         self.fall = fall_ensemble(&l, snapshot);
-        self.fall_actor = fall_actor(&l, snapshot);
         self.version = version;
         self.try_to_arm();
-        self.arm_fall();
     }
 
     /// The snapshot version the policies come from.
@@ -203,7 +178,7 @@ impl Policies<Vec<f32>, Vec<f32>> for SnapshotPolicies {
     }
 
     fn fall_q_values(&mut self, obs: &Vec<f32>, action: &Vec<f32>, out: &mut Vec<f32>) {
-        let Some(fall) = self.fall.as_mut().filter(|_| self.fall_armed) else {
+        let Some(fall) = &mut self.fall else {
             return;
         };
         let _s = profile::scope("actor", "fall check");
@@ -211,12 +186,6 @@ impl Policies<Vec<f32>, Vec<f32>> for SnapshotPolicies {
         self.checks += 1;
         self.recomputed += u64::from(check.recomputed);
     }
-}
-
-/// The fall agent's actor in `snapshot`, if its layout has one.
-fn fall_actor(layout: &SnapshotLayout, snapshot: &[f32]) -> Option<PolicyNet> {
-    let arena = layout.fall_arena(snapshot)?;
-    layout.fall.map(|l| PolicyNet::new(&l, arena))
 }
 
 /// The fall agent's critics in `snapshot`, if its layout has them.

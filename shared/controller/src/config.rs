@@ -246,9 +246,8 @@ pub struct LntConfig {
     /// an action whose folded fall value is below [`LntConfig::fall_q_min`] is refused as the
     /// reset critics' refusals are. The fall critics learn `−1` on entering a state the task
     /// flags irreversible, as its end, and 0 on every other step; their value is about minus the
-    /// discounted chance of a fall even when acting to avoid one. They judge while the policies
-    /// say so (the actors': while the critics deem the start safe, from the fresh critics' first
-    /// snapshot on), not after the reset critics' arming. The paper has no such check (`false`).
+    /// discounted chance of a fall even when acting to avoid one. They need no arming: fresh,
+    /// they value everything near 0 and refuse nothing. The paper has no such check (`false`).
     #[serde(default)]
     pub fall_check: bool,
     /// The fall critics' threshold, in `(−1, 0)`: `−0.5` refuses an action after which even the

@@ -273,8 +273,7 @@ impl<E: Env> Controller<E> {
     }
 
     /// Whether the fall critics judge actions now: Leave No Trace with a folding rule and
-    /// `fall_check`, past the grace steps (not after the reset critics' arming: the policies
-    /// answer for the fall critics in `fall_q_values`).
+    /// `fall_check`, past the grace steps (they need no arming).
     fn fall_checking(&self) -> bool {
         self.config.mode == Mode::Lnt
             && self.config.fall_check
