@@ -42,8 +42,7 @@ pub trait Policies<O, A> {
     /// (which the controller clears first).
     fn reset_q_values(&mut self, obs: &O, action: &A, out: &mut Vec<f32>);
     /// Writes the Q-value of `(obs, action)` of every fall critic into `out` (asked only with
-    /// `fall_check`). Policies without fall critics, or whose fall critics do not judge now,
-    /// write none, and an empty ensemble approves.
+    /// `fall_check`). Policies without fall critics write none, and an empty ensemble approves.
     fn fall_q_values(&mut self, obs: &O, action: &A, out: &mut Vec<f32>) {
         let _ = (obs, action, out);
     }
