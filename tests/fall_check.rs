@@ -4,9 +4,7 @@
 //! and do not judge); in process and with actor processes, its checkpoint resumed and evaluated,
 //! and refused where no abort check runs.
 
-use lnt_tests::{
-    SHORT, assert_trained, bin, deploy, refused, run, scratch, stderr, stdout, summary, train_args,
-};
+use lnt_tests::{bin, deploy, inline_summary, refused, run, scratch, stderr, stdout, summary, train_args};
 use serde_json::Value;
 
 const NEAR_THE_EDGE: &[&str] = &["--env", "cliff_cheetah", "--set", "task.start_x=13.0"];
@@ -14,19 +12,9 @@ const FALL: &[&str] = &["--set", "lnt.fall_check=true", "--set", "lnt.reset_chec
 
 /// An in-process run of `steps` near the edge with `extra`, its summary without the timings.
 fn inline_near_the_edge(tag: &str, steps: &str, extra: &[&str]) -> Value {
-    let dir = scratch(tag);
-    let mut args = vec!["train", "--inline", "--steps", steps, "--seed", "3"];
-    args.extend_from_slice(NEAR_THE_EDGE);
-    args.extend_from_slice(SHORT);
-    args.extend_from_slice(extra);
-    args.extend_from_slice(&["--run-dir", dir.to_str().unwrap()]);
-    let out = run(&bin("lnt-learner"), &args);
-    assert!(out.status.success(), "{}", stderr(&out));
-    let mut s = summary(&dir);
-    for timing in ["wall_s", "env_steps_per_s", "updates_per_s", "actor_ipc_fraction"] {
-        s.as_object_mut().unwrap().remove(timing);
-    }
-    s
+    let mut head = vec!["--steps", steps, "--seed", "3"];
+    head.extend_from_slice(NEAR_THE_EDGE);
+    inline_summary(tag, &head, extra)
 }
 
 #[test]

@@ -86,6 +86,24 @@ pub const SHORT: &[&str] = &[
     "learner.eval_steps=200",
 ];
 
+/// An in-process `lnt-learner train` of `head`, the [`SHORT`] settings and `extra` in a scratch
+/// directory named `tag`; its summary without the timings (which differ between two runs).
+pub fn inline_summary(tag: &str, head: &[&str], extra: &[&str]) -> Value {
+    let dir = scratch(tag);
+    let mut args = vec!["train", "--inline"];
+    args.extend_from_slice(head);
+    args.extend_from_slice(SHORT);
+    args.extend_from_slice(extra);
+    args.extend_from_slice(&["--run-dir", dir.to_str().unwrap()]);
+    let out = run(&bin("lnt-learner"), &args);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let mut s = summary(&dir);
+    for timing in ["wall_s", "env_steps_per_s", "updates_per_s", "actor_ipc_fraction"] {
+        s.as_object_mut().unwrap().remove(timing);
+    }
+    s
+}
+
 /// The run's `summary.json`.
 pub fn summary(dir: &Path) -> Value {
     let text = std::fs::read_to_string(dir.join("summary.json")).expect("summary.json");

@@ -132,20 +132,7 @@ fn inline_summary(tag: &str, seed: &str) -> Value {
 }
 
 fn inline_summary_with(tag: &str, seed: &str, extra: &[&str]) -> Value {
-    let dir = scratch(tag);
-    let mut args = vec![
-        "train", "--inline", "--steps", "1500", "--actors", "2", "--seed", seed,
-    ];
-    args.extend_from_slice(SHORT);
-    args.extend_from_slice(extra);
-    args.extend_from_slice(&["--run-dir", dir.to_str().unwrap()]);
-    let out = run(&bin("lnt-learner"), &args);
-    assert!(out.status.success(), "{}", stderr(&out));
-    let mut s = summary(&dir);
-    for timing in ["wall_s", "env_steps_per_s", "updates_per_s", "actor_ipc_fraction"] {
-        s.as_object_mut().unwrap().remove(timing);
-    }
-    s
+    lnt_tests::inline_summary(tag, &["--steps", "1500", "--actors", "2", "--seed", seed], extra)
 }
 
 #[test]

@@ -282,6 +282,28 @@ impl DdpgConfig {
         if self.per_critic_batches { self.critics } else { 1 }
     }
 
+    /// The fall agent of a reset agent of these settings: its networks and learning settings
+    /// with `critics` critics, learning `−1` on entering an irreversible state, as its end, and
+    /// 0 on every other step (rewards in `[−1, 0]`), without any of the reset agent's changes to
+    /// its reward or inputs.
+    pub fn fall_agent(&self, critics: usize) -> Self {
+        DdpgConfig {
+            critics,
+            reward_range: (-1.0, 0.0),
+            reward_shift: 0.0,
+            reward_scale: 1.0,
+            irreversible_terminal: true,
+            success_reward: false,
+            potential_shaping: 0.0,
+            normalize_obs: false,
+            prior_units: 0,
+            prior_scale: 0.0,
+            goal_relabel: 0.0,
+            per_critic_batches: false,
+            ..self.clone()
+        }
+    }
+
     /// Checks every field, naming the first one that cannot work.
     pub fn validate(&self) -> Result<(), String> {
         let positive = |name: &str, v: f32| {

@@ -209,26 +209,12 @@ impl TrainConfig {
             .with_fall(self.fall_agent().map(|c| c.layout(obs, act)))
     }
 
-    /// The fall agent, with `lnt.fall_check` in Leave No Trace: the reset agent's settings with
-    /// `lnt.fall_critics` critics, learning `−1` on entering an irreversible state, as its end,
-    /// and 0 on every other step, without any of the reset agent's changes to its reward or
-    /// inputs. Its critics are the fall check's ensemble.
+    /// The fall agent, with `lnt.fall_check` in Leave No Trace ([`DdpgConfig::fall_agent`] of
+    /// the reset agent, with `lnt.fall_critics` critics). Its critics are the fall check's
+    /// ensemble.
     pub fn fall_agent(&self) -> Option<DdpgConfig> {
-        (self.lnt.fall_check && self.lnt.mode == Mode::Lnt).then(|| DdpgConfig {
-            critics: self.lnt.fall_critics,
-            reward_range: (-1.0, 0.0),
-            reward_shift: 0.0,
-            reward_scale: 1.0,
-            irreversible_terminal: true,
-            success_reward: false,
-            potential_shaping: 0.0,
-            normalize_obs: false,
-            prior_units: 0,
-            prior_scale: 0.0,
-            goal_relabel: 0.0,
-            per_critic_batches: false,
-            ..self.reset.clone()
-        })
+        (self.lnt.fall_check && self.lnt.mode == Mode::Lnt)
+            .then(|| self.reset.fall_agent(self.lnt.fall_critics))
     }
 
     /// The configuration of `preset` with `overrides`, for a run named `name`; checked.
