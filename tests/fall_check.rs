@@ -54,7 +54,7 @@ fn a_fall_checked_run_repeats_refuses_falls_resumes_and_evaluates() {
 }
 
 #[test]
-fn actor_processes_run_the_fall_check_and_the_status_quo_refuses_it() {
+fn actor_processes_run_the_fall_check_and_check_settings_out_of_place_are_refused() {
     let dir = scratch("fall-processes");
     let d = dir.to_str().unwrap();
     let mut extra = vec!["--steps", "1500", "--actors", "2"];
@@ -76,4 +76,23 @@ fn actor_processes_run_the_fall_check_and_the_status_quo_refuses_it() {
     args.extend_from_slice(FALL);
     args.extend_from_slice(&["--run-dir", sq.to_str().unwrap()]);
     refused(&run(&bin("lnt-learner"), &args), &["fall_check", "status-quo"]);
+    // A setting of the reset check without the check itself is refused too, by name.
+    let grace = scratch("fall-grace-alone");
+    let g = grace.to_str().unwrap();
+    let args = [
+        "train",
+        "--inline",
+        "--env",
+        "pusher",
+        "--steps",
+        "100",
+        "--set",
+        "lnt.reset_check_grace_steps=500",
+        "--run-dir",
+        g,
+    ];
+    refused(
+        &run(&bin("lnt-learner"), &args),
+        &["reset_check_grace_steps 500", "off"],
+    );
 }

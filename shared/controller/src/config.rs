@@ -342,6 +342,21 @@ impl LntConfig {
         if self.fall_critics == 0 {
             return err("fall_critics must be at least 1".into());
         }
+        // Settings of a check that is off would be ignored without a word.
+        if self.reset_check_grace_steps > 0 && !self.reset_check {
+            return err(format!(
+                "reset_check_grace_steps {} delays the reset check, which is off: set reset_check = true or drop it",
+                self.reset_check_grace_steps
+            ));
+        }
+        if !self.fall_check
+            && (self.fall_q_min != default_fall_q_min() || self.fall_critics != default_fall_critics())
+        {
+            return err(format!(
+                "fall_q_min {} and fall_critics {} are settings of the fall check, which is off: set fall_check = true or drop them",
+                self.fall_q_min, self.fall_critics
+            ));
+        }
         Ok(())
     }
 }

@@ -412,11 +412,54 @@ fn with_the_reset_check_the_fall_critics_judge_reset_actions_too() {
 fn a_fall_threshold_outside_the_fall_values_is_refused() {
     for fall_q_min in [0.0, -1.0, 0.5, f32::NAN] {
         let c = LntConfig {
+            fall_check: true,
             fall_q_min,
             ..LntConfig::default()
         };
         let e = c.validate().unwrap_err();
-        assert!(e.0.contains("fall_q_min"), "{e:?}");
+        assert!(e.0.contains("fall_q_min must lie"), "{e:?}");
+    }
+}
+
+#[test]
+fn settings_of_a_check_that_is_off_are_refused() {
+    let grace = LntConfig {
+        reset_check_grace_steps: 20_000,
+        ..LntConfig::default()
+    };
+    let e = grace.validate().unwrap_err();
+    assert!(
+        e.0.contains("reset_check_grace_steps 20000") && e.0.contains("off"),
+        "{e:?}"
+    );
+    assert!(
+        LntConfig {
+            reset_check: true,
+            ..grace
+        }
+        .validate()
+        .is_ok()
+    );
+    for fall in [
+        LntConfig {
+            fall_q_min: -0.3,
+            ..LntConfig::default()
+        },
+        LntConfig {
+            fall_critics: 5,
+            ..LntConfig::default()
+        },
+    ] {
+        let e = fall.validate().unwrap_err();
+        assert!(e.0.contains("fall check, which is off"), "{e:?}");
+        assert!(
+            LntConfig {
+                fall_check: true,
+                ..fall
+            }
+            .validate()
+            .is_ok()
+        );
     }
 }
 
