@@ -77,6 +77,7 @@ const KEY_NEUTRAL: &[(&str, &str)] = &[
     ("reset.goal_relabel", "0.0"),
     ("lnt.reset_check", "false"),
     ("lnt.reset_check_grace_steps", "0"),
+    ("lnt.reset_check_by", "\"both\""),
     ("lnt.fall_check", "false"),
     ("lnt.fall_q_min", "-0.5"),
     ("lnt.fall_critics", "2"),

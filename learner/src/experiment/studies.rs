@@ -316,12 +316,20 @@ pub fn studies() -> Vec<Experiment> {
         },
         Experiment {
             name: "study-fall-check",
-            title: "A check by critics of their own that learn the falls (lnt.fall_check), alone and judging the reset policy's actions too, on pusher; the best arm on the cliff tasks",
+            title: "A check by critics of their own that learn the falls (lnt.fall_check), alone and judging the reset policy's actions too, on pusher; the reset actions by the fall critics alone on the cliff tasks too",
             claim: "The reset critics value a fallen puck near the start like the start, so the paper's check refuses neither policy's pushes off the table, and every change of the reset reward that valued a fall lower made the reset policy worse. Whether a second ensemble that learns only the falls (-1 on entering an irreversible state, as its end; 0 elsewhere), asked beside the reset critics, cuts the forward policy's falls while the reset policy keeps the paper's reward, and with lnt.reset_check the reset policy's falls too, each refused reset action a hard reset.",
             // Every arm on pusher, the task whose falls the reset critics do not refuse; the arm
             // without it is fig6's LNT, whose runs it shares.
             cells: {
                 let fall = ["--set", "lnt.fall_check=true"];
+                let by_fall = [
+                    "--set",
+                    "lnt.fall_check=true",
+                    "--set",
+                    "lnt.reset_check=true",
+                    "--set",
+                    "lnt.reset_check_by=fall",
+                ];
                 vec![
                     with("pusher", "LNT", None, &[]),
                     with("pusher", "fall check", None, &fall),
@@ -348,27 +356,27 @@ pub fn studies() -> Vec<Experiment> {
                         ]
                         .concat(),
                     ),
+                    with(
+                        "pusher",
+                        "reset actions by the fall critics alone",
+                        None,
+                        &by_fall,
+                    ),
                     status_quo("pusher"),
                 ]
                 .into_iter()
-                // The best pusher arm on the cliff tasks, beside their fig6 cells (today's
-                // defaults: cliff cheetah's Q_min 80 and reset update rate 2).
+                // On the cliff tasks beside their fig6 cells (today's defaults: cliff
+                // cheetah's Q_min 80 and reset update rate 2), the arm that needs no grace.
+                // The grace arm's cliff cheetah runs, stopped in a storm of hard resets when the
+                // reset critics armed, are in docs/results.md.
                 .chain(["cliff_cheetah", "cliff_walker"].into_iter().flat_map(|task| {
-                    let checks = [
-                        "--set",
-                        "lnt.fall_check=true",
-                        "--set",
-                        "lnt.reset_check=true",
-                        "--set",
-                        "lnt.reset_check_grace_steps=20000",
-                    ];
                     [
                         cell(task, "LNT", None, &fig6_lnt),
                         cell(
                             task,
-                            "fall check of reset actions from 20k steps",
+                            "reset actions by the fall critics alone",
                             None,
-                            &[&fig6_lnt[..], &checks].concat(),
+                            &[&fig6_lnt[..], &by_fall].concat(),
                         ),
                         status_quo(task),
                     ]

@@ -185,11 +185,8 @@ pub fn study_config(args: &Args) -> Result<StudyConfig, Failure> {
         abort_grace_steps: 0,
         // The reset episode ends on reaching the start, so an attempt begun there is over (§5).
         reset_min_steps: 0,
-        reset_check: false,
-        reset_check_grace_steps: 0,
-        fall_check: false,
-        fall_q_min: -0.5,
-        fall_critics: 1,
+        // The paper's check: no reset check, no fall check.
+        ..LntConfig::default()
     };
     lnt.validate()?;
     Ok(StudyConfig {

@@ -188,6 +188,21 @@ pub enum AbortRecord {
     Nothing,
 }
 
+/// Which critics judge the reset policy's actions under [`LntConfig::reset_check`].
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ResetCheckBy {
+    /// The reset critics against `Q_min` (once armed) and, with the fall check, the fall
+    /// critics against `fall_q_min`.
+    #[default]
+    Both,
+    /// The fall critics alone (needs [`LntConfig::fall_check`]). When the reset critics arm,
+    /// they value the reset policy's actions away from the start below `Q_min` and refuse them
+    /// in a storm of hard resets (pusher at about 9k env steps, cliff cheetah at about 35k:
+    /// `docs/results.md`); the fall critics refuse only what they have learned leads to a fall.
+    Fall,
+}
+
 /// The knobs of Algorithm 1.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -231,8 +246,9 @@ pub struct LntConfig {
     /// refusal would only hard reset it to the same state again). A reset action whose folded reset value is below `Q_min` is not
     /// taken: the reset critics say that not even the reset policy gets back from where it
     /// leads, so the attempt fails and the env is hard reset at once, before the reset policy
-    /// itself enters an irreversible state (which would end in a hard reset too). The paper
-    /// checks forward actions only (`false`).
+    /// itself enters an irreversible state (which would end in a hard reset too); with the fall
+    /// check the fall critics judge them too, and [`LntConfig::reset_check_by`] can leave them
+    /// to the fall critics alone. The paper checks forward actions only (`false`).
     #[serde(default)]
     pub reset_check: bool,
     /// Env steps of this controller before [`LntConfig::reset_check`] starts judging reset
@@ -241,6 +257,9 @@ pub struct LntConfig {
     /// them from then on refuses them in a storm of hard resets (`docs/results.md`).
     #[serde(default)]
     pub reset_check_grace_steps: u64,
+    /// Which critics judge the reset actions under [`LntConfig::reset_check`] (default both).
+    #[serde(default)]
+    pub reset_check_by: ResetCheckBy,
     /// Whether a second ensemble, the learner's fall critics, judges the same actions as the
     /// reset critics (the forward actions, and with [`LntConfig::reset_check`] the reset ones):
     /// an action whose folded fall value is below [`LntConfig::fall_q_min`] is refused as the
@@ -286,6 +305,7 @@ impl Default for LntConfig {
             reset_min_steps: 0,
             reset_check: false,
             reset_check_grace_steps: 0,
+            reset_check_by: ResetCheckBy::Both,
             fall_check: false,
             fall_q_min: default_fall_q_min(),
             fall_critics: default_fall_critics(),
@@ -348,6 +368,11 @@ impl LntConfig {
                 "reset_check_grace_steps {} delays the reset check, which is off: set reset_check = true or drop it",
                 self.reset_check_grace_steps
             ));
+        }
+        if self.reset_check_by == ResetCheckBy::Fall && !(self.reset_check && self.fall_check) {
+            return err(
+                "reset_check_by = \"fall\" lets the fall critics alone judge the reset actions: it needs reset_check = true and fall_check = true".into(),
+            );
         }
         if !self.fall_check
             && (self.fall_q_min != default_fall_q_min() || self.fall_critics != default_fall_critics())

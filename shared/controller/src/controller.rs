@@ -16,7 +16,7 @@
 //! state); every transition keeps both rewards; nothing is averaged, so an abort on the first step
 //! gives no NaN.
 
-use super::config::{AbortRecord, AbortRule, ConfigError, HardResetRule, LntConfig, Mode};
+use super::config::{AbortRecord, AbortRule, ConfigError, HardResetRule, LntConfig, Mode, ResetCheckBy};
 use super::counters::{AbortLog, AttemptOrigin, Counters};
 use super::tick::{AbortEvent, Event, ForwardEnd, ForwardEndCause, HardResetCause, Tick, Transition};
 use lnt_envs::env::Env;
@@ -224,7 +224,7 @@ impl<E: Env> Controller<E> {
             && !self.at_start
             && self.counters.env_steps() >= self.config.reset_check_grace_steps;
         let (reset_armed, fall) = (
-            reset_checking && self.checking(policies),
+            reset_checking && self.config.reset_check_by == ResetCheckBy::Both && self.checking(policies),
             reset_checking && self.fall_checking(),
         );
         if reset_armed || fall {

@@ -409,6 +409,47 @@ fn with_the_reset_check_the_fall_critics_judge_reset_actions_too() {
 }
 
 #[test]
+fn with_reset_check_by_fall_the_fall_critics_alone_judge_reset_actions() {
+    fn no_falls(_: usize, _: usize) -> Vec<f32> {
+        vec![0.0, 0.0]
+    }
+    for by in [ResetCheckBy::Both, ResetCheckBy::Fall] {
+        let checks = LntConfig {
+            fall_check: true,
+            reset_check: true,
+            reset_check_by: by,
+            ..config(10, 5)
+        };
+        let mut c = controller("S.X.G", checks);
+        // Forward east to 1, east again (refused by the reset critics: forward actions are
+        // judged by both ensembles either way), then the reset policy's east from 1, which the
+        // reset critics value below Q_min and the fall critics as safe.
+        let mut p = Script::new(&[E, E], &[E], east_of_1_is_unsafe);
+        p.fall = Some(no_falls);
+        for _ in 0..3 {
+            c.step(&mut p);
+        }
+        let n = *c.counters();
+        let reset_judged = (n.reset_refusals, n.hard_resets, n.irreversible_entries_reset);
+        match by {
+            ResetCheckBy::Both => assert_eq!(reset_judged, (1, 1, 0), "the reset critics refuse it"),
+            ResetCheckBy::Fall => assert_eq!(reset_judged, (0, 0, 1), "taken, it enters X"),
+        }
+        assert_eq!((n.early_aborts, n.fall_refusals), (1, 0));
+    }
+    let without_falls = LntConfig {
+        reset_check: true,
+        reset_check_by: ResetCheckBy::Fall,
+        ..LntConfig::default()
+    };
+    let e = without_falls.validate().unwrap_err();
+    assert!(
+        e.0.contains("reset_check_by") && e.0.contains("fall_check = true"),
+        "{e:?}"
+    );
+}
+
+#[test]
 fn a_fall_threshold_outside_the_fall_values_is_refused() {
     for fall_q_min in [0.0, -1.0, 0.5, f32::NAN] {
         let c = LntConfig {

@@ -14,7 +14,7 @@ pub mod controller;
 pub mod counters;
 pub mod tick;
 
-pub use config::{AbortRecord, AbortRule, ConfigError, HardResetRule, LntConfig, Mode};
+pub use config::{AbortRecord, AbortRule, ConfigError, HardResetRule, LntConfig, Mode, ResetCheckBy};
 pub use controller::{Controller, Phase, Policies};
 pub use counters::{AbortLog, AttemptOrigin, Counters};
 pub use tick::{AbortEvent, Event, ForwardEnd, ForwardEndCause, HardResetCause, Tick, Transition};
