@@ -12,6 +12,7 @@ use super::catalog::{Experiment, Figure, Group, Kind, cell, status_quo};
 /// ran cliff cheetah's reset agent at the update rate 1, the default until
 /// `study-cheetah-reset-updates` made it 2 there, and keeps it unless it names a rate.
 pub fn studies() -> Vec<Experiment> {
+    const BY_FALL_LATER: &str = "reset actions by the fall critics alone from 20k steps";
     let fig6_lnt = ["--mode", "lnt", "--reset-attempts", "2"];
     let lnt_at = |task, arm: &str, value, q_min: Option<&str>, extra: &[&str]| {
         let mut flags = fig6_lnt.to_vec();
@@ -330,6 +331,7 @@ pub fn studies() -> Vec<Experiment> {
                     "--set",
                     "lnt.reset_check_by=fall",
                 ];
+                let by_fall_later = [&by_fall[..], &["--set", "lnt.reset_check_grace_steps=20000"]].concat();
                 vec![
                     with("pusher", "LNT", None, &[]),
                     with("pusher", "fall check", None, &fall),
@@ -366,21 +368,23 @@ pub fn studies() -> Vec<Experiment> {
                 ]
                 .into_iter()
                 // On the cliff tasks beside their fig6 cells (today's defaults: cliff
-                // cheetah's Q_min 80 and reset update rate 2), the arm that needs no grace.
-                // The grace arm's cliff cheetah runs, stopped in a storm of hard resets when the
-                // reset critics armed, are in docs/results.md.
+                // cheetah's Q_min 80 and reset update rate 2), then on pusher: the reset
+                // actions by the fall critics alone from 20k steps. (The arm with both
+                // ensembles from 20k steps, stopped on cliff cheetah in a storm of hard resets
+                // when the reset critics armed, is in docs/results.md.)
                 .chain(["cliff_cheetah", "cliff_walker"].into_iter().flat_map(|task| {
                     [
                         cell(task, "LNT", None, &fig6_lnt),
                         cell(
                             task,
-                            "reset actions by the fall critics alone",
+                            BY_FALL_LATER,
                             None,
-                            &[&fig6_lnt[..], &by_fall].concat(),
+                            &[&fig6_lnt[..], &by_fall_later].concat(),
                         ),
                         status_quo(task),
                     ]
                 }))
+                .chain([with("pusher", BY_FALL_LATER, None, &by_fall_later)])
                 .collect()
             },
             ..study()
