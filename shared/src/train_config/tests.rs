@@ -193,6 +193,17 @@ fn settings_reach_any_field_and_are_checked() {
     let unreachable = set(&["lnt.q_min=101"]).unwrap_err();
     assert!(unreachable.0.contains("can never be met"), "{unreachable}");
     assert!(set(&["lnt.q_min=99.5"]).is_ok());
+    let checks = [
+        "lnt.fall_check=true",
+        "lnt.reset_check=true",
+        "lnt.reset_check_by=fall",
+    ];
+    let by_fall = set(&checks).unwrap();
+    assert_eq!(by_fall.lnt.reset_check_by, lnt_controller::ResetCheckBy::Fall);
+    let back: TrainConfig = toml::from_str(&by_fall.to_toml()).unwrap();
+    assert_eq!(back.lnt.reset_check_by, lnt_controller::ResetCheckBy::Fall);
+    let alone = set(&checks[1..]).unwrap_err();
+    assert!(alone.0.contains("fall_check = true"), "{alone}");
     let huge = set(&["reset.hidden1=10000000"]).unwrap_err();
     assert!(
         huge.0.contains("GB of memory") && huge.0.contains("reset agent"),
