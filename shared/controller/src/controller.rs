@@ -456,3 +456,7 @@ mod tests;
 #[cfg(test)]
 #[path = "controller_mode_tests.rs"]
 mod mode_tests;
+
+#[cfg(test)]
+#[path = "controller_check_tests.rs"]
+mod check_tests;
