@@ -2,7 +2,7 @@
 //! that its robot falls into the pit within its first forward episodes and the fall critics have
 //! falls to learn from (started nearer, at 0.3 m, the critics soon hold the start itself for lost
 //! and do not judge); in process and with actor processes, its checkpoint resumed and evaluated,
-//! and refused where no abort check runs.
+//! and refused where no abort check runs; a check that refuses nothing leaves the run unchanged.
 
 use lnt_tests::{bin, deploy, inline_summary, refused, run, scratch, stderr, stdout, summary, train_args};
 use serde_json::Value;
@@ -51,6 +51,19 @@ fn a_fall_checked_run_repeats_refuses_falls_resumes_and_evaluates() {
     assert!(eval.status.success(), "{}", stderr(&eval));
     let line: Value = serde_json::from_str(stdout(&eval).trim()).unwrap();
     assert_eq!(line["steps"].as_u64(), Some(200));
+}
+
+#[test]
+fn a_fall_check_that_refuses_nothing_leaves_the_run_as_it_is_without_it() {
+    // The fall agent learns from its own minibatch stream: asked beside the reset critics with a
+    // threshold its fresh critics do not reach, it changes no decision, and so no draw of the
+    // forward and reset agents, no step and no evaluation.
+    let head = ["--env", "pusher", "--steps", "1500", "--seed", "4"];
+    let inert = ["--set", "lnt.fall_check=true", "--set", "lnt.fall_q_min=-0.99"];
+    let checked = inline_summary("fall-inert", &head, &inert);
+    let plain = inline_summary("fall-inert-plain", &head, &[]);
+    assert_eq!(checked["fall_refusals"], 0, "{checked}");
+    assert_eq!(checked, plain, "an inert fall check changed the run");
 }
 
 #[test]

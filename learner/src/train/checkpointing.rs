@@ -1,6 +1,6 @@
 //! Writing a training run's checkpoint (the format and the reading are in
 //! `lnt_shared::checkpoint`): the parameter snapshot the evaluator reads, both agents with their
-//! targets and optimizer moments, the replay, the learner's sampling stream, and the counters.
+//! targets and optimizer moments, the replay, the learner's sampling streams, and the counters.
 //! The replay goes in segments, of which a checkpoint writes only those that changed since the
 //! previous one ([`crate::replay::segments`]).
 
@@ -31,6 +31,8 @@ const RESET_OBS_FILE: &str = "reset_obs_stats.bin";
 /// The replay in one file, as the checkpoints of earlier builds hold it.
 const REPLAY_FILE: &str = "replay.bin";
 const RNG_FILE: &str = "rng.bin";
+/// The fall agent's minibatch stream, beside its file.
+const FALL_RNG_FILE: &str = "fall_rng.bin";
 
 fn encode<T: serde::Serialize>(value: &T) -> Result<Vec<u8>, TrainError> {
     bincode::serde::encode_to_vec(value, bincode::config::standard())
@@ -61,6 +63,9 @@ pub fn write<S: Service>(
     w.add_bytes(RESET_FILE, &encode(&reset.state())?).map_err(err)?;
     if let Some(fall) = learner.fall_agent() {
         w.add_bytes(FALL_FILE, &encode(&fall.state())?).map_err(err)?;
+    }
+    if let Some(rng) = learner.fall_rng() {
+        w.add_bytes(FALL_RNG_FILE, &encode(rng)?).map_err(err)?;
     }
     for (name, agent) in [(FORWARD_OBS_FILE, forward), (RESET_OBS_FILE, reset)] {
         if let Some(stats) = agent.obs_stats() {
@@ -143,6 +148,9 @@ pub fn restore<S: Service>(checkpoint: &Checkpoint, learner: &mut Learner<S>) ->
         obs_stats: (stats(FORWARD_OBS_FILE)?, stats(RESET_OBS_FILE)?),
         replay: read_replay(checkpoint, obs, act)?,
         rng: decode(checkpoint, RNG_FILE)?,
+        fall_rng: lists(FALL_RNG_FILE)
+            .then(|| decode(checkpoint, FALL_RNG_FILE))
+            .transpose()?,
         owed: m.owed_updates,
         per_rank: m.actor_counters.clone(),
         snapshot_version: m.snapshot_version,
@@ -174,6 +182,8 @@ pub struct Resumed {
     pub replay: Replay,
     /// The minibatch sampling stream.
     pub rng: Rng,
+    /// The fall agent's, with the fall agent.
+    pub fall_rng: Option<Rng>,
     /// The updates the forward and reset agents still owed.
     pub owed: (f64, f64),
     /// What each rank's processes took before.

@@ -48,7 +48,11 @@ pub struct Learner<S: Service> {
     /// The fall agent, with `lnt.fall_check`: it learns beside the reset agent, update for update,
     /// on the reset agent's kind of minibatch, and its critics judge actions for the fall check.
     fall: Option<Trainee>,
+    /// The forward and reset agents' minibatch stream.
     rng: Rng,
+    /// The fall agent's own minibatch stream, so that the fall check leaves the other agents'
+    /// draws, and a run whose check refuses nothing, as they are without it.
+    fall_rng: Rng,
     schedule: UpdateSchedule,
     actors: Vec<ActorView>,
     intake: Intake,
@@ -132,6 +136,7 @@ impl<S: Service> Learner<S> {
             reset: Trainee::new(reset, relabel),
             fall: fall.map(|a| Trainee::new(a, None)),
             rng: seeding::rng(root, &["learner", "sample"], 0),
+            fall_rng: seeding::rng(root, &["learner", "fall sample"], 0),
             schedule: UpdateSchedule::new(config),
             actors: vec![ActorView::default(); config.run.actors],
             intake: Intake::default(),
@@ -226,6 +231,11 @@ impl<S: Service> Learner<S> {
         &self.rng
     }
 
+    /// The fall agent's minibatch stream, in a run with a fall agent.
+    pub fn fall_rng(&self) -> Option<&Rng> {
+        self.fall.as_ref().map(|_| &self.fall_rng)
+    }
+
     /// The latest losses of the forward and reset agents.
     pub fn last_stats(&self) -> (Option<UpdateStats>, Option<UpdateStats>) {
         (self.forward.last, self.reset.last)
@@ -255,10 +265,19 @@ impl<S: Service> Learner<S> {
                 .map_err(|e| CheckpointError(format!("the checkpoint's {name} agent: {e}")))?;
         }
         match (&mut self.fall, saved.fall) {
-            (Some(t), Some(state)) => t
-                .agent
-                .restore(state)
-                .map_err(|e| CheckpointError(format!("the checkpoint's fall agent: {e}")))?,
+            (Some(t), Some(state)) => {
+                t.agent
+                    .restore(state)
+                    .map_err(|e| CheckpointError(format!("the checkpoint's fall agent: {e}")))?;
+                self.fall_rng = saved.fall_rng.ok_or_else(|| {
+                    CheckpointError(
+                        "the checkpoint's fall agent has no minibatch stream of its own (an \
+                         earlier build drew its minibatches from the other agents' stream); \
+                         start the run again"
+                            .into(),
+                    )
+                })?;
+            }
             (None, None) => {}
             (mine, _) => {
                 let e = if mine.is_some() {

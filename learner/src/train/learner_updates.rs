@@ -81,7 +81,7 @@ impl<S: Service> Learner<S> {
             return Ok(());
         };
         profile::timed("learner", "sample fall minibatch", || {
-            fall.sample(&self.replay, Phase::Reset, &mut self.rng)
+            fall.sample(&self.replay, Phase::Reset, &mut self.fall_rng)
         })?;
         for b in &mut fall.batches {
             b.fall_rewards();
