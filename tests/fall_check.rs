@@ -56,12 +56,13 @@ fn a_fall_checked_run_repeats_refuses_falls_resumes_and_evaluates() {
 #[test]
 fn a_fall_check_that_refuses_nothing_leaves_the_run_as_it_is_without_it() {
     // The fall agent learns from its own minibatch stream: asked beside the reset critics with a
-    // threshold its fresh critics do not reach, it changes no decision, and so no draw of the
+    // threshold its fresh critics do not reach (and, on pusher, where it is the default, before
+    // its reset check begins at 20k steps), it changes no decision, and so no draw of the
     // forward and reset agents, no step and no evaluation.
     let head = ["--env", "pusher", "--steps", "1500", "--seed", "4"];
-    let inert = ["--set", "lnt.fall_check=true", "--set", "lnt.fall_q_min=-0.99"];
+    let inert = ["--set", "lnt.fall_q_min=-0.99"];
     let checked = inline_summary("fall-inert", &head, &inert);
-    let plain = inline_summary("fall-inert-plain", &head, &[]);
+    let plain = inline_summary("fall-inert-plain", &head, &["--set", "lnt.fall_check=false"]);
     assert_eq!(checked["fall_refusals"], 0, "{checked}");
     assert_eq!(checked, plain, "an inert fall check changed the run");
 }
@@ -89,7 +90,8 @@ fn actor_processes_run_the_fall_check_and_check_settings_out_of_place_are_refuse
     args.extend_from_slice(FALL);
     args.extend_from_slice(&["--run-dir", sq.to_str().unwrap()]);
     refused(&run(&bin("lnt-learner"), &args), &["fall_check", "status-quo"]);
-    // A setting of the reset check without the check itself is refused too, by name.
+    // A setting of the reset check without the check itself is refused too, by name (pusher's
+    // fall check, turned off, takes its reset check with it).
     let grace = scratch("fall-grace-alone");
     let g = grace.to_str().unwrap();
     let args = [
@@ -99,6 +101,8 @@ fn actor_processes_run_the_fall_check_and_check_settings_out_of_place_are_refuse
         "pusher",
         "--steps",
         "100",
+        "--set",
+        "lnt.fall_check=false",
         "--set",
         "lnt.reset_check_grace_steps=500",
         "--run-dir",

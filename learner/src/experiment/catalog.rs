@@ -3,6 +3,8 @@
 //! preset unless it says otherwise); the runner adds `--env`, `--steps`, `--seed`, `--inline`
 //! and `--run-dir`. A gridworld cell is the flags of `deploy/lnt gridworld`.
 
+use lnt_shared::train_config::default_fall_check;
+
 /// The env steps of a training run on each task, unless `--steps` overrides them: sized so that
 /// each experiment's default seeds finish in about three hours on 2 cores.
 pub fn budget(task: &str) -> u64 {
@@ -130,13 +132,29 @@ pub(super) fn status_quo(task: &'static str) -> Cell {
     cell(task, "status quo", None, &["--mode", "status-quo"])
 }
 
+/// `flags` with the paper's abort check on a task whose default is the fall check
+/// ([`default_fall_check`]), unless they name the fall check themselves.
+pub(super) fn papers_check<'a>(task: &str, mut flags: Vec<&'a str>) -> Vec<&'a str> {
+    if default_fall_check(task) && !flags.iter().any(|f| f.starts_with("lnt.fall_check=")) {
+        flags.extend(["--set", "lnt.fall_check=false"]);
+    }
+    flags
+}
+
+/// The paper's ablations of its check (`Q_min`, the reset attempts, the reset critics): LNT
+/// arms with the paper's check on every task, pusher's default fall check left out.
 fn sweep(tasks: &[&'static str], flag: &str, values: &[&str], label: &str) -> Vec<Cell> {
     tasks
         .iter()
         .flat_map(|&task| {
             values.iter().map(move |v| {
                 let value = v.parse().expect("a sweep's values are numbers");
-                lnt(task, &format!("{label} {v}"), Some(value), &[flag, v])
+                lnt(
+                    task,
+                    &format!("{label} {v}"),
+                    Some(value),
+                    &papers_check(task, vec![flag, v]),
+                )
             })
         })
         .collect()
@@ -353,8 +371,11 @@ mod tests {
         assert_eq!(fig7.cells.len(), 6);
         let c = &fig7.cells[2];
         assert_eq!((c.task, c.value), ("pusher", Some(80.0)));
-        assert_eq!(c.flags, ["--mode", "lnt", "--q-min", "80"]);
+        // The paper's check on pusher, whose default is the fall check; as it is elsewhere.
+        let papers = ["--mode", "lnt", "--q-min", "80", "--set", "lnt.fall_check=false"];
+        assert_eq!(c.flags, papers);
         assert_eq!(fig7.cells[3].task, "cliff_cheetah");
+        assert_eq!(fig7.cells[5].flags, papers[..4]);
         assert!(c.arm_trains_reset());
     }
 

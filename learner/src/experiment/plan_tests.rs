@@ -21,10 +21,9 @@ fn runs_that_resolve_alike_are_shared_and_seeds_differ() {
     keys.dedup();
     assert_eq!(keys.len(), runs.len());
     let r = &runs[0];
-    assert!(
-        r.command()
-            .starts_with("deploy/lnt train --env pusher --mode lnt --q-min 10 --steps 5000 --seed 0")
-    );
+    assert!(r.command().starts_with(
+        "deploy/lnt train --env pusher --mode lnt --q-min 10 --set lnt.fall_check=false --steps 5000 --seed 0"
+    ));
 }
 
 #[test]
@@ -69,11 +68,12 @@ fn studies_share_the_figures_runs_where_their_settings_are_the_papers() {
         ],
         "the option studies ran at Q_min 10"
     );
-    // w 0 is the default: the study's cell resolves to fig6's LNT run.
+    // Pusher's default is the fall check, which the option studies ran without: fig6's LNT
+    // run is its own, and the studies' share the paper's check (w 0 is shaping's default).
+    assert_eq!(used_by("fig6 pusher LNT seed 0"), ["fig6"]);
     assert_eq!(
-        used_by("fig6 pusher LNT seed 0"),
+        used_by("study-shaping pusher w 0 seed 0"),
         [
-            "fig6",
             "study-shaping",
             "study-q-min",
             "study-reset-ensemble",
@@ -99,8 +99,9 @@ fn studies_share_the_figures_runs_where_their_settings_are_the_papers() {
     // fig6: 6 cells; study-shaping adds w 30 and 100 on 2 tasks; the cheetah study 2 arms
     // and its LNT at Q_min 10; the Q_min study 40 on cheetah, walker and pusher; the ensemble
     // study one arm on 2 tasks; the noise, update and success-reward studies one arm each on
-    // 3 tasks; study-q-min's 80 on cheetah, no longer fig6's run.
-    assert_eq!(runs.len(), 6 + 4 + 3 + 3 + 2 + 3 + 3 + 3 + 1);
+    // 3 tasks; study-q-min's 80 on cheetah, no longer fig6's run; the studies' pusher LNT with
+    // the paper's check, no longer fig6's run either.
+    assert_eq!(runs.len(), 6 + 4 + 3 + 3 + 2 + 3 + 3 + 3 + 1 + 1);
 }
 
 #[test]
@@ -134,7 +135,8 @@ fn key_of(flags: &[&str]) -> String {
 
 #[test]
 fn a_new_setting_at_its_neutral_default_keeps_the_stored_runs_keys() {
-    // fig6's pusher LNT run of seed 0, as stored in docs/experiments/runs: a setting added
+    // Pusher's LNT run of seed 0 with the paper's check (fig8's N = 2, fig6's before pusher's
+    // default became the fall check), as stored in docs/experiments/runs: a setting added
     // without its KEY_NEUTRAL entry would give every stored run a new key, and the runner
     // would train them all again.
     let flags = [
@@ -150,7 +152,10 @@ fn a_new_setting_at_its_neutral_default_keeps_the_stored_runs_keys() {
         "0",
         "--inline",
     ];
-    assert_eq!(key_of(&flags), "d264b3adc0e6482d");
+    let papers = [&flags[..], &["--set", "lnt.fall_check=false"]].concat();
+    assert_eq!(key_of(&papers), "d264b3adc0e6482d");
+    // At pusher's defaults: study-fall-check's arm with the fall critics alone from 20k steps.
+    assert_eq!(key_of(&flags), "d2bf0b81557b39b3");
 }
 
 #[test]

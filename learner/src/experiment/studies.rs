@@ -1,7 +1,7 @@
 //! The studies of the catalog: options of this implementation for the reset policy, each
 //! against the paper's arm of Fig. 6 (LNT, two reset attempts) and run over seeds like a figure.
 
-use super::catalog::{Experiment, Figure, Group, Kind, cell, status_quo};
+use super::catalog::{Experiment, Figure, Group, Kind, cell, papers_check, status_quo};
 
 /// The studies of options for the reset policy, each against the paper's arm of Fig. 6 (LNT,
 /// two reset attempts), whose runs they share. What each found is in `docs/experiments.md`.
@@ -10,7 +10,9 @@ use super::catalog::{Experiment, Figure, Group, Kind, cell, status_quo};
 /// their runs); cliff cheetah's default is now 80 (`study-q-min`). The Q_min study names its
 /// values, and `study-cheetah-budget` takes Fig. 6's arms as they are. Likewise every study
 /// ran cliff cheetah's reset agent at the update rate 1, the default until
-/// `study-cheetah-reset-updates` made it 2 there, and keeps it unless it names a rate.
+/// `study-cheetah-reset-updates` made it 2 there, and keeps it unless it names a rate. And every
+/// study ran pusher without the fall check, its default since `study-fall-check`, and keeps the
+/// paper's check unless it names `lnt.fall_check`.
 pub fn studies() -> Vec<Experiment> {
     const BY_FALL_LATER: &str = "reset actions by the fall critics alone from 20k steps";
     let fig6_lnt = ["--mode", "lnt", "--reset-attempts", "2"];
@@ -24,7 +26,7 @@ pub fn studies() -> Vec<Experiment> {
             flags.extend(["--set", "reset.update_scale=1"]);
         }
         flags.extend_from_slice(extra);
-        cell(task, arm, value, &flags)
+        cell(task, arm, value, &papers_check(task, flags))
     };
     let with = |task, arm: &str, value, extra: &[&str]| lnt_at(task, arm, value, Some("10"), extra);
     // One option's arm beside fig6's LNT and the status quo, on the three tasks of fig6.
@@ -254,8 +256,13 @@ pub fn studies() -> Vec<Experiment> {
             claim: "At fig6's 60k steps pusher's reset policy resets mostly from where an abort stopped the forward policy, and its hard resets per 10k steps do not fall over the run; the paper's budgets were about 1M steps. Whether with 200k the reset policy learns to bring the puck back from where forward episodes end, the hard resets per 10k fall late in the run, and the forward reward and the pucks off the table come nearer the status quo's; and with one reset attempt (the paper's §6.4: 64% fewer hard resets than the status quo), whose forward episodes begin from a hard reset whenever the attempt fails.",
             steps: Some(200_000),
             cells: vec![
-                cell("pusher", "LNT", None, &fig6_lnt),
-                cell("pusher", "LNT, one attempt", None, &["--mode", "lnt"]),
+                cell("pusher", "LNT", None, &papers_check("pusher", fig6_lnt.to_vec())),
+                cell(
+                    "pusher",
+                    "LNT, one attempt",
+                    None,
+                    &papers_check("pusher", vec!["--mode", "lnt"]),
+                ),
                 status_quo("pusher"),
             ],
             ..study()
@@ -322,15 +329,28 @@ pub fn studies() -> Vec<Experiment> {
             // Every arm on pusher, the task whose falls the reset critics do not refuse; the arm
             // without it is fig6's LNT, whose runs it shares.
             cells: {
-                let fall = ["--set", "lnt.fall_check=true"];
-                let by_fall = [
+                // Each arm spells out the check's settings from the paper's check (pusher's
+                // default is now this study's arm with the fall critics alone from 20k steps).
+                let fall = [
+                    "--set",
+                    "lnt.reset_check=false",
+                    "--set",
+                    "lnt.reset_check_by=both",
+                    "--set",
+                    "lnt.reset_check_grace_steps=0",
                     "--set",
                     "lnt.fall_check=true",
-                    "--set",
-                    "lnt.reset_check=true",
-                    "--set",
-                    "lnt.reset_check_by=fall",
                 ];
+                let by_fall = [
+                    &fall[..],
+                    &[
+                        "--set",
+                        "lnt.reset_check=true",
+                        "--set",
+                        "lnt.reset_check_by=fall",
+                    ],
+                ]
+                .concat();
                 let by_fall_later = [&by_fall[..], &["--set", "lnt.reset_check_grace_steps=20000"]].concat();
                 vec![
                     with("pusher", "LNT", None, &[]),

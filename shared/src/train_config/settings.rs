@@ -2,6 +2,7 @@
 //! TOML, each read back and checked.
 
 use super::{ConfigError, TrainConfig};
+use lnt_controller::LntConfig;
 use serde::Deserialize;
 
 impl TrainConfig {
@@ -55,7 +56,34 @@ impl TrainConfig {
             config = TrainConfig::deserialize(value.clone())
                 .map_err(|e: toml::de::Error| format!("--set {s}: {}", e.message()))?;
         }
+        let named: Vec<&str> = settings
+            .iter()
+            .filter_map(|s| s.split_once('=').map(|(k, _)| k.trim()))
+            .collect();
+        config.follow_switches(self, &named);
         config.validate_text()?;
         Ok(config)
+    }
+
+    /// Where the settings turn off a switch of the abort check that `before` had on (the fall
+    /// check of pusher's quick preset, or its reset check), the settings that only serve it and
+    /// that were not `named` return to their defaults: `lnt.fall_check=false` alone gives the
+    /// paper's check, not a reset check left judging by critics that are gone.
+    fn follow_switches(&mut self, before: &TrainConfig, named: &[&str]) {
+        let off = LntConfig::default();
+        let unnamed = |key: &str| !named.contains(&key);
+        let l = &mut self.lnt;
+        let fall_off = before.lnt.fall_check && !l.fall_check;
+        if fall_off && unnamed("lnt.reset_check") {
+            l.reset_check = off.reset_check;
+        }
+        if fall_off || (before.lnt.reset_check && !l.reset_check) {
+            if unnamed("lnt.reset_check_by") {
+                l.reset_check_by = off.reset_check_by;
+            }
+            if unnamed("lnt.reset_check_grace_steps") {
+                l.reset_check_grace_steps = off.reset_check_grace_steps;
+            }
+        }
     }
 }

@@ -33,3 +33,22 @@ pub fn default_reset_update_scale(env: &str, quick: bool) -> f64 {
         1.0
     }
 }
+
+/// Whether a task's Leave No Trace runs of the quick preset check actions with a fall agent
+/// (`lnt.fall_check`) whose critics alone also judge the reset policy's actions once
+/// [`FALL_RESET_CHECK_GRACE_STEPS`] env steps have passed (`lnt.reset_check`,
+/// `lnt.reset_check_by = "fall"`): on pusher only.
+///
+/// Measured over 5 seeds on pusher (`study-fall-check`, `docs/results.md`): the pucks off the
+/// table fell from 25 to 15 in median at about Fig. 6's hard resets and a higher reward. On cliff
+/// cheetah and cliff walker LNT's runs fall into the pit so rarely that the fall critics refused
+/// next to nothing, and the check only cost its updates; on ball in cup and peg insertion
+/// nothing is irreversible.
+pub fn default_fall_check(env: &str) -> bool {
+    env == lnt_envs::pusher::NAME
+}
+
+/// The env steps before the default fall check judges reset actions: refused from the start,
+/// the reset actions of pusher's first steps end in a storm of hard resets (the fall critics,
+/// having seen a few falls, refuse near everything).
+pub const FALL_RESET_CHECK_GRACE_STEPS: u64 = 20_000;

@@ -202,7 +202,7 @@ fn settings_reach_any_field_and_are_checked() {
     assert_eq!(by_fall.lnt.reset_check_by, lnt_controller::ResetCheckBy::Fall);
     let back: TrainConfig = toml::from_str(&by_fall.to_toml()).unwrap();
     assert_eq!(back.lnt.reset_check_by, lnt_controller::ResetCheckBy::Fall);
-    let alone = set(&checks[1..]).unwrap_err();
+    let alone = set(&["lnt.fall_check=false", checks[1], checks[2]]).unwrap_err();
     assert!(alone.0.contains("fall_check = true"), "{alone}");
     let huge = set(&["reset.hidden1=10000000"]).unwrap_err();
     assert!(
@@ -317,4 +317,93 @@ fn cliff_cheetahs_reset_agent_updates_once_per_env_step_where_it_learns() {
     };
     let c = TrainConfig::resolve(Preset::Quick, &sq, "t").unwrap();
     assert_eq!(c.reset.update_scale, 1.0);
+}
+
+#[test]
+fn pushers_quick_lnt_runs_check_with_fall_critics_and_turning_the_check_off_gives_the_papers() {
+    let resolve = |preset, env: &str, mode| {
+        let o = Overrides {
+            env: Some(env.into()),
+            mode: Some(mode),
+            ..Overrides::default()
+        };
+        TrainConfig::resolve(preset, &o, "t").unwrap()
+    };
+    let pusher = resolve(Preset::Quick, "pusher", Mode::Lnt);
+    let l = &pusher.lnt;
+    assert_eq!(
+        (
+            l.fall_check,
+            l.reset_check,
+            l.reset_check_by,
+            l.reset_check_grace_steps
+        ),
+        (true, true, ResetCheckBy::Fall, FALL_RESET_CHECK_GRACE_STEPS)
+    );
+    assert!(pusher.fall_agent().is_some());
+    // The paper's check everywhere else: the paper preset, the other modes, the other tasks.
+    let papers = |c: &TrainConfig| {
+        let (l, d) = (&c.lnt, LntConfig::default());
+        (
+            l.fall_check,
+            l.reset_check,
+            l.reset_check_by,
+            l.reset_check_grace_steps,
+        ) == (
+            d.fall_check,
+            d.reset_check,
+            d.reset_check_by,
+            d.reset_check_grace_steps,
+        )
+    };
+    assert!(papers(&resolve(Preset::Paper, "pusher", Mode::Lnt)));
+    assert!(papers(&resolve(Preset::Quick, "pusher", Mode::StatusQuo)));
+    for env in ["cliff_cheetah", "cliff_walker", "ball_in_cup", "peg_insertion"] {
+        assert!(papers(&resolve(Preset::Quick, env, Mode::Lnt)), "{env}");
+    }
+    let set = |v: &[&str]| pusher.with_settings(&v.iter().map(|s| s.to_string()).collect::<Vec<_>>());
+    // Turned off alone, the fall check takes its reset check with it.
+    let plain = set(&["lnt.fall_check=false"]).unwrap();
+    assert!(papers(&plain), "{:?}", plain.lnt);
+    let mut expect = pusher.clone();
+    expect.lnt = LntConfig {
+        fall_check: false,
+        reset_check: false,
+        reset_check_by: ResetCheckBy::Both,
+        reset_check_grace_steps: 0,
+        ..pusher.lnt.clone()
+    };
+    assert_eq!(plain, expect, "nothing else moves");
+    // What is named stays: the reset check by the reset critics, from 5000 steps.
+    let kept = set(&[
+        "lnt.fall_check=false",
+        "lnt.reset_check=true",
+        "lnt.reset_check_grace_steps=5000",
+    ])
+    .unwrap();
+    let l = &kept.lnt;
+    assert_eq!(
+        (
+            l.fall_check,
+            l.reset_check,
+            l.reset_check_by,
+            l.reset_check_grace_steps
+        ),
+        (false, true, ResetCheckBy::Both, 5000)
+    );
+    // The reset check off, the fall critics still judge the forward actions.
+    let forward_only = set(&["lnt.reset_check=false"]).unwrap();
+    let l = &forward_only.lnt;
+    assert_eq!(
+        (
+            l.fall_check,
+            l.reset_check,
+            l.reset_check_by,
+            l.reset_check_grace_steps
+        ),
+        (true, false, ResetCheckBy::Both, 0)
+    );
+    // A companion named against its switch is refused, by name.
+    let e = set(&["lnt.fall_check=false", "lnt.reset_check_by=fall"]).unwrap_err();
+    assert!(e.0.contains("reset_check_by"), "{e}");
 }
