@@ -5,7 +5,7 @@
 use crate::ddpg_config::{DdpgConfig, TdTarget};
 use crate::footprint;
 use crate::tasks;
-use lnt_controller::{AbortRecord, AbortRule, LntConfig, Mode, ResetCheckBy};
+use lnt_controller::{AbortRecord, AbortRule, LntConfig, Mode};
 use lnt_envs::spec::RESET_THRESHOLD;
 use lnt_envs::task::{Start, Task, TaskConfig, TaskError};
 use lnt_nn::noise::NoiseKind;
@@ -278,7 +278,7 @@ impl TrainConfig {
         // status quo's eval with at most half its hard resets (`docs/results.md`).
         let steps = overrides.steps.unwrap_or(if quick { 60_000 } else { 1_000_000 });
         let q_min = overrides.q_min.unwrap_or(default_q_min(&env));
-        let fall_check = quick && mode == Mode::Lnt && default_fall_check(&env);
+        let checks = default_checks(quick && mode == Mode::Lnt && default_fall_check(&env));
         let config = TrainConfig {
             run: RunSection {
                 name: name.to_string(),
@@ -309,19 +309,7 @@ impl TrainConfig {
                 // Algorithm 1: every reset attempt takes a step, so a refusal in S_reset costs
                 // budget instead of repeating without one (`docs/results.md`).
                 reset_min_steps: 1,
-                fall_check,
-                reset_check: fall_check,
-                reset_check_by: if fall_check {
-                    ResetCheckBy::Fall
-                } else {
-                    ResetCheckBy::Both
-                },
-                reset_check_grace_steps: if fall_check {
-                    FALL_RESET_CHECK_GRACE_STEPS
-                } else {
-                    0
-                },
-                ..LntConfig::default()
+                ..checks
             },
             forward,
             reset,
@@ -498,6 +486,7 @@ impl TrainConfig {
 mod reset_signals;
 mod settings;
 mod task_defaults;
+use task_defaults::default_checks;
 pub use task_defaults::{
     FALL_RESET_CHECK_GRACE_STEPS, default_fall_check, default_q_min, default_reset_update_scale,
 };

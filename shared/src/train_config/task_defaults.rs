@@ -1,5 +1,7 @@
 //! Defaults that differ by task, each chosen by a measurement over seeds.
 
+use lnt_controller::{LntConfig, ResetCheckBy};
+
 /// The default `Q_min` of a task: 80 on cliff cheetah, 10 elsewhere (the paper's scale, with
 /// `Q` in [0, 100)).
 ///
@@ -52,3 +54,20 @@ pub fn default_fall_check(env: &str) -> bool {
 /// the reset actions of pusher's first steps end in a storm of hard resets (the fall critics,
 /// having seen a few falls, refuse near everything).
 pub const FALL_RESET_CHECK_GRACE_STEPS: u64 = 20_000;
+
+/// The abort check's options beside the paper's check: with `fall_check` (a run of a task with
+/// [`default_fall_check`]), the fall check and its reset check by the fall critics alone after
+/// [`FALL_RESET_CHECK_GRACE_STEPS`]; else none. The other fields are the defaults.
+pub(super) fn default_checks(fall_check: bool) -> LntConfig {
+    let off = LntConfig::default();
+    if !fall_check {
+        return off;
+    }
+    LntConfig {
+        fall_check: true,
+        reset_check: true,
+        reset_check_by: ResetCheckBy::Fall,
+        reset_check_grace_steps: FALL_RESET_CHECK_GRACE_STEPS,
+        ..off
+    }
+}

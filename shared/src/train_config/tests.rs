@@ -1,5 +1,6 @@
 use super::*;
 use crate::ddpg_config::LrDecay;
+use lnt_controller::ResetCheckBy;
 
 #[test]
 fn presets_resolve_to_valid_configs_that_survive_a_round_trip() {
