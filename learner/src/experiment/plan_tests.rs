@@ -154,8 +154,11 @@ fn a_new_setting_at_its_neutral_default_keeps_the_stored_runs_keys() {
     ];
     let papers = [&flags[..], &["--set", "lnt.fall_check=false"]].concat();
     assert_eq!(key_of(&papers), "d264b3adc0e6482d");
-    // At pusher's defaults: study-fall-check's arm with the fall critics alone from 20k steps.
-    assert_eq!(key_of(&flags), "d2bf0b81557b39b3");
+    // At pusher's defaults: study-fall-check's arm with the fall critics alone from 20k steps,
+    // and study-fall-q-min's -0.2.
+    assert_eq!(key_of(&flags), "28f8d193291954e3");
+    let half = [&flags[..], &["--set", "lnt.fall_q_min=-0.5"]].concat();
+    assert_eq!(key_of(&half), "d2bf0b81557b39b3");
 }
 
 #[test]

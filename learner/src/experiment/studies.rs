@@ -340,6 +340,8 @@ pub fn studies() -> Vec<Experiment> {
                     "lnt.reset_check_grace_steps=0",
                     "--set",
                     "lnt.fall_check=true",
+                    "--set",
+                    "lnt.fall_q_min=-0.5",
                 ];
                 let by_fall = [
                     &fall[..],
@@ -411,11 +413,11 @@ pub fn studies() -> Vec<Experiment> {
         },
         Experiment {
             name: "study-fall-q-min",
-            title: "The fall check's threshold on pusher: lnt.fall_q_min -0.2 and -0.8 beside the default -0.5",
+            title: "The fall check's threshold on pusher: lnt.fall_q_min -0.2 (the default since), -0.5 and -0.8",
             claim: "With pusher's default fall check (its reset check by the fall critics alone from 20k steps) the pucks off the table fell from 25 to 10 in median over 5 seeds, but at one seed the fall critics refused the reset policy's first actions from 20k to 30k steps in a storm of hard resets (409 against 117-171). Whether a threshold that refuses only a nearer fall (-0.8: within about 22 steps at gamma 0.99) keeps the falls down without the storm, and whether one that refuses a farther fall (-0.2: about 160 steps) cuts the falls of the first steps further.",
             // Five seeds, as fig6's pusher cells (whose runs the default and the status quo are).
             seeds: 5,
-            cells: ["-0.2", "-0.8"]
+            cells: ["-0.2", "-0.5", "-0.8"]
                 .into_iter()
                 .map(|q| {
                     let set = format!("lnt.fall_q_min={q}");
@@ -426,10 +428,7 @@ pub fn studies() -> Vec<Experiment> {
                         &[&fig6_lnt[..], &["--set", &set]].concat(),
                     )
                 })
-                .chain([
-                    cell("pusher", "fall_q_min -0.5 (the default)", None, &fig6_lnt),
-                    status_quo("pusher"),
-                ])
+                .chain([status_quo("pusher")])
                 .collect(),
             ..study()
         },

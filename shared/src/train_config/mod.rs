@@ -488,7 +488,7 @@ mod settings;
 mod task_defaults;
 use task_defaults::default_checks;
 pub use task_defaults::{
-    FALL_RESET_CHECK_GRACE_STEPS, default_fall_check, default_q_min, default_reset_update_scale,
+    FALL_Q_MIN, FALL_RESET_CHECK_GRACE_STEPS, default_fall_check, default_q_min, default_reset_update_scale,
 };
 
 #[cfg(test)]

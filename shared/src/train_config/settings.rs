@@ -74,8 +74,16 @@ impl TrainConfig {
         let unnamed = |key: &str| !named.contains(&key);
         let l = &mut self.lnt;
         let fall_off = before.lnt.fall_check && !l.fall_check;
-        if fall_off && unnamed("lnt.reset_check") {
-            l.reset_check = off.reset_check;
+        if fall_off {
+            if unnamed("lnt.reset_check") {
+                l.reset_check = off.reset_check;
+            }
+            if unnamed("lnt.fall_q_min") {
+                l.fall_q_min = off.fall_q_min;
+            }
+            if unnamed("lnt.fall_critics") {
+                l.fall_critics = off.fall_critics;
+            }
         }
         if fall_off || (before.lnt.reset_check && !l.reset_check) {
             if unnamed("lnt.reset_check_by") {

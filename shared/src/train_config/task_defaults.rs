@@ -45,10 +45,16 @@ pub fn default_reset_update_scale(env: &str, quick: bool) -> f64 {
 /// table fell from 25 to 15 in median at about Fig. 6's hard resets and a higher reward. On cliff
 /// cheetah and cliff walker LNT's runs fall into the pit so rarely that the fall critics refused
 /// next to nothing, and the check only cost its updates; on ball in cup and peg insertion
-/// nothing is irreversible.
+/// nothing is irreversible. Its threshold is [`FALL_Q_MIN`].
 pub fn default_fall_check(env: &str) -> bool {
     env == lnt_envs::pusher::NAME
 }
+
+/// The default fall check's `lnt.fall_q_min`: an action is refused where the fall critics see a
+/// fall within about 160 steps (at γ 0.99). Measured over 5 seeds on pusher against −0.5 and
+/// −0.8 (`study-fall-q-min`, `docs/results.md`): the same pucks off the table in median (10) and
+/// a higher reward, and no storm of hard resets where −0.5 met one at a seed.
+pub const FALL_Q_MIN: f32 = -0.2;
 
 /// The env steps before the default fall check judges reset actions: refused from the start,
 /// the reset actions of pusher's first steps end in a storm of hard resets (the fall critics,
@@ -57,7 +63,7 @@ pub const FALL_RESET_CHECK_GRACE_STEPS: u64 = 20_000;
 
 /// The abort check's options beside the paper's check: with `fall_check` (a run of a task with
 /// [`default_fall_check`]), the fall check and its reset check by the fall critics alone after
-/// [`FALL_RESET_CHECK_GRACE_STEPS`]; else none. The other fields are the defaults.
+/// [`FALL_RESET_CHECK_GRACE_STEPS`], at [`FALL_Q_MIN`]; else none. The other fields are the defaults.
 pub(super) fn default_checks(fall_check: bool) -> LntConfig {
     let off = LntConfig::default();
     if !fall_check {
@@ -68,6 +74,7 @@ pub(super) fn default_checks(fall_check: bool) -> LntConfig {
         reset_check: true,
         reset_check_by: ResetCheckBy::Fall,
         reset_check_grace_steps: FALL_RESET_CHECK_GRACE_STEPS,
+        fall_q_min: FALL_Q_MIN,
         ..off
     }
 }

@@ -330,51 +330,45 @@ fn pushers_quick_lnt_runs_check_with_fall_critics_and_turning_the_check_off_give
         };
         TrainConfig::resolve(preset, &o, "t").unwrap()
     };
-    let pusher = resolve(Preset::Quick, "pusher", Mode::Lnt);
-    let l = &pusher.lnt;
-    assert_eq!(
-        (
-            l.fall_check,
-            l.reset_check,
-            l.reset_check_by,
-            l.reset_check_grace_steps
-        ),
-        (true, true, ResetCheckBy::Fall, FALL_RESET_CHECK_GRACE_STEPS)
-    );
-    assert!(pusher.fall_agent().is_some());
-    // The paper's check everywhere else: the paper preset, the other modes, the other tasks.
-    let papers = |c: &TrainConfig| {
-        let (l, d) = (&c.lnt, LntConfig::default());
+    let checks = |c: &TrainConfig| {
+        let l = &c.lnt;
         (
             l.fall_check,
             l.reset_check,
             l.reset_check_by,
             l.reset_check_grace_steps,
-        ) == (
-            d.fall_check,
-            d.reset_check,
-            d.reset_check_by,
-            d.reset_check_grace_steps,
+            l.fall_q_min,
         )
     };
-    assert!(papers(&resolve(Preset::Paper, "pusher", Mode::Lnt)));
-    assert!(papers(&resolve(Preset::Quick, "pusher", Mode::StatusQuo)));
+    let off = LntConfig::default();
+    let papers = (false, false, ResetCheckBy::Both, 0, off.fall_q_min);
+    let pusher = resolve(Preset::Quick, "pusher", Mode::Lnt);
+    let grace = FALL_RESET_CHECK_GRACE_STEPS;
+    assert_eq!(
+        checks(&pusher),
+        (true, true, ResetCheckBy::Fall, grace, FALL_Q_MIN)
+    );
+    assert!(pusher.fall_agent().is_some());
+    // The paper's check everywhere else: the paper preset, the other modes, the other tasks.
+    assert_eq!(checks(&resolve(Preset::Paper, "pusher", Mode::Lnt)), papers);
+    assert_eq!(checks(&resolve(Preset::Quick, "pusher", Mode::StatusQuo)), papers);
     for env in ["cliff_cheetah", "cliff_walker", "ball_in_cup", "peg_insertion"] {
-        assert!(papers(&resolve(Preset::Quick, env, Mode::Lnt)), "{env}");
+        assert_eq!(checks(&resolve(Preset::Quick, env, Mode::Lnt)), papers, "{env}");
     }
     let set = |v: &[&str]| pusher.with_settings(&v.iter().map(|s| s.to_string()).collect::<Vec<_>>());
-    // Turned off alone, the fall check takes its reset check with it.
+    // Turned off alone, the fall check takes its reset check and its threshold with it, and
+    // nothing else moves.
     let plain = set(&["lnt.fall_check=false"]).unwrap();
-    assert!(papers(&plain), "{:?}", plain.lnt);
     let mut expect = pusher.clone();
     expect.lnt = LntConfig {
         fall_check: false,
         reset_check: false,
         reset_check_by: ResetCheckBy::Both,
         reset_check_grace_steps: 0,
+        fall_q_min: off.fall_q_min,
         ..pusher.lnt.clone()
     };
-    assert_eq!(plain, expect, "nothing else moves");
+    assert_eq!(plain, expect);
     // What is named stays: the reset check by the reset critics, from 5000 steps.
     let kept = set(&[
         "lnt.fall_check=false",
@@ -382,29 +376,19 @@ fn pushers_quick_lnt_runs_check_with_fall_critics_and_turning_the_check_off_give
         "lnt.reset_check_grace_steps=5000",
     ])
     .unwrap();
-    let l = &kept.lnt;
     assert_eq!(
-        (
-            l.fall_check,
-            l.reset_check,
-            l.reset_check_by,
-            l.reset_check_grace_steps
-        ),
-        (false, true, ResetCheckBy::Both, 5000)
+        checks(&kept),
+        (false, true, ResetCheckBy::Both, 5000, off.fall_q_min)
     );
     // The reset check off, the fall critics still judge the forward actions.
     let forward_only = set(&["lnt.reset_check=false"]).unwrap();
-    let l = &forward_only.lnt;
     assert_eq!(
-        (
-            l.fall_check,
-            l.reset_check,
-            l.reset_check_by,
-            l.reset_check_grace_steps
-        ),
-        (true, false, ResetCheckBy::Both, 0)
+        checks(&forward_only),
+        (true, false, ResetCheckBy::Both, 0, FALL_Q_MIN)
     );
     // A companion named against its switch is refused, by name.
     let e = set(&["lnt.fall_check=false", "lnt.reset_check_by=fall"]).unwrap_err();
     assert!(e.0.contains("reset_check_by"), "{e}");
+    let e = set(&["lnt.fall_check=false", "lnt.fall_q_min=-0.3"]).unwrap_err();
+    assert!(e.0.contains("fall_q_min -0.3"), "{e}");
 }
