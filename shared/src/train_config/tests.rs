@@ -295,15 +295,20 @@ fn the_reset_agents_own_options_are_refused_for_the_forward_agent() {
     assert!(e.0.contains("forward agent: irreversible_terminal"), "{e}");
 }
 
+/// The configuration of `preset` for `env` in `mode`, the other flags at their defaults.
+fn resolve_for(preset: Preset, env: &str, mode: Mode) -> TrainConfig {
+    let o = Overrides {
+        env: Some(env.into()),
+        mode: Some(mode),
+        ..Overrides::default()
+    };
+    TrainConfig::resolve(preset, &o, "t").unwrap()
+}
+
 #[test]
 fn cliff_cheetahs_reset_agent_updates_once_per_env_step_where_it_learns() {
     let scale = |preset, env: &str, mode| {
-        let o = Overrides {
-            env: Some(env.into()),
-            mode: Some(mode),
-            ..Overrides::default()
-        };
-        let c = TrainConfig::resolve(preset, &o, "t").unwrap();
+        let c = resolve_for(preset, env, mode);
         c.learner.updates_per_step * c.reset.update_scale
     };
     assert_eq!(scale(Preset::Quick, "cliff_cheetah", Mode::Lnt), 1.0);
@@ -322,14 +327,7 @@ fn cliff_cheetahs_reset_agent_updates_once_per_env_step_where_it_learns() {
 
 #[test]
 fn pushers_quick_lnt_runs_check_with_fall_critics_and_turning_the_check_off_gives_the_papers() {
-    let resolve = |preset, env: &str, mode| {
-        let o = Overrides {
-            env: Some(env.into()),
-            mode: Some(mode),
-            ..Overrides::default()
-        };
-        TrainConfig::resolve(preset, &o, "t").unwrap()
-    };
+    let resolve = resolve_for;
     let checks = |c: &TrainConfig| {
         let l = &c.lnt;
         (
