@@ -41,8 +41,9 @@ pub fn default_reset_update_scale(env: &str, quick: bool) -> f64 {
 /// [`FALL_RESET_CHECK_GRACE_STEPS`] env steps have passed (`lnt.reset_check`,
 /// `lnt.reset_check_by = "fall"`): on pusher only.
 ///
-/// Measured over 5 seeds on pusher (`study-fall-check`, `docs/results.md`): the pucks off the
-/// table fell from 25 to 15 in median at about Fig. 6's hard resets and a higher reward. On cliff
+/// Measured over 5 seeds on pusher (`study-fall-check`, `study-fall-q-min`, `docs/results.md`):
+/// the pucks off the table fell from 25 to 10 in median, at 0.31× the status quo's hard resets
+/// and 0.93× its reward (the paper's check: 0.24×, 0.91×). On cliff
 /// cheetah and cliff walker LNT's runs fall into the pit so rarely that the fall critics refused
 /// next to nothing, and the check only cost its updates; on ball in cup and peg insertion
 /// nothing is irreversible. Its threshold is [`FALL_Q_MIN`].
