@@ -76,8 +76,19 @@ fn with_the_reset_check_a_refused_reset_action_ends_the_attempt_in_a_hard_reset(
 /// Runs three decisions of the scripted policies (forward east, forward east, reset `reset`)
 /// under `config` on `S.X.G`, returning the controller and the policies.
 fn three_steps(config: LntConfig, reset: usize) -> (Controller<Gridworld>, Script) {
+    three_steps_judged(config, reset, east_of_1_is_unsafe, None)
+}
+
+/// [`three_steps`] with the reset critics' values `q` and the fall critics' `fall`.
+fn three_steps_judged(
+    config: LntConfig,
+    reset: usize,
+    q: fn(usize, usize) -> Vec<f32>,
+    fall: Option<fn(usize, usize) -> Vec<f32>>,
+) -> (Controller<Gridworld>, Script) {
     let mut c = controller("S.X.G", config);
-    let mut p = Script::new(&[E, E], &[reset], east_of_1_is_unsafe);
+    let mut p = Script::new(&[E, E], &[reset], q);
+    p.fall = fall;
     for _ in 0..3 {
         c.step(&mut p);
     }
@@ -181,14 +192,9 @@ fn with_the_reset_check_the_fall_critics_judge_reset_actions_too() {
         reset_check: true,
         ..config(10, 5)
     };
-    let mut c = controller("S.X.G", fall);
     // Forward east to 1, east again (refused by the fall critics alone), then the reset policy's
     // east (refused too: a hard reset at once).
-    let mut p = Script::new(&[E, E], &[E], high);
-    p.fall = Some(fall_east_of_1);
-    for _ in 0..3 {
-        c.step(&mut p);
-    }
+    let (c, _) = three_steps_judged(fall, E, high, Some(fall_east_of_1));
     let n = *c.counters();
     assert_eq!(
         (n.early_aborts, n.reset_refusals, n.fall_refusals, n.hard_resets),
@@ -226,15 +232,10 @@ fn with_reset_check_by_fall_the_fall_critics_alone_judge_reset_actions() {
             reset_check_by: by,
             ..config(10, 5)
         };
-        let mut c = controller("S.X.G", checks);
         // Forward east to 1, east again (refused by the reset critics: forward actions are
         // judged by both ensembles either way), then the reset policy's east from 1, which the
         // reset critics value below Q_min and the fall critics as safe.
-        let mut p = Script::new(&[E, E], &[E], east_of_1_is_unsafe);
-        p.fall = Some(no_falls);
-        for _ in 0..3 {
-            c.step(&mut p);
-        }
+        let (c, _) = three_steps_judged(checks, E, east_of_1_is_unsafe, Some(no_falls));
         let n = *c.counters();
         let reset_judged = (n.reset_refusals, n.hard_resets, n.irreversible_entries_reset);
         match by {
