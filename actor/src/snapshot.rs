@@ -3,7 +3,8 @@
 //! [`SnapshotPolicies`] are the networks built from it, which the controller asks: the forward
 //! policy and the reset policy (each with its exploration noise) and the reset agent's
 //! Q-ensemble, which approves every forward action, and with `lnt.fall_check` the fall agent's
-//! critics, which approve them too (`docs/design/snapshot.md`).
+//! critics, which approve them too, and its policy, which acts for a refused reset action under
+//! `lnt.reset_refusal = "fall-policy"` (`docs/design/snapshot.md`).
 //!
 //! The abort check is armed once a snapshot's ensemble deems the initial state safe: its folded
 //! `Q(s₀, π_reset(s₀)) ≥ Q_min` (the paper's safety argument starts from a safe `s₀`, App. A).
@@ -34,6 +35,9 @@ pub struct SnapshotPolicies {
     ensemble: QEnsemble,
     /// The fall agent's critics, when the snapshot has them.
     fall: Option<QEnsemble>,
+    /// The fall agent's policy, which acts for a refused reset action under
+    /// `lnt.reset_refusal = "fall-policy"`.
+    fall_policy: Option<PolicyNet>,
     forward_noise: ExplorationNoise,
     reset_noise: ExplorationNoise,
     rule: AbortRule,
@@ -71,6 +75,7 @@ impl SnapshotPolicies {
             reset: PolicyNet::new(&layout.reset, reset_arena),
             ensemble: QEnsemble::new(&layout.reset, reset_arena).with_offset(offset.clone()),
             fall: fall_ensemble(&layout, snapshot),
+            fall_policy: fall_policy(&layout, snapshot),
             layout,
             forward_noise: noise.0,
             reset_noise: noise.1,
@@ -118,6 +123,7 @@ impl SnapshotPolicies {
         self.reset = PolicyNet::new(&l.reset, l.reset_arena(snapshot));
         self.ensemble = QEnsemble::new(&l.reset, l.reset_arena(snapshot)).with_offset(self.offset.clone());
         self.fall = fall_ensemble(&l, snapshot);
+        self.fall_policy = fall_policy(&l, snapshot);
         self.version = version;
         self.try_to_arm();
     }
@@ -168,6 +174,14 @@ impl Policies<Vec<f32>, Vec<f32>> for SnapshotPolicies {
         self.armed_at.is_some()
     }
 
+    fn fall_action(&mut self, obs: &Vec<f32>) -> Option<Vec<f32>> {
+        let (policy, layout) = (self.fall_policy.as_mut()?, self.layout.fall?);
+        let _s = profile::scope("actor", "fall policy");
+        let mut a = vec![0.0; layout.dims.act];
+        policy.act(obs, &mut a);
+        Some(a)
+    }
+
     fn reset_q_values(&mut self, obs: &Vec<f32>, action: &Vec<f32>, out: &mut Vec<f32>) {
         let _s = profile::scope("actor", "abort check");
         let check = self
@@ -192,6 +206,12 @@ impl Policies<Vec<f32>, Vec<f32>> for SnapshotPolicies {
 fn fall_ensemble(layout: &SnapshotLayout, snapshot: &[f32]) -> Option<QEnsemble> {
     let arena = layout.fall_arena(snapshot)?;
     layout.fall.map(|l| QEnsemble::new(&l, arena))
+}
+
+/// The fall agent's policy in `snapshot`, if its layout has a fall agent.
+fn fall_policy(layout: &SnapshotLayout, snapshot: &[f32]) -> Option<PolicyNet> {
+    let arena = layout.fall_arena(snapshot)?;
+    layout.fall.map(|l| PolicyNet::new(&l, arena))
 }
 
 /// The latest snapshot received, copied out of shared memory.

@@ -433,6 +433,23 @@ pub fn studies() -> Vec<Experiment> {
             ..study()
         },
         Experiment {
+            name: "study-refused-reset",
+            title: "A refused reset action handed to the fall agent's policy (lnt.reset_refusal = fall-policy) instead of a hard reset, on pusher, from 20k steps and from the start",
+            claim: "At pusher's default fall check most pucks off the table are the reset policy's (7-10 of 9-13), nearly all in the first 20k env steps, before its actions are judged; judged from the start, each refusal a hard reset, they stormed (hard resets 217-393). Whether the fall agent's own policy, acting where a reset action is refused, lets the check judge the reset actions from the start without the storm, and cuts those falls.",
+            seeds: 5,
+            cells: {
+                let fall_policy = [&fig6_lnt[..], &["--set", "lnt.reset_refusal=fall-policy"]].concat();
+                let from_start = [&fall_policy[..], &["--set", "lnt.reset_check_grace_steps=0"]].concat();
+                vec![
+                    cell("pusher", "hard reset", None, &fig6_lnt),
+                    cell("pusher", "fall policy from 20k", None, &fall_policy),
+                    cell("pusher", "fall policy from the start", None, &from_start),
+                    status_quo("pusher"),
+                ]
+            },
+            ..study()
+        },
+        Experiment {
             name: "study-reset-ensemble",
             title: "Each reset critic on its own minibatch (reset.per_critic_batches), on cliff cheetah and pusher",
             claim: "On cliff cheetah the min of the 5 reset critics overestimated the reset return fivefold where the resets failed; whether critics that learn from different minibatches differ enough for their min to stop the forward policy where the reset policy cannot return.",

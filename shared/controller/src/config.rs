@@ -203,6 +203,23 @@ pub enum ResetCheckBy {
     Fall,
 }
 
+/// What follows a reset action the check refuses under [`LntConfig::reset_check`].
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ResetRefusal {
+    /// The attempt fails and the env is hard reset at once, before the reset policy takes the
+    /// step the critics see ending badly.
+    #[default]
+    HardReset,
+    /// The fall agent's deterministic policy, which learns to keep the fall critics' value up,
+    /// acts instead, unjudged, and the attempt goes on (a recovery policy, as in Recovery RL,
+    /// Thananjeyan et al. 2021). Needs [`LntConfig::fall_check`]; where the policies have no
+    /// fall policy the env is hard reset as with [`ResetRefusal::HardReset`]. A refusal then
+    /// costs no hard reset, so a storm of refusals (critics that have seen few falls refusing
+    /// most reset actions) costs reset steps rather than hard resets.
+    FallPolicy,
+}
+
 /// The knobs of Algorithm 1.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -260,6 +277,10 @@ pub struct LntConfig {
     /// Which critics judge the reset actions under [`LntConfig::reset_check`] (default both).
     #[serde(default)]
     pub reset_check_by: ResetCheckBy,
+    /// What a refused reset action leads to under [`LntConfig::reset_check`] (default a hard
+    /// reset).
+    #[serde(default)]
+    pub reset_refusal: ResetRefusal,
     /// Whether a second ensemble, the learner's fall critics, judges the same actions as the
     /// reset critics (the forward actions, and with [`LntConfig::reset_check`] the reset ones):
     /// an action whose folded fall value is below [`LntConfig::fall_q_min`] is refused as the
@@ -306,6 +327,7 @@ impl Default for LntConfig {
             reset_check: false,
             reset_check_grace_steps: 0,
             reset_check_by: ResetCheckBy::Both,
+            reset_refusal: ResetRefusal::HardReset,
             fall_check: false,
             fall_q_min: default_fall_q_min(),
             fall_critics: default_fall_critics(),
@@ -372,6 +394,11 @@ impl LntConfig {
         if self.reset_check_by == ResetCheckBy::Fall && !(self.reset_check && self.fall_check) {
             return err(
                 "reset_check_by = \"fall\" lets the fall critics alone judge the reset actions: it needs reset_check = true and fall_check = true".into(),
+            );
+        }
+        if self.reset_refusal == ResetRefusal::FallPolicy && !(self.reset_check && self.fall_check) {
+            return err(
+                "reset_refusal = \"fall-policy\" hands a refused reset action to the fall agent's policy: it needs reset_check = true and fall_check = true".into(),
             );
         }
         if !self.fall_check

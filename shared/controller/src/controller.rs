@@ -5,7 +5,8 @@
 //! ensemble's Q-values of `(s, a)`; it folds them by the [`AbortRule`] and refuses the action if
 //! the result is below `Q_min` (an *early abort*: the action is never executed and the reset
 //! policy takes over). With `reset_check` it judges the reset policy's actions the same way, a
-//! refused one ending the attempt in a hard reset; with `fall_check` a second ensemble, the fall
+//! refused one ending the attempt in a hard reset (or, with `reset_refusal = "fall-policy"`,
+//! replaced by the fall agent's action); with `fall_check` a second ensemble, the fall
 //! critics, judges the same actions against `fall_q_min`. What a decision did is a
 //! [`Tick`]. A reset attempt runs up to `T_r` steps and ends early on reaching
 //! `S_reset = {s : r_r(s) > r_min}`; after N failed attempts (counted by the
@@ -16,7 +17,9 @@
 //! state); every transition keeps both rewards; nothing is averaged, so an abort on the first step
 //! gives no NaN.
 
-use super::config::{AbortRecord, AbortRule, ConfigError, HardResetRule, LntConfig, Mode, ResetCheckBy};
+use super::config::{
+    AbortRecord, AbortRule, ConfigError, HardResetRule, LntConfig, Mode, ResetCheckBy, ResetRefusal,
+};
 use super::counters::{AbortLog, AttemptOrigin, Counters};
 use super::tick::{AbortEvent, Event, ForwardEnd, ForwardEndCause, HardResetCause, Tick, Transition};
 use lnt_envs::env::Env;
@@ -45,6 +48,12 @@ pub trait Policies<O, A> {
     /// `fall_check`). Policies without fall critics write none, and an empty ensemble approves.
     fn fall_q_values(&mut self, obs: &O, action: &A, out: &mut Vec<f32>) {
         let _ = (obs, action, out);
+    }
+    /// The fall agent's deterministic action in `obs`, which takes a refused reset action's place
+    /// under `reset_refusal = "fall-policy"`. Policies without a fall agent have none.
+    fn fall_action(&mut self, obs: &O) -> Option<A> {
+        let _ = obs;
+        None
     }
     /// Whether the ensemble's values mean anything yet. Before a learned reset Q-function deems
     /// even the initial state safe (the premise of the paper's safety argument, App. A), it
@@ -219,7 +228,7 @@ impl<E: Env> Controller<E> {
         &mut self,
         policies: &mut P,
     ) -> Tick<E::Obs, E::Action> {
-        let action = policies.reset_action(&self.obs);
+        let mut action = policies.reset_action(&self.obs);
         let reset_checking = self.config.reset_check
             && !self.at_start
             && self.counters.env_steps() >= self.config.reset_check_grace_steps;
@@ -231,17 +240,14 @@ impl<E: Env> Controller<E> {
             let (approved, q) = self.judge(policies, &action, reset_armed, fall);
             if !approved {
                 self.counters.reset_refusals += 1;
-                let event = Event::Aborted(AbortEvent {
-                    obs: self.obs.clone(),
-                    action,
-                    q,
-                    teach_forward: false,
-                });
-                let mut tick = self.tick(Phase::Reset, event);
-                self.counters.count_failure();
-                tick.reset_end = Some(false);
-                self.hard_reset(HardResetCause::ResetRefused, &mut tick);
-                return tick;
+                let recovery = (self.config.reset_refusal == ResetRefusal::FallPolicy)
+                    .then(|| policies.fall_action(&self.obs))
+                    .flatten();
+                if let Some(a) = recovery {
+                    action = a;
+                } else {
+                    return self.refuse_reset_action(action, q);
+                }
             }
         }
         let (mut transition, broken) = self.execute(Phase::Reset, action);
@@ -259,6 +265,21 @@ impl<E: Env> Controller<E> {
         } else if timed_out {
             self.reset_failed(&mut tick);
         }
+        tick
+    }
+
+    /// Ends the attempt on a refused reset action `action` (folded value `q`) in a hard reset.
+    fn refuse_reset_action(&mut self, action: E::Action, q: f32) -> Tick<E::Obs, E::Action> {
+        let event = Event::Aborted(AbortEvent {
+            obs: self.obs.clone(),
+            action,
+            q,
+            teach_forward: false,
+        });
+        let mut tick = self.tick(Phase::Reset, event);
+        self.counters.count_failure();
+        tick.reset_end = Some(false);
+        self.hard_reset(HardResetCause::ResetRefused, &mut tick);
         tick
     }
 

@@ -14,7 +14,9 @@ pub mod controller;
 pub mod counters;
 pub mod tick;
 
-pub use config::{AbortRecord, AbortRule, ConfigError, HardResetRule, LntConfig, Mode, ResetCheckBy};
+pub use config::{
+    AbortRecord, AbortRule, ConfigError, HardResetRule, LntConfig, Mode, ResetCheckBy, ResetRefusal,
+};
 pub use controller::{Controller, Phase, Policies};
 pub use counters::{AbortLog, AttemptOrigin, Counters};
 pub use tick::{AbortEvent, Event, ForwardEnd, ForwardEndCause, HardResetCause, Tick, Transition};

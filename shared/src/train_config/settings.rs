@@ -89,6 +89,9 @@ impl TrainConfig {
             if unnamed("lnt.reset_check_by") {
                 l.reset_check_by = off.reset_check_by;
             }
+            if unnamed("lnt.reset_refusal") {
+                l.reset_refusal = off.reset_refusal;
+            }
             if unnamed("lnt.reset_check_grace_steps") {
                 l.reset_check_grace_steps = off.reset_check_grace_steps;
             }
