@@ -54,6 +54,28 @@ fn a_fall_checked_run_repeats_refuses_falls_resumes_and_evaluates() {
 }
 
 #[test]
+fn with_reset_refusal_fall_policy_the_fall_agent_acts_where_a_reset_action_is_refused() {
+    // Both runs are the same until the check first refuses a reset action: there the default
+    // hard resets the env, and the fall policy takes a reset step instead.
+    let hard = inline_near_the_edge("fall-refused-hard", "2000", FALL);
+    let mut recovering = FALL.to_vec();
+    recovering.extend_from_slice(&["--set", "lnt.reset_refusal=fall-policy"]);
+    let fall_policy = inline_near_the_edge("fall-refused-policy", "2000", &recovering);
+    let refusals = |s: &Value| s["reset_refusals"].as_u64().unwrap();
+    assert!(refusals(&hard) > 0, "no reset action was refused: {hard}");
+    assert!(refusals(&fall_policy) > 0, "{fall_policy}");
+    assert_ne!(
+        (hard["hard_resets"].as_u64(), hard["reset_steps"].as_u64()),
+        (
+            fall_policy["hard_resets"].as_u64(),
+            fall_policy["reset_steps"].as_u64()
+        ),
+        "the refused reset actions were not replaced"
+    );
+    assert_eq!(fall_policy["total_env_steps"], 2000);
+}
+
+#[test]
 fn a_fall_check_that_refuses_nothing_leaves_the_run_as_it_is_without_it() {
     // The fall agent learns from its own minibatch stream: asked beside the reset critics with a
     // threshold its fresh critics do not reach (and, on pusher, where it is the default, before

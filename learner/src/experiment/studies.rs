@@ -434,16 +434,31 @@ pub fn studies() -> Vec<Experiment> {
         },
         Experiment {
             name: "study-refused-reset",
-            title: "A refused reset action handed to the fall agent's policy (lnt.reset_refusal = fall-policy) instead of a hard reset, on pusher, from 20k steps and from the start",
-            claim: "At pusher's default fall check most pucks off the table are the reset policy's (7-10 of 9-13), nearly all in the first 20k env steps, before its actions are judged; judged from the start, each refusal a hard reset, they stormed (hard resets 217-393). Whether the fall agent's own policy, acting where a reset action is refused, lets the check judge the reset actions from the start without the storm, and cuts those falls.",
+            title: "A refused reset action handed to the fall agent's policy (lnt.reset_refusal) instead of a hard reset, on pusher: unjudged from 20k steps, judged by the fall critics from 20k steps and from the start",
+            claim: "At pusher's default fall check most pucks off the table are the reset policy's (7-10 of 9-13), nearly all in the first 20k env steps, before its actions are judged, and about half its hard resets are refused reset actions; judged from the start, each refusal a hard reset, they stormed (hard resets 217-393). Whether the fall agent's own policy, acting where a reset action is refused (as a recovery policy; checked-fall-policy only where the fall critics approve its action too), saves those hard resets without more falls, and lets the check judge the reset actions from the start without the storm.",
             seeds: 5,
             cells: {
-                let fall_policy = [&fig6_lnt[..], &["--set", "lnt.reset_refusal=fall-policy"]].concat();
-                let from_start = [&fall_policy[..], &["--set", "lnt.reset_check_grace_steps=0"]].concat();
+                let refusal = |set: &'static str| [&fig6_lnt[..], &["--set", set]].concat();
+                let from_start = [
+                    &refusal("lnt.reset_refusal=checked-fall-policy")[..],
+                    &["--set", "lnt.reset_check_grace_steps=0"],
+                ]
+                .concat();
                 vec![
                     cell("pusher", "hard reset", None, &fig6_lnt),
-                    cell("pusher", "fall policy from 20k", None, &fall_policy),
-                    cell("pusher", "fall policy from the start", None, &from_start),
+                    cell(
+                        "pusher",
+                        "fall policy from 20k",
+                        None,
+                        &refusal("lnt.reset_refusal=fall-policy"),
+                    ),
+                    cell(
+                        "pusher",
+                        "checked fall policy from 20k",
+                        None,
+                        &refusal("lnt.reset_refusal=checked-fall-policy"),
+                    ),
+                    cell("pusher", "checked fall policy from the start", None, &from_start),
                     status_quo("pusher"),
                 ]
             },

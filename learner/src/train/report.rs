@@ -57,8 +57,8 @@ pub struct TrainSummary {
     /// The part of them made while the reset policy acted.
     #[serde(default)]
     pub irreversible_entries_reset: u64,
-    /// Reset actions refused by the check (`lnt.reset_check`), each a hard reset or with
-    /// `lnt.reset_refusal = "fall-policy"` the fall agent's action instead.
+    /// Reset actions refused by the check (`lnt.reset_check`), each a hard reset or, by
+    /// `lnt.reset_refusal`, the fall agent's action instead.
     #[serde(default)]
     pub reset_refusals: u64,
     /// Actions the fall critics alone refused (`lnt.fall_check`).

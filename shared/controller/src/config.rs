@@ -218,6 +218,22 @@ pub enum ResetRefusal {
     /// costs no hard reset, so a storm of refusals (critics that have seen few falls refusing
     /// most reset actions) costs reset steps rather than hard resets.
     FallPolicy,
+    /// The fall agent's deterministic action, judged by the fall critics against
+    /// [`LntConfig::fall_q_min`] as the refused action was: taken if they approve it, the attempt
+    /// going on; refused too, the env is hard reset as with [`ResetRefusal::HardReset`]. No
+    /// action the check refuses is ever taken. Needs [`LntConfig::fall_check`].
+    CheckedFallPolicy,
+}
+
+impl ResetRefusal {
+    /// The name the configuration spells.
+    pub fn name(self) -> &'static str {
+        match self {
+            ResetRefusal::HardReset => "hard-reset",
+            ResetRefusal::FallPolicy => "fall-policy",
+            ResetRefusal::CheckedFallPolicy => "checked-fall-policy",
+        }
+    }
 }
 
 /// The knobs of Algorithm 1.
@@ -396,10 +412,11 @@ impl LntConfig {
                 "reset_check_by = \"fall\" lets the fall critics alone judge the reset actions: it needs reset_check = true and fall_check = true".into(),
             );
         }
-        if self.reset_refusal == ResetRefusal::FallPolicy && !(self.reset_check && self.fall_check) {
-            return err(
-                "reset_refusal = \"fall-policy\" hands a refused reset action to the fall agent's policy: it needs reset_check = true and fall_check = true".into(),
-            );
+        if self.reset_refusal != ResetRefusal::HardReset && !(self.reset_check && self.fall_check) {
+            return err(format!(
+                "reset_refusal = {:?} hands a refused reset action to the fall agent's policy: it needs reset_check = true and fall_check = true",
+                self.reset_refusal.name()
+            ));
         }
         if !self.fall_check
             && (self.fall_q_min != default_fall_q_min() || self.fall_critics != default_fall_critics())

@@ -5,8 +5,8 @@
 //! ensemble's Q-values of `(s, a)`; it folds them by the [`AbortRule`] and refuses the action if
 //! the result is below `Q_min` (an *early abort*: the action is never executed and the reset
 //! policy takes over). With `reset_check` it judges the reset policy's actions the same way, a
-//! refused one ending the attempt in a hard reset (or, with `reset_refusal = "fall-policy"`,
-//! replaced by the fall agent's action); with `fall_check` a second ensemble, the fall
+//! refused one ending the attempt in a hard reset (or, by `reset_refusal`, replaced by the fall
+//! agent's action); with `fall_check` a second ensemble, the fall
 //! critics, judges the same actions against `fall_q_min`. What a decision did is a
 //! [`Tick`]. A reset attempt runs up to `T_r` steps and ends early on reaching
 //! `S_reset = {s : r_r(s) > r_min}`; after N failed attempts (counted by the
@@ -50,7 +50,8 @@ pub trait Policies<O, A> {
         let _ = (obs, action, out);
     }
     /// The fall agent's deterministic action in `obs`, which takes a refused reset action's place
-    /// under `reset_refusal = "fall-policy"`. Policies without a fall agent have none.
+    /// under `reset_refusal` `fall-policy` or `checked-fall-policy`. Policies without a fall agent
+    /// have none.
     fn fall_action(&mut self, obs: &O) -> Option<A> {
         let _ = obs;
         None
@@ -240,13 +241,9 @@ impl<E: Env> Controller<E> {
             let (approved, q) = self.judge(policies, &action, reset_armed, fall);
             if !approved {
                 self.counters.reset_refusals += 1;
-                let recovery = (self.config.reset_refusal == ResetRefusal::FallPolicy)
-                    .then(|| policies.fall_action(&self.obs))
-                    .flatten();
-                if let Some(a) = recovery {
-                    action = a;
-                } else {
-                    return self.refuse_reset_action(action, q);
+                match self.recovery(policies) {
+                    Some(a) => action = a,
+                    None => return self.refuse_reset_action(action, q),
                 }
             }
         }
@@ -266,6 +263,26 @@ impl<E: Env> Controller<E> {
             self.reset_failed(&mut tick);
         }
         tick
+    }
+
+    /// The action that takes a refused reset action's place under `reset_refusal`, if any: the
+    /// fall agent's, and under `checked-fall-policy` only if the fall critics approve it.
+    fn recovery<P: Policies<E::Obs, E::Action>>(&mut self, policies: &mut P) -> Option<E::Action> {
+        let checked = match self.config.reset_refusal {
+            ResetRefusal::HardReset => return None,
+            ResetRefusal::FallPolicy => false,
+            ResetRefusal::CheckedFallPolicy => true,
+        };
+        let action = policies.fall_action(&self.obs)?;
+        if checked {
+            self.q_buf.clear();
+            policies.fall_q_values(&self.obs, &action, &mut self.q_buf);
+            let rule = self.config.abort_rule;
+            if !rule.approves(&self.q_buf, self.config.fall_q_min).0 {
+                return None;
+            }
+        }
+        Some(action)
     }
 
     /// Ends the attempt on a refused reset action `action` (folded value `q`) in a hard reset.

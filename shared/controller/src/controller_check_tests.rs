@@ -339,3 +339,86 @@ fn no_reset_action_is_judged_before_the_first_step_after_a_hard_reset() {
     let n = *c.counters();
     assert_eq!((n.fall_refusals, n.reset_refusals, n.hard_resets), (1, 0, 0));
 }
+
+#[test]
+fn by_reset_refusal_the_fall_agent_acts_for_a_refused_reset_action() {
+    // The fall critics see a fall east of cell 1 for either policy. Forward: east to 1, then east
+    // again (aborted by the fall critics). Reset: east from 1 (refused); the fall agent's action
+    // takes its place, judged again under checked-fall-policy.
+    fn east_of_1_falls(s: usize, a: usize) -> Vec<f32> {
+        if s == 1 && a == E {
+            vec![-0.9, -0.8]
+        } else {
+            vec![0.0, 0.0]
+        }
+    }
+    use ResetRefusal::{CheckedFallPolicy, FallPolicy};
+    for (refusal, fall_act, taken) in [
+        (FallPolicy, Some(W), true),
+        (FallPolicy, Some(E), true),
+        (FallPolicy, None, false),
+        (CheckedFallPolicy, Some(W), true),
+        (CheckedFallPolicy, Some(E), false),
+        (CheckedFallPolicy, None, false),
+    ] {
+        let checks = LntConfig {
+            fall_check: true,
+            reset_check: true,
+            reset_check_by: ResetCheckBy::Fall,
+            reset_refusal: refusal,
+            ..config(10, 5)
+        };
+        let case = format!("{refusal:?}, fall action {fall_act:?}");
+        let mut c = controller("S.X.G", checks);
+        let mut p = Script::new(&[E, E], &[E], high);
+        (p.fall, p.fall_act) = (Some(east_of_1_falls as fn(usize, usize) -> Vec<f32>), fall_act);
+        c.step(&mut p);
+        assert!(matches!(c.step(&mut p).event, Event::Aborted(_)), "{case}");
+        let t = c.step(&mut p);
+        let n = *c.counters();
+        assert_eq!(n.reset_refusals, 1, "{case}");
+        if taken {
+            let tr = executed(&t);
+            let a = fall_act.unwrap();
+            assert_eq!((tr.phase, tr.obs, tr.action), (Phase::Reset, 1, a), "{case}");
+            assert_eq!((n.hard_resets, n.reset_steps), (0, 1), "{case}");
+            if a == W {
+                assert_eq!(t.reset_end, Some(true), "back at S: reset ({case})");
+            } else {
+                assert_eq!(n.irreversible_entries_reset, 1, "unjudged, into X ({case})");
+            }
+        } else {
+            assert!(matches!(t.event, Event::Aborted(_)), "{case}");
+            assert_eq!(t.hard_reset, Some(HardResetCause::ResetRefused), "{case}");
+            assert_eq!(
+                (n.hard_resets, n.reset_steps, n.irreversible_entries),
+                (1, 0, 0),
+                "{case}"
+            );
+        }
+    }
+}
+
+#[test]
+fn a_fall_policy_for_refused_reset_actions_needs_both_checks() {
+    let on = LntConfig {
+        fall_check: true,
+        reset_check: true,
+        reset_refusal: ResetRefusal::CheckedFallPolicy,
+        ..LntConfig::default()
+    };
+    assert!(on.validate().is_ok());
+    for off in [
+        LntConfig {
+            fall_check: false,
+            ..on.clone()
+        },
+        LntConfig {
+            reset_check: false,
+            ..on.clone()
+        },
+    ] {
+        let e = off.validate().unwrap_err();
+        assert!(e.0.contains("reset_refusal = \"checked-fall-policy\""), "{e:?}");
+    }
+}

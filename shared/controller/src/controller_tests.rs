@@ -20,6 +20,8 @@ pub(super) struct Script {
     /// The fall critics' values, if the script has fall critics.
     pub(super) fall: Option<fn(usize, usize) -> Vec<f32>>,
     pub(super) fall_queries: usize,
+    /// The fall agent's action, if the script has a fall policy.
+    pub(super) fall_act: Option<usize>,
     /// What `aborts_armed` answers.
     pub(super) armed: bool,
 }
@@ -33,6 +35,7 @@ impl Script {
             q_queries: 0,
             fall: None,
             fall_queries: 0,
+            fall_act: None,
             armed: true,
         }
     }
@@ -54,6 +57,9 @@ impl Policies<usize, usize> for Script {
             self.fall_queries += 1;
             out.extend(fall(*obs, *action));
         }
+    }
+    fn fall_action(&mut self, _obs: &usize) -> Option<usize> {
+        self.fall_act
     }
     fn aborts_armed(&mut self) -> bool {
         self.armed

@@ -70,7 +70,7 @@ pub struct Counters {
     /// actor's batch came first). Divided by `forward_steps`, the training reward per step.
     pub forward_reward_micros: i64,
     /// Reset actions refused by the check (`lnt.reset_check`), each ending its attempt in a hard
-    /// reset, or with `lnt.reset_refusal = "fall-policy"` replaced by the fall agent's action.
+    /// reset or, by `lnt.reset_refusal`, replaced by the fall agent's action.
     pub reset_refusals: u64,
     /// Actions the fall critics refused (`lnt.fall_check`) that the reset critics approved or
     /// did not judge: early aborts, and with `reset_check` reset refusals, of the fall check's.

@@ -1,6 +1,6 @@
 use super::*;
 use crate::ddpg_config::LrDecay;
-use lnt_controller::ResetCheckBy;
+use lnt_controller::{ResetCheckBy, ResetRefusal};
 
 #[test]
 fn presets_resolve_to_valid_configs_that_survive_a_round_trip() {
@@ -384,6 +384,13 @@ fn pushers_quick_lnt_runs_check_with_fall_critics_and_turning_the_check_off_give
         checks(&forward_only),
         (true, false, ResetCheckBy::Both, 0, FALL_Q_MIN)
     );
+    // The fall policy for refused reset actions goes with the checks too.
+    let recovering = set(&["lnt.reset_refusal=fall-policy"]).unwrap();
+    assert_eq!(recovering.lnt.reset_refusal, ResetRefusal::FallPolicy);
+    for switch in ["lnt.fall_check=false", "lnt.reset_check=false"] {
+        let plain = recovering.with_settings(&[switch.to_string()]).unwrap();
+        assert_eq!(plain.lnt.reset_refusal, ResetRefusal::HardReset, "{switch}");
+    }
     // A companion named against its switch is refused, by name.
     let e = set(&["lnt.fall_check=false", "lnt.reset_check_by=fall"]).unwrap_err();
     assert!(e.0.contains("reset_check_by"), "{e}");
