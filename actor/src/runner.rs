@@ -185,6 +185,7 @@ impl<S: Service> Actor<S> {
                         self.config.lnt.q_min,
                         self.value_offset.clone(),
                         self.config.lnt.fall_q_min,
+                        self.config.lnt.fall_arming,
                     );
                     let start = self.start.clone();
                     let p = SnapshotPolicies::new(

@@ -12,14 +12,16 @@
 //! forward action, the reset agent would get no transition to learn from, and the forward agent
 //! would learn only that every action at the start ends the try.
 //!
-//! The fall critics are not armed: fresh, they value everything near 0, above any `fall_q_min`,
-//! and they judge from the first snapshot on (`docs/design/snapshot.md`).
+//! The fall critics need no arming: fresh, they value everything near 0, above any `fall_q_min`,
+//! and by default they judge from the first snapshot on; under `lnt.fall_arming = "safe-start"`
+//! only a snapshot's whose fall critics approve the reset policy's action in the initial state
+//! (`docs/design/snapshot.md`).
 
 use crate::error::ActorError;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::service::Service;
 use iceoryx2::service::port_factory::publish_subscribe::PortFactory;
-use lnt_controller::{AbortRule, Policies};
+use lnt_controller::{AbortRule, FallArming, Policies};
 use lnt_nn::noise::ExplorationNoise;
 use lnt_nn::snapshot::SnapshotLayout;
 use lnt_nn::{PolicyNet, QEnsemble, ValueOffset};
@@ -44,6 +46,9 @@ pub struct SnapshotPolicies {
     q_min: f32,
     offset: Option<ValueOffset>,
     fall_q_min: f32,
+    /// When the fall critics judge, and whether this snapshot's do.
+    fall_arming: FallArming,
+    fall_armed: bool,
     version: u64,
     checks: u64,
     recomputed: u64,
@@ -59,13 +64,19 @@ impl SnapshotPolicies {
     /// exploring with the given noise processes; abort checks fold by `rule` against `q_min` once
     /// armed at the initial observation `start`, the critics' values taken with `offset` (the
     /// part a shaped reset agent's critics leave out), and the fall critics' against
-    /// `fall_q_min`. The agents `random_warmup` names (forward,
+    /// `fall_q_min` when `fall_arming` arms them. The agents `random_warmup` names (forward,
     /// reset) act uniformly at random until a snapshot of a trained learner arrives.
     pub fn new(
         layout: SnapshotLayout,
         (snapshot, version, learner_updates): (&[f32], u64, u64),
         noise: (ExplorationNoise, ExplorationNoise),
-        (rule, q_min, offset, fall_q_min): (AbortRule, f32, Option<ValueOffset>, f32),
+        (rule, q_min, offset, fall_q_min, fall_arming): (
+            AbortRule,
+            f32,
+            Option<ValueOffset>,
+            f32,
+            FallArming,
+        ),
         start: Vec<f32>,
         random_warmup: (bool, bool),
     ) -> Self {
@@ -83,6 +94,8 @@ impl SnapshotPolicies {
             q_min,
             offset,
             fall_q_min,
+            fall_arming,
+            fall_armed: false,
             version,
             checks: 0,
             recomputed: 0,
@@ -92,7 +105,31 @@ impl SnapshotPolicies {
             untrained: learner_updates == 0,
         };
         p.try_to_arm();
+        p.arm_fall_critics();
         p
+    }
+
+    /// Whether this snapshot's fall critics judge: always, or under `FallArming::SafeStart` if
+    /// they approve the reset policy's action in the initial state.
+    fn arm_fall_critics(&mut self) {
+        let Some(fall) = &mut self.fall else {
+            return;
+        };
+        self.fall_armed = match self.fall_arming {
+            FallArming::Always => true,
+            FallArming::SafeStart => {
+                let mut a = vec![0.0; self.layout.reset.dims.act];
+                self.reset.act(&self.start, &mut a);
+                let mut q = Vec::new();
+                fall.q_values_exact(&self.start, &a, &mut q);
+                self.rule.approves(&q, self.fall_q_min).0
+            }
+        };
+    }
+
+    /// Whether this snapshot's fall critics judge (see [`FallArming`]).
+    pub fn fall_armed(&self) -> bool {
+        self.fall.is_some() && self.fall_armed
     }
 
     /// Arms the abort check if this snapshot's ensemble deems the initial state safe.
@@ -126,6 +163,7 @@ impl SnapshotPolicies {
         self.fall_policy = fall_policy(&l, snapshot);
         self.version = version;
         self.try_to_arm();
+        self.arm_fall_critics();
     }
 
     /// The snapshot version the policies come from.
@@ -192,9 +230,12 @@ impl Policies<Vec<f32>, Vec<f32>> for SnapshotPolicies {
     }
 
     fn fall_q_values(&mut self, obs: &Vec<f32>, action: &Vec<f32>, out: &mut Vec<f32>) {
-        let Some(fall) = &mut self.fall else {
+        let Some(fall) = self.fall.as_mut() else {
             return;
         };
+        if !self.fall_armed {
+            return;
+        }
         let _s = profile::scope("actor", "fall check");
         let check = fall.q_values_for_abort(obs, action, self.rule, self.fall_q_min, out);
         self.checks += 1;

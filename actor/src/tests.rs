@@ -217,7 +217,7 @@ fn an_operator_that_answers_at_once_is_never_taken_for_gone() {
 #[test]
 fn a_random_warm_up_acts_uniformly_until_the_learner_has_trained() {
     use crate::snapshot::SnapshotPolicies;
-    use lnt_controller::{AbortRule, Policies};
+    use lnt_controller::{AbortRule, FallArming, Policies};
     use lnt_nn::noise::{ExplorationNoise, NoiseKind};
     use lnt_shared::ddpg_config::DdpgConfig;
     let small = DdpgConfig {
@@ -234,7 +234,7 @@ fn a_random_warm_up_acts_uniformly_until_the_learner_has_trained() {
         layout,
         (&params, 1, 0),
         (noise(0), noise(1)),
-        (AbortRule::None, 0.0, None, -0.5),
+        (AbortRule::None, 0.0, None, -0.5, FallArming::Always),
         vec![0.0; 3],
         (true, false),
     );
@@ -256,4 +256,60 @@ fn a_random_warm_up_acts_uniformly_until_the_learner_has_trained() {
         vec![0.0; 2],
         "a trained snapshot's policy acts"
     );
+}
+
+#[test]
+fn under_safe_start_arming_fall_critics_that_hold_the_start_for_lost_do_not_judge() {
+    use crate::snapshot::SnapshotPolicies;
+    use lnt_controller::{AbortRule, FallArming, Policies};
+    use lnt_nn::noise::{ExplorationNoise, NoiseKind};
+    use lnt_shared::ddpg_config::DdpgConfig;
+    let small = DdpgConfig {
+        hidden1: 8,
+        hidden2: 4,
+        critics: 2,
+        ..DdpgConfig::default()
+    };
+    let fall = small.layout(3, 2);
+    let layout =
+        lnt_nn::snapshot::SnapshotLayout::new(small.layout(3, 2), small.layout(3, 2)).with_fall(Some(fall));
+    // Fall critics whose every value is `v`: zero weights, output bias `v`.
+    let snapshot = |v: f32| {
+        let mut params = vec![0.0; layout.floats()];
+        let at = layout.floats() - fall.len();
+        for k in 0..fall.critics {
+            params[at + fall.critic_offset(k) + fall.critic.layers[2].bias] = v;
+        }
+        params
+    };
+    let noise = |i| ExplorationNoise::new(NoiseKind::None, 2, lnt_seeding::rng(1, &["t"], i));
+    let (obs, a) = (vec![0.0; 3], vec![0.0; 2]);
+    for arming in [FallArming::Always, FallArming::SafeStart] {
+        let lost = snapshot(-0.9);
+        let mut p = SnapshotPolicies::new(
+            layout,
+            (&lost, 1, 10),
+            (noise(0), noise(1)),
+            (AbortRule::Min, 0.0, None, -0.5, arming),
+            vec![0.0; 3],
+            (false, false),
+        );
+        let mut q = Vec::new();
+        p.fall_q_values(&obs, &a, &mut q);
+        match arming {
+            FallArming::Always => assert_eq!((q.len(), p.fall_armed()), (2, true)),
+            FallArming::SafeStart => assert!(q.is_empty() && !p.fall_armed(), "{q:?}"),
+        }
+        // Critics that deem the start safe judge under either arming; a later snapshot that
+        // holds the start for lost again disarms them.
+        p.load(&snapshot(-0.1), 2, 20);
+        q.clear();
+        p.fall_q_values(&obs, &a, &mut q);
+        assert!(
+            p.fall_armed() && q.len() == 2 && (q[0] + 0.1).abs() < 1e-6,
+            "{q:?}"
+        );
+        p.load(&lost, 3, 30);
+        assert_eq!(p.fall_armed(), arming == FallArming::Always);
+    }
 }

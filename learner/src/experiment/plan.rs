@@ -82,6 +82,7 @@ const KEY_NEUTRAL: &[(&str, &str)] = &[
     ("lnt.fall_check", "false"),
     ("lnt.fall_q_min", "-0.5"),
     ("lnt.fall_critics", "2"),
+    ("lnt.fall_arming", "\"always\""),
 ];
 
 /// Settings that do not change what a run learns or measures (how often it writes its

@@ -459,6 +459,12 @@ pub fn studies() -> Vec<Experiment> {
                         &refusal("lnt.reset_refusal=checked-fall-policy"),
                     ),
                     cell("pusher", "checked fall policy from the start", None, &from_start),
+                    cell(
+                        "pusher",
+                        "the same, armed by a safe start",
+                        None,
+                        &[&from_start[..], &["--set", "lnt.fall_arming=safe-start"]].concat(),
+                    ),
                     status_quo("pusher"),
                 ]
             },

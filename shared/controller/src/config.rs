@@ -225,6 +225,30 @@ pub enum ResetRefusal {
     CheckedFallPolicy,
 }
 
+/// When the fall critics judge under [`LntConfig::fall_check`].
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum FallArming {
+    /// From the first snapshot on: fresh, they value everything near 0 and refuse nothing.
+    #[default]
+    Always,
+    /// Only with the snapshots whose fall critics approve the reset policy's action in the
+    /// initial state, as the reset critics arm (the premise of the paper's safety argument: the
+    /// start is safe). Critics that generalize from their first falls to the start itself would
+    /// refuse the actions there and near it, each refused reset action a hard reset back to it.
+    SafeStart,
+}
+
+impl FallArming {
+    /// The name the configuration spells.
+    pub fn name(self) -> &'static str {
+        match self {
+            FallArming::Always => "always",
+            FallArming::SafeStart => "safe-start",
+        }
+    }
+}
+
 impl ResetRefusal {
     /// The name the configuration spells.
     pub fn name(self) -> &'static str {
@@ -310,6 +334,9 @@ pub struct LntConfig {
     /// best avoiding policy falls within about 70 steps at γ 0.99.
     #[serde(default = "default_fall_q_min")]
     pub fall_q_min: f32,
+    /// When the fall critics judge (with [`LntConfig::fall_check`]; default always).
+    #[serde(default)]
+    pub fall_arming: FallArming,
     /// Critics in the learner's fall ensemble (with [`LntConfig::fall_check`]).
     #[serde(default = "default_fall_critics")]
     pub fall_critics: usize,
@@ -346,6 +373,7 @@ impl Default for LntConfig {
             reset_refusal: ResetRefusal::HardReset,
             fall_check: false,
             fall_q_min: default_fall_q_min(),
+            fall_arming: FallArming::Always,
             fall_critics: default_fall_critics(),
         }
     }
@@ -419,11 +447,15 @@ impl LntConfig {
             ));
         }
         if !self.fall_check
-            && (self.fall_q_min != default_fall_q_min() || self.fall_critics != default_fall_critics())
+            && (self.fall_q_min != default_fall_q_min()
+                || self.fall_critics != default_fall_critics()
+                || self.fall_arming != FallArming::Always)
         {
             return err(format!(
-                "fall_q_min {} and fall_critics {} are settings of the fall check, which is off: set fall_check = true or drop them",
-                self.fall_q_min, self.fall_critics
+                "fall_q_min {}, fall_critics {} and fall_arming {:?} are settings of the fall check, which is off: set fall_check = true or drop them",
+                self.fall_q_min,
+                self.fall_critics,
+                self.fall_arming.name()
             ));
         }
         Ok(())

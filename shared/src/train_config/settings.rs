@@ -84,6 +84,9 @@ impl TrainConfig {
             if unnamed("lnt.fall_critics") {
                 l.fall_critics = off.fall_critics;
             }
+            if unnamed("lnt.fall_arming") {
+                l.fall_arming = off.fall_arming;
+            }
         }
         if fall_off || (before.lnt.reset_check && !l.reset_check) {
             if unnamed("lnt.reset_check_by") {
