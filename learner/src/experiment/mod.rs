@@ -47,6 +47,10 @@ pub struct Args {
     /// experiments name their layouts) [default: every task of the selected experiments].
     #[arg(long, value_delimiter = ',')]
     pub tasks: Vec<String>,
+    /// Only the runs of these arms, as the experiments' tables name them (comma-separated, e.g.
+    /// "LNT,status quo") [default: every arm].
+    #[arg(long, value_delimiter = ',')]
+    pub arms: Vec<String>,
     /// Runs at once, the cores split between them [default: one a core: on 2 cores two one-thread
     /// runs gave 1.29x the throughput of one two-thread run].
     #[arg(long)]
@@ -72,19 +76,36 @@ pub struct Args {
 /// The runs on `tasks` (all of them if `tasks` is empty); a task that none of the runs is on is
 /// refused by name, with the tasks they are on.
 fn on_tasks(runs: Vec<Run>, tasks: &[String]) -> Result<Vec<Run>, String> {
-    if tasks.is_empty() {
+    only(runs, tasks, "--tasks", "tasks", |r| &r.task)
+}
+
+/// The runs of `arms` (all of them if `arms` is empty), refused by name as [`on_tasks`].
+fn of_arms(runs: Vec<Run>, arms: &[String]) -> Result<Vec<Run>, String> {
+    only(runs, arms, "--arms", "arms", |r| &r.arm)
+}
+
+/// The runs whose `field` is one of `wanted` (all of them if it is empty), in the plan's order;
+/// a value none of them has is refused, naming `flag` and the values they have.
+fn only(
+    runs: Vec<Run>,
+    wanted: &[String],
+    flag: &str,
+    what: &str,
+    field: fn(&Run) -> &String,
+) -> Result<Vec<Run>, String> {
+    if wanted.is_empty() {
         return Ok(runs);
     }
-    let mut known: Vec<&str> = runs.iter().map(|r| r.task.as_str()).collect();
+    let mut known: Vec<&str> = runs.iter().map(|r| field(r).as_str()).collect();
     known.sort_unstable();
     known.dedup();
-    if let Some(t) = tasks.iter().find(|t| !known.contains(&t.as_str())) {
+    if let Some(t) = wanted.iter().find(|t| !known.contains(&t.as_str())) {
         return Err(format!(
-            "--tasks: no run of the selected experiments is on '{t}' (their tasks: {})",
+            "{flag}: no run of the selected experiments has '{t}' (their {what}: {})",
             known.join(", ")
         ));
     }
-    Ok(runs.into_iter().filter(|r| tasks.contains(&r.task)).collect())
+    Ok(runs.into_iter().filter(|r| wanted.contains(field(r))).collect())
 }
 
 /// Prints one line to standard output.
@@ -286,7 +307,10 @@ pub fn run(args: &Args) -> Result<(), Failure> {
     checked_dir("--out", &args.out)?;
     checked_dir("--results", &results)?;
     let store = Store::new(&results);
-    let runs = on_tasks(plan::plan(&experiments, args.seeds, args.steps)?, &args.tasks).map_err(input)?;
+    let planned = plan::plan(&experiments, args.seeds, args.steps)?;
+    let runs = on_tasks(planned, &args.tasks)
+        .and_then(|r| of_arms(r, &args.arms))
+        .map_err(input)?;
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     let jobs = args.jobs.unwrap_or(cores).min(runs.len().max(1));
     if args.plot_only {
@@ -405,5 +429,20 @@ mod tests {
     fn a_task_no_run_is_on_is_refused_by_name() {
         let err = on_tasks(fig6_runs(), &["ball_in_cup".to_string()]).unwrap_err();
         assert!(err.contains("'ball_in_cup'") && err.contains("pusher"), "{err}");
+    }
+
+    #[test]
+    fn the_arm_filter_keeps_only_the_runs_of_the_arms_named_and_refuses_others_by_name() {
+        let lnt = of_arms(fig6_runs(), &["LNT".to_string()]).unwrap();
+        assert!(!lnt.is_empty() && lnt.len() < fig6_runs().len());
+        assert!(
+            lnt.iter()
+                .all(|r| r.arm == "LNT" && r.label.contains(" LNT seed"))
+        );
+        let err = of_arms(fig6_runs(), &["LTN".to_string()]).unwrap_err();
+        assert!(
+            err.contains("--arms") && err.contains("'LTN'") && err.contains("status quo"),
+            "{err}"
+        );
     }
 }

@@ -20,6 +20,8 @@ pub struct Run {
     /// The flags of `lnt-learner train` or `lnt-learner gridworld`, the run directory aside.
     pub flags: Vec<String>,
     pub task: String,
+    /// The arm of the cell it is planned for (the first experiment's that plans it).
+    pub arm: String,
     /// Env steps (training runs; 0 for the gridworld study).
     pub steps: u64,
     /// What it is, for the display: `fig6 cliff_cheetah LNT seed 1`.
@@ -163,6 +165,7 @@ pub fn plan(experiments: &[Experiment], seeds: Option<u64>, steps: Option<u64>) 
                         kind: e.kind,
                         flags,
                         task: cell.task.to_string(),
+                        arm: cell.arm.to_string(),
                         steps: 0,
                         label: format!("{} gridworld {} ({seeds} seeds)", e.name, cell.task),
                         used_by: vec![],
@@ -185,6 +188,7 @@ pub fn plan(experiments: &[Experiment], seeds: Option<u64>, steps: Option<u64>) 
                             kind: e.kind,
                             flags,
                             task: cell.task.to_string(),
+                            arm: cell.arm.to_string(),
                             steps,
                             label: format!("{} {} {} seed {seed}", e.name, cell.task, cell.arm),
                             used_by: vec![],

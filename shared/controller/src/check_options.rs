@@ -1,0 +1,76 @@
+//! The options of the checks beyond the paper's: which critics judge the reset policy's actions,
+//! what a refused reset action leads to, and when the fall critics judge.
+
+use serde::{Deserialize, Serialize};
+
+/// Which critics judge the reset policy's actions under [`crate::LntConfig::reset_check`].
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ResetCheckBy {
+    /// The reset critics against `Q_min` (once armed) and, with the fall check, the fall
+    /// critics against `fall_q_min`.
+    #[default]
+    Both,
+    /// The fall critics alone (needs [`crate::LntConfig::fall_check`]). When the reset critics arm,
+    /// they value the reset policy's actions away from the start below `Q_min` and refuse them
+    /// in a storm of hard resets (pusher at about 9k env steps, cliff cheetah at about 35k:
+    /// `docs/results.md`); the fall critics refuse only what they have learned leads to a fall.
+    Fall,
+}
+
+/// What follows a reset action the check refuses under [`crate::LntConfig::reset_check`].
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ResetRefusal {
+    /// The attempt fails and the env is hard reset at once, before the reset policy takes the
+    /// step the critics see ending badly.
+    #[default]
+    HardReset,
+    /// The fall agent's deterministic policy, which learns to keep the fall critics' value up,
+    /// acts instead, unjudged, and the attempt goes on (a recovery policy, as in Recovery RL,
+    /// Thananjeyan et al. 2021). Needs [`crate::LntConfig::fall_check`]; where the policies have no
+    /// fall policy the env is hard reset as with [`ResetRefusal::HardReset`]. A refusal then
+    /// costs no hard reset, so a storm of refusals (critics that have seen few falls refusing
+    /// most reset actions) costs reset steps rather than hard resets.
+    FallPolicy,
+    /// The fall agent's deterministic action, judged by the fall critics against
+    /// [`crate::LntConfig::fall_q_min`] as the refused action was: taken if they approve it, the attempt
+    /// going on; refused too, the env is hard reset as with [`ResetRefusal::HardReset`]. No
+    /// action the check refuses is ever taken. Needs [`crate::LntConfig::fall_check`].
+    CheckedFallPolicy,
+}
+
+/// When the fall critics judge under [`crate::LntConfig::fall_check`].
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum FallArming {
+    /// From the first snapshot on: fresh, they value everything near 0 and refuse nothing.
+    #[default]
+    Always,
+    /// Only with the snapshots whose fall critics approve the reset policy's action in the
+    /// initial state, as the reset critics arm (the premise of the paper's safety argument: the
+    /// start is safe). Critics that generalize from their first falls to the start itself would
+    /// refuse the actions there and near it, each refused reset action a hard reset back to it.
+    SafeStart,
+}
+
+impl FallArming {
+    /// The name the configuration spells.
+    pub fn name(self) -> &'static str {
+        match self {
+            FallArming::Always => "always",
+            FallArming::SafeStart => "safe-start",
+        }
+    }
+}
+
+impl ResetRefusal {
+    /// The name the configuration spells.
+    pub fn name(self) -> &'static str {
+        match self {
+            ResetRefusal::HardReset => "hard-reset",
+            ResetRefusal::FallPolicy => "fall-policy",
+            ResetRefusal::CheckedFallPolicy => "checked-fall-policy",
+        }
+    }
+}
