@@ -214,26 +214,34 @@ fn an_operator_that_answers_at_once_is_never_taken_for_gone() {
     operator.join().unwrap();
 }
 
+/// A small agent with `critics` critics, for the snapshot policies' tests.
+fn small_agent(critics: usize) -> lnt_shared::ddpg_config::DdpgConfig {
+    lnt_shared::ddpg_config::DdpgConfig {
+        hidden1: 8,
+        hidden2: 4,
+        critics,
+        ..Default::default()
+    }
+}
+
+/// An exploration noise process that adds nothing.
+fn no_noise(i: u64) -> lnt_nn::noise::ExplorationNoise {
+    use lnt_nn::noise::{ExplorationNoise, NoiseKind};
+    ExplorationNoise::new(NoiseKind::None, 2, lnt_seeding::rng(1, &["t"], i))
+}
+
 #[test]
 fn a_random_warm_up_acts_uniformly_until_the_learner_has_trained() {
     use crate::snapshot::SnapshotPolicies;
     use lnt_controller::{AbortRule, FallArming, Policies};
-    use lnt_nn::noise::{ExplorationNoise, NoiseKind};
-    use lnt_shared::ddpg_config::DdpgConfig;
-    let small = DdpgConfig {
-        hidden1: 8,
-        hidden2: 4,
-        critics: 1,
-        ..DdpgConfig::default()
-    };
+    let small = small_agent(1);
     let layout = lnt_nn::snapshot::SnapshotLayout::new(small.layout(3, 2), small.layout(3, 2));
     // All-zero parameters: the fresh policy's action is exactly 0 in every dimension.
     let params = vec![0.0; layout.floats()];
-    let noise = |i| ExplorationNoise::new(NoiseKind::None, 2, lnt_seeding::rng(1, &["t"], i));
     let mut p = SnapshotPolicies::new(
         layout,
         (&params, 1, 0),
-        (noise(0), noise(1)),
+        (no_noise(0), no_noise(1)),
         (AbortRule::None, 0.0, None, -0.5, FallArming::Always),
         vec![0.0; 3],
         (true, false),
@@ -262,14 +270,7 @@ fn a_random_warm_up_acts_uniformly_until_the_learner_has_trained() {
 fn under_safe_start_arming_fall_critics_that_hold_the_start_for_lost_do_not_judge() {
     use crate::snapshot::SnapshotPolicies;
     use lnt_controller::{AbortRule, FallArming, Policies};
-    use lnt_nn::noise::{ExplorationNoise, NoiseKind};
-    use lnt_shared::ddpg_config::DdpgConfig;
-    let small = DdpgConfig {
-        hidden1: 8,
-        hidden2: 4,
-        critics: 2,
-        ..DdpgConfig::default()
-    };
+    let small = small_agent(2);
     let fall = small.layout(3, 2);
     let layout =
         lnt_nn::snapshot::SnapshotLayout::new(small.layout(3, 2), small.layout(3, 2)).with_fall(Some(fall));
@@ -282,14 +283,13 @@ fn under_safe_start_arming_fall_critics_that_hold_the_start_for_lost_do_not_judg
         }
         params
     };
-    let noise = |i| ExplorationNoise::new(NoiseKind::None, 2, lnt_seeding::rng(1, &["t"], i));
     let (obs, a) = (vec![0.0; 3], vec![0.0; 2]);
     for arming in [FallArming::Always, FallArming::SafeStart] {
         let lost = snapshot(-0.9);
         let mut p = SnapshotPolicies::new(
             layout,
             (&lost, 1, 10),
-            (noise(0), noise(1)),
+            (no_noise(0), no_noise(1)),
             (AbortRule::Min, 0.0, None, -0.5, arming),
             vec![0.0; 3],
             (false, false),
