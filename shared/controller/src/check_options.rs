@@ -18,7 +18,9 @@ pub enum ResetCheckBy {
     Fall,
 }
 
-/// What follows a reset action the check refuses under [`crate::LntConfig::reset_check`].
+/// What follows a reset action the check refuses under [`crate::LntConfig::reset_check`]. On
+/// pusher neither fall policy kept the default's reward and falls together (`study-refused-reset`,
+/// `docs/results.md`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum ResetRefusal {
