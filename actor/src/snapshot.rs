@@ -3,8 +3,8 @@
 //! [`SnapshotPolicies`] are the networks built from it, which the controller asks: the forward
 //! policy and the reset policy (each with its exploration noise) and the reset agent's
 //! Q-ensemble, which approves every forward action, and with `lnt.fall_check` the fall agent's
-//! critics, which approve them too, and its policy, which acts for a refused reset action under
-//! `lnt.reset_refusal = "fall-policy"` (`docs/design/snapshot.md`).
+//! critics, which approve them too, and its policy, which acts for a refused reset action as
+//! `lnt.reset_refusal` says (`docs/design/snapshot.md`).
 //!
 //! The abort check is armed once a snapshot's ensemble deems the initial state safe: its folded
 //! `Q(s₀, π_reset(s₀)) ≥ Q_min` (the paper's safety argument starts from a safe `s₀`, App. A).
@@ -14,8 +14,8 @@
 //!
 //! The fall critics need no arming: fresh, they value everything near 0, above any `fall_q_min`,
 //! and by default they judge from the first snapshot on; under `lnt.fall_arming = "safe-start"`
-//! only a snapshot's whose fall critics approve the reset policy's action in the initial state
-//! (`docs/design/snapshot.md`).
+//! they judge only in the snapshots where they approve the reset policy's action in the initial
+//! state (`docs/design/snapshot.md`).
 
 use crate::error::ActorError;
 use iceoryx2::port::subscriber::Subscriber;
@@ -37,8 +37,8 @@ pub struct SnapshotPolicies {
     ensemble: QEnsemble,
     /// The fall agent's critics, when the snapshot has them.
     fall: Option<QEnsemble>,
-    /// The fall agent's policy, which acts for a refused reset action under
-    /// `lnt.reset_refusal = "fall-policy"`.
+    /// The fall agent's policy, which acts for a refused reset action as `lnt.reset_refusal`
+    /// says.
     fall_policy: Option<PolicyNet>,
     forward_noise: ExplorationNoise,
     reset_noise: ExplorationNoise,
