@@ -118,11 +118,8 @@ impl SnapshotPolicies {
         self.fall_armed = match self.fall_arming {
             FallArming::Always => true,
             FallArming::SafeStart => {
-                let mut a = vec![0.0; self.layout.reset.dims.act];
-                self.reset.act(&self.start, &mut a);
-                let mut q = Vec::new();
-                fall.q_values_exact(&self.start, &a, &mut q);
-                self.rule.approves(&q, self.fall_q_min).0
+                let start = (&self.start[..], self.layout.reset.dims.act);
+                deems_start_safe(&mut self.reset, fall, start, (self.rule, self.fall_q_min))
             }
         };
     }
@@ -137,11 +134,13 @@ impl SnapshotPolicies {
         if self.armed_at.is_some() || self.rule == AbortRule::None {
             return;
         }
-        let mut a = vec![0.0; self.layout.reset.dims.act];
-        self.reset.act(&self.start, &mut a);
-        let mut q = Vec::new();
-        self.ensemble.q_values_exact(&self.start, &a, &mut q);
-        if self.rule.approves(&q, self.q_min).0 {
+        let start = (&self.start[..], self.layout.reset.dims.act);
+        if deems_start_safe(
+            &mut self.reset,
+            &mut self.ensemble,
+            start,
+            (self.rule, self.q_min),
+        ) {
             self.armed_at = Some(self.version);
         }
     }
@@ -241,6 +240,21 @@ impl Policies<Vec<f32>, Vec<f32>> for SnapshotPolicies {
         self.checks += 1;
         self.recomputed += u64::from(check.recomputed);
     }
+}
+
+/// Whether `critics` approve the deterministic action of `reset` in the initial observation
+/// (`start`, with actions of `act` dimensions), folded by `rule` against `threshold`.
+fn deems_start_safe(
+    reset: &mut PolicyNet,
+    critics: &mut QEnsemble,
+    (start, act): (&[f32], usize),
+    (rule, threshold): (AbortRule, f32),
+) -> bool {
+    let mut a = vec![0.0; act];
+    reset.act(start, &mut a);
+    let mut q = Vec::new();
+    critics.q_values_exact(start, &a, &mut q);
+    rule.approves(&q, threshold).0
 }
 
 /// The fall agent's critics in `snapshot`, if its layout has them.

@@ -274,15 +274,7 @@ impl<E: Env> Controller<E> {
             ResetRefusal::CheckedFallPolicy => true,
         };
         let action = policies.fall_action(&self.obs)?;
-        if checked {
-            self.q_buf.clear();
-            policies.fall_q_values(&self.obs, &action, &mut self.q_buf);
-            let rule = self.config.abort_rule;
-            if !rule.approves(&self.q_buf, self.config.fall_q_min).0 {
-                return None;
-            }
-        }
-        Some(action)
+        (!checked || self.fall_critics_approve(policies, &action)).then_some(action)
     }
 
     /// Ends the attempt on a refused reset action `action` (folded value `q`) in a hard reset.
@@ -335,15 +327,24 @@ impl<E: Env> Controller<E> {
         if !fall || !by_reset {
             return (by_reset, q);
         }
-        self.q_buf.clear();
-        policies.fall_q_values(&self.obs, action, &mut self.q_buf);
-        let by_fall = self
-            .config
-            .abort_rule
-            .approves(&self.q_buf, self.config.fall_q_min)
-            .0;
+        let by_fall = self.fall_critics_approve(policies, action);
         self.counters.fall_refusals += u64::from(!by_fall);
         (by_fall, q)
+    }
+
+    /// Whether the fall critics' folded value of `action` in the current state is at least
+    /// `fall_q_min` (an empty ensemble approves).
+    fn fall_critics_approve<P: Policies<E::Obs, E::Action>>(
+        &mut self,
+        policies: &mut P,
+        action: &E::Action,
+    ) -> bool {
+        self.q_buf.clear();
+        policies.fall_q_values(&self.obs, action, &mut self.q_buf);
+        self.config
+            .abort_rule
+            .approves(&self.q_buf, self.config.fall_q_min)
+            .0
     }
 
     /// Executes `action` in the env and updates what every step updates. Returns the transition

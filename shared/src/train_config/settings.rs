@@ -74,30 +74,19 @@ impl TrainConfig {
         let unnamed = |key: &str| !named.contains(&key);
         let l = &mut self.lnt;
         let fall_off = before.lnt.fall_check && !l.fall_check;
+        // Each field named here returns to its default unless the settings name it.
+        macro_rules! back_to_default_unless_named {
+            ($($field:ident),*) => {$(
+                if unnamed(concat!("lnt.", stringify!($field))) {
+                    l.$field = off.$field;
+                }
+            )*};
+        }
         if fall_off {
-            if unnamed("lnt.reset_check") {
-                l.reset_check = off.reset_check;
-            }
-            if unnamed("lnt.fall_q_min") {
-                l.fall_q_min = off.fall_q_min;
-            }
-            if unnamed("lnt.fall_critics") {
-                l.fall_critics = off.fall_critics;
-            }
-            if unnamed("lnt.fall_arming") {
-                l.fall_arming = off.fall_arming;
-            }
+            back_to_default_unless_named!(reset_check, fall_q_min, fall_critics, fall_arming);
         }
         if fall_off || (before.lnt.reset_check && !l.reset_check) {
-            if unnamed("lnt.reset_check_by") {
-                l.reset_check_by = off.reset_check_by;
-            }
-            if unnamed("lnt.reset_refusal") {
-                l.reset_refusal = off.reset_refusal;
-            }
-            if unnamed("lnt.reset_check_grace_steps") {
-                l.reset_check_grace_steps = off.reset_check_grace_steps;
-            }
+            back_to_default_unless_named!(reset_check_by, reset_refusal, reset_check_grace_steps);
         }
     }
 }
