@@ -9,14 +9,14 @@
 use crate::adder::Adder;
 use crate::error::ActorError;
 use crate::operator_client::{OperatedEnv, OperatorClient, Pump, Unanswered};
-use crate::snapshot::{SnapshotClient, SnapshotPolicies};
+use crate::snapshot::{PolicyNoise, SnapshotClient, SnapshotPolicies};
 use iceoryx2::node::Node;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::service::Service;
 use lnt_controller::{Controller, Counters};
 use lnt_envs::task::Task;
 use lnt_nn::ValueOffset;
-use lnt_nn::noise::ExplorationNoise;
+use lnt_nn::noise::{ExplorationNoise, NoiseKind};
 use lnt_nn::snapshot::SnapshotLayout;
 use lnt_seeding as seeding;
 use lnt_shared::ipc::messages::{RunControl, TransitionRecord};
@@ -50,7 +50,7 @@ pub struct Actor<S: Service> {
     layout: SnapshotLayout,
     controller: Controller<OperatedEnv<Box<dyn Task>, S>>,
     policies: Option<SnapshotPolicies>,
-    noise: Option<(ExplorationNoise, ExplorationNoise)>,
+    noise: Option<PolicyNoise>,
     snapshots: SnapshotClient<S>,
     adder: Adder<S>,
     control: Subscriber<S, RunControl, ()>,
@@ -95,10 +95,11 @@ impl<S: Service> Actor<S> {
         let noise = |what: &str, kind| {
             ExplorationNoise::new(kind, act, seeding::rng(root, &["actor", "noise", what], rank64))
         };
-        let noise = Some((
-            noise("forward", config.forward.noise),
-            noise("reset", config.reset.noise),
-        ));
+        let noise = Some(PolicyNoise {
+            forward: noise("forward", config.forward.noise),
+            reset: noise("reset", config.reset.noise),
+            alternatives: noise("alternatives", NoiseKind::Gaussian { sigma: 1.0 }),
+        });
         let env = OperatedEnv::new(env, Some(client));
         let env_seed = seeding::derive(root, &["actor", "env"], rank64);
         let mut controller = Controller::new(config.lnt.clone(), env, env_seed)

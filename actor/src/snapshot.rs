@@ -4,7 +4,8 @@
 //! policy and the reset policy (each with its exploration noise) and the reset agent's
 //! Q-ensemble, which approves every forward action, and with `lnt.fall_check` the fall agent's
 //! critics, which approve them too, and its policy, which acts for a refused reset action as
-//! `lnt.reset_refusal` says (`docs/design/snapshot.md`).
+//! `lnt.reset_refusal` says, or the actions drawn near a refused one for them to choose from
+//! (`docs/design/snapshot.md`).
 //!
 //! The abort check is armed once a snapshot's ensemble deems the initial state safe: its folded
 //! `Q(s₀, π_reset(s₀)) ≥ Q_min` (the paper's safety argument starts from a safe `s₀`, App. A).
@@ -29,6 +30,22 @@ use lnt_shared::ipc::IpcError;
 use lnt_shared::ipc::messages::SnapshotHeader;
 use lnt_shared::profile;
 
+/// The actor's random processes the policies draw from, each a stream of its own.
+pub struct PolicyNoise {
+    /// The forward policy's exploration noise.
+    pub forward: ExplorationNoise,
+    /// The reset policy's exploration noise.
+    pub reset: ExplorationNoise,
+    /// Standard normal draws for [`Policies::alternative_actions`] (and its uniform ones).
+    pub alternatives: ExplorationNoise,
+}
+
+/// The scales of the perturbations of a refused reset action that
+/// [`Policies::alternative_actions`] draws, [`ALTERNATIVES_PER_SCALE`] at each, nearest first,
+/// before as many draws from the whole action box.
+const ALTERNATIVE_SCALES: [f32; 3] = [0.1, 0.3, 1.0];
+const ALTERNATIVES_PER_SCALE: usize = 4;
+
 /// The networks of one snapshot and the actor's noise processes.
 pub struct SnapshotPolicies {
     layout: SnapshotLayout,
@@ -42,6 +59,7 @@ pub struct SnapshotPolicies {
     fall_policy: Option<PolicyNet>,
     forward_noise: ExplorationNoise,
     reset_noise: ExplorationNoise,
+    alternative_noise: ExplorationNoise,
     rule: AbortRule,
     q_min: f32,
     offset: Option<ValueOffset>,
@@ -69,7 +87,7 @@ impl SnapshotPolicies {
     pub fn new(
         layout: SnapshotLayout,
         (snapshot, version, learner_updates): (&[f32], u64, u64),
-        noise: (ExplorationNoise, ExplorationNoise),
+        noise: PolicyNoise,
         (rule, q_min, offset, fall_q_min, fall_arming): (
             AbortRule,
             f32,
@@ -88,8 +106,9 @@ impl SnapshotPolicies {
             fall: fall_ensemble(&layout, snapshot),
             fall_policy: fall_policy(&layout, snapshot),
             layout,
-            forward_noise: noise.0,
-            reset_noise: noise.1,
+            forward_noise: noise.forward,
+            reset_noise: noise.reset,
+            alternative_noise: noise.alternatives,
             rule,
             q_min,
             offset,
@@ -217,6 +236,29 @@ impl Policies<Vec<f32>, Vec<f32>> for SnapshotPolicies {
         let mut a = vec![0.0; layout.dims.act];
         policy.act(obs, &mut a);
         Some(a)
+    }
+
+    /// Perturbations of `refused` by normal noise at each of [`ALTERNATIVE_SCALES`], then draws
+    /// from `[-1, 1]^d`, all clipped to the box; none without fall critics to judge them.
+    fn alternative_actions(&mut self, refused: &Vec<f32>, out: &mut Vec<Vec<f32>>) {
+        if self.fall.is_none() {
+            return;
+        }
+        for scale in ALTERNATIVE_SCALES {
+            for _ in 0..ALTERNATIVES_PER_SCALE {
+                let n = self.alternative_noise.sample();
+                let a = refused
+                    .iter()
+                    .zip(n)
+                    .map(|(a, n)| (a + scale * n).clamp(-1.0, 1.0));
+                out.push(a.collect());
+            }
+        }
+        for _ in 0..ALTERNATIVES_PER_SCALE {
+            let mut a = vec![0.0; refused.len()];
+            self.alternative_noise.uniform(&mut a);
+            out.push(a);
+        }
     }
 
     fn reset_q_values(&mut self, obs: &Vec<f32>, action: &Vec<f32>, out: &mut Vec<f32>) {

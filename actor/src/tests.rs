@@ -224,6 +224,20 @@ fn small_agent(critics: usize) -> lnt_shared::ddpg_config::DdpgConfig {
     }
 }
 
+/// Noise processes that add nothing, the alternatives' standard normal.
+fn policy_noise() -> crate::snapshot::PolicyNoise {
+    use lnt_nn::noise::{ExplorationNoise, NoiseKind};
+    crate::snapshot::PolicyNoise {
+        forward: no_noise(0),
+        reset: no_noise(1),
+        alternatives: ExplorationNoise::new(
+            NoiseKind::Gaussian { sigma: 1.0 },
+            2,
+            lnt_seeding::rng(1, &["t"], 2),
+        ),
+    }
+}
+
 /// An exploration noise process that adds nothing.
 fn no_noise(i: u64) -> lnt_nn::noise::ExplorationNoise {
     use lnt_nn::noise::{ExplorationNoise, NoiseKind};
@@ -241,7 +255,7 @@ fn a_random_warm_up_acts_uniformly_until_the_learner_has_trained() {
     let mut p = SnapshotPolicies::new(
         layout,
         (&params, 1, 0),
-        (no_noise(0), no_noise(1)),
+        policy_noise(),
         (AbortRule::None, 0.0, None, -0.5, FallArming::Always),
         vec![0.0; 3],
         (true, false),
@@ -289,7 +303,7 @@ fn under_safe_start_arming_fall_critics_that_hold_the_start_for_lost_do_not_judg
         let mut p = SnapshotPolicies::new(
             layout,
             (&lost, 1, 10),
-            (no_noise(0), no_noise(1)),
+            policy_noise(),
             (AbortRule::Min, 0.0, None, -0.5, arming),
             vec![0.0; 3],
             (false, false),

@@ -40,6 +40,15 @@ pub enum ResetRefusal {
     /// going on; refused too, the env is hard reset as with [`ResetRefusal::HardReset`]. No
     /// action the check refuses is ever taken. Needs [`crate::LntConfig::fall_check`].
     CheckedFallPolicy,
+    /// Actions drawn near the refused one are judged by the fall critics in turn (perturbations
+    /// of growing size, then draws from the whole action box: [`crate::Policies::alternative_actions`])
+    /// and the first they approve is taken, the attempt going on; where they approve none, the
+    /// one they value highest (rejection sampling of a safe action, as in SQRL, Srinivasan et
+    /// al. 2020, with the safest draw where none is safe). A refusal never costs a hard reset,
+    /// and the action taken is the nearest approved one found, not another policy's. Needs
+    /// [`crate::LntConfig::fall_check`]; where the policies draw none the env is hard reset as
+    /// with [`ResetRefusal::HardReset`].
+    Resampled,
 }
 
 /// When the fall critics judge under [`crate::LntConfig::fall_check`].
@@ -73,6 +82,7 @@ impl ResetRefusal {
             ResetRefusal::HardReset => "hard-reset",
             ResetRefusal::FallPolicy => "fall-policy",
             ResetRefusal::CheckedFallPolicy => "checked-fall-policy",
+            ResetRefusal::Resampled => "resampled",
         }
     }
 }

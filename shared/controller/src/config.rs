@@ -371,7 +371,7 @@ impl LntConfig {
         }
         if self.reset_refusal != ResetRefusal::HardReset && !(self.reset_check && self.fall_check) {
             return err(format!(
-                "reset_refusal = {:?} hands a refused reset action to the fall agent's policy: it needs reset_check = true and fall_check = true",
+                "reset_refusal = {:?} replaces a refused reset action by one the fall agent chooses: it needs reset_check = true and fall_check = true",
                 self.reset_refusal.name()
             ));
         }

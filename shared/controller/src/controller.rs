@@ -6,7 +6,7 @@
 //! the result is below `Q_min` (an *early abort*: the action is never executed and the reset
 //! policy takes over). With `reset_check` it judges the reset policy's actions the same way, a
 //! refused one ending the attempt in a hard reset (or, by `reset_refusal`, replaced by the fall
-//! agent's action); with `fall_check` a second ensemble, the fall
+//! agent's action or by a drawn one its critics approve, `controller/recovery.rs`); with `fall_check` a second ensemble, the fall
 //! critics, judges the same actions against `fall_q_min`. What a decision did is a
 //! [`Tick`]. A reset attempt runs up to `T_r` steps and ends early on reaching
 //! `S_reset = {s : r_r(s) > r_min}`; after N failed attempts (counted by the
@@ -17,12 +17,12 @@
 //! state); every transition keeps both rewards; nothing is averaged, so an abort on the first step
 //! gives no NaN.
 
-use super::config::{
-    AbortRecord, AbortRule, ConfigError, HardResetRule, LntConfig, Mode, ResetCheckBy, ResetRefusal,
-};
+use super::config::{AbortRecord, AbortRule, ConfigError, HardResetRule, LntConfig, Mode, ResetCheckBy};
 use super::counters::{AbortLog, AttemptOrigin, Counters};
 use super::tick::{AbortEvent, Event, ForwardEnd, ForwardEndCause, HardResetCause, Tick, Transition};
 use lnt_envs::env::Env;
+
+mod recovery;
 
 /// Which policy acts.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -55,6 +55,12 @@ pub trait Policies<O, A> {
     fn fall_action(&mut self, obs: &O) -> Option<A> {
         let _ = obs;
         None
+    }
+    /// Actions near `refused`, a refused reset action, in the order the controller tries them
+    /// under `reset_refusal = "resampled"` (appended to `out`, which the controller clears
+    /// first). Policies that draw none leave it empty.
+    fn alternative_actions(&mut self, refused: &A, out: &mut Vec<A>) {
+        let _ = (refused, out);
     }
     /// Whether the ensemble's values mean anything yet. Before a learned reset Q-function deems
     /// even the initial state safe (the premise of the paper's safety argument, App. A), it
@@ -241,7 +247,7 @@ impl<E: Env> Controller<E> {
             let (approved, q) = self.judge(policies, &action, reset_armed, fall);
             if !approved {
                 self.counters.reset_refusals += 1;
-                match self.recovery(policies) {
+                match self.recovery(policies, &action) {
                     Some(a) => action = a,
                     None => return self.refuse_reset_action(action, q),
                 }
@@ -262,33 +268,6 @@ impl<E: Env> Controller<E> {
         } else if timed_out {
             self.reset_failed(&mut tick);
         }
-        tick
-    }
-
-    /// The action that takes a refused reset action's place under `reset_refusal`, if any: the
-    /// fall agent's, and under `checked-fall-policy` only if the fall critics approve it.
-    fn recovery<P: Policies<E::Obs, E::Action>>(&mut self, policies: &mut P) -> Option<E::Action> {
-        let checked = match self.config.reset_refusal {
-            ResetRefusal::HardReset => return None,
-            ResetRefusal::FallPolicy => false,
-            ResetRefusal::CheckedFallPolicy => true,
-        };
-        let action = policies.fall_action(&self.obs)?;
-        (!checked || self.fall_critics_approve(policies, &action)).then_some(action)
-    }
-
-    /// Ends the attempt on a refused reset action `action` (folded value `q`) in a hard reset.
-    fn refuse_reset_action(&mut self, action: E::Action, q: f32) -> Tick<E::Obs, E::Action> {
-        let event = Event::Aborted(AbortEvent {
-            obs: self.obs.clone(),
-            action,
-            q,
-            teach_forward: false,
-        });
-        let mut tick = self.tick(Phase::Reset, event);
-        self.counters.count_failure();
-        tick.reset_end = Some(false);
-        self.hard_reset(HardResetCause::ResetRefused, &mut tick);
         tick
     }
 
@@ -327,24 +306,9 @@ impl<E: Env> Controller<E> {
         if !fall || !by_reset {
             return (by_reset, q);
         }
-        let by_fall = self.fall_critics_approve(policies, action);
+        let by_fall = self.fall_verdict(policies, action).0;
         self.counters.fall_refusals += u64::from(!by_fall);
         (by_fall, q)
-    }
-
-    /// Whether the fall critics' folded value of `action` in the current state is at least
-    /// `fall_q_min` (an empty ensemble approves).
-    fn fall_critics_approve<P: Policies<E::Obs, E::Action>>(
-        &mut self,
-        policies: &mut P,
-        action: &E::Action,
-    ) -> bool {
-        self.q_buf.clear();
-        policies.fall_q_values(&self.obs, action, &mut self.q_buf);
-        self.config
-            .abort_rule
-            .approves(&self.q_buf, self.config.fall_q_min)
-            .0
     }
 
     /// Executes `action` in the env and updates what every step updates. Returns the transition

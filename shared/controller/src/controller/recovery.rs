@@ -1,0 +1,80 @@
+//! What follows a reset action the check refuses (`reset_refusal`): a hard reset, the fall
+//! agent's action in its place, or the first of a set of drawn actions the fall critics approve.
+
+use super::{Controller, Phase, Policies};
+use crate::config::ResetRefusal;
+use crate::tick::{AbortEvent, Event, HardResetCause, Tick};
+use lnt_envs::env::Env;
+
+impl<E: Env> Controller<E> {
+    /// The action that takes the refused reset action `refused`'s place under `reset_refusal`,
+    /// if any: the fall agent's (under `checked-fall-policy` only if the fall critics approve
+    /// it), or under `resampled` the first of the policies' alternatives the fall critics
+    /// approve, else the one they value highest.
+    pub(super) fn recovery<P: Policies<E::Obs, E::Action>>(
+        &mut self,
+        policies: &mut P,
+        refused: &E::Action,
+    ) -> Option<E::Action> {
+        let checked = match self.config.reset_refusal {
+            ResetRefusal::HardReset => return None,
+            ResetRefusal::FallPolicy => false,
+            ResetRefusal::CheckedFallPolicy => true,
+            ResetRefusal::Resampled => return self.safest_alternative(policies, refused),
+        };
+        let action = policies.fall_action(&self.obs)?;
+        (!checked || self.fall_verdict(policies, &action).0).then_some(action)
+    }
+
+    /// The first of the policies' alternatives to `refused` that the fall critics approve, else
+    /// the one whose folded fall value is highest; `None` if there are none (or every value is
+    /// NaN).
+    fn safest_alternative<P: Policies<E::Obs, E::Action>>(
+        &mut self,
+        policies: &mut P,
+        refused: &E::Action,
+    ) -> Option<E::Action> {
+        let mut candidates = Vec::new();
+        policies.alternative_actions(refused, &mut candidates);
+        let mut best: Option<(f32, usize)> = None;
+        for i in 0..candidates.len() {
+            let (approved, value) = self.fall_verdict(policies, &candidates[i]);
+            if approved {
+                return Some(candidates.swap_remove(i));
+            }
+            if !value.is_nan() && best.is_none_or(|(v, _)| value > v) {
+                best = Some((value, i));
+            }
+        }
+        best.map(|(_, i)| candidates.swap_remove(i))
+    }
+
+    /// Ends the attempt on a refused reset action `action` (folded value `q`) in a hard reset.
+    pub(super) fn refuse_reset_action(&mut self, action: E::Action, q: f32) -> Tick<E::Obs, E::Action> {
+        let event = Event::Aborted(AbortEvent {
+            obs: self.obs.clone(),
+            action,
+            q,
+            teach_forward: false,
+        });
+        let mut tick = self.tick(Phase::Reset, event);
+        self.counters.count_failure();
+        tick.reset_end = Some(false);
+        self.hard_reset(HardResetCause::ResetRefused, &mut tick);
+        tick
+    }
+
+    /// Whether the fall critics' folded value of `action` in the current state is at least
+    /// `fall_q_min` (an empty ensemble approves), and that value.
+    pub(super) fn fall_verdict<P: Policies<E::Obs, E::Action>>(
+        &mut self,
+        policies: &mut P,
+        action: &E::Action,
+    ) -> (bool, f32) {
+        self.q_buf.clear();
+        policies.fall_q_values(&self.obs, action, &mut self.q_buf);
+        self.config
+            .abort_rule
+            .approves(&self.q_buf, self.config.fall_q_min)
+    }
+}
