@@ -327,3 +327,47 @@ fn under_safe_start_arming_fall_critics_that_hold_the_start_for_lost_do_not_judg
         assert_eq!(p.fall_armed(), arming == FallArming::Always);
     }
 }
+
+#[test]
+fn the_alternatives_to_a_refused_reset_action_go_from_near_it_to_the_whole_box() {
+    use crate::snapshot::SnapshotPolicies;
+    use lnt_controller::{AbortRule, FallArming, Policies};
+    let small = small_agent(2);
+    let plain = lnt_nn::snapshot::SnapshotLayout::new(small.layout(3, 2), small.layout(3, 2));
+    let with_fall = plain.with_fall(Some(small.layout(3, 2)));
+    let policies = |layout: lnt_nn::snapshot::SnapshotLayout| {
+        let params = vec![0.0; layout.floats()];
+        SnapshotPolicies::new(
+            layout,
+            (&params, 1, 10),
+            policy_noise(),
+            (AbortRule::Min, 0.0, None, -0.5, FallArming::Always),
+            vec![0.0; 3],
+            (false, false),
+        )
+    };
+    let refused = vec![0.95, -0.2];
+    let mut out = Vec::new();
+    policies(plain).alternative_actions(&refused, &mut out);
+    assert!(out.is_empty(), "no fall critics, nothing to judge them by");
+    let mut p = policies(with_fall);
+    p.alternative_actions(&refused, &mut out);
+    assert_eq!(out.len(), 16);
+    assert!(out.iter().flatten().all(|a| (-1.0..=1.0).contains(a)));
+    let distance = |a: &Vec<f32>| {
+        a.iter()
+            .zip(&refused)
+            .map(|(a, r)| (a - r).abs())
+            .fold(0.0, f32::max)
+    };
+    let mean = |chunk: &[Vec<f32>]| chunk.iter().map(distance).sum::<f32>() / chunk.len() as f32;
+    let near: Vec<f32> = out.chunks(4).map(mean).collect();
+    assert!(
+        near[0] < 0.4 && near[0] > 0.0,
+        "the first draws perturb it a little: {near:?}"
+    );
+    assert!(out[..4].iter().all(|a| a != &refused));
+    let mut again = Vec::new();
+    p.alternative_actions(&refused, &mut again);
+    assert_ne!(out, again, "each refusal draws afresh");
+}

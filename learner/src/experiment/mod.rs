@@ -2,7 +2,7 @@
 //! resumably, their small results stored in the repository, their figures and tables drawn.
 //!
 //! - [`catalog`]: every experiment, its cells, budget and seeds; [`studies`]: the catalog's
-//!   studies of options for the reset policy.
+//!   studies of options for the reset policy, [`pusher_studies`] those of pusher's default check.
 //! - [`plan`]: the runs they need, keyed by resolved configuration, and where each stands.
 //! - [`exec`]: the runs as child processes, J at a time; SIGINT stops and saves them.
 //! - [`progress`]: the display.
@@ -16,6 +16,7 @@ pub mod exec;
 pub mod figures;
 pub mod plan;
 pub mod progress;
+pub mod pusher_studies;
 pub mod store;
 pub mod studies;
 pub mod tables;

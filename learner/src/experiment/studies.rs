@@ -52,18 +52,6 @@ pub fn studies() -> Vec<Experiment> {
             (task, format!("w {w}"), value, set)
         })
     });
-    // What every study shares: training runs over 3 seeds, drawn as curves unless it says.
-    let study = || Experiment {
-        name: "",
-        title: "",
-        claim: "",
-        kind: Kind::Train,
-        figure: Figure::Curves,
-        seeds: 3,
-        group: Group::Study,
-        steps: None,
-        cells: Vec::new(),
-    };
     vec![
         Experiment {
             name: "study-shaping",
@@ -433,51 +421,6 @@ pub fn studies() -> Vec<Experiment> {
             ..study()
         },
         Experiment {
-            name: "study-refused-reset",
-            title: "A refused reset action replaced (lnt.reset_refusal) instead of a hard reset, on pusher: by the fall agent's policy, unjudged from 20k steps or judged by the fall critics from 20k steps and from the start; by the first drawn action the fall critics approve, from 20k steps and from the start",
-            claim: "At pusher's default fall check most pucks off the table are the reset policy's (7-10 of 9-13), nearly all in the first 20k env steps, before its actions are judged, and about half its hard resets are refused reset actions; judged from the start, each refusal a hard reset, they stormed (hard resets 217-393). Whether the fall agent's own policy, acting where a reset action is refused (as a recovery policy; checked-fall-policy only where the fall critics approve its action too), saves those hard resets without more falls, and lets the check judge the reset actions from the start without the storm; and whether, where the fall agent's one action is refused too, the first of sixteen actions drawn near the refused one that the fall critics approve (the safest where none is) does so (resampled).",
-            seeds: 5,
-            cells: {
-                let refusal = |set: &'static str| [&fig6_lnt[..], &["--set", set]].concat();
-                let start = |flags: Vec<&'static str>| {
-                    [&flags[..], &["--set", "lnt.reset_check_grace_steps=0"]].concat()
-                };
-                let from_start = start(refusal("lnt.reset_refusal=checked-fall-policy"));
-                let resampled = refusal("lnt.reset_refusal=resampled");
-                vec![
-                    cell("pusher", "hard reset", None, &fig6_lnt),
-                    cell(
-                        "pusher",
-                        "fall policy from 20k",
-                        None,
-                        &refusal("lnt.reset_refusal=fall-policy"),
-                    ),
-                    cell(
-                        "pusher",
-                        "checked fall policy from 20k",
-                        None,
-                        &refusal("lnt.reset_refusal=checked-fall-policy"),
-                    ),
-                    cell("pusher", "checked fall policy from the start", None, &from_start),
-                    cell(
-                        "pusher",
-                        "the same, armed by a safe start",
-                        None,
-                        &[&from_start[..], &["--set", "lnt.fall_arming=safe-start"]].concat(),
-                    ),
-                    cell("pusher", "resampled from 20k", None, &resampled),
-                    cell(
-                        "pusher",
-                        "resampled from the start",
-                        None,
-                        &start(resampled.clone()),
-                    ),
-                    status_quo("pusher"),
-                ]
-            },
-            ..study()
-        },
-        Experiment {
             name: "study-reset-ensemble",
             title: "Each reset critic on its own minibatch (reset.per_critic_batches), on cliff cheetah and pusher",
             claim: "On cliff cheetah the min of the 5 reset critics overestimated the reset return fivefold where the resets failed; whether critics that learn from different minibatches differ enough for their min to stop the forward policy where the reset policy cannot return.",
@@ -489,4 +432,22 @@ pub fn studies() -> Vec<Experiment> {
             ..study()
         },
     ]
+    .into_iter()
+    .chain(super::pusher_studies::pusher_check_studies())
+    .collect()
+}
+
+/// What every study shares: training runs over 3 seeds, drawn as curves unless it says.
+pub(super) fn study() -> Experiment {
+    Experiment {
+        name: "",
+        title: "",
+        claim: "",
+        kind: Kind::Train,
+        figure: Figure::Curves,
+        seeds: 3,
+        group: Group::Study,
+        steps: None,
+        cells: Vec::new(),
+    }
 }

@@ -3,6 +3,7 @@
 
 use super::tests::*;
 use super::*;
+use crate::config::ResetRefusal;
 use lnt_envs::gridworld::Gridworld;
 
 /// Moving east from cell 1 would enter X; the ensemble says so for either policy's action.
@@ -400,25 +401,98 @@ fn by_reset_refusal_the_fall_agent_acts_for_a_refused_reset_action() {
 }
 
 #[test]
+fn resampled_takes_the_first_alternative_the_fall_critics_approve_else_the_safest() {
+    // A fall east of cell 1; north of it (a wall: the agent stays) is risky, west (the start)
+    // safe or, in the second ensemble, riskier than north.
+    fn north_approved(s: usize, a: usize) -> Vec<f32> {
+        match (s, a) {
+            (1, E) => vec![-0.9, -0.8],
+            (1, N) => vec![-0.3, -0.2],
+            _ => vec![0.0, 0.0],
+        }
+    }
+    fn none_approved(s: usize, a: usize) -> Vec<f32> {
+        match (s, a) {
+            (1, E) => vec![-0.9, -0.8],
+            (1, N) => vec![-0.6, -0.1],
+            (1, W) => vec![-0.7, -0.7],
+            _ => vec![0.0, 0.0],
+        }
+    }
+    fn nan(s: usize, a: usize) -> Vec<f32> {
+        match (s, a) {
+            (1, E) => vec![-0.9, -0.8],
+            (1, _) => vec![f32::NAN, 0.0],
+            _ => vec![0.0, 0.0],
+        }
+    }
+    type Fall = fn(usize, usize) -> Vec<f32>;
+    let cases: [(&str, Fall, Vec<usize>, Option<usize>); 5] = [
+        (
+            "the first approved, not the best",
+            north_approved,
+            vec![E, N, W],
+            Some(N),
+        ),
+        ("the first approved", north_approved, vec![W, N], Some(W)),
+        ("none approved: the safest", none_approved, vec![E, W, N], Some(N)),
+        ("no alternatives", north_approved, vec![], None),
+        ("only NaN values", nan, vec![N, W], None),
+    ];
+    for (case, fall, alternatives, taken) in cases {
+        let checks = LntConfig {
+            fall_check: true,
+            reset_check: true,
+            reset_check_by: ResetCheckBy::Fall,
+            reset_refusal: ResetRefusal::Resampled,
+            ..config(10, 5)
+        };
+        let mut c = controller("S.X.G", checks);
+        let mut p = Script::new(&[E, E], &[E], high);
+        (p.fall, p.fall_act, p.alternatives) = (Some(fall), Some(W), alternatives);
+        c.step(&mut p);
+        assert!(matches!(c.step(&mut p).event, Event::Aborted(_)), "{case}");
+        let t = c.step(&mut p);
+        let n = *c.counters();
+        assert_eq!(n.reset_refusals, 1, "{case}");
+        match taken {
+            Some(a) => {
+                let tr = executed(&t);
+                assert_eq!((tr.phase, tr.obs, tr.action), (Phase::Reset, 1, a), "{case}");
+                assert_eq!((n.hard_resets, n.reset_steps), (0, 1), "{case}");
+                assert_eq!(t.reset_end, (a == W).then_some(true), "{case}");
+            }
+            None => {
+                assert_eq!(t.hard_reset, Some(HardResetCause::ResetRefused), "{case}");
+                assert_eq!((n.hard_resets, n.reset_steps), (1, 0), "{case}");
+            }
+        }
+    }
+}
+
+#[test]
 fn a_fall_policy_for_refused_reset_actions_needs_both_checks() {
-    let on = LntConfig {
-        fall_check: true,
-        reset_check: true,
-        reset_refusal: ResetRefusal::CheckedFallPolicy,
-        ..LntConfig::default()
-    };
-    assert!(on.validate().is_ok());
-    for off in [
-        LntConfig {
-            fall_check: false,
-            ..on.clone()
-        },
-        LntConfig {
-            reset_check: false,
-            ..on.clone()
-        },
-    ] {
-        let e = off.validate().unwrap_err();
-        assert!(e.0.contains("reset_refusal = \"checked-fall-policy\""), "{e:?}");
+    for refusal in [ResetRefusal::CheckedFallPolicy, ResetRefusal::Resampled] {
+        let on = LntConfig {
+            fall_check: true,
+            reset_check: true,
+            reset_refusal: refusal,
+            ..LntConfig::default()
+        };
+        assert!(on.validate().is_ok());
+        for off in [
+            LntConfig {
+                fall_check: false,
+                ..on.clone()
+            },
+            LntConfig {
+                reset_check: false,
+                ..on.clone()
+            },
+        ] {
+            let e = off.validate().unwrap_err();
+            let named = format!("reset_refusal = \"{}\"", refusal.name());
+            assert!(e.0.contains(&named), "{e:?}");
+        }
     }
 }

@@ -7,6 +7,7 @@ use lnt_envs::grid_layout::GridLayout;
 use lnt_envs::gridworld::Gridworld;
 use std::collections::VecDeque;
 
+pub(super) const N: usize = 0;
 pub(super) const E: usize = 1;
 pub(super) const S: usize = 2;
 pub(super) const W: usize = 3;
@@ -22,6 +23,8 @@ pub(super) struct Script {
     pub(super) fall_queries: usize,
     /// The fall agent's action, if the script has a fall policy.
     pub(super) fall_act: Option<usize>,
+    /// The alternatives to a refused reset action it offers, in order.
+    pub(super) alternatives: Vec<usize>,
     /// What `aborts_armed` answers.
     pub(super) armed: bool,
 }
@@ -36,6 +39,7 @@ impl Script {
             fall: None,
             fall_queries: 0,
             fall_act: None,
+            alternatives: Vec::new(),
             armed: true,
         }
     }
@@ -60,6 +64,9 @@ impl Policies<usize, usize> for Script {
     }
     fn fall_action(&mut self, _obs: &usize) -> Option<usize> {
         self.fall_act
+    }
+    fn alternative_actions(&mut self, _refused: &usize, out: &mut Vec<usize>) {
+        out.extend(&self.alternatives);
     }
     fn aborts_armed(&mut self) -> bool {
         self.armed

@@ -1,0 +1,77 @@
+//! The studies of pusher's default check (the fall check, `lnt.fall_check`): what a refused
+//! reset action leads to, and how much the reset agent explores under it. Each against the
+//! default's runs, which are fig6's pusher LNT cell.
+
+use super::catalog::{Experiment, cell, status_quo};
+use super::studies::study;
+
+/// The studies of pusher's default check. What each found is in `docs/experiments.md`.
+pub fn pusher_check_studies() -> Vec<Experiment> {
+    let fig6_lnt = ["--mode", "lnt", "--reset-attempts", "2"];
+    vec![
+        Experiment {
+            name: "study-refused-reset",
+            title: "A refused reset action replaced (lnt.reset_refusal) instead of a hard reset, on pusher: by the fall agent's policy, unjudged from 20k steps or judged by the fall critics from 20k steps and from the start; by the first drawn action the fall critics approve, from 20k steps and from the start",
+            claim: "At pusher's default fall check most pucks off the table are the reset policy's (7-10 of 9-13), nearly all in the first 20k env steps, before its actions are judged, and about half its hard resets are refused reset actions; judged from the start, each refusal a hard reset, they stormed (hard resets 217-393). Whether the fall agent's own policy, acting where a reset action is refused (as a recovery policy; checked-fall-policy only where the fall critics approve its action too), saves those hard resets without more falls, and lets the check judge the reset actions from the start without the storm; and whether, where the fall agent's one action is refused too, the first of sixteen actions drawn near the refused one that the fall critics approve (the safest where none is) does so (resampled).",
+            seeds: 5,
+            cells: {
+                let refusal = |set: &'static str| [&fig6_lnt[..], &["--set", set]].concat();
+                let start = |flags: Vec<&'static str>| {
+                    [&flags[..], &["--set", "lnt.reset_check_grace_steps=0"]].concat()
+                };
+                let from_start = start(refusal("lnt.reset_refusal=checked-fall-policy"));
+                let resampled = refusal("lnt.reset_refusal=resampled");
+                vec![
+                    cell("pusher", "hard reset", None, &fig6_lnt),
+                    cell(
+                        "pusher",
+                        "fall policy from 20k",
+                        None,
+                        &refusal("lnt.reset_refusal=fall-policy"),
+                    ),
+                    cell(
+                        "pusher",
+                        "checked fall policy from 20k",
+                        None,
+                        &refusal("lnt.reset_refusal=checked-fall-policy"),
+                    ),
+                    cell("pusher", "checked fall policy from the start", None, &from_start),
+                    cell(
+                        "pusher",
+                        "the same, armed by a safe start",
+                        None,
+                        &[&from_start[..], &["--set", "lnt.fall_arming=safe-start"]].concat(),
+                    ),
+                    cell("pusher", "resampled from 20k", None, &resampled),
+                    cell(
+                        "pusher",
+                        "resampled from the start",
+                        None,
+                        &start(resampled.clone()),
+                    ),
+                    status_quo("pusher"),
+                ]
+            },
+            ..study()
+        },
+        Experiment {
+            name: "study-pusher-reset-noise",
+            title: "Less exploration for the reset agent on pusher at its default fall check (reset.noise.sigma 0.1 and 0.05 against the default 0.2)",
+            claim: "At pusher's default fall check most pucks off the table are the reset policy's, nearly all in the first 4k env steps, when the fresh reset policy acts mostly by its exploration noise and the fall critics have seen too few falls to refuse them; twice the noise (sigma 0.4, at the paper's check) knocked the puck off more. Whether less noise for the reset agent alone, which the status quo does not have, knocks it off less without costing the reset policy its resets.",
+            seeds: 5,
+            cells: ["0.2", "0.1", "0.05"]
+                .into_iter()
+                .map(|sigma| {
+                    let set = format!("reset.noise.sigma={sigma}");
+                    let flags = match sigma {
+                        "0.2" => fig6_lnt.to_vec(),
+                        _ => [&fig6_lnt[..], &["--set", &set]].concat(),
+                    };
+                    cell("pusher", &format!("reset noise sigma {sigma}"), None, &flags)
+                })
+                .chain([status_quo("pusher")])
+                .collect(),
+            ..study()
+        },
+    ]
+}
