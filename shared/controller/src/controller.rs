@@ -6,11 +6,11 @@
 //! the result is below `Q_min` (an *early abort*: the action is never executed and the reset
 //! policy takes over). With `reset_check` it judges the reset policy's actions the same way, a
 //! refused one ending the attempt in a hard reset (or, by `reset_refusal`, replaced by the fall
-//! agent's action or by a drawn one its critics approve, `controller/recovery.rs`); with `fall_check` a second ensemble, the fall
-//! critics, judges the same actions against `fall_q_min`. What a decision did is a
-//! [`Tick`]. A reset attempt runs up to `T_r` steps and ends early on reaching
-//! `S_reset = {s : r_r(s) > r_min}`; after N failed attempts (counted by the
-//! [`HardResetRule`]) the env is hard reset.
+//! agent's action or by a drawn one its critics approve: `controller/recovery.rs`); with
+//! `fall_check` a second ensemble, the fall critics, judges the same actions against
+//! `fall_q_min`. What a decision did is a [`Tick`]. A reset attempt runs up to `T_r` steps and
+//! ends early on reaching `S_reset = {s : r_r(s) > r_min}`; after N failed attempts (counted by
+//! the [`HardResetRule`]) the env is hard reset.
 //!
 //! What the original code got wrong is done right here: the observation after any reset is the
 //! fresh one; an aborted action never becomes a transition (no "teleport" to the post-reset
@@ -57,8 +57,8 @@ pub trait Policies<O, A> {
         None
     }
     /// Actions near `refused`, a refused reset action, in the order the controller tries them
-    /// under `reset_refusal = "resampled"` (appended to `out`, which the controller clears
-    /// first). Policies that draw none leave it empty.
+    /// under `reset_refusal = "resampled"`, appended to `out` (empty when asked). Policies that
+    /// draw none leave it empty.
     fn alternative_actions(&mut self, refused: &A, out: &mut Vec<A>) {
         let _ = (refused, out);
     }
