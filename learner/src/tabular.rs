@@ -197,8 +197,8 @@ impl TabularAgents {
 
     /// Learns from one tick of the controller. An executed step teaches both agents (with shared
     /// experience), each with its own reward: the forward agent stops bootstrapping where the task
-    /// terminated, the reset agent where it reached `S_reset`. An abort teaches only the forward
-    /// agent, and only if the controller says so, as a zero-reward terminal.
+    /// terminated, the reset agent where it reached `S_reset`. A refused action teaches only the
+    /// agent of its phase, and only if the controller says so, as a zero-reward terminal.
     pub fn learn(&mut self, tick: &Tick<usize, usize>) {
         let p = &self.params;
         match &tick.event {
@@ -214,8 +214,12 @@ impl TabularAgents {
                     self.reset.update(t.obs, t.action, r, next, p.gamma, p.lr);
                 }
             }
-            Event::Aborted(a) if a.teach_forward => {
-                self.forward.update(a.obs, a.action, 0.0, None, p.gamma, p.lr)
+            Event::Aborted(a) if a.teach => {
+                let agent = match tick.phase {
+                    Phase::Forward => &mut self.forward,
+                    Phase::Reset => &mut self.reset,
+                };
+                agent.update(a.obs, a.action, 0.0, None, p.gamma, p.lr)
             }
             Event::Aborted(_) => {}
         }

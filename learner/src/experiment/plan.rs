@@ -81,6 +81,7 @@ const KEY_NEUTRAL: &[(&str, &str)] = &[
     ("lnt.reset_check_grace_steps", "0"),
     ("lnt.reset_check_by", "\"both\""),
     ("lnt.reset_refusal", "\"hard-reset\""),
+    ("lnt.reset_refusal_record", "\"nothing\""),
     ("lnt.fall_check", "false"),
     ("lnt.fall_q_min", "-0.5"),
     ("lnt.fall_critics", "2"),

@@ -73,5 +73,26 @@ pub fn pusher_check_studies() -> Vec<Experiment> {
                 .collect(),
             ..study()
         },
+        Experiment {
+            name: "study-taught-refusals",
+            title: "The reset agent taught the reset actions the check refuses (lnt.reset_refusal_record = zero-terminal) on pusher, its reset check from 20k steps and from the start",
+            claim: "At pusher's default fall check the reset agent never learns that its actions were refused: its policy goes on proposing them, and judged from the start the refusals stormed (hard resets 2 020 and 244 at seeds 0 and 1), so the reset check waits 20k steps, and the reset policy's falls before it are most of the pucks off the table. Whether a refused reset action recorded for the reset agent as a zero-reward terminal, as the paper records an aborted forward action for the forward agent, ends the storm and lets the check judge the reset actions from the start with fewer falls.",
+            seeds: 5,
+            cells: {
+                let taught = [
+                    &fig6_lnt[..],
+                    &["--set", "lnt.reset_refusal_record=zero-terminal"],
+                ]
+                .concat();
+                let from_start = [&taught[..], &["--set", "lnt.reset_check_grace_steps=0"]].concat();
+                vec![
+                    cell("pusher", "untaught from 20k", None, &fig6_lnt),
+                    cell("pusher", "taught from 20k", None, &taught),
+                    cell("pusher", "taught from the start", None, &from_start),
+                    status_quo("pusher"),
+                ]
+            },
+            ..study()
+        },
     ]
 }

@@ -64,7 +64,7 @@ impl Replay {
         c.flags[..n].copy_from_slice(&held.flags);
         c.policy_version[..n].copy_from_slice(&held.policy_version);
         c.ring = held.ring;
-        r.aborts = held.flags.iter().filter(|f| *f & flags::ABORT != 0).count();
+        r.recount_aborts();
         Ok(r)
     }
 }

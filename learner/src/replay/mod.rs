@@ -2,9 +2,11 @@
 //! ([`TransitionRecord`]), each carrying both rewards, its flags as they came over the wire, and
 //! the version of the policy that chose it.
 //!
-//! An entry is either an executed transition or an **abort record** ([`flags::ABORT`]): a forward
-//! action the reset ensemble refused. The forward agent learns an abort record as a zero-reward
-//! terminal ([`lnt_controller::AbortRecord::ZeroTerminal`]); the reset agent never samples one.
+//! An entry is either an executed transition or an **abort record** ([`flags::ABORT`]): an
+//! action the check refused, of the policy its phase flag names. The agent of that phase learns
+//! it as a zero-reward terminal ([`lnt_controller::AbortRecord::ZeroTerminal`]; the reset
+//! policy's refused actions are recorded only under `lnt.reset_refusal_record`); the other agent
+//! and the fall agent never sample one ([`SampleFor`]).
 //!
 //! Each agent samples uniformly over the entries it may learn from, with its own reward and its
 //! own bootstrap mask: the forward agent does not bootstrap past `terminated` or an abort; the
@@ -118,7 +120,40 @@ struct Columns {
 #[derive(Clone, Debug, PartialEq)]
 pub struct Replay {
     c: Columns,
-    aborts: usize,
+    /// Abort records held, of the forward and of the reset policy.
+    aborts: [usize; 2],
+}
+
+/// Which agent a minibatch is drawn for: each learns from the executed steps and the abort
+/// records of its own policy; the fall agent from the executed steps alone.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SampleFor {
+    Forward,
+    Reset,
+    Fall,
+}
+
+impl SampleFor {
+    /// Whether an entry with `flags` is one this agent learns from.
+    fn takes(self, flags: u32) -> bool {
+        match (abort_of(flags), self) {
+            (None, _) => true,
+            (Some(Phase::Forward), SampleFor::Forward) | (Some(Phase::Reset), SampleFor::Reset) => true,
+            (Some(_), _) => false,
+        }
+    }
+}
+
+/// The policy whose refused action an entry with `flags` records, if it is an abort record.
+fn abort_of(flags: u32) -> Option<Phase> {
+    (flags & flags::ABORT != 0).then(|| flags::phase(flags))
+}
+
+fn phase_index(phase: Phase) -> usize {
+    match phase {
+        Phase::Forward => 0,
+        Phase::Reset => 1,
+    }
 }
 
 impl Replay {
@@ -153,7 +188,7 @@ impl Replay {
                 flags: vec![0; capacity],
                 policy_version: vec![0; capacity],
             },
-            aborts: 0,
+            aborts: [0, 0],
         })
     }
 
@@ -177,9 +212,30 @@ impl Replay {
         self.c.ring.added
     }
 
-    /// Abort records held.
+    /// Abort records held, of both policies.
     pub fn aborts(&self) -> usize {
-        self.aborts
+        self.aborts.iter().sum()
+    }
+
+    /// Entries the agent `agent` learns from.
+    pub fn eligible(&self, agent: SampleFor) -> usize {
+        let [forward, reset] = self.aborts;
+        self.c.ring.len
+            - match agent {
+                SampleFor::Forward => reset,
+                SampleFor::Reset => forward,
+                SampleFor::Fall => forward + reset,
+            }
+    }
+
+    /// Counts the abort records of the held entries again (after a load).
+    fn recount_aborts(&mut self) {
+        self.aborts = [0, 0];
+        for &f in &self.c.flags[..self.c.ring.len] {
+            if let Some(p) = abort_of(f) {
+                self.aborts[phase_index(p)] += 1;
+            }
+        }
     }
 
     /// Observation and action sizes.
@@ -205,8 +261,10 @@ impl Replay {
             return Err(ReplayError("refused an entry with a non-finite value".into()));
         }
         let i = c.ring.next;
-        if c.ring.len == c.ring.capacity && c.flags[i] & flags::ABORT != 0 {
-            self.aborts -= 1;
+        if c.ring.len == c.ring.capacity
+            && let Some(p) = abort_of(c.flags[i])
+        {
+            self.aborts[phase_index(p)] -= 1;
         }
         c.obs[i * o..(i + 1) * o].copy_from_slice(obs);
         c.action[i * a..(i + 1) * a].copy_from_slice(action);
@@ -214,8 +272,8 @@ impl Replay {
         (c.reward_forward[i], c.reward_reset[i]) = (r.reward_forward, r.reward_reset);
         c.flags[i] = r.flags;
         c.policy_version[i] = r.policy_version;
-        if r.flags & flags::ABORT != 0 {
-            self.aborts += 1;
+        if let Some(p) = abort_of(r.flags) {
+            self.aborts[phase_index(p)] += 1;
         }
         c.ring.next = (i + 1) % c.ring.capacity;
         c.ring.len = (c.ring.len + 1).min(c.ring.capacity);
@@ -249,7 +307,7 @@ impl Replay {
     /// reset agent does not bootstrap past a `next_obs` flagged [`flags::IRREVERSIBLE`].
     pub fn sample_into(
         &self,
-        agent: Phase,
+        agent: SampleFor,
         reset_stops_at_irreversible: bool,
         batch: &mut Minibatch,
         rng: &mut Rng,
@@ -261,7 +319,7 @@ impl Replay {
     /// came from, for [`Replay::later_state`].
     pub fn sample_slots_into(
         &self,
-        agent: Phase,
+        agent: SampleFor,
         reset_stops_at_irreversible: bool,
         batch: &mut Minibatch,
         rng: &mut Rng,
@@ -277,29 +335,26 @@ impl Replay {
                 batch.obs_dim, batch.act_dim, c.ring.obs_dim, c.ring.act_dim
             )));
         }
-        let eligible = match agent {
-            Phase::Forward => c.ring.len,
-            Phase::Reset => c.ring.len - self.aborts,
-        };
-        if eligible == 0 {
+        if self.eligible(agent) == 0 {
             return Err(ReplayError(format!(
                 "no entries for the {agent:?} agent to sample yet"
             )));
         }
         let (o, a) = (c.ring.obs_dim, c.ring.act_dim);
         for i in 0..batch.size {
-            // Rejection keeps the draw uniform over the reset agent's entries.
+            // Rejection keeps the draw uniform over the agent's entries.
             let j = loop {
                 let j = rng.random_range(0..c.ring.len);
-                if agent == Phase::Forward || c.flags[j] & flags::ABORT == 0 {
+                if agent.takes(c.flags[j]) {
                     break j;
                 }
             };
+            let f = c.flags[j];
             let (reward, bootstrap) = match agent {
-                Phase::Forward => (c.reward_forward[j], c.flags[j] & flags::TERMINATED == 0),
-                Phase::Reset => (
+                SampleFor::Forward => (c.reward_forward[j], f & flags::TERMINATED == 0),
+                SampleFor::Reset | SampleFor::Fall => (
                     c.reward_reset[j],
-                    !reset_stops_at_irreversible || c.flags[j] & flags::IRREVERSIBLE == 0,
+                    f & flags::ABORT == 0 && (!reset_stops_at_irreversible || f & flags::IRREVERSIBLE == 0),
                 ),
             };
             if let Some(s) = slots.as_deref_mut() {

@@ -13,7 +13,6 @@
 
 use super::{Replay, ReplayError, Ring};
 use lnt_shared::checkpoint::{Checkpoint, CheckpointWriter, FileEntry};
-use lnt_shared::ipc::messages::flags;
 use serde::{Deserialize, Serialize};
 
 /// The file with the replay's sizes and counters.
@@ -222,10 +221,7 @@ impl Replay {
             }
         }
         r.c.ring = h.ring;
-        r.aborts = r.c.flags[..h.ring.len]
-            .iter()
-            .filter(|f| *f & flags::ABORT != 0)
-            .count();
+        r.recount_aborts();
         Ok(r)
     }
 }

@@ -10,13 +10,18 @@ fn record(phase: Phase, marker: f32, terminated: bool, version: u64) -> Transiti
 
 /// The record of the forward action `action` refused in `obs`.
 fn abort(obs: [f32; 2], action: f32, version: u64) -> TransitionRecord {
+    refused(Phase::Forward, obs, action, version)
+}
+
+/// The record of the action `action` of `phase`'s policy refused in `obs`.
+fn refused(phase: Phase, obs: [f32; 2], action: f32, version: u64) -> TransitionRecord {
     let a = AbortEvent {
         obs: obs.to_vec(),
         action: vec![action],
         q: 0.0,
-        teach_forward: true,
+        teach: true,
     };
-    TransitionRecord::aborted(&a, version)
+    TransitionRecord::aborted(&a, phase, version)
 }
 
 fn transition(phase: Phase, marker: f32, terminated: bool) -> Transition<Vec<f32>, Vec<f32>> {
@@ -72,20 +77,45 @@ fn each_agent_samples_its_own_entries_rewards_and_masks() {
     for m in 0..10 {
         r.push(&record(Phase::Forward, m as f32, m == 5, 0)).unwrap();
         r.push(&abort([99.0, 0.0], 0.5, 0)).unwrap();
+        if m < 4 {
+            r.push(&refused(Phase::Reset, [77.0, 0.0], 0.5, 0)).unwrap();
+        }
     }
+    assert_eq!(r.aborts(), 14);
+    let eligible = [SampleFor::Forward, SampleFor::Reset, SampleFor::Fall].map(|a| r.eligible(a));
+    assert_eq!(eligible, [20, 14, 10]);
     let mut rng = seeding::rng(1, &["test"], 0);
     let mut b = Minibatch::new(256, 2, 1);
-    r.sample_into(Phase::Reset, false, &mut b, &mut rng).unwrap();
+    // The fall agent learns from the executed steps alone.
+    r.sample_into(SampleFor::Fall, true, &mut b, &mut rng).unwrap();
+    assert!(
+        (0..256).all(|i| b.obs[2 * i] < 10.0),
+        "the fall agent drew a refused action"
+    );
+    r.sample_into(SampleFor::Reset, false, &mut b, &mut rng).unwrap();
+    let mut saw_refusal = false;
     for i in 0..256 {
         let m = b.obs[2 * i];
-        assert!(m < 10.0, "the reset agent drew an abort record");
-        assert_eq!(b.reward[i], 1.0 - m / 100.0);
-        assert_eq!(b.bootstrap[i], 1.0);
+        assert!(m != 99.0, "the reset agent drew a refused forward action");
+        if m == 77.0 {
+            saw_refusal = true;
+            assert_eq!(
+                (b.reward[i], b.bootstrap[i]),
+                (0.0, 0.0),
+                "a zero-reward terminal"
+            );
+        } else {
+            assert_eq!(b.reward[i], 1.0 - m / 100.0);
+            assert_eq!(b.bootstrap[i], 1.0);
+        }
     }
-    r.sample_into(Phase::Forward, false, &mut b, &mut rng).unwrap();
+    assert!(saw_refusal);
+    r.sample_into(SampleFor::Forward, false, &mut b, &mut rng)
+        .unwrap();
     let mut saw_abort = false;
     for i in 0..256 {
         let m = b.obs[2 * i];
+        assert!(m != 77.0, "the forward agent drew a refused reset action");
         if m == 99.0 {
             saw_abort = true;
             assert_eq!((b.reward[i], b.bootstrap[i]), (0.0, 0.0));
@@ -109,14 +139,14 @@ fn the_reset_agent_stops_at_irreversible_states_only_when_asked() {
     let mut rng = seeding::rng(3, &["test"], 0);
     let mut b = Minibatch::new(256, 2, 1);
     for stop in [false, true] {
-        r.sample_into(Phase::Reset, stop, &mut b, &mut rng).unwrap();
+        r.sample_into(SampleFor::Reset, stop, &mut b, &mut rng).unwrap();
         for i in 0..256 {
             let fallen = b.obs[2 * i] >= 7.0;
             let expected = if stop && fallen { 0.0 } else { 1.0 };
             assert_eq!(b.bootstrap[i], expected, "stop {stop}, marker {}", b.obs[2 * i]);
         }
         // The forward agent's mask never reads the flag.
-        r.sample_into(Phase::Forward, stop, &mut b, &mut rng).unwrap();
+        r.sample_into(SampleFor::Forward, stop, &mut b, &mut rng).unwrap();
         assert!(b.bootstrap.iter().all(|&m| m == 1.0));
     }
 }
@@ -132,7 +162,7 @@ fn sampling_is_uniform_and_refuses_an_empty_choice() {
     let mut b = Minibatch::new(1000, 2, 1);
     let mut counts = [0usize; 4];
     for _ in 0..40 {
-        r.sample_into(Phase::Reset, false, &mut b, &mut rng).unwrap();
+        r.sample_into(SampleFor::Reset, false, &mut b, &mut rng).unwrap();
         for i in 0..1000 {
             counts[b.obs[2 * i] as usize] += 1;
         }
@@ -143,11 +173,11 @@ fn sampling_is_uniform_and_refuses_an_empty_choice() {
     let mut only_aborts = Replay::new(2, 1, 4).unwrap();
     only_aborts.push(&abort([1.0, 1.0], 0.0, 0)).unwrap();
     let e = only_aborts
-        .sample_into(Phase::Reset, false, &mut b, &mut rng)
+        .sample_into(SampleFor::Reset, false, &mut b, &mut rng)
         .unwrap_err();
     assert!(e.0.contains("no entries"), "{e}");
     let e = r
-        .sample_into(Phase::Forward, false, &mut Minibatch::new(4, 3, 1), &mut rng)
+        .sample_into(SampleFor::Forward, false, &mut Minibatch::new(4, 3, 1), &mut rng)
         .unwrap_err();
     assert!(e.0.contains("differ"), "{e}");
 }

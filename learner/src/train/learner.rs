@@ -13,7 +13,7 @@ use super::schedule::{Eligible, UpdateSchedule};
 use super::snapshots::SnapshotPublisher;
 use super::trainee::Trainee;
 use crate::ddpg::{Ddpg, UpdateStats};
-use crate::replay::Replay;
+use crate::replay::{Replay, SampleFor};
 use iceoryx2::node::Node;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
@@ -313,8 +313,8 @@ impl<S: Service> Learner<S> {
 
     fn eligible(&self) -> Eligible {
         Eligible {
-            forward: self.replay.len(),
-            reset: self.replay.len() - self.replay.aborts(),
+            forward: self.replay.eligible(SampleFor::Forward),
+            reset: self.replay.eligible(SampleFor::Reset),
         }
     }
 

@@ -2,6 +2,7 @@
 //! update or both at once, and the fall agent's beside the reset agent's.
 
 use super::Learner;
+use crate::replay::SampleFor;
 use crate::train::error::TrainError;
 use iceoryx2::service::Service;
 use lnt_controller::Phase;
@@ -32,7 +33,11 @@ impl<S: Service> Learner<S> {
             Phase::Reset => "sample reset minibatch",
         };
         let _s = profile::scope("learner", sample);
-        trainee.sample(&self.replay, phase, &mut self.rng)?;
+        let agent = match phase {
+            Phase::Forward => SampleFor::Forward,
+            Phase::Reset => SampleFor::Reset,
+        };
+        trainee.sample(&self.replay, agent, &mut self.rng)?;
         if phase == Phase::Reset && trainee.agent.config().success_reward {
             let (c, r_min) = (trainee.agent.config(), self.config.lnt.reset_reward_min);
             for b in &mut trainee.batches {
@@ -81,7 +86,7 @@ impl<S: Service> Learner<S> {
             return Ok(());
         };
         profile::timed("learner", "sample fall minibatch", || {
-            fall.sample(&self.replay, Phase::Reset, &mut self.fall_rng)
+            fall.sample(&self.replay, SampleFor::Fall, &mut self.fall_rng)
         })?;
         for b in &mut fall.batches {
             b.fall_rewards();

@@ -5,8 +5,7 @@
 
 use crate::ddpg::Minibatch;
 use crate::ddpg::goal_input;
-use crate::replay::{Replay, ReplayError};
-use lnt_controller::Phase;
+use crate::replay::{Replay, ReplayError, SampleFor};
 use lnt_envs::rewards::ResetGoal;
 use lnt_seeding::Rng;
 use rand::Rng as _;
@@ -55,7 +54,13 @@ impl Relabel {
         rng: &mut Rng,
     ) -> Result<(), ReplayError> {
         let mb = &mut self.plain;
-        replay.sample_slots_into(Phase::Reset, stop_at_irreversible, mb, rng, Some(&mut self.slots))?;
+        replay.sample_slots_into(
+            SampleFor::Reset,
+            stop_at_irreversible,
+            mb,
+            rng,
+            Some(&mut self.slots),
+        )?;
         self.goals.clear();
         let (o, a) = (mb.obs_dim, mb.act_dim);
         for (i, &slot) in self.slots.iter().enumerate() {

@@ -2,8 +2,7 @@
 
 use super::relabel::Relabel;
 use crate::ddpg::{Ddpg, Minibatch, UpdateStats};
-use crate::replay::{Replay, ReplayError};
-use lnt_controller::Phase;
+use crate::replay::{Replay, ReplayError, SampleFor};
 use lnt_seeding::Rng;
 
 /// One agent with the minibatches it reads.
@@ -32,13 +31,13 @@ impl Trainee {
         }
     }
 
-    /// Draws the agent's minibatches of `phase` from `replay`, with their goals when the agent
-    /// is goal-conditioned.
-    pub fn sample(&mut self, replay: &Replay, phase: Phase, rng: &mut Rng) -> Result<(), ReplayError> {
+    /// Draws the agent's minibatches (as `agent` learns) from `replay`, with their goals when
+    /// the agent is goal-conditioned.
+    pub fn sample(&mut self, replay: &Replay, agent: SampleFor, rng: &mut Rng) -> Result<(), ReplayError> {
         let stop_at_irreversible = self.agent.config().irreversible_terminal;
         for b in &mut self.batches {
             match &mut self.relabel {
-                None => replay.sample_into(phase, stop_at_irreversible, b, rng)?,
+                None => replay.sample_into(agent, stop_at_irreversible, b, rng)?,
                 Some(r) => r.sample_into(replay, stop_at_irreversible, b, rng)?,
             }
         }

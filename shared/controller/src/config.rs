@@ -250,6 +250,13 @@ pub struct LntConfig {
     /// reset).
     #[serde(default)]
     pub reset_refusal: ResetRefusal,
+    /// What the reset agent learns from a reset action the check refused (one that ended the
+    /// attempt in a hard reset): nothing (the default; its policy goes on proposing what the
+    /// check refuses), or, as the forward agent learns an aborted action by `abort_record`, a
+    /// zero-reward terminal, so that its policy learns to avoid what the check refuses. The fall
+    /// agent never learns from it. Needs `reset_check`.
+    #[serde(default = "no_record")]
+    pub reset_refusal_record: AbortRecord,
     /// Whether a second ensemble, the learner's fall critics, judges the same actions as the
     /// reset critics (the forward actions, and with [`LntConfig::reset_check`] the reset ones):
     /// an action whose folded fall value is below [`LntConfig::fall_q_min`] is refused as the
@@ -269,6 +276,10 @@ pub struct LntConfig {
     /// Critics in the learner's fall ensemble (with [`LntConfig::fall_check`]).
     #[serde(default = "default_fall_critics")]
     pub fall_critics: usize,
+}
+
+fn no_record() -> AbortRecord {
+    AbortRecord::Nothing
 }
 
 fn default_fall_q_min() -> f32 {
@@ -300,6 +311,7 @@ impl Default for LntConfig {
             reset_check_grace_steps: 0,
             reset_check_by: ResetCheckBy::Both,
             reset_refusal: ResetRefusal::HardReset,
+            reset_refusal_record: AbortRecord::Nothing,
             fall_check: false,
             fall_q_min: default_fall_q_min(),
             fall_arming: FallArming::Always,
@@ -367,6 +379,11 @@ impl LntConfig {
         if self.reset_check_by == ResetCheckBy::Fall && !(self.reset_check && self.fall_check) {
             return err(
                 "reset_check_by = \"fall\" lets the fall critics alone judge the reset actions: it needs reset_check = true and fall_check = true".into(),
+            );
+        }
+        if self.reset_refusal_record != AbortRecord::Nothing && !self.reset_check {
+            return err(
+                "reset_refusal_record teaches the reset agent the reset actions the reset check refuses, which is off: set reset_check = true or drop it".into(),
             );
         }
         if self.reset_refusal != ResetRefusal::HardReset && !(self.reset_check && self.fall_check) {

@@ -195,7 +195,7 @@ impl<E: Env> Controller<E> {
                     obs: self.obs.clone(),
                     action,
                     q,
-                    teach_forward: self.config.abort_record == AbortRecord::ZeroTerminal,
+                    teach: self.config.abort_record == AbortRecord::ZeroTerminal,
                 });
                 let mut tick = self.tick(Phase::Forward, event);
                 self.end_forward_episode(ForwardEndCause::Aborted, &mut tick);

@@ -39,10 +39,7 @@ fn with_the_reset_check_a_refused_reset_action_ends_the_attempt_in_a_hard_reset(
                 Event::Aborted(a) => {
                     assert_eq!((a.obs, a.action), (1, E));
                     assert!((a.q - 0.3).abs() < 1e-6, "max rule folds to 0.3");
-                    assert!(
-                        !a.teach_forward,
-                        "a refused reset action teaches the forward agent nothing"
-                    );
+                    assert!(!a.teach, "by default a refused reset action teaches no agent");
                 }
                 e => panic!("expected a refused reset action, got {e:?}"),
             }
@@ -398,6 +395,38 @@ fn by_reset_refusal_the_fall_agent_acts_for_a_refused_reset_action() {
             );
         }
     }
+}
+
+#[test]
+fn by_reset_refusal_record_a_refused_reset_action_teaches_the_reset_agent() {
+    for record in [AbortRecord::Nothing, AbortRecord::ZeroTerminal] {
+        let mut c = controller(
+            "S.X.G",
+            LntConfig {
+                reset_check: true,
+                reset_refusal_record: record,
+                ..config(10, 5)
+            },
+        );
+        let mut p = Script::new(&[E, E], &[E], east_of_1_is_unsafe);
+        c.step(&mut p);
+        c.step(&mut p);
+        let t = c.step(&mut p);
+        assert_eq!(
+            (t.phase, t.hard_reset),
+            (Phase::Reset, Some(HardResetCause::ResetRefused))
+        );
+        match &t.event {
+            Event::Aborted(a) => assert_eq!(a.teach, record == AbortRecord::ZeroTerminal, "{record:?}"),
+            e => panic!("expected a refused reset action, got {e:?}"),
+        }
+    }
+    let off = LntConfig {
+        reset_refusal_record: AbortRecord::ZeroTerminal,
+        ..LntConfig::default()
+    };
+    let e = off.validate().unwrap_err();
+    assert!(e.0.contains("reset_refusal_record"), "{e:?}");
 }
 
 #[test]

@@ -119,7 +119,7 @@ fn abort_refuses_the_action_and_hands_over_to_the_reset_policy() {
         Event::Aborted(a) => {
             assert_eq!((a.obs, a.action), (1, E));
             assert!((a.q - 0.3).abs() < 1e-6, "max rule folds to 0.3");
-            assert!(a.teach_forward);
+            assert!(a.teach);
         }
         e => panic!("expected an abort, got {e:?}"),
     }
@@ -284,7 +284,7 @@ fn abort_record_nothing_is_reported() {
         },
     );
     match c.step(&mut Script::new(&[E], &[], low)).event {
-        Event::Aborted(a) => assert!(!a.teach_forward),
+        Event::Aborted(a) => assert!(!a.teach),
         e => panic!("{e:?}"),
     }
 }

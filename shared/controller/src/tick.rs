@@ -41,9 +41,11 @@ pub struct AbortEvent<O, A> {
     pub action: A,
     /// The folded reset Q-value that fell below `Q_min` (NaN counts as below).
     pub q: f32,
-    /// Whether the forward agent should learn `(obs, action)` as a zero-reward terminal
-    /// ([`AbortRecord::ZeroTerminal`](crate::AbortRecord::ZeroTerminal)). The reset agent never learns from an abort.
-    pub teach_forward: bool,
+    /// Whether the agent of the tick's phase should learn `(obs, action)` as a zero-reward
+    /// terminal ([`AbortRecord::ZeroTerminal`](crate::AbortRecord::ZeroTerminal)): a forward
+    /// action's by `abort_record`, a reset action's by `reset_refusal_record`. The other agent
+    /// never learns from it.
+    pub teach: bool,
 }
 
 /// What the decision of one tick did.

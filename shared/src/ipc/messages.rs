@@ -28,8 +28,9 @@ pub mod flags {
     pub const IRREVERSIBLE: u32 = 1 << 3;
     /// The reset policy acted (otherwise the forward policy).
     pub const RESET_PHASE: u32 = 1 << 4;
-    /// Not an executed step but an aborted forward action, recorded for the forward agent as a
-    /// zero-reward terminal; `next_obs` is meaningless and the reset agent never learns from it.
+    /// Not an executed step but an action the check refused, recorded for the agent of its
+    /// phase ([`RESET_PHASE`]) as a zero-reward terminal; `next_obs` is meaningless and no other
+    /// agent learns from it.
     pub const ABORT: u32 = 1 << 5;
 
     /// Which policy acted in a record with these flags.
@@ -119,13 +120,19 @@ impl TransitionRecord {
         }
     }
 
-    /// The record of an aborted forward action, for the forward agent only.
-    pub fn aborted(a: &AbortEvent<Vec<f32>, Vec<f32>>, policy_version: u64) -> Self {
+    /// The record of an action the check refused to the policy of `phase`, for that policy's
+    /// agent only.
+    pub fn aborted(a: &AbortEvent<Vec<f32>, Vec<f32>>, phase: Phase, policy_version: u64) -> Self {
+        let reset = if phase == Phase::Reset {
+            flags::RESET_PHASE
+        } else {
+            0
+        };
         TransitionRecord {
             obs: pad(&a.obs),
             next_obs: pad(&a.obs),
             action: pad(&a.action),
-            flags: flags::ABORT | flags::TERMINATED,
+            flags: flags::ABORT | flags::TERMINATED | reset,
             policy_version,
             ..TransitionRecord::default()
         }
@@ -136,7 +143,7 @@ impl TransitionRecord {
     pub fn of_tick(tick: &Tick<Vec<f32>, Vec<f32>>, policy_version: u64) -> Option<Self> {
         match &tick.event {
             Event::Executed(t) => Some(Self::executed(t, policy_version)),
-            Event::Aborted(a) if a.teach_forward => Some(Self::aborted(a, policy_version)),
+            Event::Aborted(a) if a.teach => Some(Self::aborted(a, tick.phase, policy_version)),
             Event::Aborted(_) => None,
         }
     }
@@ -340,7 +347,7 @@ mod tests {
             obs: vec![5.0, 6.0],
             action: vec![-1.0],
             q: 0.0,
-            teach_forward: teach,
+            teach,
         };
         let a = TransitionRecord::of_tick(&tick(Event::Aborted(abort(true))), 8).unwrap();
         assert!(a.has(flags::ABORT | flags::TERMINATED));
@@ -350,6 +357,21 @@ mod tests {
             "no jump to a post-reset state"
         );
         assert!(TransitionRecord::of_tick(&tick(Event::Aborted(abort(false))), 8).is_none());
+        assert!(
+            !a.has(flags::RESET_PHASE),
+            "a refused forward action is the forward agent's"
+        );
+        // A refused reset action, taught, is the reset agent's.
+        let reset_tick = Tick {
+            phase: Phase::Reset,
+            ..tick(Event::Aborted(abort(true)))
+        };
+        let r = TransitionRecord::of_tick(&reset_tick, 8).unwrap();
+        assert!(r.has(flags::ABORT | flags::TERMINATED | flags::RESET_PHASE));
+        assert_eq!(
+            (r.phase(), r.reward_reset, r.next_obs[0]),
+            (Phase::Reset, 0.0, 5.0)
+        );
     }
 
     #[test]

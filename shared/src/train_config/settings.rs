@@ -86,7 +86,12 @@ impl TrainConfig {
             back_to_default_unless_named!(reset_check, fall_q_min, fall_critics, fall_arming);
         }
         if fall_off || (before.lnt.reset_check && !l.reset_check) {
-            back_to_default_unless_named!(reset_check_by, reset_refusal, reset_check_grace_steps);
+            back_to_default_unless_named!(
+                reset_check_by,
+                reset_refusal,
+                reset_refusal_record,
+                reset_check_grace_steps
+            );
         }
     }
 }

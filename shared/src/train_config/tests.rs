@@ -391,6 +391,13 @@ fn pushers_quick_lnt_runs_check_with_fall_critics_and_turning_the_check_off_give
         let plain = recovering.with_settings(&[switch.to_string()]).unwrap();
         assert_eq!(plain.lnt.reset_refusal, ResetRefusal::HardReset, "{switch}");
     }
+    // Teaching the reset agent its refused actions needs the zero rewards to stay zero.
+    let taught = set(&["lnt.reset_refusal_record=zero-terminal"]).unwrap();
+    assert_eq!(taught.lnt.reset_refusal_record, AbortRecord::ZeroTerminal);
+    for rewrite in ["reset.success_reward=true", "reset.potential_shaping=10"] {
+        let e = taught.with_settings(&[rewrite.to_string()]).unwrap_err();
+        assert!(e.0.contains("reset_refusal_record"), "{rewrite}: {e}");
+    }
     // A companion named against its switch is refused, by name.
     let e = set(&["lnt.fall_check=false", "lnt.reset_check_by=fall"]).unwrap_err();
     assert!(e.0.contains("reset_check_by"), "{e}");

@@ -2,7 +2,7 @@
 //! agent's action in its place, or the first of a set of drawn actions the fall critics approve.
 
 use super::{Controller, Phase, Policies};
-use crate::config::ResetRefusal;
+use crate::config::{AbortRecord, ResetRefusal};
 use crate::tick::{AbortEvent, Event, HardResetCause, Tick};
 use lnt_envs::env::Env;
 
@@ -55,7 +55,7 @@ impl<E: Env> Controller<E> {
             obs: self.obs.clone(),
             action,
             q,
-            teach_forward: false,
+            teach: self.config.reset_refusal_record == AbortRecord::ZeroTerminal,
         });
         let mut tick = self.tick(Phase::Reset, event);
         self.counters.count_failure();
