@@ -54,25 +54,35 @@ fn a_fall_checked_run_repeats_refuses_falls_resumes_and_evaluates() {
 }
 
 #[test]
-fn with_reset_refusal_fall_policy_the_fall_agent_acts_where_a_reset_action_is_refused() {
-    // Both runs are the same until the check first refuses a reset action: there the default
-    // hard resets the env, and the fall policy takes a reset step instead.
+fn a_refused_reset_action_is_replaced_or_taught_as_the_settings_say() {
+    // Every run is the default's until the check first refuses a reset action: there the default
+    // hard resets the env; the fall policy or a drawn action takes a reset step instead; or the
+    // hard reset stays and the reset agent learns the refused action, so its updates part.
     let hard = inline_near_the_edge("fall-refused-hard", "2000", FALL);
-    let mut recovering = FALL.to_vec();
-    recovering.extend_from_slice(&["--set", "lnt.reset_refusal=fall-policy"]);
-    let fall_policy = inline_near_the_edge("fall-refused-policy", "2000", &recovering);
     let refusals = |s: &Value| s["reset_refusals"].as_u64().unwrap();
     assert!(refusals(&hard) > 0, "no reset action was refused: {hard}");
-    assert!(refusals(&fall_policy) > 0, "{fall_policy}");
-    assert_ne!(
-        (hard["hard_resets"].as_u64(), hard["reset_steps"].as_u64()),
-        (
-            fall_policy["hard_resets"].as_u64(),
-            fall_policy["reset_steps"].as_u64()
-        ),
-        "the refused reset actions were not replaced"
-    );
-    assert_eq!(fall_policy["total_env_steps"], 2000);
+    let with = |name: &str, setting: &str| {
+        let mut flags = FALL.to_vec();
+        flags.extend_from_slice(&["--set", setting]);
+        let s = inline_near_the_edge(name, "2000", &flags);
+        assert!(refusals(&s) > 0, "{setting}: {s}");
+        assert_eq!(s["total_env_steps"], 2000, "{setting}");
+        s
+    };
+    let steps = |s: &Value| (s["hard_resets"].as_u64(), s["reset_steps"].as_u64());
+    for (name, refusal) in [
+        ("fall-refused-policy", "lnt.reset_refusal=fall-policy"),
+        ("fall-refused-drawn", "lnt.reset_refusal=resampled"),
+    ] {
+        let replaced = with(name, refusal);
+        assert_ne!(
+            steps(&hard),
+            steps(&replaced),
+            "{refusal}: the refused reset actions were not replaced"
+        );
+    }
+    let taught = with("fall-refused-taught", "lnt.reset_refusal_record=zero-terminal");
+    assert_ne!(hard, taught, "the reset agent was not taught its refused actions");
 }
 
 #[test]

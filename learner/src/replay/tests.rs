@@ -357,6 +357,8 @@ fn push_records(r: &mut Replay, from: u64, n: u64) {
     for m in from..from + n {
         if m % 7 == 3 {
             r.push(&abort([m as f32, 1.0], 0.1, m)).unwrap();
+        } else if m % 11 == 6 {
+            r.push(&refused(Phase::Reset, [m as f32, 1.0], 0.1, m)).unwrap();
         } else {
             r.push(&record(Phase::Reset, m as f32, m % 5 == 0, m)).unwrap();
         }
