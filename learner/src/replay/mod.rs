@@ -128,8 +128,12 @@ pub struct Replay {
 /// records of its own policy; the fall agent from the executed steps alone.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum SampleFor {
+    /// The forward agent: its reward, no bootstrap past `terminated` or its aborted actions.
     Forward,
+    /// The reset agent: its reward, no bootstrap past its refused actions (or, when asked, an
+    /// irreversible state).
     Reset,
+    /// The fall agent: the reset agent's draw without any abort record.
     Fall,
 }
 

@@ -19,8 +19,9 @@ pub enum ResetCheckBy {
 }
 
 /// What follows a reset action the check refuses under [`crate::LntConfig::reset_check`]. On
-/// pusher neither fall policy kept the default's reward and falls together (`study-refused-reset`,
-/// `docs/results.md`).
+/// pusher none of the replacements kept the default's reward and falls together
+/// (`study-refused-reset`, `docs/results.md`): where a reset action is refused, a fall is near
+/// whatever is taken instead.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum ResetRefusal {

@@ -254,7 +254,8 @@ pub struct LntConfig {
     /// attempt in a hard reset): nothing (the default; its policy goes on proposing what the
     /// check refuses), or, as the forward agent learns an aborted action by `abort_record`, a
     /// zero-reward terminal, so that its policy learns to avoid what the check refuses. The fall
-    /// agent never learns from it. Needs `reset_check`.
+    /// agent never learns from it. Needs `reset_check`. On pusher it did not stop the storm of
+    /// refusals of a check from the start (`study-taught-refusals`, `docs/results.md`).
     #[serde(default = "no_record")]
     pub reset_refusal_record: AbortRecord,
     /// Whether a second ensemble, the learner's fall critics, judges the same actions as the
