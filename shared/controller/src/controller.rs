@@ -463,3 +463,7 @@ mod mode_tests;
 #[cfg(test)]
 #[path = "controller_check_tests.rs"]
 mod check_tests;
+
+#[cfg(test)]
+#[path = "controller_refusal_tests.rs"]
+mod refusal_tests;

@@ -1,0 +1,195 @@
+//! What follows a reset action the check refuses (`reset_refusal`: the fall agent's action or
+//! a drawn one in its place) and what the reset agent learns from it (`reset_refusal_record`).
+
+use super::check_tests::east_of_1_is_unsafe;
+use super::tests::*;
+use super::*;
+use crate::config::ResetRefusal;
+
+#[test]
+fn by_reset_refusal_the_fall_agent_acts_for_a_refused_reset_action() {
+    // The fall critics see a fall east of cell 1 for either policy. Forward: east to 1, then east
+    // again (aborted by the fall critics). Reset: east from 1 (refused); the fall agent's action
+    // takes its place, judged again under checked-fall-policy.
+    fn east_of_1_falls(s: usize, a: usize) -> Vec<f32> {
+        if s == 1 && a == E {
+            vec![-0.9, -0.8]
+        } else {
+            vec![0.0, 0.0]
+        }
+    }
+    use ResetRefusal::{CheckedFallPolicy, FallPolicy};
+    for (refusal, fall_act, taken) in [
+        (FallPolicy, Some(W), true),
+        (FallPolicy, Some(E), true),
+        (FallPolicy, None, false),
+        (CheckedFallPolicy, Some(W), true),
+        (CheckedFallPolicy, Some(E), false),
+        (CheckedFallPolicy, None, false),
+    ] {
+        let checks = LntConfig {
+            fall_check: true,
+            reset_check: true,
+            reset_check_by: ResetCheckBy::Fall,
+            reset_refusal: refusal,
+            ..config(10, 5)
+        };
+        let case = format!("{refusal:?}, fall action {fall_act:?}");
+        let mut c = controller("S.X.G", checks);
+        let mut p = Script::new(&[E, E], &[E], high);
+        (p.fall, p.fall_act) = (Some(east_of_1_falls as fn(usize, usize) -> Vec<f32>), fall_act);
+        c.step(&mut p);
+        assert!(matches!(c.step(&mut p).event, Event::Aborted(_)), "{case}");
+        let t = c.step(&mut p);
+        let n = *c.counters();
+        assert_eq!(n.reset_refusals, 1, "{case}");
+        if taken {
+            let tr = executed(&t);
+            let a = fall_act.unwrap();
+            assert_eq!((tr.phase, tr.obs, tr.action), (Phase::Reset, 1, a), "{case}");
+            assert_eq!((n.hard_resets, n.reset_steps), (0, 1), "{case}");
+            if a == W {
+                assert_eq!(t.reset_end, Some(true), "back at S: reset ({case})");
+            } else {
+                assert_eq!(n.irreversible_entries_reset, 1, "unjudged, into X ({case})");
+            }
+        } else {
+            assert!(matches!(t.event, Event::Aborted(_)), "{case}");
+            assert_eq!(t.hard_reset, Some(HardResetCause::ResetRefused), "{case}");
+            assert_eq!(
+                (n.hard_resets, n.reset_steps, n.irreversible_entries),
+                (1, 0, 0),
+                "{case}"
+            );
+        }
+    }
+}
+
+#[test]
+fn by_reset_refusal_record_a_refused_reset_action_teaches_the_reset_agent() {
+    for record in [AbortRecord::Nothing, AbortRecord::ZeroTerminal] {
+        let mut c = controller(
+            "S.X.G",
+            LntConfig {
+                reset_check: true,
+                reset_refusal_record: record,
+                ..config(10, 5)
+            },
+        );
+        let mut p = Script::new(&[E, E], &[E], east_of_1_is_unsafe);
+        c.step(&mut p);
+        c.step(&mut p);
+        let t = c.step(&mut p);
+        assert_eq!(
+            (t.phase, t.hard_reset),
+            (Phase::Reset, Some(HardResetCause::ResetRefused))
+        );
+        match &t.event {
+            Event::Aborted(a) => assert_eq!(a.teach, record == AbortRecord::ZeroTerminal, "{record:?}"),
+            e => panic!("expected a refused reset action, got {e:?}"),
+        }
+    }
+    let off = LntConfig {
+        reset_refusal_record: AbortRecord::ZeroTerminal,
+        ..LntConfig::default()
+    };
+    let e = off.validate().unwrap_err();
+    assert!(e.0.contains("reset_refusal_record"), "{e:?}");
+}
+
+#[test]
+fn resampled_takes_the_first_alternative_the_fall_critics_approve_else_the_safest() {
+    // A fall east of cell 1; north of it (a wall: the agent stays) is risky, west (the start)
+    // safe or, in the second ensemble, riskier than north.
+    fn north_approved(s: usize, a: usize) -> Vec<f32> {
+        match (s, a) {
+            (1, E) => vec![-0.9, -0.8],
+            (1, N) => vec![-0.3, -0.2],
+            _ => vec![0.0, 0.0],
+        }
+    }
+    fn none_approved(s: usize, a: usize) -> Vec<f32> {
+        match (s, a) {
+            (1, E) => vec![-0.9, -0.8],
+            (1, N) => vec![-0.6, -0.1],
+            (1, W) => vec![-0.7, -0.7],
+            _ => vec![0.0, 0.0],
+        }
+    }
+    fn nan(s: usize, a: usize) -> Vec<f32> {
+        match (s, a) {
+            (1, E) => vec![-0.9, -0.8],
+            (1, _) => vec![f32::NAN, 0.0],
+            _ => vec![0.0, 0.0],
+        }
+    }
+    type Fall = fn(usize, usize) -> Vec<f32>;
+    let cases: [(&str, Fall, Vec<usize>, Option<usize>); 5] = [
+        (
+            "the first approved, not the best",
+            north_approved,
+            vec![E, N, W],
+            Some(N),
+        ),
+        ("the first approved", north_approved, vec![W, N], Some(W)),
+        ("none approved: the safest", none_approved, vec![E, W, N], Some(N)),
+        ("no alternatives", north_approved, vec![], None),
+        ("only NaN values", nan, vec![N, W], None),
+    ];
+    for (case, fall, alternatives, taken) in cases {
+        let checks = LntConfig {
+            fall_check: true,
+            reset_check: true,
+            reset_check_by: ResetCheckBy::Fall,
+            reset_refusal: ResetRefusal::Resampled,
+            ..config(10, 5)
+        };
+        let mut c = controller("S.X.G", checks);
+        let mut p = Script::new(&[E, E], &[E], high);
+        (p.fall, p.fall_act, p.alternatives) = (Some(fall), Some(W), alternatives);
+        c.step(&mut p);
+        assert!(matches!(c.step(&mut p).event, Event::Aborted(_)), "{case}");
+        let t = c.step(&mut p);
+        let n = *c.counters();
+        assert_eq!(n.reset_refusals, 1, "{case}");
+        match taken {
+            Some(a) => {
+                let tr = executed(&t);
+                assert_eq!((tr.phase, tr.obs, tr.action), (Phase::Reset, 1, a), "{case}");
+                assert_eq!((n.hard_resets, n.reset_steps), (0, 1), "{case}");
+                assert_eq!(t.reset_end, (a == W).then_some(true), "{case}");
+            }
+            None => {
+                assert_eq!(t.hard_reset, Some(HardResetCause::ResetRefused), "{case}");
+                assert_eq!((n.hard_resets, n.reset_steps), (1, 0), "{case}");
+            }
+        }
+    }
+}
+
+#[test]
+fn a_fall_policy_for_refused_reset_actions_needs_both_checks() {
+    for refusal in [ResetRefusal::CheckedFallPolicy, ResetRefusal::Resampled] {
+        let on = LntConfig {
+            fall_check: true,
+            reset_check: true,
+            reset_refusal: refusal,
+            ..LntConfig::default()
+        };
+        assert!(on.validate().is_ok());
+        for off in [
+            LntConfig {
+                fall_check: false,
+                ..on.clone()
+            },
+            LntConfig {
+                reset_check: false,
+                ..on.clone()
+            },
+        ] {
+            let e = off.validate().unwrap_err();
+            let named = format!("reset_refusal = \"{}\"", refusal.name());
+            assert!(e.0.contains(&named), "{e:?}");
+        }
+    }
+}
