@@ -1,7 +1,7 @@
 //! The controller's modes (the status quo, forward-only, reset-only), its counterfactual count,
 //! broken simulations, refused configurations and who made an irreversible entry; the checks of
-//! reset actions and the fall critics' check are in `controller_check_tests.rs`, what follows a refused
-//! reset action in `controller_refusal_tests.rs`.
+//! reset actions and the fall critics' check are in `controller_check_tests.rs`, what follows a
+//! refused reset action in `controller_refusal_tests.rs`.
 
 use super::tests::*;
 use super::*;
