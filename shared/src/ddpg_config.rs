@@ -236,6 +236,12 @@ impl DdpgConfig {
         AgentLayout::with_networks(dims, self.critics, self.activation, self.critic_action_at)
     }
 
+    /// Whether the learner recomputes this agent's minibatch rewards from their next states
+    /// (the success reward, potential shaping, goal relabeling) rather than reading them.
+    pub fn recomputes_rewards(&self) -> bool {
+        self.success_reward || self.potential_shaping != 0.0 || self.goal_relabel > 0.0
+    }
+
     /// The reward the agent learns on for an env reward `r`, before [`DdpgConfig::learned_reward`]:
     /// with `success_reward`, 1 where `r > r_min` and 0 elsewhere; otherwise `r`.
     pub fn learning_reward(&self, r: f32, r_min: f32) -> f32 {

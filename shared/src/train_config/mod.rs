@@ -360,10 +360,7 @@ impl TrainConfig {
                 self.lnt.mode
             ));
         }
-        let rs = &self.reset;
-        if self.lnt.reset_refusal_record != AbortRecord::Nothing
-            && (rs.success_reward || rs.potential_shaping != 0.0 || rs.goal_relabel > 0.0)
-        {
+        if self.lnt.reset_refusal_record != AbortRecord::Nothing && self.reset.recomputes_rewards() {
             return Err("reset_refusal_record's zero-reward terminals would be rewritten by reset.success_reward, reset.potential_shaping or reset.goal_relabel, which recompute the reset rewards from the next state: drop one or the other".into());
         }
         if self.lnt.mode == Mode::ResetOnly && self.task.start != Some(Start::Away) {
