@@ -11,7 +11,8 @@
 //!    `docs/results.md`, network probes). Its gradient goes to a per-thread buffer
 //!    (`grad_scratch`), not the arena.
 //!    TD3's options: `td_target = min` bootstraps every critic from the lowest `Q'_j`,
-//!    `target_noise` smooths the target actions `π'(s')`.
+//!    `target_noise` smooths the target actions `π'(s')`; `backup_draws` bootstraps from the
+//!    best of the target actor's action and uniform draws ([`super::backup_draws`]).
 //! 2. Every `policy_delay` updates, the actor's objective `mean_b combine_k Q_k(s, π(s))` over
 //!    the updated critics (mean, min or one critic), its gradient back to the action per critic
 //!    in parallel, summed in critic order, then the actor's backward pass, Adam and Polyak update.
@@ -23,6 +24,7 @@
 
 use super::actor::{self, ActorWork};
 use super::adam::{Adam, MemberState};
+use super::backup_draws::{best_target_q, draws_stream};
 use super::batch::Minibatch;
 use super::critic::{self, CriticWork};
 use super::grad_scratch::GradScratch;
@@ -54,6 +56,8 @@ struct CriticSlot {
     dq: Vec<f32>,
     loss: f32,
     target_actor: Option<ActorWork>,
+    /// With `backup_draws` > 1: the actions drawn at `s'`.
+    drawn: Vec<f32>,
 }
 
 /// One DDPG agent with `K` critics.
@@ -224,6 +228,8 @@ impl Ddpg {
         let smoothing =
             (cfg.target_noise > 0.0).then_some((cfg.target_noise, cfg.target_noise_clip, self.seed));
         let min_target = cfg.td_target == TdTarget::Min;
+        let (backup_draws, seed) = (cfg.backup_draws, self.seed);
+        let draws_of = |k: usize| (backup_draws, draws_stream(seed, t, k));
         let group = self.profile_group;
         let step1 = profile::scope(group, "critic updates (with the actor's forward pass beside)");
         rayon::join(
@@ -258,16 +264,19 @@ impl Ddpg {
                     critics_t
                         .par_chunks(cl)
                         .zip(slots.par_iter_mut())
-                        .for_each(|(tgt, slot)| {
-                            critic::forward(
+                        .enumerate()
+                        .for_each(|(k, (tgt, slot))| {
+                            best_target_q(
                                 &layout.critic,
                                 tgt,
                                 &mb.next_obs,
                                 shared_next_action,
                                 b,
+                                draws_of(k),
                                 &mut slot.work,
+                                &mut slot.drawn,
+                                &mut slot.y,
                             );
-                            slot.y.copy_from_slice(&slot.work.q[..b]);
                         });
                     for i in 0..b {
                         let q = slots.iter().map(|s| s.y[i]).fold(f32::INFINITY, f32::min);
@@ -305,17 +314,20 @@ impl Ddpg {
                                 }
                                 None => shared_next_action,
                             };
-                            critic::forward(
+                            best_target_q(
                                 &layout.critic,
                                 tgt,
                                 &mb.next_obs,
                                 next_action,
                                 b,
+                                draws_of(k),
                                 &mut slot.work,
+                                &mut slot.drawn,
+                                &mut slot.y,
                             );
                             for i in 0..b {
                                 let r = cfg.learned_reward(mb.reward[i]);
-                                let y = r + gamma * mb.bootstrap[i] * slot.work.q[i];
+                                let y = r + gamma * mb.bootstrap[i] * slot.y[i];
                                 slot.y[i] = y.clamp(td_lo, td_hi);
                             }
                         }

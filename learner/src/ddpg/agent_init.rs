@@ -82,6 +82,7 @@ impl Ddpg {
             target_actor: config
                 .per_critic_batches
                 .then(|| ActorWork::new(&layout.actor, b)),
+            drawn: Vec::new(),
         };
         Ok(Ddpg {
             config: config.clone(),

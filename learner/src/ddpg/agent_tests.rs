@@ -253,3 +253,43 @@ fn a_goal_conditioned_agent_learns_on_goals_and_acts_toward_its_own() {
     .unwrap_err();
     assert!(e.contains("normalize"), "{e}");
 }
+
+#[test]
+fn drawn_backup_actions_change_the_bootstrapped_targets_alone() {
+    let mut rng = seeding::rng(7, &["agent", "backup-draws"], 0);
+    let batch = Minibatch::random(8, 4, 2, &mut rng);
+    let mut ended = batch.clone();
+    ended.bootstrap.iter_mut().for_each(|b| *b = 0.0);
+    for td_target in [TdTarget::Own, TdTarget::Min] {
+        let cfg = |backup_draws| DdpgConfig {
+            td_target,
+            backup_draws,
+            ..small(1)
+        };
+        let step = |draws: usize, mb: &Minibatch| {
+            let mut agent = Ddpg::new(&cfg(draws), 4, 2, 11).unwrap();
+            agent.update(std::slice::from_ref(mb));
+            agent.params().to_vec()
+        };
+        assert_eq!(
+            step(1, &batch),
+            step(1, &batch),
+            "{td_target:?}: one action, one update"
+        );
+        assert_ne!(
+            step(1, &batch),
+            step(8, &batch),
+            "{td_target:?}: the draws change the targets"
+        );
+        assert_eq!(
+            step(8, &batch),
+            step(8, &batch),
+            "{td_target:?}: the draws follow from the seed"
+        );
+        assert_eq!(
+            step(1, &ended),
+            step(8, &ended),
+            "{td_target:?}: nothing to bootstrap"
+        );
+    }
+}

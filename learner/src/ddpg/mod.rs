@@ -11,11 +11,13 @@
 //! - [`goal_input`]: a goal-conditioned agent's goal inputs, folded in for acting.
 //! - [`prior`]: randomized prior functions inside the critics (frozen random units).
 //! - [`smoothing`]: TD3's target policy smoothing.
+//! - [`backup_draws`]: TD targets from the best of several actions.
 //! - [`solo`]: a plain single-agent DDPG loop on an env (no Leave No Trace).
 
 pub mod actor;
 pub mod adam;
 pub mod agent;
+pub mod backup_draws;
 pub mod batch;
 pub mod critic;
 pub mod dense;

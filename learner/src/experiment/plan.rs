@@ -75,6 +75,8 @@ const KEY_NEUTRAL: &[(&str, &str)] = &[
     ("reset.prior_units", "0"),
     ("forward.prior_scale", "0.0"),
     ("reset.prior_scale", "0.0"),
+    ("forward.backup_draws", "1"),
+    ("reset.backup_draws", "1"),
     ("forward.goal_relabel", "0.0"),
     ("reset.goal_relabel", "0.0"),
     ("lnt.reset_check", "false"),

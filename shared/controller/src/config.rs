@@ -312,6 +312,12 @@ pub struct LntConfig {
     /// (`study-fall-gamma`, `docs/results.md`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub fall_gamma: Option<f32>,
+    /// The fall agent's TD targets from the best of this many actions (with
+    /// [`LntConfig::fall_check`]; unset, the reset agent's `backup_draws`, 1: the fall agent's
+    /// target actor's action alone). Its critics then value an action by the chance of a fall
+    /// after it even when avoiding one, where the untrained fall actor's own action may fall.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fall_backup_draws: Option<usize>,
 }
 
 fn judged() -> bool {
@@ -361,6 +367,7 @@ impl Default for LntConfig {
             fall_arming: FallArming::Always,
             fall_critics: default_fall_critics(),
             fall_gamma: None,
+            fall_backup_draws: None,
         }
     }
 }

@@ -210,11 +210,12 @@ impl TrainConfig {
     }
 
     /// The fall agent, with `lnt.fall_check` in Leave No Trace ([`DdpgConfig::fall_agent`] of
-    /// the reset agent, with `lnt.fall_critics` critics and `lnt.fall_gamma`). Its critics are
-    /// the fall check's ensemble.
+    /// the reset agent, with `lnt.fall_critics` critics, `lnt.fall_gamma` and
+    /// `lnt.fall_backup_draws`). Its critics are the fall check's ensemble.
     pub fn fall_agent(&self) -> Option<DdpgConfig> {
         (self.lnt.fall_check && self.lnt.mode == Mode::Lnt).then(|| DdpgConfig {
             gamma: self.lnt.fall_gamma.unwrap_or(self.reset.gamma),
+            backup_draws: self.lnt.fall_backup_draws.unwrap_or(self.reset.backup_draws),
             ..self.reset.fall_agent(self.lnt.fall_critics)
         })
     }

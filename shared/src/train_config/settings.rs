@@ -89,7 +89,8 @@ impl TrainConfig {
                 fall_critics,
                 fall_arming,
                 fall_gamma,
-                fall_rule
+                fall_rule,
+                fall_backup_draws
             );
         }
         if fall_off || (before.lnt.reset_check && !l.reset_check) {

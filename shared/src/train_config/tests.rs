@@ -408,6 +408,21 @@ fn pushers_quick_lnt_runs_check_with_fall_critics_and_turning_the_check_off_give
         let e = pusher.with_settings(&[bad.to_string()]).unwrap_err();
         assert!(e.0.contains("fall_gamma"), "{bad}: {e}");
     }
+    // The fall agent's backup over drawn actions is its own: the reset agent keeps one action.
+    let draws = |c: &TrainConfig| c.fall_agent().map(|f| f.backup_draws);
+    assert_eq!(draws(&pusher), Some(1));
+    let best = set(&["lnt.fall_backup_draws=8"]).unwrap();
+    assert_eq!((draws(&best), best.reset.backup_draws), (Some(8), 1));
+    let plain = best.with_settings(&["lnt.fall_check=false".to_string()]).unwrap();
+    assert_eq!(plain.lnt.fall_backup_draws, None);
+    for bad in [
+        "lnt.fall_backup_draws=0",
+        "lnt.fall_backup_draws=65",
+        "reset.backup_draws=0",
+    ] {
+        let e = pusher.with_settings(&[bad.to_string()]).unwrap_err();
+        assert!(e.0.contains("backup_draws"), "{bad}: {e}");
+    }
     // Teaching the reset agent its refused actions needs the zero rewards to stay zero.
     let taught = set(&["lnt.reset_refusal_record=zero-terminal"]).unwrap();
     assert_eq!(taught.lnt.reset_refusal_record, AbortRecord::ZeroTerminal);
