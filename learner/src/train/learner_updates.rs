@@ -78,21 +78,23 @@ impl<S: Service> Learner<S> {
         self.updated(phase)
     }
 
-    /// One update of the fall agent, if there is one, after the reset agent's: minibatches of
-    /// every executed step, each worth `−1` where it enters an irreversible state (its end) and
-    /// 0 elsewhere.
+    /// The fall agent's updates, if there is one, after the reset agent's (`lnt.fall_updates`,
+    /// default one): minibatches of every executed step, each worth `−1` where it enters an
+    /// irreversible state (its end) and 0 elsewhere.
     fn update_fall(&mut self) -> Result<(), TrainError> {
         let Some(fall) = &mut self.fall else {
             return Ok(());
         };
-        profile::timed("learner", "sample fall minibatch", || {
-            fall.sample(&self.replay, SampleFor::Fall, &mut self.fall_rng)
-        })?;
-        for b in &mut fall.batches {
-            b.fall_rewards();
+        for _ in 0..self.config.lnt.fall_updates.unwrap_or(1) {
+            profile::timed("learner", "sample fall minibatch", || {
+                fall.sample(&self.replay, SampleFor::Fall, &mut self.fall_rng)
+            })?;
+            for b in &mut fall.batches {
+                b.fall_rewards();
+            }
+            let _s = profile::scope("learner", "update fall agent");
+            fall.last = Some(fall.agent.update(&fall.batches));
         }
-        let _s = profile::scope("learner", "update fall agent");
-        fall.last = Some(fall.agent.update(&fall.batches));
         Ok(())
     }
 

@@ -159,22 +159,29 @@ impl LntConfig {
         {
             return err(format!("fall_backup_draws must lie in [1, 64], got {n}"));
         }
+        if let Some(n) = self.fall_updates
+            && !(1..=16).contains(&n)
+        {
+            return err(format!("fall_updates must lie in [1, 16], got {n}"));
+        }
         if !self.fall_check
             && (self.fall_q_min != default_fall_q_min()
                 || self.fall_critics != default_fall_critics()
                 || self.fall_arming != FallArming::Always
                 || self.fall_gamma.is_some()
                 || self.fall_rule.is_some()
-                || self.fall_backup_draws.is_some())
+                || self.fall_backup_draws.is_some()
+                || self.fall_updates.is_some())
         {
             return err(format!(
-                "fall_q_min {}, fall_critics {}, fall_arming {:?}, fall_gamma {:?}, fall_rule {:?} and fall_backup_draws {:?} are settings of the fall check, which is off: set fall_check = true or drop them",
+                "fall_q_min {}, fall_critics {}, fall_arming {:?}, fall_gamma {:?}, fall_rule {:?}, fall_backup_draws {:?} and fall_updates {:?} are settings of the fall check, which is off: set fall_check = true or drop them",
                 self.fall_q_min,
                 self.fall_critics,
                 self.fall_arming.name(),
                 self.fall_gamma,
                 self.fall_rule.map(AbortRule::name),
-                self.fall_backup_draws
+                self.fall_backup_draws,
+                self.fall_updates
             ));
         }
         Ok(())

@@ -318,6 +318,10 @@ pub struct LntConfig {
     /// after it even when avoiding one, where the untrained fall actor's own action may fall.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub fall_backup_draws: Option<usize>,
+    /// The fall agent's updates per update of the reset agent (with [`LntConfig::fall_check`];
+    /// unset, 1): critics that have seen a few falls refine what they learned from them sooner.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fall_updates: Option<u32>,
 }
 
 fn judged() -> bool {
@@ -368,6 +372,7 @@ impl Default for LntConfig {
             fall_critics: default_fall_critics(),
             fall_gamma: None,
             fall_backup_draws: None,
+            fall_updates: None,
         }
     }
 }

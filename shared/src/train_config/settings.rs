@@ -90,7 +90,8 @@ impl TrainConfig {
                 fall_arming,
                 fall_gamma,
                 fall_rule,
-                fall_backup_draws
+                fall_backup_draws,
+                fall_updates
             );
         }
         if fall_off || (before.lnt.reset_check && !l.reset_check) {
