@@ -120,7 +120,7 @@ pub fn pusher_check_studies() -> Vec<Experiment> {
         Experiment {
             name: "study-fall-gamma",
             title: "The reset check from the start on pusher: a shorter horizon for the fall critics (lnt.fall_gamma 0.9 and 0.95 against the reset agent's 0.99), with a safe-start arming, with S_reset unjudged (lnt.reset_check_in_reset_region = false)",
-            claim: "At pusher's default fall check, judged from the start, the reset actions were refused in a storm of hard resets (2 020 at seed 0): fall critics that had seen a few falls valued nearly every action near the start below their threshold, the fall agent's own too. Their value is the discounted chance of a fall under the fall agent's policy, untrained at first, at gamma 0.99 (a horizon of about 100 steps, from which most states reach the edge under a poor policy). Whether a shorter horizon, as Recovery RL's safety critics have, values only the falls near in time, so that the reset check can judge from the start without the storm and refuse the reset policy's early falls; whether it goes where the fall critics bootstrap from the best of 8 actions (the fall agent's target actor's and 7 uniform draws: the chance of a fall even when avoiding one, not under the untrained fall actor); and whether the storm goes where the reset actions in S_reset, where a hard reset changes little, go unjudged (in a storm an abort near the start begins an attempt in S_reset whose one step is refused and hard reset).",
+            claim: "At pusher's default fall check, judged from the start, the reset actions were refused in a storm of hard resets (2 020 at seed 0): fall critics that had seen a few falls valued nearly every action near the start below their threshold, the fall agent's own too. Their value is the discounted chance of a fall under the fall agent's policy, untrained at first, at gamma 0.99 (a horizon of about 100 steps, from which most states reach the edge under a poor policy). Whether a shorter horizon, as Recovery RL's safety critics have, values only the falls near in time, so that the reset check can judge from the start without the storm and refuse the reset policy's early falls; whether it goes where the fall critics learn four times as often (they refine sooner what they learned from a few falls), or where they bootstrap from the best of 8 actions (the fall agent's target actor's and 7 uniform draws: the chance of a fall even when avoiding one, not under the untrained fall actor); and whether the storm goes where the reset actions in S_reset, where a hard reset changes little, go unjudged (in a storm an abort near the start begins an attempt in S_reset whose one step is refused and hard reset).",
             seeds: 5,
             cells: {
                 // The reset check from the start, with `extra`; `safe` adds the fall critics of
@@ -199,6 +199,10 @@ pub fn pusher_check_studies() -> Vec<Experiment> {
                     (
                         "fall gamma 0.9 from the start and a safe start best of 8",
                         safe_and(&["--set", "lnt.fall_backup_draws=8"]),
+                    ),
+                    (
+                        "fall gamma 0.9 from the start and a safe start 4 fall updates",
+                        safe_and(&["--set", "lnt.fall_updates=4"]),
                     ),
                     (
                         "fall gamma 0.99 from the start best of 8",

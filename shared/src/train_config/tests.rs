@@ -413,15 +413,18 @@ fn pushers_quick_lnt_runs_check_with_fall_critics_and_turning_the_check_off_give
     assert_eq!(draws(&pusher), Some(1));
     let best = set(&["lnt.fall_backup_draws=8"]).unwrap();
     assert_eq!((draws(&best), best.reset.backup_draws), (Some(8), 1));
+    let best = best.with_settings(&["lnt.fall_updates=4".to_string()]).unwrap();
+    assert_eq!(best.lnt.fall_updates, Some(4));
     let plain = best.with_settings(&["lnt.fall_check=false".to_string()]).unwrap();
-    assert_eq!(plain.lnt.fall_backup_draws, None);
-    for bad in [
-        "lnt.fall_backup_draws=0",
-        "lnt.fall_backup_draws=65",
-        "reset.backup_draws=0",
+    assert_eq!((plain.lnt.fall_backup_draws, plain.lnt.fall_updates), (None, None));
+    for (bad, named) in [
+        ("lnt.fall_backup_draws=0", "backup_draws"),
+        ("lnt.fall_backup_draws=65", "backup_draws"),
+        ("reset.backup_draws=0", "backup_draws"),
+        ("lnt.fall_updates=0", "fall_updates"),
     ] {
         let e = pusher.with_settings(&[bad.to_string()]).unwrap_err();
-        assert!(e.0.contains("backup_draws"), "{bad}: {e}");
+        assert!(e.0.contains(named), "{bad}: {e}");
     }
     // Teaching the reset agent its refused actions needs the zero rewards to stay zero.
     let taught = set(&["lnt.reset_refusal_record=zero-terminal"]).unwrap();
