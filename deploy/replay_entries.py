@@ -4,12 +4,18 @@ the entries by the policy that acted (forward or reset), by the env-step clock a
 policy's own step clock, and the steps each policy spent in irreversible states.
 
     deploy/replay_entries.py RUN_DIR [--every STEPS] [--list] [--obs I,J,...]
+                             [--moves M [--from STEP] [--to STEP]]
 
 --every sets the width of the clock's bins (10000 env steps). --list adds one JSON line per
 entry: its env step, the policy, that policy's steps so far, the steps into its phase, and the
 observation values named by --obs (indices into the observation; on pusher 8,9 is the puck's
 centre) before and after the step and where its phase (forward episode or reset attempt) began. An entry is a step whose next state is flagged irreversible
-from a state that was not (the replay stores the task's ground truth as a flag). The replay must
+from a state that was not (the replay stores the task's ground truth as a flag).
+--moves M (with --obs) adds how often what --obs names was moved and how often a move ended in
+an entry, over the stretches of steps between hard resets that begin in env steps [--from,
+--to): the stretches, those in which the named values came more than M (Euclidean) from where
+the stretch began, those of them with an entry, and the env steps from the move to the entry
+(on pusher, with --obs 8,9: how often the puck was pushed, and how soon a push fell). The replay must
 hold the whole run (fewer env steps than its capacity). The counts hold for any number of
 actors; the clocks are exact with one (the replay keeps the order in which the learner received
 the steps, and with several actors their steps interleave). The format read is `learner/src/replay/segments.rs`'s. Only the Python
@@ -87,6 +93,11 @@ def main(argv):
                 raise ValueError("--every must be positive")
         if "--obs" in rest:
             picks = [int(x) for x in rest[rest.index("--obs") + 1].split(",")]
+        moves = float(rest[rest.index("--moves") + 1]) if "--moves" in rest else None
+        if moves is not None and not (moves > 0 and picks):
+            raise ValueError("--moves needs a distance > 0 and --obs naming what moves")
+        lo = int(rest[rest.index("--from") + 1]) if "--from" in rest else 0
+        hi = int(rest[rest.index("--to") + 1]) if "--to" in rest else None
     except (IndexError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
@@ -102,11 +113,15 @@ def main(argv):
     steps = {"forward": 0, "reset": 0}
     inside = {"forward": 0, "reset": 0}
     entries, phase_start, start_obs, prev, irreversible_next = [], 0, None, None, set()
+    # Stretches between hard resets: [first env step, first obs, env step of the move, of the entry].
+    stretches = []
     for i, fl in enumerate(flags):
         if fl & ABORT:
             continue
         who = "reset" if fl & RESET_PHASE else "forward"
         cont = prev is not None and list(nobs[prev]) == list(obs[i])
+        if not cont:
+            stretches.append([steps["forward"] + steps["reset"], obs[i], None, None])
         if not cont or (flags[prev] & RESET_PHASE) != (fl & RESET_PHASE):
             phase_start = steps["forward"] + steps["reset"]
             start_obs = obs[i]
@@ -124,6 +139,12 @@ def main(argv):
                     e["next_obs"] = [round(nobs[i][j], 4) for j in picks]
                     e["phase_start_obs"] = [round(start_obs[j], 4) for j in picks]
                 entries.append(e)
+                if stretches[-1][3] is None:
+                    stretches[-1][3] = env_step
+        if moves is not None and stretches[-1][2] is None:
+            d = sum((nobs[i][j] - stretches[-1][1][j]) ** 2 for j in picks) ** 0.5
+            if d > moves:
+                stretches[-1][2] = env_step
         steps[who] += 1
         prev = i
 
@@ -147,6 +168,19 @@ def main(argv):
         "forward_entries_by_forward_step": bins("policy_step", "forward"),
         "reset_entries_by_reset_step": bins("policy_step", "reset"),
     }
+    if moves is not None:
+        inside_window = [t for t in stretches if t[0] >= lo and (hi is None or t[0] < hi)]
+        moved = [t for t in inside_window if t[2] is not None]
+        fell = [t for t in moved if t[3] is not None and t[3] >= t[2]]
+        summary["moves"] = {
+            "distance": moves,
+            "from": lo,
+            "to": hi,
+            "stretches": len(inside_window),
+            "stretches_moved": len(moved),
+            "stretches_moved_entered": len(fell),
+            "steps_from_move_to_entry": sorted(t[3] - t[2] for t in fell),
+        }
     print(json.dumps(summary))
     if listing:
         for e in entries:

@@ -71,6 +71,32 @@ fn the_replay_tells_the_same_irreversible_entries_as_the_run() {
         assert!(e["env_step"].as_u64().unwrap() < 3000, "{e}");
     }
 
+    // Every stretch between hard resets that fell moved the robot past 13.9 m first (0.2 m
+    // from its start), so each of them counts as a move that entered.
+    let out = script(&[d, "--obs", "0", "--moves", "0.2"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = stdout(&out);
+    let m = &serde_json::from_str::<Value>(text.lines().next().unwrap()).unwrap()["moves"];
+    let count = |k: &str| m[k].as_u64().unwrap_or_else(|| panic!("{k} in {m}"));
+    let (stretches, moved, fell) = (
+        count("stretches"),
+        count("stretches_moved"),
+        count("stretches_moved_entered"),
+    );
+    assert!(
+        fell >= 1 && fell <= entries && fell <= moved && moved <= stretches,
+        "{m}"
+    );
+    let delays = m["steps_from_move_to_entry"].as_array().unwrap();
+    assert_eq!(delays.len() as u64, fell, "{m}");
+    assert!(delays.iter().all(|x| x.as_u64().is_some()), "{m}");
+    let later = script(&[d, "--obs", "0", "--moves", "0.2", "--from", "1000000"]);
+    let later: Value = serde_json::from_str(stdout(&later).lines().next().unwrap()).unwrap();
+    assert_eq!(later["moves"]["stretches"], 0, "no stretch begins past the run");
+    let out = script(&[d, "--moves", "0.2"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(stderr(&out).contains("--moves"), "{}", stderr(&out));
+
     let out = script(&[dir.join("no-such").to_str().unwrap()]);
     assert_eq!(out.status.code(), Some(2), "{}", stdout(&out));
     assert!(stderr(&out).contains("replay-header.bin"), "{}", stderr(&out));

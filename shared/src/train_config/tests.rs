@@ -416,7 +416,10 @@ fn pushers_quick_lnt_runs_check_with_fall_critics_and_turning_the_check_off_give
     let best = best.with_settings(&["lnt.fall_updates=4".to_string()]).unwrap();
     assert_eq!(best.lnt.fall_updates, Some(4));
     let plain = best.with_settings(&["lnt.fall_check=false".to_string()]).unwrap();
-    assert_eq!((plain.lnt.fall_backup_draws, plain.lnt.fall_updates), (None, None));
+    assert_eq!(
+        (plain.lnt.fall_backup_draws, plain.lnt.fall_updates),
+        (None, None)
+    );
     for (bad, named) in [
         ("lnt.fall_backup_draws=0", "backup_draws"),
         ("lnt.fall_backup_draws=65", "backup_draws"),
