@@ -316,10 +316,12 @@ pub struct LntConfig {
     /// [`LntConfig::fall_check`]; unset, the reset agent's `backup_draws`, 1: the fall agent's
     /// target actor's action alone). Its critics then value an action by the chance of a fall
     /// after it even when avoiding one, where the untrained fall actor's own action may fall.
+    /// On pusher at 8 the storms of refusals stayed (`study-fall-gamma`, `docs/results.md`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub fall_backup_draws: Option<usize>,
     /// The fall agent's updates per update of the reset agent (with [`LntConfig::fall_check`];
     /// unset, 1): critics that have seen a few falls refine what they learned from them sooner.
+    /// On pusher at 4 one seed's storm went, another's grew (`study-fall-gamma`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub fall_updates: Option<u32>,
 }
