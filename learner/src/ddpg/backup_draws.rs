@@ -75,35 +75,19 @@ mod tests {
         let obs: Vec<f32> = (0..4 * b).map(|i| (i as f32 * 0.37).sin()).collect();
         let action: Vec<f32> = (0..2 * b).map(|i| (i as f32 * 0.71).cos() * 0.8).collect();
         let mut work = CriticWork::new(&layout, 2, b);
-        let mut drawn = Vec::new();
         critic::forward(&layout, &p, &obs, &action, b, &mut work);
         let plain = work.q[..b].to_vec();
-        let mut one = vec![0.0; b];
-        best_target_q(
-            &layout,
-            &p,
-            &obs,
-            &action,
-            b,
-            (1, 7),
-            &mut work,
-            &mut drawn,
-            &mut one,
-        );
-        assert_eq!(one, plain);
-        let mut eight = vec![0.0; b];
+        let mut drawn = Vec::new();
+        let mut best = |draws: (usize, u64)| {
+            let mut out = vec![0.0; b];
+            best_target_q(
+                &layout, &p, &obs, &action, b, draws, &mut work, &mut drawn, &mut out,
+            );
+            out
+        };
+        assert_eq!(best((1, 7)), plain);
         let stream = draws_stream(3, 10, 0);
-        best_target_q(
-            &layout,
-            &p,
-            &obs,
-            &action,
-            b,
-            (8, stream),
-            &mut work,
-            &mut drawn,
-            &mut eight,
-        );
+        let eight = best((8, stream));
         assert!(
             eight.iter().zip(&plain).all(|(e, p)| e >= p),
             "{eight:?} against {plain:?}"
@@ -112,18 +96,6 @@ mod tests {
             eight.iter().zip(&plain).any(|(e, p)| e > p),
             "some draw beats the actor's action"
         );
-        let mut again = vec![0.0; b];
-        best_target_q(
-            &layout,
-            &p,
-            &obs,
-            &action,
-            b,
-            (8, stream),
-            &mut work,
-            &mut drawn,
-            &mut again,
-        );
-        assert_eq!(again, eight, "the draws follow from the stream");
+        assert_eq!(best((8, stream)), eight, "the draws follow from the stream");
     }
 }
