@@ -271,25 +271,14 @@ fn drawn_backup_actions_change_the_bootstrapped_targets_alone() {
             agent.update(std::slice::from_ref(mb));
             agent.params().to_vec()
         };
-        assert_eq!(
-            step(1, &batch),
-            step(1, &batch),
-            "{td_target:?}: one action, one update"
-        );
-        assert_ne!(
-            step(1, &batch),
-            step(8, &batch),
-            "{td_target:?}: the draws change the targets"
-        );
-        assert_eq!(
-            step(8, &batch),
-            step(8, &batch),
-            "{td_target:?}: the draws follow from the seed"
-        );
-        assert_eq!(
-            step(1, &ended),
-            step(8, &ended),
-            "{td_target:?}: nothing to bootstrap"
-        );
+        let cases = [
+            (1, 1, &batch, true, "one action, one update"),
+            (1, 8, &batch, false, "the draws change the targets"),
+            (8, 8, &batch, true, "the draws follow from the seed"),
+            (1, 8, &ended, true, "nothing to bootstrap"),
+        ];
+        for (a, b, mb, same, what) in cases {
+            assert_eq!(step(a, mb) == step(b, mb), same, "{td_target:?}: {what}");
+        }
     }
 }

@@ -209,9 +209,8 @@ impl TrainConfig {
             .with_fall(self.fall_agent().map(|c| c.layout(obs, act)))
     }
 
-    /// The fall agent, with `lnt.fall_check` in Leave No Trace ([`DdpgConfig::fall_agent`] of
-    /// the reset agent, with `lnt.fall_critics` critics, `lnt.fall_gamma` and
-    /// `lnt.fall_backup_draws`). Its critics are the fall check's ensemble.
+    /// The fall agent (the fall check's ensemble), with `lnt.fall_check` in Leave No Trace: the
+    /// reset agent's [`DdpgConfig::fall_agent`] with the `lnt.fall_*` critics, γ and draws.
     pub fn fall_agent(&self) -> Option<DdpgConfig> {
         (self.lnt.fall_check && self.lnt.mode == Mode::Lnt).then(|| DdpgConfig {
             gamma: self.lnt.fall_gamma.unwrap_or(self.reset.gamma),
