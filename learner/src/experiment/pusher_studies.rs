@@ -11,8 +11,8 @@ pub fn pusher_check_studies() -> Vec<Experiment> {
     vec![
         Experiment {
             name: "study-refused-reset",
-            title: "A refused reset action replaced (lnt.reset_refusal) instead of a hard reset, on pusher: by the fall agent's policy, unjudged from 20k steps or judged by the fall critics from 20k steps and from the start; by the first drawn action the fall critics approve, from 20k steps and from the start",
-            claim: "At pusher's default fall check most pucks off the table are the reset policy's (7-10 of 9-13), nearly all in the first 20k env steps, before its actions are judged, and about half its hard resets are refused reset actions; judged from the start, each refusal a hard reset, they stormed (hard resets 217-393). Whether the fall agent's own policy, acting where a reset action is refused (as a recovery policy; checked-fall-policy only where the fall critics approve its action too), saves those hard resets without more falls, and lets the check judge the reset actions from the start without the storm; and whether, where the fall agent's one action is refused too, the first of sixteen actions drawn near the refused one that the fall critics approve (the safest where none is) does so (resampled).",
+            title: "A refused reset action replaced (lnt.reset_refusal) instead of a hard reset, on pusher: by the fall agent's policy, unjudged from 20k steps or judged by the fall critics from 20k steps and from the start; by the first drawn action the fall critics approve, from 20k steps and from the start; or the attempt ended as a failed one, a hard reset only at the N-th in a row (failed-attempt)",
+            claim: "At pusher's default fall check most pucks off the table are the reset policy's (7-10 of 9-13), nearly all in the first 20k env steps, before its actions are judged, and about half its hard resets are refused reset actions; judged from the start, each refusal a hard reset, they stormed (hard resets 217-393). Whether the fall agent's own policy, acting where a reset action is refused (as a recovery policy; checked-fall-policy only where the fall critics approve its action too), saves those hard resets without more falls, and lets the check judge the reset actions from the start without the storm; and whether, where the fall agent's one action is refused too, the first of sixteen actions drawn near the refused one that the fall critics approve (the safest where none is) does so (resampled). And whether a refusal that ends the attempt as a failed one, a hard reset only when N attempts in a row have failed (Algorithm 1's rule; the default hard resets at the first refusal), saves hard resets without taking any refused action (failed-attempt).",
             seeds: 5,
             cells: {
                 let refusal = |set: &'static str| [&fig6_lnt[..], &["--set", set]].concat();
@@ -43,6 +43,12 @@ pub fn pusher_check_studies() -> Vec<Experiment> {
                         &[&from_start[..], &["--set", "lnt.fall_arming=safe-start"]].concat(),
                     ),
                     cell("pusher", "resampled from 20k", None, &resampled),
+                    cell(
+                        "pusher",
+                        "failed attempt from 20k",
+                        None,
+                        &refusal("lnt.reset_refusal=failed-attempt"),
+                    ),
                     cell(
                         "pusher",
                         "resampled from the start",
@@ -120,7 +126,7 @@ pub fn pusher_check_studies() -> Vec<Experiment> {
         Experiment {
             name: "study-fall-gamma",
             title: "The reset check from the start on pusher: a shorter horizon for the fall critics (lnt.fall_gamma 0.9 and 0.95 against the reset agent's 0.99), with a safe-start arming, with S_reset unjudged (lnt.reset_check_in_reset_region = false)",
-            claim: "At pusher's default fall check, judged from the start, the reset actions were refused in a storm of hard resets (2 020 at seed 0): fall critics that had seen a few falls valued nearly every action near the start below their threshold, the fall agent's own too. Their value is the discounted chance of a fall under the fall agent's policy, untrained at first, at gamma 0.99 (a horizon of about 100 steps, from which most states reach the edge under a poor policy). Whether a shorter horizon, as Recovery RL's safety critics have, values only the falls near in time, so that the reset check can judge from the start without the storm and refuse the reset policy's early falls; whether it goes where the fall critics learn four times as often (they refine sooner what they learned from a few falls), or where they bootstrap from the best of 8 actions (the fall agent's target actor's and 7 uniform draws: the chance of a fall even when avoiding one, not under the untrained fall actor); and whether the storm goes where the reset actions in S_reset, where a hard reset changes little, go unjudged (in a storm an abort near the start begins an attempt in S_reset whose one step is refused and hard reset).",
+            claim: "At pusher's default fall check, judged from the start, the reset actions were refused in a storm of hard resets (2 020 at seed 0): fall critics that had seen a few falls valued nearly every action near the start below their threshold, the fall agent's own too. Their value is the discounted chance of a fall under the fall agent's policy, untrained at first, at gamma 0.99 (a horizon of about 100 steps, from which most states reach the edge under a poor policy). Whether a shorter horizon, as Recovery RL's safety critics have, values only the falls near in time, so that the reset check can judge from the start without the storm and refuse the reset policy's early falls; whether it goes where the fall critics learn four times as often (they refine sooner what they learned from a few falls), or where they bootstrap from the best of 8 actions (the fall agent's target actor's and 7 uniform draws: the chance of a fall even when avoiding one, not under the untrained fall actor); and whether the storm goes where the reset actions in S_reset, where a hard reset changes little, go unjudged (in a storm an abort near the start begins an attempt in S_reset whose one step is refused and hard reset). And whether the storm costs fewer hard resets where a refusal ends the attempt as a failed one, a hard reset only at the second failure in a row (failed-attempt).",
             seeds: 5,
             cells: {
                 // The reset check from the start, with `extra`; `safe` adds the fall critics of
@@ -183,6 +189,10 @@ pub fn pusher_check_studies() -> Vec<Experiment> {
                     (
                         "fall gamma 0.9 from the start and a safe start resampled",
                         safe_and(&["--set", "lnt.reset_refusal=resampled"]),
+                    ),
+                    (
+                        "fall gamma 0.9 from the start and a safe start failed attempt",
+                        safe_and(&["--set", "lnt.reset_refusal=failed-attempt"]),
                     ),
                     (
                         "fall gamma 0.9 from the start and a safe start checked resampled",

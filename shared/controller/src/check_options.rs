@@ -60,6 +60,11 @@ pub enum ResetRefusal {
     /// costs a hard reset only where no drawn action near it is approved. Needs
     /// [`crate::LntConfig::fall_check`].
     CheckedResampled,
+    /// The attempt ends as a failed one, as an attempt that timed out does: the env is hard
+    /// reset only when it is the N-th failure in a row (`reset_attempts`, Algorithm 1's rule),
+    /// else the next forward episode begins where the refused action was proposed. No refused
+    /// action is taken, and a storm of refusals costs a hard reset per N of them, not one each.
+    FailedAttempt,
 }
 
 /// When the fall critics judge under [`crate::LntConfig::fall_check`].
@@ -95,6 +100,7 @@ impl ResetRefusal {
             ResetRefusal::CheckedFallPolicy => "checked-fall-policy",
             ResetRefusal::Resampled => "resampled",
             ResetRefusal::CheckedResampled => "checked-resampled",
+            ResetRefusal::FailedAttempt => "failed-attempt",
         }
     }
 }
@@ -123,7 +129,14 @@ impl LntConfig {
                 "reset_refusal_record teaches the reset agent the reset actions the reset check refuses, which is off: set reset_check = true or drop it".into(),
             );
         }
-        if self.reset_refusal != ResetRefusal::HardReset && !(self.reset_check && self.fall_check) {
+        if self.reset_refusal == ResetRefusal::FailedAttempt && !self.reset_check {
+            return err("reset_refusal = \"failed-attempt\" ends an attempt whose action the reset check refuses, which is off: set reset_check = true or drop it".into());
+        }
+        if !matches!(
+            self.reset_refusal,
+            ResetRefusal::HardReset | ResetRefusal::FailedAttempt
+        ) && !(self.reset_check && self.fall_check)
+        {
             return err(format!(
                 "reset_refusal = {:?} replaces a refused reset action by one the fall agent chooses: it needs reset_check = true and fall_check = true",
                 self.reset_refusal.name()

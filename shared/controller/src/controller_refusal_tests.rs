@@ -1,5 +1,6 @@
-//! What follows a reset action the check refuses (`reset_refusal`: the fall agent's action or
-//! a drawn one in its place) and what the reset agent learns from it (`reset_refusal_record`).
+//! What follows a reset action the check refuses (`reset_refusal`: the fall agent's action, a
+//! drawn one in its place, or a failed attempt) and what the reset agent learns from it
+//! (`reset_refusal_record`).
 
 use super::check_tests::east_of_1_is_unsafe;
 use super::tests::*;
@@ -432,4 +433,50 @@ fn fall_rule_folds_the_fall_critics_apart_from_the_reset_critics() {
         ..LntConfig::default()
     };
     assert!(off.validate().unwrap_err().0.contains("fall_rule"));
+}
+
+#[test]
+fn under_failed_attempt_a_refused_reset_action_is_a_failed_attempt_and_hard_resets_at_the_nth() {
+    // Forward: east to 1, east again (aborted). Reset: east from 1 (refused). With two attempts
+    // the first refusal begins the next forward episode at cell 1, whose action is aborted
+    // again, and the second refusal is the hard reset of two failed attempts in a row.
+    let checks = LntConfig {
+        reset_check: true,
+        reset_refusal: ResetRefusal::FailedAttempt,
+        reset_attempts: 2,
+        ..config(10, 5)
+    };
+    let mut c = controller("S.X.G", checks);
+    let mut p = Script::new(&[E, E, E], &[E, E], east_of_1_is_unsafe);
+    c.step(&mut p);
+    assert!(matches!(c.step(&mut p).event, Event::Aborted(_)));
+    let first = c.step(&mut p);
+    assert!(
+        matches!(first.event, Event::Aborted(_)),
+        "the reset action is refused"
+    );
+    assert_eq!(
+        (first.phase, first.reset_end, first.hard_reset),
+        (Phase::Reset, Some(false), None)
+    );
+    assert_eq!(
+        (c.phase(), c.obs()),
+        (Phase::Forward, &1),
+        "the next forward episode, where it was"
+    );
+    assert!(matches!(c.step(&mut p).event, Event::Aborted(_)));
+    let second = c.step(&mut p);
+    assert_eq!(second.hard_reset, Some(HardResetCause::FailedResets));
+    let n = *c.counters();
+    assert_eq!((n.reset_refusals, n.hard_resets, n.reset_steps), (2, 1, 0));
+
+    let off = LntConfig {
+        reset_refusal: ResetRefusal::FailedAttempt,
+        ..LntConfig::default()
+    };
+    let e = off.validate().unwrap_err();
+    assert!(
+        e.0.contains("failed-attempt") && e.0.contains("reset_check"),
+        "{e:?}"
+    );
 }

@@ -18,7 +18,7 @@ impl<E: Env> Controller<E> {
         refused: &E::Action,
     ) -> Option<E::Action> {
         let checked = match self.config.reset_refusal {
-            ResetRefusal::HardReset => return None,
+            ResetRefusal::HardReset | ResetRefusal::FailedAttempt => return None,
             ResetRefusal::FallPolicy => false,
             ResetRefusal::CheckedFallPolicy => true,
             ResetRefusal::Resampled => return self.safest_alternative(policies, refused, true),
@@ -76,7 +76,8 @@ impl<E: Env> Controller<E> {
             .any(|c| self.fall_verdict(policies, c).1 > value + margin)
     }
 
-    /// Ends the attempt on a refused reset action `action` (folded value `q`) in a hard reset.
+    /// Ends the attempt on a refused reset action `action` (folded value `q`): in a hard reset,
+    /// or under `failed-attempt` as a failed attempt (a hard reset only at the N-th in a row).
     pub(super) fn refuse_reset_action(&mut self, action: E::Action, q: f32) -> Tick<E::Obs, E::Action> {
         let event = Event::Aborted(AbortEvent {
             obs: self.obs.clone(),
@@ -85,6 +86,10 @@ impl<E: Env> Controller<E> {
             teach: self.config.reset_refusal_record == AbortRecord::ZeroTerminal,
         });
         let mut tick = self.tick(Phase::Reset, event);
+        if self.config.reset_refusal == ResetRefusal::FailedAttempt {
+            self.reset_failed(&mut tick);
+            return tick;
+        }
         self.counters.count_failure();
         tick.reset_end = Some(false);
         self.hard_reset(HardResetCause::ResetRefused, &mut tick);
