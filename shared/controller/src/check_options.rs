@@ -64,6 +64,7 @@ pub enum ResetRefusal {
     /// reset only when it is the N-th failure in a row (`reset_attempts`, Algorithm 1's rule),
     /// else the next forward episode begins where the refused action was proposed. No refused
     /// action is taken, and a storm of refusals costs a hard reset per N of them, not one each.
+    /// On pusher, judging from the start, the falls came back with it (`docs/results.md`).
     FailedAttempt,
 }
 
