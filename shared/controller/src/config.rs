@@ -258,7 +258,7 @@ pub struct LntConfig {
     #[serde(default)]
     pub reset_refusal: ResetRefusal,
     /// What the reset agent learns from a reset action the check refused (one that ended the
-    /// attempt in a hard reset): nothing (the default; its policy goes on proposing what the
+    /// attempt): nothing (the default; its policy goes on proposing what the
     /// check refuses), or, as the forward agent learns an aborted action by `abort_record`, a
     /// zero-reward terminal, so that its policy learns to avoid what the check refuses. The fall
     /// agent never learns from it. Needs `reset_check`. On pusher it did not stop the storm of
