@@ -1,6 +1,6 @@
 //! The studies of pusher's default check (the fall check, `lnt.fall_check`): what a refused
-//! reset action leads to, and how much the reset agent explores under it. Each against the
-//! default's runs, which are fig6's pusher LNT cell.
+//! reset action leads to, how much the reset agent explores under it, and how many reset
+//! attempts it is given. Each against the default's runs, which are fig6's pusher LNT cell.
 
 use super::catalog::{Experiment, cell, status_quo};
 use super::studies::study;
