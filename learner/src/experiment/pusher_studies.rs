@@ -236,29 +236,18 @@ pub fn pusher_check_studies() -> Vec<Experiment> {
             title: "Pusher's default fall check at one, two and four reset attempts (Fig. 8's N, which fig8 measures with the paper's check)",
             claim: "Fig. 8 found on pusher that one reset attempt uses 64% fewer hard resets than the status quo and four another 2.5x fewer; our fig8 measures it with the paper's check (0.45x at one attempt), and pusher's default fall check was chosen at fig6's two attempts. Whether the fall check keeps the hard resets down at one attempt (the paper's and `deploy/lnt train`'s default) and at four, and what it does to the reward and the pucks off the table there; and whether at four attempts a refused reset action counted as a failed attempt (lnt.reset_refusal = failed-attempt) rather than a hard reset keeps the attempts' savings.",
             seeds: 3,
-            cells: ["1", "2", "4"]
-                .into_iter()
-                .map(|n| {
-                    let flags = ["--mode", "lnt", "--reset-attempts", n];
-                    cell("pusher", &format!("fall check N = {n}"), None, &flags)
-                })
-                .chain([
-                    cell(
-                        "pusher",
-                        "fall check N = 4 failed attempt",
-                        None,
-                        &[
-                            "--mode",
-                            "lnt",
-                            "--reset-attempts",
-                            "4",
-                            "--set",
-                            "lnt.reset_refusal=failed-attempt",
-                        ],
-                    ),
-                    status_quo("pusher"),
-                ])
-                .collect(),
+            cells: {
+                let attempts = |n: &'static str| vec!["--mode", "lnt", "--reset-attempts", n];
+                let failed = [&attempts("4")[..], &["--set", "lnt.reset_refusal=failed-attempt"]].concat();
+                ["1", "2", "4"]
+                    .into_iter()
+                    .map(|n| cell("pusher", &format!("fall check N = {n}"), None, &attempts(n)))
+                    .chain([
+                        cell("pusher", "fall check N = 4 failed attempt", None, &failed),
+                        status_quo("pusher"),
+                    ])
+                    .collect()
+            },
             ..study()
         },
     ]
