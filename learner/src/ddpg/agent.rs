@@ -164,8 +164,29 @@ impl Ddpg {
     /// `normalize_obs` the agent learns on them normalized by the statistics seen so far. Runs
     /// in the current rayon pool.
     pub fn update(&mut self, batches: &[Minibatch]) -> UpdateStats {
+        self.update_bootstrapping(batches, None)
+    }
+
+    /// [`Ddpg::update`] with the TD targets bootstrapped from `next_actions[k]` at minibatch
+    /// `k`'s `s'` (`act × B` each, one per minibatch) instead of this agent's target actor's:
+    /// its critics then value the policy that chose them (another agent's, say). Target
+    /// smoothing does not apply to them.
+    pub fn update_with_next_actions(
+        &mut self,
+        batches: &[Minibatch],
+        next_actions: &[Vec<f32>],
+    ) -> UpdateStats {
+        assert_eq!(
+            next_actions.len(),
+            batches.len(),
+            "one set of next actions per minibatch"
+        );
+        self.update_bootstrapping(batches, Some(next_actions))
+    }
+
+    fn update_bootstrapping(&mut self, batches: &[Minibatch], next: Option<&[Vec<f32>]>) -> UpdateStats {
         let Some(stats) = &self.obs_stats else {
-            return self.update_on(batches);
+            return self.update_on(batches, next);
         };
         let (shift, scale) = stats.shift_scale();
         let mut normed = std::mem::take(&mut self.normed);
@@ -173,13 +194,13 @@ impl Ddpg {
         for (src, dst) in batches.iter().zip(&mut normed) {
             ObsStats::normalize_batch(&shift, &scale, src, dst);
         }
-        let stats = self.update_on(&normed[..batches.len()]);
+        let stats = self.update_on(&normed[..batches.len()], next);
         self.normed = normed;
         stats
     }
 
     /// [`Ddpg::update`] on `batches` as the networks read them.
-    fn update_on(&mut self, batches: &[Minibatch]) -> UpdateStats {
+    fn update_on(&mut self, batches: &[Minibatch], next: Option<&[Vec<f32>]>) -> UpdateStats {
         let cfg = &self.config;
         let want = cfg.minibatches();
         assert_eq!(batches.len(), want, "an update takes {want} minibatches");
@@ -240,7 +261,7 @@ impl Ddpg {
             },
             || {
                 let targets = profile::scope(group, "targets: target actor, target critics");
-                if batches.len() == 1 {
+                if batches.len() == 1 && next.is_none() {
                     actor::forward(
                         &layout.actor,
                         actor_t_ro,
@@ -257,7 +278,10 @@ impl Ddpg {
                         );
                     }
                 }
-                let shared_next_action: &[f32] = &target_actor_work.action;
+                let shared_next_action: &[f32] = match next {
+                    Some(given) => &given[0],
+                    None => &target_actor_work.action,
+                };
                 if min_target {
                     // Clipped double Q: every critic regresses on the lowest target value.
                     let mb = &batches[0];
@@ -299,8 +323,9 @@ impl Ddpg {
                     .for_each(|(k, (((((p, g_kept), m), v), tgt), slot))| {
                         let mb = &batches[k.min(batches.len() - 1)];
                         if !min_target {
-                            let next_action: &[f32] = match slot.target_actor.as_mut() {
-                                Some(w) => {
+                            let next_action: &[f32] = match (next, slot.target_actor.as_mut()) {
+                                (Some(given), _) => &given[k.min(given.len() - 1)],
+                                (None, Some(w)) => {
                                     actor::forward(&layout.actor, actor_t_ro, &mb.next_obs, b, w);
                                     if let Some((sigma, clip, seed)) = smoothing {
                                         smooth(
@@ -312,7 +337,7 @@ impl Ddpg {
                                     }
                                     &w.action
                                 }
-                                None => shared_next_action,
+                                (None, None) => shared_next_action,
                             };
                             best_target_q(
                                 &layout.critic,

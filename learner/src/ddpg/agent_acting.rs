@@ -5,6 +5,7 @@
 use super::super::goal_input;
 use super::super::obs_norm::{self, ObsStats};
 use super::Ddpg;
+use super::actor;
 use lnt_nn::infer::{PolicyNet, actor_action};
 use std::borrow::Cow;
 
@@ -60,6 +61,37 @@ impl Ddpg {
                 Cow::Owned(obs_norm::fold(&self.layout, &self.params, &shift, &scale))
             }
         }
+    }
+
+    /// The target actor's deterministic actions for `b` raw observations (`obs × b`, as a
+    /// minibatch holds them; a goal-conditioned agent's toward its goal), into `out` (`act × b`):
+    /// what another agent's critics bootstrap from to value this agent's policy
+    /// ([`Ddpg::update_with_next_actions`]).
+    pub fn target_actions(&mut self, obs: &[f32], b: usize, out: &mut Vec<f32>) {
+        let d = self.layout.dims;
+        let x: Cow<'_, [f32]> = if let Some(goal) = &self.goal {
+            let raw = d.obs - goal.len();
+            Cow::Owned(
+                obs.chunks_exact(raw)
+                    .flat_map(|o| o.iter().chain(goal))
+                    .copied()
+                    .collect(),
+            )
+        } else if let Some(stats) = &self.obs_stats {
+            let (shift, scale) = stats.shift_scale();
+            let mut x = obs.to_vec();
+            for o in x.chunks_exact_mut(d.obs) {
+                ObsStats::normalize(&shift, &scale, o);
+            }
+            Cow::Owned(x)
+        } else {
+            Cow::Borrowed(obs)
+        };
+        assert_eq!(x.len(), d.obs * b, "{b} observations of the agent's size");
+        let p = self.layout.actor_params(&self.target);
+        actor::forward(&self.layout.actor, p, &x, b, &mut self.target_actor_work);
+        out.clear();
+        out.extend_from_slice(&self.target_actor_work.action[..d.act * b]);
     }
 
     /// A copy of the policy, for acting on raw observations.

@@ -282,3 +282,48 @@ fn drawn_backup_actions_change_the_bootstrapped_targets_alone() {
         }
     }
 }
+
+#[test]
+fn given_next_actions_replace_the_target_actors_in_the_td_targets_alone() {
+    let mut rng = seeding::rng(7, &["agent", "next-actions"], 0);
+    let batch = Minibatch::random(8, 4, 2, &mut rng);
+    let mut ended = batch.clone();
+    ended.bootstrap.iter_mut().for_each(|b| *b = 0.0);
+    let other: Vec<f32> = (0..16).map(|i| ((i * 7) % 5) as f32 / 2.5 - 0.8).collect();
+    let step = |mb: &Minibatch, next: Option<Vec<f32>>| {
+        let mut agent = Ddpg::new(&small(1), 4, 2, 11).unwrap();
+        match next {
+            None => agent.update(std::slice::from_ref(mb)),
+            Some(n) => agent.update_with_next_actions(std::slice::from_ref(mb), &[n]),
+        };
+        agent.params().to_vec()
+    };
+    // An agent's own target actions, computed from outside, give its own update bit for bit.
+    let mut own = Vec::new();
+    Ddpg::new(&small(1), 4, 2, 11)
+        .unwrap()
+        .target_actions(&batch.next_obs, 8, &mut own);
+    assert_eq!(own.len(), 16);
+    assert_eq!(step(&batch, Some(own)), step(&batch, None), "its own actions");
+    assert_ne!(
+        step(&batch, Some(other.clone())),
+        step(&batch, None),
+        "another policy's"
+    );
+    assert_eq!(
+        step(&ended, Some(other)),
+        step(&ended, None),
+        "nothing to bootstrap"
+    );
+    // A fresh agent's target actor is its actor: its target actions are its acting ones.
+    let mut agent = Ddpg::new(&small(1), 4, 2, 11).unwrap();
+    let mut targets = Vec::new();
+    agent.target_actions(&batch.obs, 8, &mut targets);
+    for (i, o) in batch.obs.chunks_exact(4).enumerate() {
+        let mut a = [0.0; 2];
+        agent.act(o, &mut a);
+        for (x, y) in a.iter().zip(&targets[2 * i..2 * i + 2]) {
+            assert!((x - y).abs() < 1e-6, "sample {i}: {a:?} against {targets:?}");
+        }
+    }
+}

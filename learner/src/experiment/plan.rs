@@ -89,6 +89,7 @@ const KEY_NEUTRAL: &[(&str, &str)] = &[
     ("lnt.fall_q_min", "-0.5"),
     ("lnt.fall_critics", "2"),
     ("lnt.fall_arming", "\"always\""),
+    ("lnt.fall_backup", "\"fall-agent\""),
 ];
 
 /// Settings that do not change what a run learns or measures (how often it writes its

@@ -250,5 +250,22 @@ pub fn pusher_check_studies() -> Vec<Experiment> {
             },
             ..study()
         },
+        Experiment {
+            name: "study-fall-backup",
+            title: "Pusher's fall critics valuing the reset policy's falls (lnt.fall_backup = reset-policy) instead of the fall agent's own policy's",
+            claim: "At pusher's default fall check most pucks off the table are the reset policy's, in attempts begun where a forward episode ended, while the fall critics value the falls of the fall agent's own policy, which learns to steer clear of them. Whether fall critics that bootstrap from the reset agent's target actor, and so value the chance of a fall once the reset policy takes over (the question the check asks of a forward action, and the policy whose actions the reset check judges), refuse the forward actions that lead to where the reset policy knocks the puck off, for fewer pucks off the table at the default's hard resets and reward.",
+            seeds: 5,
+            cells: vec![
+                cell("pusher", "fall agent's", None, &fig6_lnt),
+                cell(
+                    "pusher",
+                    "reset policy's",
+                    None,
+                    &[&fig6_lnt[..], &["--set", "lnt.fall_backup=reset-policy"]].concat(),
+                ),
+                status_quo("pusher"),
+            ],
+            ..study()
+        },
     ]
 }

@@ -5,7 +5,7 @@ use super::Learner;
 use crate::replay::SampleFor;
 use crate::train::error::TrainError;
 use iceoryx2::service::Service;
-use lnt_controller::Phase;
+use lnt_controller::{FallBackup, Phase};
 use lnt_shared::ddpg_config::LrDecay;
 use lnt_shared::profile;
 
@@ -80,7 +80,8 @@ impl<S: Service> Learner<S> {
 
     /// The fall agent's updates, if there is one, after the reset agent's (`lnt.fall_updates`,
     /// default one): minibatches of every executed step, each worth `−1` where it enters an
-    /// irreversible state (its end) and 0 elsewhere.
+    /// irreversible state (its end) and 0 elsewhere; bootstrapped from the reset policy's actions
+    /// with `lnt.fall_backup = "reset-policy"`.
     fn update_fall(&mut self) -> Result<(), TrainError> {
         let Some(fall) = &mut self.fall else {
             return Ok(());
@@ -91,6 +92,21 @@ impl<S: Service> Learner<S> {
             })?;
             for b in &mut fall.batches {
                 b.fall_rewards();
+            }
+            if self.config.lnt.fall_backup == FallBackup::ResetPolicy {
+                // The fall critics value the reset policy's falls: they bootstrap from the reset
+                // agent's target actor at s'.
+                let reset = &mut self.reset.agent;
+                fall.next_actions.resize_with(fall.batches.len(), Vec::new);
+                for (b, next) in fall.batches.iter().zip(&mut fall.next_actions) {
+                    reset.target_actions(&b.next_obs, b.size, next);
+                }
+                let _s = profile::scope("learner", "update fall agent");
+                let stats = fall
+                    .agent
+                    .update_with_next_actions(&fall.batches, &fall.next_actions);
+                fall.last = Some(stats);
+                continue;
             }
             let _s = profile::scope("learner", "update fall agent");
             fall.last = Some(fall.agent.update(&fall.batches));

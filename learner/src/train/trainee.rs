@@ -10,6 +10,9 @@ pub(super) struct Trainee {
     pub agent: Ddpg,
     pub batches: Vec<Minibatch>,
     pub last: Option<UpdateStats>,
+    /// Another agent's actions at each minibatch's `s'`, where this one's critics bootstrap from
+    /// them (the fall agent's under `lnt.fall_backup = "reset-policy"`).
+    pub next_actions: Vec<Vec<f32>>,
     /// A goal-conditioned agent's relabeling.
     relabel: Option<Relabel>,
 }
@@ -27,6 +30,7 @@ impl Trainee {
             agent,
             batches,
             last: None,
+            next_actions: Vec::new(),
             relabel,
         }
     }

@@ -82,6 +82,32 @@ pub enum FallArming {
     SafeStart,
 }
 
+/// Whose action at `s'` the fall critics' TD targets bootstrap from under
+/// [`crate::LntConfig::fall_check`], and so whose falls they value.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum FallBackup {
+    /// The fall agent's own target actor, which learns to keep their value up: the chance of a
+    /// fall under a policy that steers clear of falls as well as it has learned to.
+    #[default]
+    FallAgent,
+    /// The reset agent's target actor: the chance of a fall if the reset policy acts from the
+    /// next state on, the question the check asks of an action (can the reset policy take over
+    /// from where it leads?) and the policy whose actions the reset check judges. Needs a reset
+    /// agent that reads the observation alone (no goal input).
+    ResetPolicy,
+}
+
+impl FallBackup {
+    /// The name the configuration spells.
+    pub fn name(self) -> &'static str {
+        match self {
+            FallBackup::FallAgent => "fall-agent",
+            FallBackup::ResetPolicy => "reset-policy",
+        }
+    }
+}
+
 impl FallArming {
     /// The name the configuration spells.
     pub fn name(self) -> &'static str {
@@ -185,17 +211,19 @@ impl LntConfig {
                 || self.fall_gamma.is_some()
                 || self.fall_rule.is_some()
                 || self.fall_backup_draws.is_some()
-                || self.fall_updates.is_some())
+                || self.fall_updates.is_some()
+                || self.fall_backup != FallBackup::FallAgent)
         {
             return err(format!(
-                "fall_q_min {}, fall_critics {}, fall_arming {:?}, fall_gamma {:?}, fall_rule {:?}, fall_backup_draws {:?} and fall_updates {:?} are settings of the fall check, which is off: set fall_check = true or drop them",
+                "fall_q_min {}, fall_critics {}, fall_arming {:?}, fall_gamma {:?}, fall_rule {:?}, fall_backup_draws {:?}, fall_updates {:?} and fall_backup {:?} are settings of the fall check, which is off: set fall_check = true or drop them",
                 self.fall_q_min,
                 self.fall_critics,
                 self.fall_arming.name(),
                 self.fall_gamma,
                 self.fall_rule.map(AbortRule::name),
                 self.fall_backup_draws,
-                self.fall_updates
+                self.fall_updates,
+                self.fall_backup.name()
             ));
         }
         Ok(())

@@ -1,6 +1,6 @@
 //! The configuration of the Leave No Trace controller.
 
-pub use super::check_options::{FallArming, ResetCheckBy, ResetRefusal};
+pub use super::check_options::{FallArming, FallBackup, ResetCheckBy, ResetRefusal};
 use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::str::FromStr;
@@ -324,6 +324,10 @@ pub struct LntConfig {
     /// On pusher at 4 one seed's storm went, another's grew (`study-fall-gamma`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub fall_updates: Option<u32>,
+    /// Whose falls the fall critics value (with [`LntConfig::fall_check`]; default the fall
+    /// agent's own policy's).
+    #[serde(default)]
+    pub fall_backup: FallBackup,
 }
 
 fn judged() -> bool {
@@ -375,6 +379,7 @@ impl Default for LntConfig {
             fall_gamma: None,
             fall_backup_draws: None,
             fall_updates: None,
+            fall_backup: FallBackup::FallAgent,
         }
     }
 }

@@ -17,8 +17,8 @@ pub mod counters;
 pub mod tick;
 
 pub use config::{
-    AbortRecord, AbortRule, ConfigError, FallArming, HardResetRule, LntConfig, Mode, ResetCheckBy,
-    ResetRefusal,
+    AbortRecord, AbortRule, ConfigError, FallArming, FallBackup, HardResetRule, LntConfig, Mode,
+    ResetCheckBy, ResetRefusal,
 };
 pub use controller::{Controller, Phase, Policies};
 pub use counters::{AbortLog, AttemptOrigin, Counters};

@@ -91,7 +91,8 @@ impl TrainConfig {
                 fall_gamma,
                 fall_rule,
                 fall_backup_draws,
-                fall_updates
+                fall_updates,
+                fall_backup
             );
         }
         if fall_off || (before.lnt.reset_check && !l.reset_check) {

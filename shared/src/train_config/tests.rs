@@ -1,6 +1,6 @@
 use super::*;
 use crate::ddpg_config::LrDecay;
-use lnt_controller::{ResetCheckBy, ResetRefusal};
+use lnt_controller::{FallBackup, ResetCheckBy, ResetRefusal};
 
 #[test]
 fn presets_resolve_to_valid_configs_that_survive_a_round_trip() {
@@ -415,11 +415,21 @@ fn pushers_quick_lnt_runs_check_with_fall_critics_and_turning_the_check_off_give
     assert_eq!((draws(&best), best.reset.backup_draws), (Some(8), 1));
     let best = best.with_settings(&["lnt.fall_updates=4".to_string()]).unwrap();
     assert_eq!(best.lnt.fall_updates, Some(4));
+    let best = best
+        .with_settings(&["lnt.fall_backup=reset-policy".to_string()])
+        .unwrap();
+    assert_eq!(best.lnt.fall_backup, FallBackup::ResetPolicy);
     let plain = best.with_settings(&["lnt.fall_check=false".to_string()]).unwrap();
     assert_eq!(
-        (plain.lnt.fall_backup_draws, plain.lnt.fall_updates),
-        (None, None)
+        (
+            plain.lnt.fall_backup_draws,
+            plain.lnt.fall_updates,
+            plain.lnt.fall_backup
+        ),
+        (None, None, FallBackup::FallAgent)
     );
+    let e = set(&["lnt.fall_check=false", "lnt.fall_backup=reset-policy"]).unwrap_err();
+    assert!(e.0.contains("fall_backup"), "{e}");
     for (bad, named) in [
         ("lnt.fall_backup_draws=0", "backup_draws"),
         ("lnt.fall_backup_draws=65", "backup_draws"),
