@@ -8,6 +8,8 @@ use super::studies::study;
 /// The studies of pusher's default check. What each found is in `docs/experiments.md`.
 pub fn pusher_check_studies() -> Vec<Experiment> {
     let fig6_lnt = ["--mode", "lnt", "--reset-attempts", "2"];
+    let reset_policys =
+        |more: &[&'static str]| [&fig6_lnt[..], &["--set", "lnt.fall_backup=reset-policy"], more].concat();
     vec![
         Experiment {
             name: "study-refused-reset",
@@ -252,16 +254,23 @@ pub fn pusher_check_studies() -> Vec<Experiment> {
         },
         Experiment {
             name: "study-fall-backup",
-            title: "Pusher's fall critics valuing the reset policy's falls (lnt.fall_backup = reset-policy) instead of the fall agent's own policy's",
-            claim: "At pusher's default fall check most pucks off the table are the reset policy's, in attempts begun where a forward episode ended, while the fall critics value the falls of the fall agent's own policy, which learns to steer clear of them. Whether fall critics that bootstrap from the reset agent's target actor, and so value the chance of a fall once the reset policy takes over (the question the check asks of a forward action, and the policy whose actions the reset check judges), refuse the forward actions that lead to where the reset policy knocks the puck off, for fewer pucks off the table at the default's hard resets and reward.",
+            title: "Pusher's fall critics valuing the reset policy's falls (lnt.fall_backup = reset-policy) instead of the fall agent's own policy's: at the default otherwise, with the forward actions judged alone, and with the reset actions refused at -0.8",
+            claim: "At pusher's default fall check most pucks off the table are the reset policy's, in attempts begun where a forward episode ended, while the fall critics value the falls of the fall agent's own policy, which learns to steer clear of them. Whether fall critics that bootstrap from the reset agent's target actor, and so value the chance of a fall once the reset policy takes over (the question the check asks of a forward action, and the policy whose actions the reset check judges), refuse the forward actions that lead to where the reset policy knocks the puck off, for fewer pucks off the table at the default's hard resets and reward; and, since judging the reset actions from 20k steps with them stormed at two seeds of five, the same with the forward actions judged alone or the reset actions refused only at -0.8 (a fall within about 22 steps).",
             seeds: 5,
             cells: vec![
                 cell("pusher", "fall agent's", None, &fig6_lnt),
+                cell("pusher", "reset policy's", None, &reset_policys(&[])),
                 cell(
                     "pusher",
-                    "reset policy's",
+                    "reset policy's, forward actions only",
                     None,
-                    &[&fig6_lnt[..], &["--set", "lnt.fall_backup=reset-policy"]].concat(),
+                    &reset_policys(&["--set", "lnt.reset_check=false"]),
+                ),
+                cell(
+                    "pusher",
+                    "reset policy's, reset actions at -0.8",
+                    None,
+                    &reset_policys(&["--set", "lnt.reset_fall_q_min=-0.8"]),
                 ),
                 status_quo("pusher"),
             ],
