@@ -80,9 +80,23 @@ fn on_tasks(runs: Vec<Run>, tasks: &[String]) -> Result<Vec<Run>, String> {
     only(runs, tasks, "--tasks", "tasks", |r| &r.task)
 }
 
-/// The runs of `arms` (all of them if `arms` is empty), refused by name as [`on_tasks`].
+/// The runs of `arms` (all of them if `arms` is empty), refused by name as [`on_tasks`]. The
+/// list was split at every comma, and some arms' names hold one ("LNT, no hard resets"): the
+/// pieces are joined back wherever they spell a known arm, the longest first.
 fn of_arms(runs: Vec<Run>, arms: &[String]) -> Result<Vec<Run>, String> {
-    only(runs, arms, "--arms", "arms", |r| &r.arm)
+    let known: Vec<&str> = runs.iter().map(|r| r.arm.as_str()).collect();
+    let mut named = Vec::new();
+    let mut i = 0;
+    while i < arms.len() {
+        let joined = |j: usize| arms[i..j].join(",").trim().to_string();
+        let j = (i + 1..=arms.len())
+            .rev()
+            .find(|&j| known.contains(&joined(j).as_str()))
+            .unwrap_or(i + 1);
+        named.push(joined(j));
+        i = j;
+    }
+    only(runs, &named, "--arms", "arms", |r| &r.arm)
 }
 
 /// The runs whose `field` is one of `wanted` (all of them if it is empty), in the plan's order;
@@ -440,6 +454,18 @@ mod tests {
             lnt.iter()
                 .all(|r| r.arm == "LNT" && r.label.contains(" LNT seed"))
         );
+        // A name with a comma in it, split by the list's commas, and a space after a comma.
+        let fig5 = plan::plan(&catalog::select(&["fig5".into()]).unwrap(), Some(1), Some(1000)).unwrap();
+        let pieces = |s: &str| s.split(',').map(String::from).collect::<Vec<_>>();
+        let picked = of_arms(fig5.clone(), &pieces("LNT, no hard resets, status quo")).unwrap();
+        let arms: Vec<&str> = picked.iter().map(|r| r.arm.as_str()).collect();
+        assert!(
+            arms.contains(&"LNT, no hard resets") && arms.contains(&"status quo"),
+            "{arms:?}"
+        );
+        assert!(!arms.contains(&"forward-only"), "{arms:?}");
+        let err = of_arms(fig5, &pieces("LNT, no resets")).unwrap_err();
+        assert!(err.contains("'LNT'"), "{err}");
         let err = of_arms(fig6_runs(), &["LTN".to_string()]).unwrap_err();
         assert!(
             err.contains("--arms") && err.contains("'LTN'") && err.contains("status quo"),

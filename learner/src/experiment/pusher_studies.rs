@@ -262,25 +262,25 @@ pub fn pusher_check_studies() -> Vec<Experiment> {
                 cell("pusher", "reset policy's", None, &reset_policys(&[])),
                 cell(
                     "pusher",
-                    "reset policy's, forward actions only",
+                    "reset policy's forward actions only",
                     None,
                     &reset_policys(&["--set", "lnt.reset_check=false"]),
                 ),
                 cell(
                     "pusher",
-                    "reset policy's, reset actions at -0.8",
+                    "reset policy's reset actions at -0.8",
                     None,
                     &reset_policys(&["--set", "lnt.reset_fall_q_min=-0.8"]),
                 ),
                 cell(
                     "pusher",
-                    "reset policy's, armed by a safe start",
+                    "reset policy's armed by a safe start",
                     None,
                     &reset_policys(&["--set", "lnt.fall_arming=safe-start"]),
                 ),
                 cell(
                     "pusher",
-                    "reset policy's, forward actions only, armed by a safe start",
+                    "reset policy's forward actions only armed by a safe start",
                     None,
                     &reset_policys(&[
                         "--set",
