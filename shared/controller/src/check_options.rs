@@ -93,8 +93,10 @@ pub enum FallBackup {
     FallAgent,
     /// The reset agent's target actor: the chance of a fall if the reset policy acts from the
     /// next state on, the question the check asks of an action (can the reset policy take over
-    /// from where it leads?) and the policy whose actions the reset check judges. Needs a reset
-    /// agent that reads the observation alone (no goal input).
+    /// from where it leads?) and the policy whose actions the reset check judges. On pusher the
+    /// young reset policy's falls taught them to hold the start for lost: storms of early
+    /// aborts that starved the forward policy, and of refused reset actions (`study-fall-backup`,
+    /// `docs/results.md`).
     ResetPolicy,
 }
 
