@@ -100,65 +100,6 @@ pub struct Ddpg {
 }
 
 impl Ddpg {
-    /// The configuration.
-    pub fn config(&self) -> &DdpgConfig {
-        &self.config
-    }
-
-    /// The arena layout (with a goal, of the inputs `[obs; goal]`).
-    pub fn layout(&self) -> &AgentLayout {
-        &self.layout
-    }
-
-    /// The layout of [`Ddpg::acting_params`]: the networks on the observation alone.
-    pub fn acting_layout(&self) -> &AgentLayout {
-        &self.acting_layout
-    }
-
-    /// A goal-conditioned agent's goal for acting.
-    pub fn goal(&self) -> Option<&[f32]> {
-        self.goal.as_deref()
-    }
-
-    /// The parameter arena `[actor | critic 0 | …]`.
-    pub fn params(&self) -> &[f32] {
-        &self.params
-    }
-
-    /// The target networks' arena.
-    pub fn target_params(&self) -> &[f32] {
-        &self.target
-    }
-
-    /// The gradients of the last update: the actor's objective at its parameters before the
-    /// update, and (after [`Ddpg::keep_critic_grads`]) each critic's TD loss at its parameters
-    /// before the update.
-    pub fn grads(&self) -> &[f32] {
-        &self.grads
-    }
-
-    /// From the next update on, keeps each critic's gradient in [`Ddpg::grads`] instead of a
-    /// per-thread buffer ([`GradScratch`]): the same arithmetic, for gradient checks.
-    pub fn keep_critic_grads(&mut self) {
-        self.keep_critic_grads = true;
-    }
-
-    /// Scales both learning rates from the next update on (a schedule: 1 keeps the configured
-    /// rates).
-    pub fn set_lr_scale(&mut self, scale: f32) {
-        self.lr_scale = scale.clamp(0.0, 1.0);
-    }
-
-    /// Names the agent in a profile (`forward agent`, `reset agent`).
-    pub fn set_profile_group(&mut self, group: &'static str) {
-        self.profile_group = group;
-    }
-
-    /// Updates done so far.
-    pub fn updates(&self) -> u64 {
-        self.updates
-    }
-
     /// One update from `batches` of raw observations: one minibatch, or `K` with per-critic
     /// minibatches (critic `k` learns from `batches[k]`, the actor from `batches[0]`). With
     /// `normalize_obs` the agent learns on them normalized by the statistics seen so far. Runs
