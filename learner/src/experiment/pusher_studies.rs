@@ -254,8 +254,8 @@ pub fn pusher_check_studies() -> Vec<Experiment> {
         },
         Experiment {
             name: "study-fall-backup",
-            title: "Pusher's fall critics valuing the reset policy's falls (lnt.fall_backup = reset-policy) instead of the fall agent's own policy's: at the default otherwise, with the forward actions judged alone, and with the reset actions refused at -0.8",
-            claim: "At pusher's default fall check most pucks off the table are the reset policy's, in attempts begun where a forward episode ended, while the fall critics value the falls of the fall agent's own policy, which learns to steer clear of them. Whether fall critics that bootstrap from the reset agent's target actor, and so value the chance of a fall once the reset policy takes over (the question the check asks of a forward action, and the policy whose actions the reset check judges), refuse the forward actions that lead to where the reset policy knocks the puck off, for fewer pucks off the table at the default's hard resets and reward; and, since judging the reset actions from 20k steps with them stormed at two seeds of five, the same with the forward actions judged alone or the reset actions refused only at -0.8 (a fall within about 22 steps); and, since those starved the forward policy with aborts where the fall critics held the start itself for lost, each armed by a safe start (lnt.fall_arming = safe-start).",
+            title: "Pusher's fall critics valuing the reset policy's falls (lnt.fall_backup = reset-policy) instead of the fall agent's own policy's: at the default otherwise, with the forward actions judged alone, with the reset actions refused at -0.8, armed by a safe start, and until the reset check starts",
+            claim: "At pusher's default fall check most pucks off the table are the reset policy's, in attempts begun where a forward episode ended, while the fall critics value the falls of the fall agent's own policy, which learns to steer clear of them. Whether fall critics that bootstrap from the reset agent's target actor, and so value the chance of a fall once the reset policy takes over (the question the check asks of a forward action, and the policy whose actions the reset check judges), refuse the forward actions that lead to where the reset policy knocks the puck off, for fewer pucks off the table at the default's hard resets and reward; and, since judging the reset actions from 20k steps with them stormed at two seeds of five, the same with the forward actions judged alone or the reset actions refused only at -0.8 (a fall within about 22 steps); and, since those starved the forward policy with aborts where the fall critics held the start itself for lost, each armed by a safe start (lnt.fall_arming = safe-start); and the reset policy's until the reset check starts at 20k steps, the fall agent's after (reset-policy-first).",
             seeds: 5,
             cells: vec![
                 cell("pusher", "fall agent's", None, &fig6_lnt),
@@ -271,6 +271,12 @@ pub fn pusher_check_studies() -> Vec<Experiment> {
                     "reset policy's reset actions at -0.8",
                     None,
                     &reset_policys(&["--set", "lnt.reset_fall_q_min=-0.8"]),
+                ),
+                cell(
+                    "pusher",
+                    "reset policy's until 20k",
+                    None,
+                    &[&fig6_lnt[..], &["--set", "lnt.fall_backup=reset-policy-first"]].concat(),
                 ),
                 cell(
                     "pusher",

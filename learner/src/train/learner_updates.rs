@@ -1,7 +1,7 @@
 //! The learner's updates: drawing each agent's minibatches with its learning reward, one agent's
 //! update or both at once, and the fall agent's beside the reset agent's.
 
-use super::Learner;
+use super::{Learner, actors};
 use crate::replay::SampleFor;
 use crate::train::error::TrainError;
 use iceoryx2::service::Service;
@@ -81,7 +81,7 @@ impl<S: Service> Learner<S> {
     /// The fall agent's updates, if there is one, after the reset agent's (`lnt.fall_updates`,
     /// default one): minibatches of every executed step, each worth `−1` where it enters an
     /// irreversible state (its end) and 0 elsewhere; bootstrapped from the reset policy's actions
-    /// with `lnt.fall_backup = "reset-policy"`.
+    /// as `lnt.fall_backup` says.
     fn update_fall(&mut self) -> Result<(), TrainError> {
         let Some(fall) = &mut self.fall else {
             return Ok(());
@@ -93,7 +93,13 @@ impl<S: Service> Learner<S> {
             for b in &mut fall.batches {
                 b.fall_rewards();
             }
-            if self.config.lnt.fall_backup == FallBackup::ResetPolicy {
+            let lnt = &self.config.lnt;
+            let by_reset = lnt.fall_backup != FallBackup::FallAgent
+                && lnt.fall_backup.by_reset_policy(
+                    actors::total(&self.actors).env_steps(),
+                    lnt.reset_check_grace_steps,
+                );
+            if by_reset {
                 // The fall critics value the reset policy's falls: they bootstrap from the reset
                 // agent's target actor at s'.
                 let reset = &mut self.reset.agent;

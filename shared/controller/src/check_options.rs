@@ -98,6 +98,12 @@ pub enum FallBackup {
     /// aborts that starved the forward policy, and of refused reset actions (`study-fall-backup`,
     /// `docs/results.md`).
     ResetPolicy,
+    /// The reset agent's target actor until the reset check starts judging reset actions
+    /// ([`crate::LntConfig::reset_check_grace_steps`], which must be set), the fall agent's
+    /// after: critics of the young reset policy's falls while it is young and unjudged, and of a
+    /// policy that steers clear of falls once they judge the reset policy's actions too (valuing
+    /// its own falls there, they refused them in storms).
+    ResetPolicyFirst,
 }
 
 impl FallBackup {
@@ -106,6 +112,16 @@ impl FallBackup {
         match self {
             FallBackup::FallAgent => "fall-agent",
             FallBackup::ResetPolicy => "reset-policy",
+            FallBackup::ResetPolicyFirst => "reset-policy-first",
+        }
+    }
+
+    /// Whether the fall critics bootstrap from the reset policy's actions after `env_steps`.
+    pub fn by_reset_policy(self, env_steps: u64, reset_check_grace_steps: u64) -> bool {
+        match self {
+            FallBackup::FallAgent => false,
+            FallBackup::ResetPolicy => true,
+            FallBackup::ResetPolicyFirst => env_steps < reset_check_grace_steps,
         }
     }
 }
@@ -190,6 +206,11 @@ impl LntConfig {
             if !(self.reset_check && self.fall_check) {
                 return err("reset_fall_q_min is the fall critics' threshold for reset actions: it needs reset_check = true and fall_check = true".into());
             }
+        }
+        if self.fall_backup == FallBackup::ResetPolicyFirst
+            && !(self.reset_check && self.reset_check_grace_steps > 0)
+        {
+            return err("fall_backup = \"reset-policy-first\" switches to the fall agent's actions when the reset check starts: it needs reset_check = true and reset_check_grace_steps > 0".into());
         }
         if let Some(g) = self.fall_gamma
             && !(g > 0.0 && g < 1.0)

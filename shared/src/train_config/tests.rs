@@ -430,6 +430,21 @@ fn pushers_quick_lnt_runs_check_with_fall_critics_and_turning_the_check_off_give
     );
     let e = set(&["lnt.fall_check=false", "lnt.fall_backup=reset-policy"]).unwrap_err();
     assert!(e.0.contains("fall_backup"), "{e}");
+    // Pusher's reset check waits 20k steps: the reset policy's actions until then.
+    let first = set(&["lnt.fall_backup=reset-policy-first"]).unwrap();
+    let by_reset = |steps| {
+        first
+            .lnt
+            .fall_backup
+            .by_reset_policy(steps, first.lnt.reset_check_grace_steps)
+    };
+    assert!(by_reset(19_999) && !by_reset(20_000));
+    let e = set(&[
+        "lnt.fall_backup=reset-policy-first",
+        "lnt.reset_check_grace_steps=0",
+    ])
+    .unwrap_err();
+    assert!(e.0.contains("reset-policy-first"), "{e}");
     for (bad, named) in [
         ("lnt.fall_backup_draws=0", "backup_draws"),
         ("lnt.fall_backup_draws=65", "backup_draws"),
