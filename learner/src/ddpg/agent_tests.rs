@@ -315,15 +315,19 @@ fn given_next_actions_replace_the_target_actors_in_the_td_targets_alone() {
         step(&ended, None),
         "nothing to bootstrap"
     );
-    // A fresh agent's target actor is its actor: its target actions are its acting ones.
-    let mut agent = Ddpg::new(&small(1), 4, 2, 11).unwrap();
-    let mut targets = Vec::new();
-    agent.target_actions(&batch.obs, 8, &mut targets);
-    for (i, o) in batch.obs.chunks_exact(4).enumerate() {
-        let mut a = [0.0; 2];
-        agent.act(o, &mut a);
-        for (x, y) in a.iter().zip(&targets[2 * i..2 * i + 2]) {
-            assert!((x - y).abs() < 1e-6, "sample {i}: {a:?} against {targets:?}");
+    // A fresh agent's target actor is its actor: its target actions are its acting ones, on raw
+    // observations, a goal-conditioned agent's toward its goal.
+    let plain = Ddpg::new(&small(1), 4, 2, 11).unwrap();
+    let toward = Ddpg::new_conditioned(&small(1), 4, 2, Some(vec![0.3, -0.2]), 11).unwrap();
+    for mut agent in [plain, toward] {
+        let mut targets = Vec::new();
+        agent.target_actions(&batch.obs, 8, &mut targets);
+        for (i, o) in batch.obs.chunks_exact(4).enumerate() {
+            let mut a = [0.0; 2];
+            agent.act(o, &mut a);
+            for (x, y) in a.iter().zip(&targets[2 * i..2 * i + 2]) {
+                assert!((x - y).abs() < 1e-6, "sample {i}: {a:?} against {targets:?}");
+            }
         }
     }
 }

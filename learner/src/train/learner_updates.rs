@@ -102,20 +102,18 @@ impl<S: Service> Learner<S> {
             if by_reset {
                 // The fall critics value the reset policy's falls: they bootstrap from the reset
                 // agent's target actor at s'.
-                let reset = &mut self.reset.agent;
                 fall.next_actions.resize_with(fall.batches.len(), Vec::new);
                 for (b, next) in fall.batches.iter().zip(&mut fall.next_actions) {
-                    reset.target_actions(&b.next_obs, b.size, next);
+                    self.reset.agent.target_actions(&b.next_obs, b.size, next);
                 }
-                let _s = profile::scope("learner", "update fall agent");
-                let stats = fall
-                    .agent
-                    .update_with_next_actions(&fall.batches, &fall.next_actions);
-                fall.last = Some(stats);
-                continue;
             }
             let _s = profile::scope("learner", "update fall agent");
-            fall.last = Some(fall.agent.update(&fall.batches));
+            fall.last = Some(match by_reset {
+                true => fall
+                    .agent
+                    .update_with_next_actions(&fall.batches, &fall.next_actions),
+                false => fall.agent.update(&fall.batches),
+            });
         }
         Ok(())
     }
