@@ -7,6 +7,7 @@ use super::super::obs_norm::{self, ObsStats};
 use super::Ddpg;
 use super::actor;
 use lnt_nn::infer::{PolicyNet, actor_action};
+use lnt_nn::layout::AgentLayout;
 use std::borrow::Cow;
 
 impl Ddpg {
@@ -63,30 +64,44 @@ impl Ddpg {
         }
     }
 
+    /// Raw observations (one or several, each after the other) as the networks read them: each
+    /// followed by the goal of a goal-conditioned agent, or normalized with `normalize_obs`.
+    fn network_inputs<'a>(
+        layout: &AgentLayout,
+        goal: Option<&[f32]>,
+        obs_stats: Option<&ObsStats>,
+        obs: &'a [f32],
+    ) -> Cow<'a, [f32]> {
+        let d = layout.dims;
+        if let Some(goal) = goal {
+            let raw = d.obs - goal.len();
+            return Cow::Owned(
+                obs.chunks_exact(raw)
+                    .flat_map(|o| o.iter().chain(goal))
+                    .copied()
+                    .collect(),
+            );
+        }
+        match obs_stats {
+            None => Cow::Borrowed(obs),
+            Some(stats) => {
+                let (shift, scale) = stats.shift_scale();
+                let mut x = obs.to_vec();
+                for o in x.chunks_exact_mut(d.obs) {
+                    ObsStats::normalize(&shift, &scale, o);
+                }
+                Cow::Owned(x)
+            }
+        }
+    }
+
     /// The target actor's deterministic actions for `b` raw observations (`obs × b`, as a
     /// minibatch holds them; a goal-conditioned agent's toward its goal), into `out` (`act × b`):
     /// what another agent's critics bootstrap from to value this agent's policy
     /// ([`Ddpg::update_with_next_actions`]).
     pub fn target_actions(&mut self, obs: &[f32], b: usize, out: &mut Vec<f32>) {
         let d = self.layout.dims;
-        let x: Cow<'_, [f32]> = if let Some(goal) = &self.goal {
-            let raw = d.obs - goal.len();
-            Cow::Owned(
-                obs.chunks_exact(raw)
-                    .flat_map(|o| o.iter().chain(goal))
-                    .copied()
-                    .collect(),
-            )
-        } else if let Some(stats) = &self.obs_stats {
-            let (shift, scale) = stats.shift_scale();
-            let mut x = obs.to_vec();
-            for o in x.chunks_exact_mut(d.obs) {
-                ObsStats::normalize(&shift, &scale, o);
-            }
-            Cow::Owned(x)
-        } else {
-            Cow::Borrowed(obs)
-        };
+        let x = Self::network_inputs(&self.layout, self.goal.as_deref(), self.obs_stats.as_ref(), obs);
         assert_eq!(x.len(), d.obs * b, "{b} observations of the agent's size");
         let p = self.layout.actor_params(&self.target);
         actor::forward(&self.layout.actor, p, &x, b, &mut self.target_actor_work);
@@ -102,19 +117,8 @@ impl Ddpg {
     /// The deterministic action for the raw observation `obs`, written into `out` (a
     /// goal-conditioned agent's toward its goal).
     pub fn act(&mut self, obs: &[f32], out: &mut [f32]) {
+        let x = Self::network_inputs(&self.layout, self.goal.as_deref(), self.obs_stats.as_ref(), obs);
         let p = self.layout.actor_params(&self.params);
-        if let Some(goal) = &self.goal {
-            let x: Vec<f32> = obs.iter().chain(goal).copied().collect();
-            return actor_action(&self.layout.actor, p, &x, out, &mut self.scratch);
-        }
-        match &self.obs_stats {
-            None => actor_action(&self.layout.actor, p, obs, out, &mut self.scratch),
-            Some(stats) => {
-                let (shift, scale) = stats.shift_scale();
-                let mut x = obs.to_vec();
-                ObsStats::normalize(&shift, &scale, &mut x);
-                actor_action(&self.layout.actor, p, &x, out, &mut self.scratch);
-            }
-        }
+        actor_action(&self.layout.actor, p, &x, out, &mut self.scratch);
     }
 }
