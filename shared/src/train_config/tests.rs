@@ -88,6 +88,19 @@ fn overrides_apply_and_bad_values_are_named() {
     );
     bad(
         Overrides {
+            seed: Some(i64::MAX as u64 + 1),
+            ..Overrides::default()
+        },
+        "seed must be at most 9223372036854775807",
+    );
+    let top = Overrides {
+        seed: Some(i64::MAX as u64),
+        ..Overrides::default()
+    };
+    let top = TrainConfig::resolve(Preset::Quick, &top, "t").unwrap();
+    assert_eq!(toml::from_str::<TrainConfig>(&top.to_toml()).unwrap(), top);
+    bad(
+        Overrides {
             actors: Some(0),
             ..Overrides::default()
         },
