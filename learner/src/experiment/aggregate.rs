@@ -1,6 +1,8 @@
 //! Seeds folded into what the figures and tables show: a series per seed resampled onto a common
-//! grid of env steps (mean and the min–max spread at each point), and summary statistics of a
-//! final value.
+//! grid of env steps (mean and the min–max spread at each point), summary statistics of a final
+//! value, and the ratio of two arms' medians with its bootstrap interval.
+
+use rand::Rng as _;
 
 /// Statistics of one value over seeds.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -27,12 +29,7 @@ pub fn stat(values: &[f64]) -> Option<Stat> {
         0.0
     };
     let mut sorted = values.to_vec();
-    sorted.sort_by(f64::total_cmp);
-    let median = if n % 2 == 1 {
-        sorted[n / 2]
-    } else {
-        0.5 * (sorted[n / 2 - 1] + sorted[n / 2])
-    };
+    let median = median(&mut sorted);
     Some(Stat {
         n,
         mean,
@@ -40,6 +37,68 @@ pub fn stat(values: &[f64]) -> Option<Stat> {
         median,
         min: sorted[0],
         max: sorted[n - 1],
+    })
+}
+
+/// The ratio of two arms' medians over their seeds, `median(a) / median(b)`, and its 95%
+/// percentile bootstrap interval: each arm's seeds resampled with replacement, independently,
+/// [`RATIO_RESAMPLES`] times from a fixed stream, so a table drawn again from the same runs
+/// reads the same. A resample whose `b` median is 0 counts as an infinite ratio (or 1 where its
+/// `a` median is 0 too), which can only widen the interval.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MedianRatio {
+    pub ratio: f64,
+    pub low: f64,
+    pub high: f64,
+}
+
+/// Resamples behind a [`MedianRatio`].
+pub const RATIO_RESAMPLES: usize = 10_000;
+
+/// The median of `values`, which it leaves sorted.
+fn median(values: &mut [f64]) -> f64 {
+    values.sort_by(f64::total_cmp);
+    let n = values.len();
+    if n % 2 == 1 {
+        values[n / 2]
+    } else {
+        0.5 * (values[n / 2 - 1] + values[n / 2])
+    }
+}
+
+fn ratio(a: f64, b: f64) -> f64 {
+    match (a, b) {
+        (a, b) if b != 0.0 => a / b,
+        (a, _) if a == 0.0 => 1.0,
+        _ => f64::INFINITY,
+    }
+}
+
+/// `median(a) / median(b)` with its bootstrap interval, or `None` where either arm has no seed or
+/// `b`'s median is 0 (no ratio to state).
+pub fn median_ratio(a: &[f64], b: &[f64]) -> Option<MedianRatio> {
+    if a.is_empty() || b.is_empty() {
+        return None;
+    }
+    let (ma, mb) = (median(&mut a.to_vec()), median(&mut b.to_vec()));
+    if mb == 0.0 {
+        return None;
+    }
+    let mut rng = lnt_seeding::rng(0, &["experiment", "median-ratio"], 0);
+    let (mut xa, mut xb) = (vec![0.0; a.len()], vec![0.0; b.len()]);
+    let mut ratios: Vec<f64> = (0..RATIO_RESAMPLES)
+        .map(|_| {
+            xa.iter_mut().for_each(|x| *x = a[rng.random_range(0..a.len())]);
+            xb.iter_mut().for_each(|x| *x = b[rng.random_range(0..b.len())]);
+            ratio(median(&mut xa), median(&mut xb))
+        })
+        .collect();
+    ratios.sort_by(f64::total_cmp);
+    let at = |q: f64| ratios[((q * RATIO_RESAMPLES as f64) as usize).min(RATIO_RESAMPLES - 1)];
+    Some(MedianRatio {
+        ratio: ma / mb,
+        low: at(0.025),
+        high: at(0.975),
     })
 }
 
@@ -131,6 +190,41 @@ mod tests {
         let one = stat(&[5.0]).unwrap();
         assert_eq!((one.sd, one.median), (0.0, 5.0));
         assert!(stat(&[]).is_none());
+    }
+
+    #[test]
+    fn a_median_ratio_brackets_its_ratio_and_narrows_with_agreeing_seeds() {
+        let r = median_ratio(&[1.0, 2.0, 3.0], &[2.0, 4.0, 6.0]).unwrap();
+        assert_eq!(r.ratio, 0.5);
+        assert!(r.low <= 0.5 && 0.5 <= r.high && r.low < r.high, "{r:?}");
+        assert!(
+            r.low >= 1.0 / 6.0 && r.high <= 1.5,
+            "within the extreme resamples: {r:?}"
+        );
+        assert_eq!(
+            median_ratio(&[1.0, 2.0, 3.0], &[2.0, 4.0, 6.0]),
+            Some(r),
+            "a fixed stream"
+        );
+        let same = median_ratio(&[3.0; 5], &[2.0; 4]).unwrap();
+        assert_eq!((same.ratio, same.low, same.high), (1.5, 1.5, 1.5));
+        // Seeds that agree less give a wider interval around the same ratio.
+        let wide = median_ratio(&[1.0, 5.0, 9.0], &[10.0, 10.0, 10.0]).unwrap();
+        let narrow = median_ratio(&[4.0, 5.0, 6.0], &[10.0, 10.0, 10.0]).unwrap();
+        assert_eq!((wide.ratio, narrow.ratio), (0.5, 0.5));
+        assert!(
+            wide.high - wide.low > narrow.high - narrow.low,
+            "{wide:?} {narrow:?}"
+        );
+        // A denominator resampled to 0 is an infinite ratio; a median of 0 states none.
+        let zeros = median_ratio(&[1.0, 1.0], &[0.0, 4.0, 4.0]).unwrap();
+        assert_eq!((zeros.ratio, zeros.high), (0.25, f64::INFINITY));
+        assert_eq!(median_ratio(&[1.0], &[0.0, 0.0, 4.0]), None);
+        assert_eq!(median_ratio(&[], &[1.0]), None);
+        assert_eq!(
+            median_ratio(&[0.0, 0.0], &[3.0, 5.0]).map(|r| (r.ratio, r.low, r.high)),
+            Some((0.0, 0.0, 0.0))
+        );
     }
 
     #[test]

@@ -59,14 +59,20 @@ pub struct Cell {
 }
 
 impl Cell {
+    /// The `--mode` the cell's runs take, where its flags name one.
+    fn mode(&self) -> Option<&str> {
+        let i = self.flags.iter().position(|f| f == "--mode")?;
+        self.flags.get(i + 1).map(String::as_str)
+    }
+
     /// Whether the cell's runs train a reset policy (LNT, the default mode, or reset-only).
     pub fn arm_trains_reset(&self) -> bool {
-        let mode = self
-            .flags
-            .iter()
-            .position(|f| f == "--mode")
-            .and_then(|i| self.flags.get(i + 1));
-        !matches!(mode.map(String::as_str), Some("status-quo" | "forward-only"))
+        !matches!(self.mode(), Some("status-quo" | "forward-only"))
+    }
+
+    /// Whether the cell's runs are the status quo's, the episodic baseline.
+    pub fn is_status_quo(&self) -> bool {
+        self.mode() == Some("status-quo")
     }
 }
 

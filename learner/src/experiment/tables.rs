@@ -1,8 +1,8 @@
 //! The experiments' tables (`RESULTS/tables.md`), made from the stored runs: per cell, the seeds
-//! and the final values as mean ± sd and median.
+//! and the final values as mean ± sd and median, and each arm's medians against the status quo's.
 
-use super::aggregate::Stat;
 use super::aggregate::rate_per_10k;
+use super::aggregate::{MedianRatio, RATIO_RESAMPLES, Stat, median_ratio};
 use super::catalog::{Experiment, Figure};
 use super::figures::{CellRuns, finals, hard_reset_curve};
 use super::store::{Outcome, RunResult};
@@ -80,6 +80,7 @@ pub fn section(e: &Experiment, cells: &[CellRuns], figure: &str) -> String {
             cell_text(train_stat(c, |s| Some(s.reset_success_rate)), 2),
         );
     }
+    status_quo_table(&mut t, cells);
     if cells.iter().any(|c| c.cell.arm_trains_reset()) {
         reset_table(&mut t, cells);
     }
@@ -118,6 +119,78 @@ pub fn section(e: &Experiment, cells: &[CellRuns], figure: &str) -> String {
     }
     let _ = writeln!(t);
     t
+}
+
+/// A ratio and its interval; `seeds` the seeds behind it where fewer than the cells' (runs that
+/// predate a column).
+fn ratio_text(r: Option<MedianRatio>, seeds: Option<(usize, usize)>) -> String {
+    let x = |v: f64| {
+        if v.is_finite() {
+            format!("{v:.2}")
+        } else {
+            "∞".into()
+        }
+    };
+    let seeds = seeds.map_or(String::new(), |(a, b)| format!("; {a} against {b} seeds"));
+    r.map_or("-".into(), |r| {
+        format!("{}× ({}–{}{seeds})", x(r.ratio), x(r.low), x(r.high))
+    })
+}
+
+/// Each arm against the status quo of its task, where the experiment has exactly one status-quo
+/// cell there: the ratio of the medians of the final eval, the hard resets, the irreversible
+/// entries and the eval before an irreversible state, with their bootstrap intervals.
+fn status_quo_table(t: &mut String, cells: &[CellRuns]) {
+    let values = |c: &CellRuns, f: fn(&crate::train::report::TrainSummary) -> Option<f64>| -> Vec<f64> {
+        c.runs
+            .iter()
+            .filter_map(|r| r.train().and_then(|(s, _)| f(s)))
+            .collect()
+    };
+    let metrics: [fn(&crate::train::report::TrainSummary) -> Option<f64>; 4] = [
+        |s| s.final_eval_reward,
+        |s| Some(s.hard_resets as f64),
+        |s| Some(s.irreversible_entries as f64),
+        |s| s.final_eval_safe_reward,
+    ];
+    let mut rows = String::new();
+    for c in cells.iter().filter(|c| !c.cell.is_status_quo()) {
+        let mut quo = cells
+            .iter()
+            .filter(|q| q.cell.is_status_quo() && q.cell.task == c.cell.task);
+        let (Some(q), None) = (quo.next(), quo.next()) else {
+            continue;
+        };
+        if values(c, metrics[0]).is_empty() || values(q, metrics[0]).is_empty() {
+            continue;
+        }
+        let ratios: Vec<String> = metrics
+            .iter()
+            .map(|&f| {
+                let (a, b) = (values(c, f), values(q, f));
+                let fewer = (a.len() < c.runs.len() || b.len() < q.runs.len()).then_some((a.len(), b.len()));
+                ratio_text(median_ratio(&a, &b), fewer)
+            })
+            .collect();
+        let _ = writeln!(
+            rows,
+            "| {} | {} | {} against {} | {} |",
+            c.cell.task,
+            c.cell.arm,
+            c.runs.len(),
+            q.runs.len(),
+            ratios.join(" | ")
+        );
+    }
+    if rows.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        t,
+        "\nAgainst the status quo of the same task: the arm's median over its seeds divided by the status quo's, and in parentheses the 95% bootstrap interval of that ratio (each cell's seeds resampled with replacement, {RATIO_RESAMPLES} times; `-` where the status quo's median is 0 or the runs predate the column, and the seeds behind a ratio where some do). An interval that holds 1 does not tell the two apart at these seeds.\n\n| task | arm | seeds | final eval | hard resets | irreversible entries | eval before an irreversible state |"
+    );
+    let _ = writeln!(t, "|---|---|---:|---:|---:|---:|---:|");
+    t.push_str(&rows);
 }
 
 /// How the reset policy did, per cell that trains one: the success of its last attempts and of
@@ -211,5 +284,61 @@ mod tests {
         let with = text(&new);
         assert!(with.contains(heading), "{with}");
         assert!(with.contains("| 0.060 | 0.51 |"), "{with}");
+    }
+
+    #[test]
+    fn each_arm_is_set_against_its_tasks_status_quo() {
+        use super::super::catalog::catalog;
+        use super::super::store::Store;
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/experiments");
+        let store = Store::new(&root);
+        let fig6 = catalog().into_iter().find(|e| e.name == "fig6").unwrap();
+        // fig6's cliff cheetah cells, seeds 0-2 of each as stored.
+        let keys = [
+            ["d6b240368e1ab477", "78059407e57ddb1e", "279ec7c929a74835"],
+            ["73490e133b909e2d", "b7f13e6c95e39144", "04cc12105176a74f"],
+        ];
+        let runs: Vec<Vec<RunResult>> = keys
+            .iter()
+            .map(|ks| {
+                ks.iter()
+                    .map(|k| store.get(k).unwrap().expect("a stored run"))
+                    .collect()
+            })
+            .collect();
+        let (lnt, quo) = (&fig6.cells[2], &fig6.cells[3]);
+        assert_eq!(
+            (lnt.task, lnt.is_status_quo(), quo.is_status_quo()),
+            ("cliff_cheetah", false, true)
+        );
+        fn cell<'a>(cell: &'a super::super::catalog::Cell, runs: &'a [RunResult]) -> CellRuns<'a> {
+            CellRuns {
+                cell,
+                runs: runs.iter().collect(),
+            }
+        }
+        let both = section(&fig6, &[cell(lnt, &runs[0]), cell(quo, &runs[1])], "f.png");
+        let heading = "Against the status quo of the same task";
+        assert!(both.contains(heading), "{both}");
+        let medians = |ks: &[&str; 3], f: fn(&crate::train::report::TrainSummary) -> Option<f64>| {
+            let v: Vec<f64> = ks
+                .iter()
+                .map(|k| f(store.get(k).unwrap().unwrap().train().unwrap().0).unwrap())
+                .collect();
+            super::super::aggregate::stat(&v).unwrap().median
+        };
+        let eval = medians(&keys[0], |s| s.final_eval_reward) / medians(&keys[1], |s| s.final_eval_reward);
+        let row = both
+            .lines()
+            .find(|l| l.starts_with("| cliff_cheetah | LNT | 3 against 3 |"))
+            .expect(&both);
+        assert!(row.contains(&format!("| {eval:.2}× (")), "{row}");
+        assert_eq!(row.matches('×').count(), 3, "{row}");
+        assert!(
+            row.ends_with("| - |"),
+            "the safe reward predates these runs: {row}"
+        );
+        // Without the task's status quo there is nothing to set an arm against.
+        assert!(!section(&fig6, &[cell(lnt, &runs[0])], "f.png").contains(heading));
     }
 }
