@@ -47,6 +47,11 @@ pub struct UpdateStats {
     pub actor_objective: f32,
 }
 
+/// A term of an actor's objective beside its critics' value ([`Ddpg::update_with_actor_term`]):
+/// called with the actor's minibatch of raw observations (`obs × B`), its actions there
+/// (`act × B`) and the gradient `da` to add to.
+pub type ActorTerm<'a> = dyn FnMut(&[f32], &[f32], &mut [f32]) + 'a;
+
 /// Per-critic buffers: activations, TD targets, and (with per-critic minibatches) its own
 /// target-actor pass.
 #[derive(Clone, Debug)]
@@ -125,9 +130,28 @@ impl Ddpg {
         self.update_bootstrapping(batches, Some(next_actions))
     }
 
+    /// [`Ddpg::update`] with `term` added to the actor's objective: at the actor's minibatch of
+    /// raw observations and its actions there, `term(obs, actions, da)` adds to `da` the
+    /// gradient of minus its value, averaged over the batch, with respect to the actions (the
+    /// fall agent's critics weighed into the reset actor's objective:
+    /// [`Ddpg::add_min_value_gradient`]). The reported objective is the critics' alone.
+    pub fn update_with_actor_term(&mut self, batches: &[Minibatch], term: &mut ActorTerm) -> UpdateStats {
+        self.update_bootstrapping_with(batches, None, Some(term))
+    }
+
     fn update_bootstrapping(&mut self, batches: &[Minibatch], next: Option<&[Vec<f32>]>) -> UpdateStats {
+        self.update_bootstrapping_with(batches, next, None)
+    }
+
+    fn update_bootstrapping_with(
+        &mut self,
+        batches: &[Minibatch],
+        next: Option<&[Vec<f32>]>,
+        term: Option<&mut ActorTerm>,
+    ) -> UpdateStats {
+        let term = term.map(|t| (t, batches[0].obs.as_slice()));
         let Some(stats) = &self.obs_stats else {
-            return self.update_on(batches, next);
+            return self.update_on(batches, next, term);
         };
         let (shift, scale) = stats.shift_scale();
         let mut normed = std::mem::take(&mut self.normed);
@@ -135,13 +159,19 @@ impl Ddpg {
         for (src, dst) in batches.iter().zip(&mut normed) {
             ObsStats::normalize_batch(&shift, &scale, src, dst);
         }
-        let stats = self.update_on(&normed[..batches.len()], next);
+        let stats = self.update_on(&normed[..batches.len()], next, term);
         self.normed = normed;
         stats
     }
 
-    /// [`Ddpg::update`] on `batches` as the networks read them.
-    fn update_on(&mut self, batches: &[Minibatch], next: Option<&[Vec<f32>]>) -> UpdateStats {
+    /// [`Ddpg::update`] on `batches` as the networks read them; `term` with the actor's raw
+    /// observations.
+    fn update_on(
+        &mut self,
+        batches: &[Minibatch],
+        next: Option<&[Vec<f32>]>,
+        term: Option<(&mut ActorTerm, &[f32])>,
+    ) -> UpdateStats {
         let cfg = &self.config;
         let want = cfg.minibatches();
         assert_eq!(batches.len(), want, "an update takes {want} minibatches");
@@ -402,6 +432,9 @@ impl Ddpg {
                     *s += x;
                 }
             }
+        }
+        if let Some((term, raw_obs)) = term {
+            term(raw_obs, action, da);
         }
         actor::backward(
             &layout.actor,

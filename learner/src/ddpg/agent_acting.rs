@@ -6,6 +6,7 @@ use super::super::goal_input;
 use super::super::obs_norm::{self, ObsStats};
 use super::Ddpg;
 use super::actor;
+use super::critic;
 use lnt_nn::infer::{PolicyNet, actor_action};
 use lnt_nn::layout::AgentLayout;
 use std::borrow::Cow;
@@ -107,6 +108,54 @@ impl Ddpg {
         actor::forward(&self.layout.actor, p, &x, b, &mut self.target_actor_work);
         out.clear();
         out.extend_from_slice(&self.target_actor_work.action[..d.act * b]);
+    }
+
+    /// Adds to `da` (`act × b`) the gradient with respect to `actions` (`act × b`) of
+    /// `−weight · min_k Q_k(s, a)`, averaged over the `b` raw observations `obs` (`obs × b`): what
+    /// another agent's actor acting at `actions` takes from this agent's critics when its
+    /// objective weighs their folded value by `weight` ([`Ddpg::update_with_actor_term`]). At
+    /// each sample the lowest critic's gradient, the first where two tie.
+    pub fn add_min_value_gradient(
+        &mut self,
+        obs: &[f32],
+        actions: &[f32],
+        b: usize,
+        weight: f32,
+        da: &mut [f32],
+    ) {
+        let d = self.layout.dims;
+        let x = Self::network_inputs(&self.layout, self.goal.as_deref(), self.obs_stats.as_ref(), obs);
+        assert_eq!(x.len(), d.obs * b, "{b} observations of the agent's size");
+        assert!(
+            actions.len() == d.act * b && da.len() == d.act * b,
+            "{b} actions of the agent's size"
+        );
+        let (layout, cl) = (&self.layout.critic, self.layout.critic.len);
+        let critics = &self.params[self.layout.actor.len..];
+        for (k, slot) in self.slots.iter_mut().enumerate() {
+            assert_eq!(slot.dq.len(), b, "a batch of the agent's size");
+            critic::forward(
+                layout,
+                &critics[k * cl..(k + 1) * cl],
+                &x,
+                actions,
+                b,
+                &mut slot.work,
+            );
+        }
+        for i in 0..b {
+            let q = |k: usize| self.slots[k].work.q[i];
+            let lo = (0..self.slots.len()).fold(0, |best, k| if q(k) < q(best) { k } else { best });
+            for (k, slot) in self.slots.iter_mut().enumerate() {
+                slot.dq[i] = if k == lo { -weight / b as f32 } else { 0.0 };
+            }
+        }
+        for (k, slot) in self.slots.iter_mut().enumerate() {
+            critic::backward_to_action(layout, &critics[k * cl..(k + 1) * cl], &slot.dq, &mut slot.work);
+            for (s, g) in da.iter_mut().zip(&slot.work.da) {
+                *s += g;
+            }
+        }
     }
 
     /// A copy of the policy, for acting on raw observations.

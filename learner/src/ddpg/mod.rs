@@ -31,6 +31,6 @@ pub mod solo;
 #[cfg(test)]
 mod gradcheck;
 
-pub use agent::{AgentState, Ddpg, UpdateStats};
+pub use agent::{ActorTerm, AgentState, Ddpg, UpdateStats};
 pub use batch::Minibatch;
 pub use lnt_shared::ddpg_config::{ActorObjective, DdpgConfig};

@@ -1,11 +1,14 @@
 //! The learner's updates: drawing each agent's minibatches with its learning reward, one agent's
-//! update or both at once, and the fall agent's beside the reset agent's.
+//! update or both at once, and the fall agent's beside the reset agent's (whose actor may weigh
+//! the fall critics' value in).
 
 use super::{Learner, actors};
+use crate::ddpg::UpdateStats;
 use crate::replay::SampleFor;
 use crate::train::error::TrainError;
+use crate::train::trainee::Trainee;
 use iceoryx2::service::Service;
-use lnt_controller::{FallBackup, Phase};
+use lnt_controller::{FallBackup, LntConfig, Phase};
 use lnt_shared::ddpg_config::LrDecay;
 use lnt_shared::profile;
 
@@ -70,7 +73,10 @@ impl<S: Service> Learner<S> {
             Phase::Reset => (&mut self.reset, "update reset agent"),
         };
         let _s = profile::scope("learner", update);
-        trainee.last = Some(trainee.agent.update(&trainee.batches));
+        trainee.last = Some(match phase {
+            Phase::Forward => trainee.agent.update(&trainee.batches),
+            Phase::Reset => reset_update(trainee, self.fall.as_mut(), &self.config.lnt),
+        });
         drop(_s);
         if phase == Phase::Reset {
             self.update_fall()?;
@@ -127,11 +133,27 @@ impl<S: Service> Learner<S> {
         self.prepare(Phase::Reset)?;
         let (f, r) = (&mut self.forward, &mut self.reset);
         let _s = profile::scope("learner", "update both agents at once");
-        let (fs, rs) = rayon::join(|| f.agent.update(&f.batches), || r.agent.update(&r.batches));
+        let (fall, lnt) = (self.fall.as_mut(), &self.config.lnt);
+        let (fs, rs) = rayon::join(|| f.agent.update(&f.batches), || reset_update(r, fall, lnt));
         drop(_s);
         (f.last, r.last) = (Some(fs), Some(rs));
         self.update_fall()?;
         self.updated(Phase::Forward)?;
         self.updated(Phase::Reset)
+    }
+}
+
+/// The reset agent's update: with `lnt.reset_actor_fall_weight` λ, its actor maximizes
+/// `Q_reset + λ·min_k Q_fall,k`, the fall agent's critics as they stand before their own update.
+fn reset_update(reset: &mut Trainee, fall: Option<&mut Trainee>, lnt: &LntConfig) -> UpdateStats {
+    match (lnt.reset_actor_fall_weight, fall) {
+        (Some(weight), Some(fall)) => {
+            let b = reset.agent.config().batch_size;
+            let mut term = |obs: &[f32], actions: &[f32], da: &mut [f32]| {
+                fall.agent.add_min_value_gradient(obs, actions, b, weight, da)
+            };
+            reset.agent.update_with_actor_term(&reset.batches, &mut term)
+        }
+        _ => reset.agent.update(&reset.batches),
     }
 }

@@ -197,6 +197,16 @@ impl LntConfig {
                 return err("reset_fall_margin relaxes the fall critics' refusals of reset actions: it needs reset_check = true and fall_check = true".into());
             }
         }
+        if let Some(w) = self.reset_actor_fall_weight {
+            if !(w.is_finite() && w > 0.0) {
+                return err(format!(
+                    "reset_actor_fall_weight must be a positive number (the fall critics' weight in the reset actor's objective), got {w}"
+                ));
+            }
+            if !self.fall_check {
+                return err("reset_actor_fall_weight weighs the fall critics' value in the reset actor's objective: it needs fall_check = true".into());
+            }
+        }
         if let Some(q) = self.reset_fall_q_min {
             if !(q > -1.0 && q < 0.0) {
                 return err(format!(

@@ -328,6 +328,14 @@ pub struct LntConfig {
     /// agent's own policy's).
     #[serde(default)]
     pub fall_backup: FallBackup,
+    /// `λ`, the weight of the fall critics' value in the reset actor's objective (with
+    /// [`LntConfig::fall_check`]; unset, none): the reset actor maximizes
+    /// `Q_reset + λ·min_k Q_fall,k`, steering away from falls before a check must refuse them, as
+    /// a safety critic's Lagrangian term does with a fixed multiplier (SQRL, Srinivasan et al.
+    /// 2020). The fall critics' value is about minus the discounted chance of a fall, so
+    /// `λ = 1/(1−γ) = 100` prices a fall at the whole discounted reset return.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reset_actor_fall_weight: Option<f32>,
 }
 
 fn judged() -> bool {
@@ -380,6 +388,7 @@ impl Default for LntConfig {
             fall_backup_draws: None,
             fall_updates: None,
             fall_backup: FallBackup::FallAgent,
+            reset_actor_fall_weight: None,
         }
     }
 }
@@ -438,63 +447,5 @@ impl LntConfig {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn rules_fold_the_ensemble() {
-        let q = [0.2, 0.5, 0.8];
-        assert_eq!(AbortRule::Max.fold(&q), 0.8);
-        assert_eq!(AbortRule::Min.fold(&q), 0.2);
-        assert!((AbortRule::Mean.fold(&q) - 0.5).abs() < 1e-6);
-        assert_eq!(AbortRule::None.fold(&q), f32::INFINITY);
-        assert_eq!(AbortRule::Min.fold(&[]), f32::INFINITY);
-        assert!(AbortRule::Max.fold(&[0.3, f32::NAN]).is_nan());
-        assert_eq!(AbortRule::None.fold(&[f32::NAN]), f32::INFINITY);
-        assert_eq!(
-            AbortRule::Min.approves(&q, 0.2),
-            (true, 0.2),
-            "Q_min itself is approved"
-        );
-        assert!(!AbortRule::Min.approves(&q, 0.3).0);
-        assert!(
-            !AbortRule::Max.approves(&[f32::NAN], -1.0).0,
-            "NaN is never an approval"
-        );
-    }
-
-    #[test]
-    fn rules_parse_by_name() {
-        for r in [AbortRule::None, AbortRule::Max, AbortRule::Mean, AbortRule::Min] {
-            assert_eq!(r.name().parse::<AbortRule>(), Ok(r));
-        }
-        assert_eq!("optimistic".parse::<AbortRule>(), Ok(AbortRule::Max));
-        let e = "median".parse::<AbortRule>().unwrap_err();
-        assert!(e.contains("median"), "{e}");
-        for m in [Mode::Lnt, Mode::StatusQuo, Mode::ForwardOnly, Mode::ResetOnly] {
-            assert_eq!(m.name().parse::<Mode>(), Ok(m));
-        }
-        assert!("episodic".parse::<Mode>().unwrap_err().contains("episodic"));
-        assert_eq!(
-            "back-to-back".parse::<HardResetRule>(),
-            Ok(HardResetRule::BackToBack)
-        );
-        assert_eq!("nothing".parse::<AbortRecord>(), Ok(AbortRecord::Nothing));
-    }
-
-    #[test]
-    fn validation_names_the_field() {
-        assert!(LntConfig::default().validate().is_ok());
-        let bad = |f: fn(&mut LntConfig), name: &str| {
-            let mut c = LntConfig::default();
-            f(&mut c);
-            let e = c.validate().unwrap_err().0;
-            assert!(e.contains(name), "{e}");
-        };
-        bad(|c| c.forward_steps = 0, "forward_steps");
-        bad(|c| c.reset_steps = 0, "reset_steps");
-        bad(|c| c.reset_attempts = 0, "reset_attempts");
-        bad(|c| c.q_min = f32::NAN, "q_min");
-        bad(|c| c.reset_reward_min = f32::INFINITY, "reset_reward_min");
-    }
-}
+#[path = "config_tests.rs"]
+mod tests;
