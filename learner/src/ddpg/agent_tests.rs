@@ -331,3 +331,55 @@ fn given_next_actions_replace_the_target_actors_in_the_td_targets_alone() {
         }
     }
 }
+
+#[test]
+fn an_actor_term_moves_the_actor_alone_and_nothing_adds_nothing() {
+    let mut rng = seeding::rng(7, &["agent", "actor-term"], 0);
+    let batch = Minibatch::random(8, 4, 2, &mut rng);
+    let fresh = || Ddpg::new(&small(1), 4, 2, 11).unwrap();
+    let mut plain = fresh();
+    plain.update(std::slice::from_ref(&batch));
+    // A term whose gradient is 0 is the plain update, bit for bit.
+    let mut none = fresh();
+    let mut seen = (Vec::new(), Vec::new());
+    none.update_with_actor_term(std::slice::from_ref(&batch), &mut |obs, actions, _da| {
+        seen = (obs.to_vec(), actions.to_vec());
+    });
+    assert_eq!(none.params(), plain.params());
+    assert_eq!(seen.0, batch.obs, "the term sees the actor's raw observations");
+    let mut acting = fresh();
+    let own: Vec<f32> = batch
+        .obs
+        .chunks_exact(4)
+        .flat_map(|o| {
+            let mut a = [0.0; 2];
+            acting.act(o, &mut a);
+            a
+        })
+        .collect();
+    for (x, y) in seen.1.iter().zip(&own) {
+        assert!(
+            (x - y).abs() < 1e-6,
+            "and the actor's actions there: {:?} against {own:?}",
+            seen.1
+        );
+    }
+    // A term pulling every action up changes the actor and leaves the critics' update as it was.
+    let mut pulled = fresh();
+    pulled.update_with_actor_term(std::slice::from_ref(&batch), &mut |_, _, da| {
+        da.iter_mut().for_each(|g| *g -= 0.5);
+    });
+    let layout = *pulled.layout();
+    let al = layout.actor.len;
+    assert_ne!(pulled.params()[..al], plain.params()[..al]);
+    assert_eq!(pulled.params()[al..], plain.params()[al..]);
+    let mut up = [0.0; 2];
+    let (mut before, mut after) = ([0.0; 2], [0.0; 2]);
+    fresh().act(&batch.obs[..4], &mut before);
+    pulled.act(&batch.obs[..4], &mut after);
+    plain.act(&batch.obs[..4], &mut up);
+    assert!(
+        after.iter().zip(&up).all(|(a, p)| a > p),
+        "pulled up: {after:?} against {up:?} (fresh {before:?})"
+    );
+}

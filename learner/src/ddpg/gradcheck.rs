@@ -414,3 +414,66 @@ fn paper_size_gradients_on_sampled_coordinates() {
     };
     check_update(&cfg, 20, 6, Some(12));
 }
+
+#[test]
+fn the_min_value_gradient_is_the_lowest_critics_action_gradient() {
+    // Critics trained a little, so that they differ and a different one is the lowest at
+    // different samples; `da` starts nonzero, to check that the gradient is added to it.
+    let (obs, act, w) = (5, 3, 2.5);
+    let cfg = small(ActorObjective::Mean, false);
+    let mut rng = seeding::rng(7, &["gradcheck", "min-value"], 0);
+    let mut agent = Ddpg::new(&cfg, obs, act, 13).unwrap();
+    for _ in 0..5 {
+        agent.update(&[Minibatch::random(cfg.batch_size, obs, act, &mut rng)]);
+    }
+    let b = cfg.batch_size;
+    let mb = Minibatch::random(b, obs, act, &mut rng);
+    let start: Vec<f32> = (0..act * b).map(|i| (i % 7) as f32 * 0.1).collect();
+    let mut da = start.clone();
+    agent.add_min_value_gradient(&mb.obs, &mb.action, b, w, &mut da);
+    let added: Vec<f32> = da.iter().zip(&start).map(|(x, s)| x - s).collect();
+    let layout = *agent.layout();
+    let p = to64(agent.params());
+    let critic = |k: usize| &p[layout.actor.len + k * layout.critic.len..][..layout.critic.len];
+    let objective = |a: &[f64]| {
+        -f64::from(w) / b as f64
+            * (0..b)
+                .map(|i| {
+                    (0..cfg.critics)
+                        .map(|k| {
+                            critic_ref(
+                                &layout.critic,
+                                critic(k),
+                                &col(&mb.obs, i, obs),
+                                &a[i * act..(i + 1) * act],
+                            )
+                        })
+                        .fold(f64::INFINITY, f64::min)
+                })
+                .sum::<f64>()
+    };
+    let lowest: std::collections::BTreeSet<usize> = (0..b)
+        .map(|i| {
+            (0..cfg.critics)
+                .map(|k| {
+                    critic_ref(
+                        &layout.critic,
+                        critic(k),
+                        &col(&mb.obs, i, obs),
+                        &col(&mb.action, i, act),
+                    )
+                })
+                .enumerate()
+                .min_by(|x, y| x.1.total_cmp(&y.1))
+                .unwrap()
+                .0
+        })
+        .collect();
+    assert!(
+        lowest.len() > 1,
+        "more than one critic is the lowest somewhere: {lowest:?}"
+    );
+    let coords: Vec<usize> = (0..act * b).collect();
+    let reference = fd(&objective, &to64(&mb.action), &coords, 1e-4);
+    agree("min value action gradient", &added, &coords, &reference);
+}

@@ -309,6 +309,9 @@ impl TrainConfig {
         if self.lnt.reset_refusal_record != AbortRecord::Nothing && self.reset.recomputes_rewards() {
             return Err("reset_refusal_record's zero-reward terminals would be rewritten by reset.success_reward, reset.potential_shaping or reset.goal_relabel, which recompute the reset rewards from the next state: drop one or the other".into());
         }
+        if self.lnt.reset_actor_fall_weight.is_some() && self.reset.goal_relabel != 0.0 {
+            return Err("lnt.reset_actor_fall_weight gives the reset actor the fall critics' gradient at its minibatch's observations, which a goal-conditioned reset agent's hold with the goal and the fall critics read without: drop reset.goal_relabel or the weight".into());
+        }
         if self.lnt.mode == Mode::ResetOnly && self.task.start != Some(Start::Away) {
             return Err("mode reset-only trains the reset policy from the task's start away from S_reset: task.start must be \"away\"".into());
         }

@@ -92,7 +92,8 @@ impl TrainConfig {
                 fall_rule,
                 fall_backup_draws,
                 fall_updates,
-                fall_backup
+                fall_backup,
+                reset_actor_fall_weight
             );
         }
         if fall_off || (before.lnt.reset_check && !l.reset_check) {

@@ -467,6 +467,31 @@ fn pushers_quick_lnt_runs_check_with_fall_critics_and_turning_the_check_off_give
         let e = pusher.with_settings(&[bad.to_string()]).unwrap_err();
         assert!(e.0.contains(named), "{bad}: {e}");
     }
+    // The fall critics' weight in the reset actor's objective goes with the fall check.
+    let weighed = set(&["lnt.reset_actor_fall_weight=100"]).unwrap();
+    assert_eq!(weighed.lnt.reset_actor_fall_weight, Some(100.0));
+    let plain = weighed
+        .with_settings(&["lnt.fall_check=false".to_string()])
+        .unwrap();
+    assert_eq!(plain.lnt.reset_actor_fall_weight, None);
+    for (bad, named) in [
+        (
+            &["lnt.reset_actor_fall_weight=0"][..],
+            "reset_actor_fall_weight must be a positive number",
+        ),
+        (&["lnt.reset_actor_fall_weight=-3"], "got -3"),
+        (
+            &["lnt.fall_check=false", "lnt.reset_actor_fall_weight=100"],
+            "needs fall_check = true",
+        ),
+        (
+            &["lnt.reset_actor_fall_weight=100", "reset.goal_relabel=0.5"],
+            "drop reset.goal_relabel",
+        ),
+    ] {
+        let e = set(bad).unwrap_err();
+        assert!(e.0.contains(named), "{bad:?}: {e}");
+    }
     // Teaching the reset agent its refused actions needs the zero rewards to stay zero.
     let taught = set(&["lnt.reset_refusal_record=zero-terminal"]).unwrap();
     assert_eq!(taught.lnt.reset_refusal_record, AbortRecord::ZeroTerminal);
