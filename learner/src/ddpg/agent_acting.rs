@@ -114,13 +114,16 @@ impl Ddpg {
     /// `−weight · min_k Q_k(s, a)`, averaged over the `b` raw observations `obs` (`obs × b`): what
     /// another agent's actor acting at `actions` takes from this agent's critics when its
     /// objective weighs their folded value by `weight` ([`Ddpg::update_with_actor_term`]). At
-    /// each sample the lowest critic's gradient, the first where two tie.
+    /// each sample the lowest critic's gradient, the first where two tie, and only at the
+    /// samples whose folded value is below `below` (`f32::INFINITY`: at every one): the
+    /// gradient of a penalty `weight·max(0, below − min_k Q_k)`.
     pub fn add_min_value_gradient(
         &mut self,
         obs: &[f32],
         actions: &[f32],
         b: usize,
         weight: f32,
+        below: f32,
         da: &mut [f32],
     ) {
         let d = self.layout.dims;
@@ -146,8 +149,9 @@ impl Ddpg {
         for i in 0..b {
             let q = |k: usize| self.slots[k].work.q[i];
             let lo = (0..self.slots.len()).fold(0, |best, k| if q(k) < q(best) { k } else { best });
+            let w = if q(lo) < below { -weight / b as f32 } else { 0.0 };
             for (k, slot) in self.slots.iter_mut().enumerate() {
-                slot.dq[i] = if k == lo { -weight / b as f32 } else { 0.0 };
+                slot.dq[i] = if k == lo { w } else { 0.0 };
             }
         }
         for (k, slot) in self.slots.iter_mut().enumerate() {

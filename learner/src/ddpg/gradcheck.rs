@@ -430,7 +430,7 @@ fn the_min_value_gradient_is_the_lowest_critics_action_gradient() {
     let mb = Minibatch::random(b, obs, act, &mut rng);
     let start: Vec<f32> = (0..act * b).map(|i| (i % 7) as f32 * 0.1).collect();
     let mut da = start.clone();
-    agent.add_min_value_gradient(&mb.obs, &mb.action, b, w, &mut da);
+    agent.add_min_value_gradient(&mb.obs, &mb.action, b, w, f32::INFINITY, &mut da);
     let added: Vec<f32> = da.iter().zip(&start).map(|(x, s)| x - s).collect();
     let layout = *agent.layout();
     let p = to64(agent.params());
@@ -476,4 +476,31 @@ fn the_min_value_gradient_is_the_lowest_critics_action_gradient() {
     let coords: Vec<usize> = (0..act * b).collect();
     let reference = fd(&objective, &to64(&mb.action), &coords, 1e-4);
     agree("min value action gradient", &added, &coords, &reference);
+    // As a penalty below a threshold between the samples' values: the samples above it add
+    // nothing.
+    let folded = |a: &[f64], i: usize| {
+        (0..cfg.critics)
+            .map(|k| {
+                critic_ref(
+                    &layout.critic,
+                    critic(k),
+                    &col(&mb.obs, i, obs),
+                    &a[i * act..(i + 1) * act],
+                )
+            })
+            .fold(f64::INFINITY, f64::min)
+    };
+    let mut values: Vec<f64> = (0..b).map(|i| folded(&to64(&mb.action), i)).collect();
+    values.sort_by(f64::total_cmp);
+    let below = 0.5 * (values[b / 2 - 1] + values[b / 2]);
+    let penalty =
+        |a: &[f64]| f64::from(w) / b as f64 * (0..b).map(|i| (below - folded(a, i)).max(0.0)).sum::<f64>();
+    let mut hinged = vec![0.0; act * b];
+    agent.add_min_value_gradient(&mb.obs, &mb.action, b, w, below as f32, &mut hinged);
+    let reference = fd(&penalty, &to64(&mb.action), &coords, 1e-4);
+    agree("hinged min value action gradient", &hinged, &coords, &reference);
+    let zero = (0..b)
+        .filter(|&i| hinged[i * act..(i + 1) * act].iter().all(|g| *g == 0.0))
+        .count();
+    assert_eq!(zero, b / 2, "the samples above the threshold");
 }

@@ -144,13 +144,20 @@ impl<S: Service> Learner<S> {
 }
 
 /// The reset agent's update: with `lnt.reset_actor_fall_weight` λ, its actor maximizes
-/// `Q_reset + λ·min_k Q_fall,k`, the fall agent's critics as they stand before their own update.
+/// `Q_reset + λ·min_k Q_fall,k` (with `lnt.reset_actor_fall_hinge`, `Q_reset − λ·max(0,
+/// threshold − min_k Q_fall,k)` at the reset check's threshold), the fall agent's critics as they
+/// stand before their own update.
 fn reset_update(reset: &mut Trainee, fall: Option<&mut Trainee>, lnt: &LntConfig) -> UpdateStats {
     match (lnt.reset_actor_fall_weight, fall) {
         (Some(weight), Some(fall)) => {
             let b = reset.agent.config().batch_size;
+            let below = match lnt.reset_actor_fall_hinge {
+                true => lnt.reset_fall_threshold(),
+                false => f32::INFINITY,
+            };
             let mut term = |obs: &[f32], actions: &[f32], da: &mut [f32]| {
-                fall.agent.add_min_value_gradient(obs, actions, b, weight, da)
+                fall.agent
+                    .add_min_value_gradient(obs, actions, b, weight, below, da)
             };
             reset.agent.update_with_actor_term(&reset.batches, &mut term)
         }

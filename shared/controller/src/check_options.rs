@@ -151,6 +151,12 @@ impl ResetRefusal {
 }
 
 impl LntConfig {
+    /// The fall critics' threshold for the reset policy's actions: `reset_fall_q_min`, else
+    /// `fall_q_min`.
+    pub fn reset_fall_threshold(&self) -> f32 {
+        self.reset_fall_q_min.unwrap_or(self.fall_q_min)
+    }
+
     /// Checks the settings of these checks: a setting of a check that is off would be ignored
     /// without a word, so it is named.
     pub(crate) fn validate_checks(&self) -> Result<(), ConfigError> {
@@ -206,6 +212,9 @@ impl LntConfig {
             if !self.fall_check {
                 return err("reset_actor_fall_weight weighs the fall critics' value in the reset actor's objective: it needs fall_check = true".into());
             }
+        }
+        if self.reset_actor_fall_hinge && self.reset_actor_fall_weight.is_none() {
+            return err("reset_actor_fall_hinge shapes the term reset_actor_fall_weight adds to the reset actor's objective, which is unset: set the weight or drop the hinge".into());
         }
         if let Some(q) = self.reset_fall_q_min {
             if !(q > -1.0 && q < 0.0) {

@@ -336,6 +336,13 @@ pub struct LntConfig {
     /// `λ = 1/(1−γ) = 100` prices a fall at the whole discounted reset return.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub reset_actor_fall_weight: Option<f32>,
+    /// With [`LntConfig::reset_actor_fall_weight`]: the term only where the fall critics' value
+    /// is below the reset check's threshold ([`LntConfig::reset_fall_threshold`]), a penalty
+    /// `λ·(threshold − min_k Q_fall,k)` for proposing what the check refuses and none elsewhere
+    /// (a penalty method for the per-state constraint the check enforces), instead of the value
+    /// weighed in everywhere (`false`).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub reset_actor_fall_hinge: bool,
 }
 
 fn judged() -> bool {
@@ -389,6 +396,7 @@ impl Default for LntConfig {
             fall_updates: None,
             fall_backup: FallBackup::FallAgent,
             reset_actor_fall_weight: None,
+            reset_actor_fall_hinge: false,
         }
     }
 }

@@ -93,7 +93,8 @@ impl TrainConfig {
                 fall_backup_draws,
                 fall_updates,
                 fall_backup,
-                reset_actor_fall_weight
+                reset_actor_fall_weight,
+                reset_actor_fall_hinge
             );
         }
         if fall_off || (before.lnt.reset_check && !l.reset_check) {

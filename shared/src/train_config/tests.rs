@@ -470,10 +470,20 @@ fn pushers_quick_lnt_runs_check_with_fall_critics_and_turning_the_check_off_give
     // The fall critics' weight in the reset actor's objective goes with the fall check.
     let weighed = set(&["lnt.reset_actor_fall_weight=100"]).unwrap();
     assert_eq!(weighed.lnt.reset_actor_fall_weight, Some(100.0));
-    let plain = weighed
+    let hinged = weighed
+        .with_settings(&["lnt.reset_actor_fall_hinge=true".to_string()])
+        .unwrap();
+    assert_eq!(hinged.lnt.reset_fall_threshold(), hinged.lnt.fall_q_min);
+    let plain = hinged
         .with_settings(&["lnt.fall_check=false".to_string()])
         .unwrap();
-    assert_eq!(plain.lnt.reset_actor_fall_weight, None);
+    assert_eq!(
+        (
+            plain.lnt.reset_actor_fall_weight,
+            plain.lnt.reset_actor_fall_hinge
+        ),
+        (None, false)
+    );
     for (bad, named) in [
         (
             &["lnt.reset_actor_fall_weight=0"][..],
@@ -487,6 +497,10 @@ fn pushers_quick_lnt_runs_check_with_fall_critics_and_turning_the_check_off_give
         (
             &["lnt.reset_actor_fall_weight=100", "reset.goal_relabel=0.5"],
             "drop reset.goal_relabel",
+        ),
+        (
+            &["lnt.reset_actor_fall_hinge=true"],
+            "set the weight or drop the hinge",
         ),
     ] {
         let e = set(bad).unwrap_err();

@@ -106,7 +106,7 @@ impl<E: Env> Controller<E> {
     ) -> (bool, f32) {
         let threshold = match self.phase {
             Phase::Forward => self.config.fall_q_min,
-            Phase::Reset => self.config.reset_fall_q_min.unwrap_or(self.config.fall_q_min),
+            Phase::Reset => self.config.reset_fall_threshold(),
         };
         self.q_buf.clear();
         policies.fall_q_values(&self.obs, action, threshold, &mut self.q_buf);
