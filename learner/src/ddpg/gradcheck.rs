@@ -435,50 +435,8 @@ fn the_min_value_gradient_is_the_lowest_critics_action_gradient() {
     let layout = *agent.layout();
     let p = to64(agent.params());
     let critic = |k: usize| &p[layout.actor.len + k * layout.critic.len..][..layout.critic.len];
-    let objective = |a: &[f64]| {
-        -f64::from(w) / b as f64
-            * (0..b)
-                .map(|i| {
-                    (0..cfg.critics)
-                        .map(|k| {
-                            critic_ref(
-                                &layout.critic,
-                                critic(k),
-                                &col(&mb.obs, i, obs),
-                                &a[i * act..(i + 1) * act],
-                            )
-                        })
-                        .fold(f64::INFINITY, f64::min)
-                })
-                .sum::<f64>()
-    };
-    let lowest: std::collections::BTreeSet<usize> = (0..b)
-        .map(|i| {
-            (0..cfg.critics)
-                .map(|k| {
-                    critic_ref(
-                        &layout.critic,
-                        critic(k),
-                        &col(&mb.obs, i, obs),
-                        &col(&mb.action, i, act),
-                    )
-                })
-                .enumerate()
-                .min_by(|x, y| x.1.total_cmp(&y.1))
-                .unwrap()
-                .0
-        })
-        .collect();
-    assert!(
-        lowest.len() > 1,
-        "more than one critic is the lowest somewhere: {lowest:?}"
-    );
-    let coords: Vec<usize> = (0..act * b).collect();
-    let reference = fd(&objective, &to64(&mb.action), &coords, 1e-4);
-    agree("min value action gradient", &added, &coords, &reference);
-    // As a penalty below a threshold between the samples' values: the samples above it add
-    // nothing.
-    let folded = |a: &[f64], i: usize| {
+    // Each critic's value at sample `i` of the actions `a`, and their minimum.
+    let values_at = |a: &[f64], i: usize| -> Vec<f64> {
         (0..cfg.critics)
             .map(|k| {
                 critic_ref(
@@ -488,16 +446,34 @@ fn the_min_value_gradient_is_the_lowest_critics_action_gradient() {
                     &a[i * act..(i + 1) * act],
                 )
             })
-            .fold(f64::INFINITY, f64::min)
+            .collect()
     };
-    let mut values: Vec<f64> = (0..b).map(|i| folded(&to64(&mb.action), i)).collect();
+    let folded = |a: &[f64], i: usize| values_at(a, i).into_iter().fold(f64::INFINITY, f64::min);
+    let objective = |a: &[f64]| -f64::from(w) / b as f64 * (0..b).map(|i| folded(a, i)).sum::<f64>();
+    let actions = to64(&mb.action);
+    let lowest: std::collections::BTreeSet<usize> = (0..b)
+        .map(|i| {
+            let v = values_at(&actions, i);
+            (0..v.len()).fold(0, |best, k| if v[k] < v[best] { k } else { best })
+        })
+        .collect();
+    assert!(
+        lowest.len() > 1,
+        "more than one critic is the lowest somewhere: {lowest:?}"
+    );
+    let coords: Vec<usize> = (0..act * b).collect();
+    let reference = fd(&objective, &actions, &coords, 1e-4);
+    agree("min value action gradient", &added, &coords, &reference);
+    // As a penalty below a threshold between the samples' values: the samples above it add
+    // nothing.
+    let mut values: Vec<f64> = (0..b).map(|i| folded(&actions, i)).collect();
     values.sort_by(f64::total_cmp);
     let below = 0.5 * (values[b / 2 - 1] + values[b / 2]);
     let penalty =
         |a: &[f64]| f64::from(w) / b as f64 * (0..b).map(|i| (below - folded(a, i)).max(0.0)).sum::<f64>();
     let mut hinged = vec![0.0; act * b];
     agent.add_min_value_gradient(&mb.obs, &mb.action, b, w, below as f32, &mut hinged);
-    let reference = fd(&penalty, &to64(&mb.action), &coords, 1e-4);
+    let reference = fd(&penalty, &actions, &coords, 1e-4);
     agree("hinged min value action gradient", &hinged, &coords, &reference);
     let zero = (0..b)
         .filter(|&i| hinged[i * act..(i + 1) * act].iter().all(|g| *g == 0.0))
