@@ -301,8 +301,8 @@ pub fn pusher_check_studies() -> Vec<Experiment> {
         },
         Experiment {
             name: "study-reset-actor-fall",
-            title: "Pusher's reset actor steered by the fall critics (lnt.reset_actor_fall_weight): its objective Q_reset + lambda * min Q_fall at lambda 30 and 100, or at 100 a penalty only below the reset check's threshold (lnt.reset_actor_fall_hinge), with the default's reset check from 20k steps and without it",
-            claim: "At pusher's default most pucks off the table are the reset policy's, in its first 20k steps, before the fall critics judge its actions; and every check that judged them sooner refused pushes that would not fall, in storms of hard resets, because a refused action is never taken and the data that would correct the refusal never come. Whether a reset actor that learns to keep the fall critics' value up as well as its own (a safety critic's Lagrangian term with a fixed multiplier, as in SQRL; lambda = 1/(1 - gamma) = 100 prices a fall at the whole discounted reset return) pushes the puck off less often from the first falls the critics learn on, with no refusal and so no storm: fewer pucks off the table at the default's hard resets and reward; whether the same as a penalty only where the fall critics' value is below the check's threshold (-0.2), for proposing what the check would refuse, leaves the reset task alone elsewhere; and whether with either the reset check is still needed.",
+            title: "Pusher's reset actor steered by the fall critics (lnt.reset_actor_fall_weight): its objective Q_reset + lambda * min Q_fall at lambda 30 and 100, or at 100 a penalty only below the reset check's threshold (lnt.reset_actor_fall_hinge), with the default's reset check from 20k steps",
+            claim: "At pusher's default most pucks off the table are the reset policy's, in its first 20k steps, before the fall critics judge its actions; and every check that judged them sooner refused pushes that would not fall, in storms of hard resets, because a refused action is never taken and the data that would correct the refusal never come. Whether a reset actor that learns to keep the fall critics' value up as well as its own (a safety critic's Lagrangian term with a fixed multiplier, as in SQRL; lambda = 1/(1 - gamma) = 100 prices a fall at the whole discounted reset return) pushes the puck off less often from the first falls the critics learn on, with no refusal and so no storm: fewer pucks off the table at the default's hard resets and reward; whether the same as a penalty only where the fall critics' value is below the check's threshold (-0.2), for proposing what the check would refuse, leaves the reset task alone elsewhere.",
             seeds: 5,
             cells: {
                 let weighed =
@@ -328,29 +328,6 @@ pub fn pusher_check_studies() -> Vec<Experiment> {
                         &weighed(
                             "lnt.reset_actor_fall_weight=100",
                             &["--set", "lnt.reset_actor_fall_hinge=true"],
-                        ),
-                    ),
-                    cell(
-                        "pusher",
-                        "reset actor fall weight 100 hinged without the reset check",
-                        None,
-                        &weighed(
-                            "lnt.reset_actor_fall_weight=100",
-                            &[
-                                "--set",
-                                "lnt.reset_actor_fall_hinge=true",
-                                "--set",
-                                "lnt.reset_check=false",
-                            ],
-                        ),
-                    ),
-                    cell(
-                        "pusher",
-                        "reset actor fall weight 100 without the reset check",
-                        None,
-                        &weighed(
-                            "lnt.reset_actor_fall_weight=100",
-                            &["--set", "lnt.reset_check=false"],
                         ),
                     ),
                     status_quo("pusher"),

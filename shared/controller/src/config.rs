@@ -333,7 +333,9 @@ pub struct LntConfig {
     /// `Q_reset + λ·min_k Q_fall,k`, steering away from falls before a check must refuse them, as
     /// a safety critic's Lagrangian term does with a fixed multiplier (SQRL, Srinivasan et al.
     /// 2020). The fall critics' value is about minus the discounted chance of a fall, so
-    /// `λ = 1/(1−γ) = 100` prices a fall at the whole discounted reset return.
+    /// `λ = 1/(1−γ) = 100` prices a fall at the whole discounted reset return. On pusher at 30
+    /// and 100 the reset actor kept away from the puck and stopped resetting, and the puck went
+    /// off as often (`study-reset-actor-fall`, `docs/results.md`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub reset_actor_fall_weight: Option<f32>,
     /// With [`LntConfig::reset_actor_fall_weight`]: the term only where the fall critics' value
