@@ -425,4 +425,6 @@ pub use task_defaults::{
 };
 
 #[cfg(test)]
+mod check_tests;
+#[cfg(test)]
 mod tests;
