@@ -59,12 +59,7 @@ pub fn section(e: &Experiment, cells: &[CellRuns], figure: &str) -> String {
     );
     let _ = writeln!(t, "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|");
     for c in cells {
-        let steps = c
-            .runs
-            .iter()
-            .filter_map(|r| r.train().map(|(s, _)| s.total_env_steps))
-            .max()
-            .unwrap_or(0);
+        let steps = budget(c);
         let _ = writeln!(
             t,
             "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
@@ -121,6 +116,15 @@ pub fn section(e: &Experiment, cells: &[CellRuns], figure: &str) -> String {
     t
 }
 
+/// The env steps of a cell's longest run (0 for none).
+fn budget(c: &CellRuns) -> u64 {
+    c.runs
+        .iter()
+        .filter_map(|r| r.train().map(|(s, _)| s.total_env_steps))
+        .max()
+        .unwrap_or(0)
+}
+
 /// A ratio and its interval; `seeds` the seeds behind it where fewer than the cells' (runs that
 /// predate a column).
 fn ratio_text(r: Option<MedianRatio>, seeds: Option<(usize, usize)>) -> String {
@@ -138,7 +142,7 @@ fn ratio_text(r: Option<MedianRatio>, seeds: Option<(usize, usize)>) -> String {
 }
 
 /// Each arm against the status quo of its task, where the experiment has exactly one status-quo
-/// cell there: the ratio of the medians of the final eval, the hard resets, the irreversible
+/// cell there and it ran the arm's env steps: the ratio of the medians of the final eval, the hard resets, the irreversible
 /// entries and the eval before an irreversible state, with their bootstrap intervals.
 fn status_quo_table(t: &mut String, cells: &[CellRuns]) {
     let values = |c: &CellRuns, f: fn(&crate::train::report::TrainSummary) -> Option<f64>| -> Vec<f64> {
@@ -161,7 +165,8 @@ fn status_quo_table(t: &mut String, cells: &[CellRuns]) {
         let (Some(q), None) = (quo.next(), quo.next()) else {
             continue;
         };
-        if values(c, metrics[0]).is_empty() || values(q, metrics[0]).is_empty() {
+        // Only at the same budget: a status quo of other env steps says nothing of the arm.
+        if values(c, metrics[0]).is_empty() || values(q, metrics[0]).is_empty() || budget(c) != budget(q) {
             continue;
         }
         let ratios: Vec<String> = metrics
@@ -187,7 +192,7 @@ fn status_quo_table(t: &mut String, cells: &[CellRuns]) {
     }
     let _ = writeln!(
         t,
-        "\nAgainst the status quo of the same task: the arm's median over its seeds divided by the status quo's, and in parentheses the 95% bootstrap interval of that ratio (each cell's seeds resampled with replacement, {RATIO_RESAMPLES} times; `-` where the status quo's median is 0 or the runs predate the column, and the seeds behind a ratio where some do). An interval that holds 1 does not tell the two apart at these seeds.\n\n| task | arm | seeds | final eval | hard resets | irreversible entries | eval before an irreversible state |"
+        "\nAgainst the status quo of the same task and budget: the arm's median over its seeds divided by the status quo's, and in parentheses the 95% bootstrap interval of that ratio (each cell's seeds resampled with replacement, {RATIO_RESAMPLES} times; `-` where the status quo's median is 0 or the runs predate the column, and the seeds behind a ratio where some do). An interval that holds 1 does not tell the two apart at these seeds.\n\n| task | arm | seeds | final eval | hard resets | irreversible entries | eval before an irreversible state |"
     );
     let _ = writeln!(t, "|---|---|---:|---:|---:|---:|---:|");
     t.push_str(&rows);
@@ -338,6 +343,14 @@ mod tests {
             row.ends_with("| - |"),
             "the safe reward predates these runs: {row}"
         );
+        // Nor against a status quo of another budget.
+        let mut longer = runs[1].clone();
+        for r in &mut longer {
+            if let Outcome::Train { summary, .. } = &mut r.outcome {
+                summary.total_env_steps *= 2;
+            }
+        }
+        assert!(!section(&fig6, &[cell(lnt, &runs[0]), cell(quo, &longer)], "f.png").contains(heading));
         // Without the task's status quo there is nothing to set an arm against.
         assert!(!section(&fig6, &[cell(lnt, &runs[0])], "f.png").contains(heading));
     }
