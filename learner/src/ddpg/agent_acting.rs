@@ -133,13 +133,12 @@ impl Ddpg {
             actions.len() == d.act * b && da.len() == d.act * b,
             "{b} actions of the agent's size"
         );
-        let (layout, cl) = (&self.layout.critic, self.layout.critic.len);
-        let critics = &self.params[self.layout.actor.len..];
+        let (agent, layout) = (self.layout, &self.layout.critic);
         for (k, slot) in self.slots.iter_mut().enumerate() {
             assert_eq!(slot.dq.len(), b, "a batch of the agent's size");
             critic::forward(
                 layout,
-                &critics[k * cl..(k + 1) * cl],
+                agent.critic_params(&self.params, k),
                 &x,
                 actions,
                 b,
@@ -155,7 +154,12 @@ impl Ddpg {
             }
         }
         for (k, slot) in self.slots.iter_mut().enumerate() {
-            critic::backward_to_action(layout, &critics[k * cl..(k + 1) * cl], &slot.dq, &mut slot.work);
+            critic::backward_to_action(
+                layout,
+                agent.critic_params(&self.params, k),
+                &slot.dq,
+                &mut slot.work,
+            );
             for (s, g) in da.iter_mut().zip(&slot.work.da) {
                 *s += g;
             }

@@ -78,9 +78,14 @@ fn cell_band(c: &CellRuns, what: Series) -> Band {
     band(&s, &grid(&s, POINTS))
 }
 
-/// A final value of each seed of `cell`.
+/// A final value of each seed of `cell` (the seeds whose runs have one).
+pub fn seed_values(c: &CellRuns, f: impl Fn(&RunResult) -> Option<f64>) -> Vec<f64> {
+    c.runs.iter().filter_map(|r| f(r)).collect()
+}
+
+/// The statistics of a final value over the seeds of `cell`.
 pub fn finals(c: &CellRuns, f: impl Fn(&RunResult) -> Option<f64>) -> Option<Stat> {
-    stat(&c.runs.iter().filter_map(|r| f(r)).collect::<Vec<_>>())
+    stat(&seed_values(c, f))
 }
 
 fn bands_panel(

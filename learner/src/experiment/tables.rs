@@ -4,7 +4,7 @@
 use super::aggregate::rate_per_10k;
 use super::aggregate::{MedianRatio, RATIO_RESAMPLES, Stat, median_ratio};
 use super::catalog::{Experiment, Figure};
-use super::figures::{CellRuns, finals, hard_reset_curve};
+use super::figures::{CellRuns, finals, hard_reset_curve, seed_values};
 use super::store::{Outcome, RunResult};
 use std::fmt::Write;
 
@@ -142,14 +142,12 @@ fn ratio_text(r: Option<MedianRatio>, seeds: Option<(usize, usize)>) -> String {
 }
 
 /// Each arm against the status quo of its task, where the experiment has exactly one status-quo
-/// cell there and it ran the arm's env steps: the ratio of the medians of the final eval, the hard resets, the irreversible
-/// entries and the eval before an irreversible state, with their bootstrap intervals.
+/// cell there and it ran the arm's env steps: the ratio of the medians of the final eval, the
+/// hard resets, the irreversible entries and the eval before an irreversible state, with their
+/// bootstrap intervals.
 fn status_quo_table(t: &mut String, cells: &[CellRuns]) {
-    let values = |c: &CellRuns, f: fn(&crate::train::report::TrainSummary) -> Option<f64>| -> Vec<f64> {
-        c.runs
-            .iter()
-            .filter_map(|r| r.train().and_then(|(s, _)| f(s)))
-            .collect()
+    let values = |c: &CellRuns, f: fn(&crate::train::report::TrainSummary) -> Option<f64>| {
+        seed_values(c, |r: &RunResult| r.train().and_then(|(s, _)| f(s)))
     };
     let metrics: [fn(&crate::train::report::TrainSummary) -> Option<f64>; 4] = [
         |s| s.final_eval_reward,

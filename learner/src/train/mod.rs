@@ -87,7 +87,7 @@ pub struct Args {
     pub preset: Preset,
     /// The root seed of every random stream, at most 2⁶³ − 1 (config.toml stores it as a TOML
     /// integer) [default: 0].
-    #[arg(long, value_parser = clap::value_parser!(u64).range(..=i64::MAX as u64))]
+    #[arg(long)]
     pub seed: Option<u64>,
     /// Q_min: a forward action whose folded reset Q-value is below this is aborted (Q lies in
     /// [0, 100) with rewards in [0, 1] and γ = 0.99) [default: 80 on cliff_cheetah, whose reset
