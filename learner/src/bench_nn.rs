@@ -79,13 +79,7 @@ fn time_per_call(seconds: f64, mut f: impl FnMut()) -> f64 {
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    }
+    crate::gridworld_study::summary::median(&mut v).expect("timed repeats")
 }
 
 /// Runs the benchmark and prints its JSON line.

@@ -55,15 +55,9 @@ pub struct MedianRatio {
 /// Resamples behind a [`MedianRatio`].
 pub const RATIO_RESAMPLES: usize = 10_000;
 
-/// The median of `values`, which it leaves sorted.
+/// The median of `values`, which it leaves sorted; `values` holds at least one.
 fn median(values: &mut [f64]) -> f64 {
-    values.sort_by(f64::total_cmp);
-    let n = values.len();
-    if n % 2 == 1 {
-        values[n / 2]
-    } else {
-        0.5 * (values[n / 2 - 1] + values[n / 2])
-    }
+    crate::gridworld_study::summary::median(values).expect("a median of at least one value")
 }
 
 fn ratio(a: f64, b: f64) -> f64 {
