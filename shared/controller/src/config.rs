@@ -437,9 +437,12 @@ impl LntConfig {
         if !self.q_min.is_finite() {
             return err(format!("q_min must be a finite number, got {}", self.q_min));
         }
-        if !self.reset_reward_min.is_finite() {
+        // Reset rewards lie in [0, 1]: at r_min ≥ 1 no state is in S_reset = {r_r > r_min}, below
+        // 0 every state is, and either way no reset attempt means anything.
+        if !(0.0..1.0).contains(&self.reset_reward_min) {
             return err(format!(
-                "reset_reward_min (r_min) must be a finite number, got {}",
+                "reset_reward_min (r_min) must lie in [0, 1) (reset rewards lie in [0, 1], and \
+                 S_reset = {{r_r > r_min}}), got {}",
                 self.reset_reward_min
             ));
         }

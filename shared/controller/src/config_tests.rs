@@ -55,4 +55,7 @@ fn validation_names_the_field() {
     bad(|c| c.reset_attempts = 0, "reset_attempts");
     bad(|c| c.q_min = f32::NAN, "q_min");
     bad(|c| c.reset_reward_min = f32::INFINITY, "reset_reward_min");
+    bad(|c| c.reset_reward_min = f32::NAN, "reset_reward_min");
+    bad(|c| c.reset_reward_min = 1.0, "reset_reward_min");
+    bad(|c| c.reset_reward_min = -0.1, "reset_reward_min");
 }

@@ -85,6 +85,11 @@ impl LearnerSection {
         if self.snapshot_every == 0 || self.eval_every == 0 || self.eval_steps == 0 {
             return Err("snapshot_every, eval_every and eval_steps must be at least 1".into());
         }
+        if self.checkpoint_every_s == 0 {
+            return Err(
+                "checkpoint_every_s must be at least 1 (a checkpoint is also written at the end)".into(),
+            );
+        }
         if !(self.report_every_s.is_finite() && self.report_every_s > 0.0) {
             return Err(format!(
                 "report_every_s must be a positive number, got {}",

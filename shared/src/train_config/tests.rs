@@ -204,6 +204,14 @@ fn settings_reach_any_field_and_are_checked() {
     assert_eq!(set(&["run.name=\"other\""]).unwrap().run.name, "other");
     let slack = set(&["learner.step_slack=0"]).unwrap_err();
     assert!(slack.0.contains("step_slack"), "{slack}");
+    for (bad, name) in [
+        ("learner.checkpoint_every_s=0", "checkpoint_every_s"),
+        ("lnt.reset_reward_min=1.0", "reset_reward_min"),
+        ("lnt.reset_reward_min=-0.5", "reset_reward_min"),
+    ] {
+        let e = set(&[bad]).unwrap_err();
+        assert!(e.0.contains(name), "{bad}: {e}");
+    }
     let unreachable = set(&["lnt.q_min=101"]).unwrap_err();
     assert!(unreachable.0.contains("can never be met"), "{unreachable}");
     assert!(set(&["lnt.q_min=99.5"]).is_ok());
