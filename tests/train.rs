@@ -141,11 +141,17 @@ fn inline_runs_repeat_bit_for_bit() {
     let b = inline_summary("inline-b", "5");
     assert_eq!(a, b, "the same seed gives the same run");
     assert_eq!(a["total_env_steps"], 1500);
-    let c = inline_summary("inline-c", "6");
+    // Another seed, over three actors whose shares of the budget differ by a step.
+    let c = lnt_tests::inline_summary(
+        "inline-c",
+        &["--steps", "1501", "--actors", "3", "--seed", "6"],
+        &[],
+    );
     assert_ne!(
         a["eval_history"], c["eval_history"],
         "another seed gives another run"
     );
+    assert_eq!(c["total_env_steps"], 1501, "the budget is exact: {c}");
 }
 
 const NORMALIZE: &[&str] = &[

@@ -150,15 +150,21 @@ impl UpdateSchedule {
         }
     }
 
-    /// Each of `ranks` actors' share of the env-step budget.
-    pub fn share(&self, ranks: usize) -> u64 {
-        self.budget.div_ceil(ranks.max(1) as u64)
+    /// Rank `rank`'s share of the env-step budget among `ranks` actors: the budget split as
+    /// evenly as it goes, the first `budget % ranks` ranks taking one step more, so that the
+    /// shares add up to the budget exactly.
+    pub fn share(&self, rank: usize, ranks: usize) -> u64 {
+        let ranks = ranks.max(1) as u64;
+        self.budget / ranks + u64::from((rank as u64) < self.budget % ranks)
     }
 
     /// Whether every actor has used up its share of the budget.
     pub fn budget_spent(&self, actors: &[ActorView]) -> bool {
-        let share = self.share(actors.len());
-        actors.iter().all(|a| a.finished(share))
+        let n = actors.len();
+        actors
+            .iter()
+            .enumerate()
+            .all(|(rank, a)| a.finished(self.share(rank, n)))
     }
 
     /// The control for every rank: run (or stop), the decisions its current process may have
@@ -166,8 +172,11 @@ impl UpdateSchedule {
     pub fn control(&self, actors: &[ActorView], stopping: bool) -> RunControl {
         let pacing = self.credit(self.pacing());
         let owed_work = (pacing.owed.max(0.0) / pacing.per_record) as u64;
-        let share = self.share(actors.len());
-        let running = actors.iter().filter(|a| !a.finished(share)).count().max(1) as u64;
+        let n = actors.len();
+        let running = (actors.iter().enumerate())
+            .filter(|(rank, a)| !a.finished(self.share(*rank, n)))
+            .count()
+            .max(1) as u64;
         let headroom = self.step_slack.saturating_sub(owed_work) / running;
         let mut c = RunControl {
             state: if stopping {
@@ -179,7 +188,7 @@ impl UpdateSchedule {
         };
         for (rank, a) in actors.iter().enumerate() {
             c.allowance[rank] = a.work() + headroom;
-            c.env_step_cap[rank] = share.saturating_sub(a.retired.env_steps());
+            c.env_step_cap[rank] = self.share(rank, n).saturating_sub(a.retired.env_steps());
             c.counted_incarnation[rank] = a.incarnation.map_or(RunControl::NONE_HEARD, u64::from);
         }
         c

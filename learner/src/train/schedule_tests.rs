@@ -154,22 +154,23 @@ fn the_allowance_is_the_work_plus_the_slack_left_by_the_owed_updates_shared_amon
 #[test]
 fn a_finished_rank_leaves_its_slack_to_the_others_and_caps_follow_the_share() {
     let s = schedule(Mode::Lnt, Cadence::Both, 1.0, 1000, 1001);
-    assert_eq!(s.share(2), 501);
+    assert_eq!((s.share(0, 2), s.share(1, 2)), (501, 500));
     // Rank 0 has taken its share (partly in an earlier process); rank 1 runs on.
     let actors = [actor(301, 200), actor(10, 0)];
     let c = s.control(&actors, false);
-    assert_eq!((c.env_step_cap[0], c.env_step_cap[1]), (301, 501));
+    assert_eq!((c.env_step_cap[0], c.env_step_cap[1]), (301, 500));
     assert_eq!(
         c.allowance[1],
         10 + 1000,
         "the only running rank gets all the slack"
     );
     assert!(!s.budget_spent(&actors));
-    assert!(s.budget_spent(&[actor(301, 200), actor(501, 0)]));
+    assert!(!s.budget_spent(&[actor(300, 200), actor(501, 0)]));
+    assert!(s.budget_spent(&[actor(301, 200), actor(500, 0)]));
     // An actor whose every action is refused ends at MAX_DECISIONS_PER_STEP decisions per step.
     let mut refused = actor(0, 0);
     refused.counters.early_aborts = 501 * RunControl::MAX_DECISIONS_PER_STEP;
-    assert!(s.budget_spent(&[refused, actor(501, 0)]));
+    assert!(s.budget_spent(&[refused, actor(500, 0)]));
 }
 
 #[test]
@@ -220,4 +221,17 @@ fn a_restarted_actor_waits_until_the_learner_has_heard_from_it() {
     // Before any process was heard from (a fresh or resumed run), any process may go.
     let c = s.control(&[actor(0, 0)], false);
     assert!(c.counts(0, 1) && c.counts(0, 12345));
+}
+
+#[test]
+fn the_shares_add_up_to_the_budget() {
+    for budget in [1, 7, 100, 60_000, 60_001] {
+        let s = schedule(Mode::Lnt, Cadence::Both, 1.0, 1000, budget);
+        for ranks in 1..=5 {
+            let shares: Vec<u64> = (0..ranks).map(|r| s.share(r, ranks)).collect();
+            assert_eq!(shares.iter().sum::<u64>(), budget, "{budget} over {ranks}");
+            let (lo, hi) = (shares.iter().min().unwrap(), shares.iter().max().unwrap());
+            assert!(hi - lo <= 1, "{budget} over {ranks}: {shares:?}");
+        }
+    }
 }
