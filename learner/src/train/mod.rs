@@ -249,13 +249,14 @@ fn finish(config: &TrainConfig, dir: &Path, ending: Ending) -> Result<(), Failur
         )));
     }
     say(&format!(
-        "{} {}: {} env steps, final eval {}, hard resets {} (status quo {}), early aborts {}, {:.0} s\nresults in {}\n",
+        "{} {}: {} env steps, final eval {}, hard resets {} (the status quo's for its {} forward steps: {}), early aborts {}, {:.0} s\nresults in {}\n",
         s.env,
         s.mode,
         s.total_env_steps,
         s.final_eval_reward
             .map_or_else(|| "-".into(), |r| format!("{r:.4}")),
         s.hard_resets,
+        s.forward_steps,
         s.status_quo_hard_resets,
         s.early_aborts,
         s.wall_s,

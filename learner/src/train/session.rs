@@ -217,7 +217,7 @@ impl Session {
         self.last_report = (now, n.env_steps(), fu + ru);
         let last_eval = self.eval_history.last().map(|e| e.1);
         let msg = format!(
-            "| eval {} | hard resets {} (status quo {}) | aborts {} | {:.0} steps/s {:.0} upd/s",
+            "| eval {} | hard resets {} (status quo for the forward steps {}) | aborts {} | {:.0} steps/s {:.0} upd/s",
             last_eval.map_or_else(|| "-".into(), |r| format!("{r:.3}")),
             n.hard_resets,
             n.status_quo_hard_resets,
