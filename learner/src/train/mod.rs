@@ -82,9 +82,15 @@ pub struct Args {
     #[arg(long, allow_negative_numbers = true)]
     pub steps: Option<i64>,
     /// Defaults: quick (minutes on 2 cores: 5 reset critics, half an update per step) or paper
-    /// (App. F.3: 20 critics per agent, an update per step).
-    #[arg(long, default_value = "quick")]
-    pub preset: Preset,
+    /// (App. F.3: 20 critics per agent, an update per step) [default: quick].
+    #[arg(long)]
+    pub preset: Option<Preset>,
+    /// Start from a configuration file in the sections of a run's config.toml (all of one, to
+    /// repeat a run with another --seed, or any part): its [run] keys (env, preset, seed, steps,
+    /// actors), lnt.mode and task.gym_hooks stand for their flags, every other key is a setting
+    /// applied before the --set ones; a flag on the command line wins over the file.
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
     /// The root seed of every random stream, at most 2⁶³ − 1 (config.toml stores it as a TOML
     /// integer) [default: 0].
     #[arg(long)]
@@ -113,7 +119,7 @@ pub struct Args {
     /// Go on with the run in --run-dir from its checkpoint: its configuration, both agents, the
     /// replay, the counters and the history. Only --steps (a larger budget) may change;
     /// --inline may be repeated for a run made with it.
-    #[arg(long, requires = "run_dir", conflicts_with_all = ["env", "gym_hooks", "mode", "actors", "seed", "q_min", "ensemble", "abort_rule", "reset_attempts", "settings", "manual_resets"])]
+    #[arg(long, requires = "run_dir", conflicts_with_all = ["env", "gym_hooks", "mode", "actors", "seed", "q_min", "ensemble", "abort_rule", "reset_attempts", "settings", "manual_resets", "config", "preset"])]
     pub resume: bool,
     /// Run the actors inside this process, deterministically (the same seed gives the same
     /// summary, timings aside).

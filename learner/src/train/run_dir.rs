@@ -8,7 +8,7 @@ use lnt_controller::Mode;
 use lnt_seeding as seeding;
 use lnt_shared::checkpoint::Checkpoint;
 use lnt_shared::cli::{Failure, utc_stamp};
-use lnt_shared::train_config::{Overrides, TrainConfig};
+use lnt_shared::train_config::{ConfigFile, Overrides, Preset, TrainConfig};
 use std::path::{Path, PathBuf};
 
 pub(super) fn input(m: String) -> Failure {
@@ -84,21 +84,49 @@ pub fn resolve_named(args: &Args, name: &str) -> Result<TrainConfig, Failure> {
         }
         s => s.map(|s| s as u64),
     };
+    let file = match &args.config {
+        Some(path) => ConfigFile::read(path)?,
+        None => ConfigFile::default(),
+    };
+    if let (Some(flag), Some(theirs)) = (&args.env, &file.env)
+        && flag != theirs
+    {
+        return Err(input(format!(
+            "--env {flag} differs from the config file's run.env \"{theirs}\": its settings are that task's; drop --env, or edit the file"
+        )));
+    }
     let overrides = Overrides {
-        env: args.env.clone(),
-        mode: args.mode,
-        actors: args.actors,
-        steps,
-        seed: args.seed,
+        env: args.env.clone().or(file.env.clone()),
+        mode: args.mode.or(file.mode),
+        actors: args.actors.or(file.actors),
+        steps: steps.or(file.steps),
+        seed: args.seed.or(file.seed),
         q_min: args.q_min,
         ensemble: args.ensemble,
         abort_rule: args.abort_rule,
         reset_attempts: args.reset_attempts,
         inline: args.inline,
         manual_resets: args.manual_resets,
-        gym_hooks: args.gym_hooks.clone(),
+        gym_hooks: args.gym_hooks.clone().or(file.gym_hooks.clone()),
     };
-    Ok(TrainConfig::resolve(args.preset, &overrides, name).and_then(|c| c.with_settings(&args.settings))?)
+    // The flags the command line gave win over the file's keys for them.
+    let flagged = [
+        (args.q_min.is_some(), "lnt.q_min"),
+        (args.ensemble.is_some(), "reset.critics"),
+        (args.abort_rule.is_some(), "lnt.abort_rule"),
+        (args.reset_attempts.is_some(), "lnt.reset_attempts"),
+    ];
+    let given: Vec<&str> = flagged.iter().filter(|(g, _)| *g).map(|(_, k)| *k).collect();
+    let preset = args.preset.or(file.preset).unwrap_or(Preset::Quick);
+    let resolved = TrainConfig::resolve(preset, &overrides, name)?;
+    let from_file = match &args.config {
+        Some(path) => resolved.with_settings_from(
+            &file.settings_without(&given),
+            &format!("--config '{}':", path.display()),
+        )?,
+        None => resolved,
+    };
+    Ok(from_file.with_settings(&args.settings)?)
 }
 
 /// Checks the flags and resolves the configuration; prepares the run directory.

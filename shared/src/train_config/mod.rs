@@ -413,10 +413,12 @@ impl TrainConfig {
     }
 }
 
+mod config_file;
 mod learner_section;
 mod reset_signals;
 mod settings;
 mod task_defaults;
+pub use config_file::ConfigFile;
 use learner_section::default_reset_eval_attempts;
 pub use learner_section::{Cadence, EvalPolicy, LearnerSection};
 use task_defaults::default_checks;

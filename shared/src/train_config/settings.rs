@@ -10,23 +10,29 @@ impl TrainConfig {
     /// the value is TOML (a bare word is taken as a string), the key a path into the sections of
     /// this configuration. The result is checked; an unknown key or a wrong type is named.
     pub fn with_settings(&self, settings: &[String]) -> Result<Self, ConfigError> {
-        self.with_settings_text(settings).map_err(ConfigError)
+        self.with_settings_from(settings, "--set")
     }
 
-    fn with_settings_text(&self, settings: &[String]) -> Result<Self, String> {
+    /// [`Self::with_settings`] for settings from `origin`, which the errors name (`--set`, or a
+    /// configuration file).
+    pub fn with_settings_from(&self, settings: &[String], origin: &str) -> Result<Self, ConfigError> {
+        self.with_settings_text(settings, origin).map_err(ConfigError)
+    }
+
+    fn with_settings_text(&self, settings: &[String], origin: &str) -> Result<Self, String> {
         let mut value = toml::Value::try_from(self).map_err(|e| e.to_string())?;
         let mut config = self.clone();
         for s in settings {
             let (key, raw) = s
                 .split_once('=')
-                .ok_or_else(|| format!("--set '{s}' is not KEY=VALUE"))?;
+                .ok_or_else(|| format!("{origin} '{s}' is not KEY=VALUE"))?;
             let key = key.trim();
             if let Some(field) = key.strip_prefix("run.").filter(|f| *f != "name") {
                 // The run section follows the flags, and other defaults follow it (the preset's
                 // values, the task's episode length, the evaluation cadence).
                 let flag = field.replace('_', "-");
                 return Err(format!(
-                    "--set {key}: the run section is set by its flags (--{flag}), not by --set"
+                    "{origin} {key}: the run section is set by its flags (--{flag}), not by --set"
                 ));
             }
             let parsed: toml::Value = toml::from_str::<toml::Table>(&format!("v = {raw}"))
@@ -37,11 +43,11 @@ impl TrainConfig {
             for (i, part) in parts.iter().enumerate() {
                 let table = at
                     .as_table_mut()
-                    .ok_or_else(|| format!("--set {key}: '{part}' is not inside a section"))?;
+                    .ok_or_else(|| format!("{origin} {key}: '{part}' is not inside a section"))?;
                 if i + 1 == parts.len() {
                     if table.get(*part).is_some_and(toml::Value::is_table) && !parsed.is_table() {
                         return Err(format!(
-                            "--set {key}: '{key}' is a section; set one of its keys, as {key}.KEY=VALUE"
+                            "{origin} {key}: '{key}' is a section; set one of its keys, as {key}.KEY=VALUE"
                         ));
                     }
                     // An unknown key is refused when the sections are read back.
@@ -50,11 +56,11 @@ impl TrainConfig {
                 }
                 at = table
                     .get_mut(*part)
-                    .ok_or_else(|| format!("--set {key}: no section '{part}'"))?;
+                    .ok_or_else(|| format!("{origin} {key}: no section '{part}'"))?;
             }
             // Read back after each setting, so that a wrong type or an unknown key is named.
             config = TrainConfig::deserialize(value.clone())
-                .map_err(|e: toml::de::Error| format!("--set {s}: {}", e.message()))?;
+                .map_err(|e: toml::de::Error| format!("{origin} {s}: {}", e.message()))?;
         }
         let named: Vec<&str> = settings
             .iter()

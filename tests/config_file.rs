@@ -1,0 +1,93 @@
+//! `train --config FILE`: a run repeated from its own `config.toml`, flags winning over the
+//! file, and bad files refused by name.
+
+use lnt_tests::{bin, inline_summary, refused, run, scratch, stderr, summary};
+use std::path::Path;
+
+fn timeless(dir: &Path) -> serde_json::Value {
+    let mut s = summary(dir);
+    for timing in ["wall_s", "env_steps_per_s", "updates_per_s", "actor_ipc_fraction"] {
+        s.as_object_mut().unwrap().remove(timing);
+    }
+    s
+}
+
+fn train(args: &[&str]) -> std::process::Output {
+    let mut all = vec!["train"];
+    all.extend_from_slice(args);
+    run(&bin("lnt-learner"), &all)
+}
+
+#[test]
+fn a_run_repeats_from_its_config_file_and_a_flag_wins_over_the_file() {
+    let a = inline_summary(
+        "config-a",
+        &["--steps", "1500", "--seed", "5"],
+        &["--set", "reset.tau=0.01"],
+    );
+    let first = std::env::temp_dir().join(format!("lnt-tests-{}-config-a", std::process::id()));
+    let file = first.join("config.toml");
+    let (f, b) = (file.to_str().unwrap(), scratch("config-b"));
+    let out = train(&["--inline", "--config", f, "--run-dir", b.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert_eq!(timeless(&b), a, "the file's run, again");
+
+    let c = scratch("config-c");
+    let flags = [
+        "--inline", "--config", f, "--seed", "6", "--q-min", "30", "--steps", "600",
+    ];
+    let out = train(
+        &[
+            &flags[..],
+            &["--set", "reset.gamma=0.98", "--run-dir", c.to_str().unwrap()],
+        ]
+        .concat(),
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    let config = std::fs::read_to_string(c.join("config.toml")).unwrap();
+    for line in [
+        "seed = 6",
+        "q_min = 30.0",
+        "steps = 600",
+        "tau = 0.01",
+        "gamma = 0.98",
+    ] {
+        assert!(config.lines().any(|l| l == line), "{line} in\n{config}");
+    }
+}
+
+#[test]
+fn bad_config_files_are_refused_by_name() {
+    let dir = scratch("config-bad");
+    let d = dir.join("run");
+    let d = d.to_str().unwrap();
+    let missing = dir.join("none.toml");
+    refused(
+        &train(&["--inline", "--config", missing.to_str().unwrap(), "--run-dir", d]),
+        &["none.toml"],
+    );
+    let cases = [
+        ("[lnt]\nq_min = \"high\"\n", "lnt.q_min"),
+        ("[reset]\nspeed = 3\n", "speed"),
+        ("[run]\nenv = \"pusher\"\nspeed = 3\n", "run.speed"),
+        ("[lnt\n", "line 1"),
+    ];
+    for (i, (text, name)) in cases.iter().enumerate() {
+        let f = dir.join(format!("bad{i}.toml"));
+        std::fs::write(&f, text).unwrap();
+        refused(
+            &train(&["--inline", "--config", f.to_str().unwrap(), "--run-dir", d]),
+            &["--config", name],
+        );
+    }
+    let pusher = dir.join("pusher.toml");
+    std::fs::write(&pusher, "[run]\nenv = \"pusher\"\n").unwrap();
+    let p = pusher.to_str().unwrap();
+    refused(
+        &train(&["--inline", "--config", p, "--env", "cliff_walker", "--run-dir", d]),
+        &["differs", "pusher"],
+    );
+    let out = train(&["--resume", "--config", p, "--run-dir", d]);
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    assert!(!Path::new(d).join("summary.json").exists(), "nothing was run");
+}
