@@ -87,6 +87,13 @@ fn bad_config_files_are_refused_by_name() {
         &train(&["--inline", "--config", p, "--env", "cliff_walker", "--run-dir", d]),
         &["differs", "pusher"],
     );
+    let lnt = dir.join("lnt.toml");
+    std::fs::write(&lnt, "[lnt]\nmode = \"lnt\"\n").unwrap();
+    let l = lnt.to_str().unwrap();
+    refused(
+        &train(&["--inline", "--config", l, "--mode", "status-quo", "--run-dir", d]),
+        &["--mode", "lnt.mode"],
+    );
     let out = train(&["--resume", "--config", p, "--run-dir", d]);
     assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
     assert!(!Path::new(d).join("summary.json").exists(), "nothing was run");

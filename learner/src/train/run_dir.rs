@@ -88,12 +88,31 @@ pub fn resolve_named(args: &Args, name: &str) -> Result<TrainConfig, Failure> {
         Some(path) => ConfigFile::read(path)?,
         None => ConfigFile::default(),
     };
-    if let (Some(flag), Some(theirs)) = (&args.env, &file.env)
-        && flag != theirs
-    {
-        return Err(input(format!(
-            "--env {flag} differs from the config file's run.env \"{theirs}\": its settings are that task's; drop --env, or edit the file"
-        )));
+    // The task, the protocol and the preset choose the defaults a file's settings were resolved
+    // from: a file of one with a flag of another would mix the two.
+    let choices = [
+        ("--env", "run.env", args.env.clone(), file.env.clone()),
+        (
+            "--mode",
+            "lnt.mode",
+            args.mode.map(|m| m.to_string()),
+            file.mode.map(|m| m.to_string()),
+        ),
+        (
+            "--preset",
+            "run.preset",
+            args.preset.map(|p| p.to_string()),
+            file.preset.map(|p| p.to_string()),
+        ),
+    ];
+    for (flag, key, given, theirs) in choices {
+        if let (Some(given), Some(theirs)) = (given, theirs)
+            && given != theirs
+        {
+            return Err(input(format!(
+                "{flag} {given} differs from the config file's {key} \"{theirs}\": its settings were resolved for that; drop {flag}, or edit the file"
+            )));
+        }
     }
     let overrides = Overrides {
         env: args.env.clone().or(file.env.clone()),

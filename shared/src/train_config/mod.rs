@@ -35,6 +35,15 @@ impl std::str::FromStr for Preset {
     }
 }
 
+impl std::fmt::Display for Preset {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Preset::Quick => "quick",
+            Preset::Paper => "paper",
+        })
+    }
+}
+
 /// What the run is: the task, the protocol, the budget, the processes.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
