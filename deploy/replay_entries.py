@@ -5,12 +5,21 @@ policy's own step clock, and the steps each policy spent in irreversible states.
 
     deploy/replay_entries.py RUN_DIR [--every STEPS] [--list] [--obs I,J,...]
                              [--moves M [--from STEP] [--to STEP]]
+                             [--attempts X,Y [--bin D]]
 
 --every sets the width of the clock's bins (10000 env steps). --list adds one JSON line per
 entry: its env step, the policy, that policy's steps so far, the steps into its phase, and the
 observation values named by --obs (indices into the observation; on pusher 8,9 is the puck's
 centre) before and after the step and where its phase (forward episode or reset attempt) began. An entry is a step whose next state is flagged irreversible
 from a state that was not (the replay stores the task's ground truth as a flag).
+--attempts X,Y (with --obs naming two values) adds the reset attempts by where they began: each
+run of reset steps that continue one another is one attempt, binned by the distance of the named
+values at its first step from the point X,Y (--bin, 0.1), each bin with its attempts and those of
+them that reached S_reset (a step flagged as ending there); attempts an early abort began are
+counted apart, and before them those begun in an irreversible state (on pusher,
+with --obs 8,9 --attempts 0.45,-0.3: how far the puck was from its start when an attempt began,
+and how often it was brought back). An attempt begun inside S_reset takes no step, and the replay
+does not see it.
 --moves M (with --obs) adds how often what --obs names was moved and how often a move ended in
 an entry, over the stretches of steps between hard resets that begin in env steps [--from,
 --to): the stretches, those in which the named values came more than M (Euclidean) from where
@@ -28,6 +37,7 @@ import os
 import struct
 import sys
 
+TERMINATED, TRUNCATED, IN_RESET_REGION = 1, 1 << 1, 1 << 2
 IRREVERSIBLE, RESET_PHASE, ABORT = 1 << 3, 1 << 4, 1 << 5
 
 
@@ -80,6 +90,56 @@ def load(checkpoint):
     return obs, nobs, flags
 
 
+def attempts(obs, nobs, flags, picks, origin, width):
+    """The reset attempts by the distance of `picks` from `origin` where each began."""
+    by_bin, after_abort, fallen = {}, [0, 0], [0, 0]
+    i, n = 0, len(flags)
+    while i < n:
+        if not flags[i] & RESET_PHASE or flags[i] & ABORT:
+            i += 1
+            continue
+        first, j = i, i
+        # An attempt ends in S_reset or at its time limit; the next may begin from the same state
+        # (an abort refused the forward episode's first action between them).
+        while (
+            j + 1 < n
+            and not flags[j] & (IN_RESET_REGION | TRUNCATED)
+            and flags[j + 1] & RESET_PHASE
+            and not flags[j + 1] & ABORT
+            and list(nobs[j]) == list(obs[j + 1])
+        ):
+            j += 1
+        reached = int(any(flags[k] & IN_RESET_REGION for k in range(first, j + 1)))
+        # What ended the forward episode before it: an abort refuses an action in the state the
+        # attempt begins from, so the forward step into that state was neither cut nor terminal,
+        # or there was none (the episode's first action refused, right after an attempt).
+        b = first - 1
+        leads = b >= 0 and list(nobs[b]) == list(obs[first])
+        aborted = b >= 0 and (
+            (flags[b] & ABORT and list(obs[b]) == list(obs[first]))
+            or (leads and (flags[b] & RESET_PHASE or not flags[b] & (TRUNCATED | TERMINATED)))
+        )
+        if leads and flags[b] & IRREVERSIBLE:
+            fallen[0] += 1
+            fallen[1] += reached
+        elif aborted:
+            after_abort[0] += 1
+            after_abort[1] += reached
+        else:
+            d = sum((obs[first][p] - o) ** 2 for p, o in zip(picks, origin)) ** 0.5
+            cell = by_bin.setdefault(round(int(d / width) * width, 6), [0, 0])
+            cell[0] += 1
+            cell[1] += reached
+        i = j + 1
+    return {
+        "origin": origin,
+        "bin": width,
+        "by_distance": {f"{b:g}": {"attempts": c[0], "reached": c[1]} for b, c in sorted(by_bin.items())},
+        "after_abort": {"attempts": after_abort[0], "reached": after_abort[1]},
+        "irreversible": {"attempts": fallen[0], "reached": fallen[1]},
+    }
+
+
 def main(argv):
     if not argv or argv[0] in ("-h", "--help"):
         print(__doc__.strip())
@@ -96,6 +156,12 @@ def main(argv):
         moves = float(rest[rest.index("--moves") + 1]) if "--moves" in rest else None
         if moves is not None and not (moves > 0 and picks):
             raise ValueError("--moves needs a distance > 0 and --obs naming what moves")
+        origin = [float(x) for x in rest[rest.index("--attempts") + 1].split(",")] if "--attempts" in rest else None
+        if origin is not None and len(origin) != len(picks):
+            raise ValueError("--attempts takes a point with as many values as --obs names")
+        width = float(rest[rest.index("--bin") + 1]) if "--bin" in rest else 0.1
+        if not width > 0:
+            raise ValueError("--bin must be positive")
         lo = int(rest[rest.index("--from") + 1]) if "--from" in rest else 0
         hi = int(rest[rest.index("--to") + 1]) if "--to" in rest else None
     except (IndexError, ValueError) as e:
@@ -181,6 +247,8 @@ def main(argv):
             "stretches_moved_entered": len(fell),
             "steps_from_move_to_entry": sorted(t[3] - t[2] for t in fell),
         }
+    if origin is not None:
+        summary["attempts"] = attempts(obs, nobs, flags, picks, origin, width)
     print(json.dumps(summary))
     if listing:
         for e in entries:

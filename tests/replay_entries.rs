@@ -97,6 +97,45 @@ fn the_replay_tells_the_same_irreversible_entries_as_the_run() {
     assert_eq!(out.status.code(), Some(2));
     assert!(stderr(&out).contains("--moves"), "{}", stderr(&out));
 
+    // The reset attempts by the robot's distance from its start (x only, in metre bins): every
+    // attempt the replay sees is one the run counted, and those begun in the pit are told apart.
+    let out = script(&[d, "--obs", "0", "--attempts", "13.7", "--bin", "1"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let a = serde_json::from_str::<Value>(stdout(&out).lines().next().unwrap()).unwrap()["attempts"].clone();
+    let (fallen, aborted) = (&a["irreversible"], &a["after_abort"]);
+    let count = |v: &Value, k: &str| v[k].as_u64().unwrap_or_else(|| panic!("{k} in {a}"));
+    let mut seen = (
+        count(fallen, "attempts") + count(aborted, "attempts"),
+        count(fallen, "reached") + count(aborted, "reached"),
+    );
+    assert!(
+        count(fallen, "attempts") >= 1,
+        "the robot falls in every forward episode: {a}"
+    );
+    assert_eq!(
+        Some(count(fallen, "attempts")),
+        s["reset_success_by_origin"]["irreversible"][0].as_u64(),
+        "{a}"
+    );
+    for (bin, cell) in a["by_distance"].as_object().unwrap() {
+        assert!(
+            bin.parse::<f64>().unwrap() < 1.0,
+            "an attempt begun past the edge: {a}"
+        );
+        seen.0 += cell["attempts"].as_u64().unwrap();
+        seen.1 += cell["reached"].as_u64().unwrap();
+    }
+    let counted: u64 = (s["reset_success_by_origin"].as_object().unwrap().values())
+        .map(|v| v[0].as_u64().unwrap())
+        .sum();
+    assert!(
+        seen.0 >= 1 && seen.0 <= counted && seen.1 <= seen.0,
+        "{a} against {counted} attempts"
+    );
+    let out = script(&[d, "--obs", "0", "--attempts", "13.7,0"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(stderr(&out).contains("--attempts"), "{}", stderr(&out));
+
     let out = script(&[dir.join("no-such").to_str().unwrap()]);
     assert_eq!(out.status.code(), Some(2), "{}", stdout(&out));
     assert!(stderr(&out).contains("replay-header.bin"), "{}", stderr(&out));
