@@ -128,9 +128,10 @@ fn budget(c: &CellRuns) -> u64 {
 /// A ratio and its interval; `seeds` the seeds behind it where fewer than the cells' (runs that
 /// predate a column).
 fn ratio_text(r: Option<MedianRatio>, seeds: Option<(usize, usize)>) -> String {
+    // Three decimals: a ratio of 0.895 must not read as a target of 0.9 met.
     let x = |v: f64| {
         if v.is_finite() {
-            format!("{v:.2}")
+            format!("{v:.3}")
         } else {
             "∞".into()
         }
@@ -335,7 +336,7 @@ mod tests {
             .lines()
             .find(|l| l.starts_with("| cliff_cheetah | LNT | 3 against 3 |"))
             .expect(&both);
-        assert!(row.contains(&format!("| {eval:.2}× (")), "{row}");
+        assert!(row.contains(&format!("| {eval:.3}× (")), "{row}");
         assert_eq!(row.matches('×').count(), 3, "{row}");
         assert!(
             row.ends_with("| - |"),
