@@ -1,16 +1,8 @@
 //! `train --config FILE`: a run repeated from its own `config.toml`, flags winning over the
 //! file, and bad files refused by name.
 
-use lnt_tests::{bin, inline_summary, refused, run, scratch, stderr, summary};
+use lnt_tests::{bin, inline_summary, refused, run, scratch, stderr, timeless_summary};
 use std::path::Path;
-
-fn timeless(dir: &Path) -> serde_json::Value {
-    let mut s = summary(dir);
-    for timing in ["wall_s", "env_steps_per_s", "updates_per_s", "actor_ipc_fraction"] {
-        s.as_object_mut().unwrap().remove(timing);
-    }
-    s
-}
 
 fn train(args: &[&str]) -> std::process::Output {
     let mut all = vec!["train"];
@@ -30,7 +22,7 @@ fn a_run_repeats_from_its_config_file_and_a_flag_wins_over_the_file() {
     let (f, b) = (file.to_str().unwrap(), scratch("config-b"));
     let out = train(&["--inline", "--config", f, "--run-dir", b.to_str().unwrap()]);
     assert!(out.status.success(), "{}", stderr(&out));
-    assert_eq!(timeless(&b), a, "the file's run, again");
+    assert_eq!(timeless_summary(&b), a, "the file's run, again");
 
     let c = scratch("config-c");
     let flags = [

@@ -97,7 +97,12 @@ pub fn inline_summary(tag: &str, head: &[&str], extra: &[&str]) -> Value {
     args.extend_from_slice(&["--run-dir", dir.to_str().unwrap()]);
     let out = run(&bin("lnt-learner"), &args);
     assert!(out.status.success(), "{}", stderr(&out));
-    let mut s = summary(&dir);
+    timeless_summary(&dir)
+}
+
+/// The run's `summary.json` without the timings (which differ between two runs).
+pub fn timeless_summary(dir: &Path) -> Value {
+    let mut s = summary(dir);
     for timing in ["wall_s", "env_steps_per_s", "updates_per_s", "actor_ipc_fraction"] {
         s.as_object_mut().unwrap().remove(timing);
     }
