@@ -72,20 +72,30 @@ fn bad_config_files_are_refused_by_name() {
             &["--config", name],
         );
     }
-    let pusher = dir.join("pusher.toml");
-    std::fs::write(&pusher, "[run]\nenv = \"pusher\"\n").unwrap();
+    // A flag that chooses other defaults than the file's.
+    let clashes = [
+        (
+            "[run]\nenv = \"pusher\"\n",
+            ["--env", "cliff_walker"],
+            ["differs", "pusher"],
+        ),
+        (
+            "[lnt]\nmode = \"lnt\"\n",
+            ["--mode", "status-quo"],
+            ["--mode", "lnt.mode"],
+        ),
+    ];
+    for (i, (text, flag, names)) in clashes.iter().enumerate() {
+        let f = dir.join(format!("clash{i}.toml"));
+        std::fs::write(&f, text).unwrap();
+        let f = f.to_str().unwrap();
+        refused(
+            &train(&["--inline", "--config", f, flag[0], flag[1], "--run-dir", d]),
+            names,
+        );
+    }
+    let pusher = dir.join("clash0.toml");
     let p = pusher.to_str().unwrap();
-    refused(
-        &train(&["--inline", "--config", p, "--env", "cliff_walker", "--run-dir", d]),
-        &["differs", "pusher"],
-    );
-    let lnt = dir.join("lnt.toml");
-    std::fs::write(&lnt, "[lnt]\nmode = \"lnt\"\n").unwrap();
-    let l = lnt.to_str().unwrap();
-    refused(
-        &train(&["--inline", "--config", l, "--mode", "status-quo", "--run-dir", d]),
-        &["--mode", "lnt.mode"],
-    );
     let out = train(&["--resume", "--config", p, "--run-dir", d]);
     assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
     assert!(!Path::new(d).join("summary.json").exists(), "nothing was run");

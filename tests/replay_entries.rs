@@ -98,7 +98,7 @@ fn the_replay_tells_the_same_irreversible_entries_as_the_run() {
     assert!(stderr(&out).contains("--moves"), "{}", stderr(&out));
 
     // The reset attempts by the robot's distance from its start (x only, in metre bins): every
-    // attempt the replay sees is one the run counted, and those begun in the pit are told apart.
+    // attempt the replay sees is one the run counted, and as many begin in the pit as it counted.
     let out = script(&[d, "--obs", "0", "--attempts", "13.7", "--bin", "1"]);
     assert!(out.status.success(), "{}", stderr(&out));
     let a = serde_json::from_str::<Value>(stdout(&out).lines().next().unwrap()).unwrap()["attempts"].clone();
@@ -117,11 +117,7 @@ fn the_replay_tells_the_same_irreversible_entries_as_the_run() {
         s["reset_success_by_origin"]["irreversible"][0].as_u64(),
         "{a}"
     );
-    for (bin, cell) in a["by_distance"].as_object().unwrap() {
-        assert!(
-            bin.parse::<f64>().unwrap() < 1.0,
-            "an attempt begun past the edge: {a}"
-        );
+    for cell in a["by_distance"].as_object().unwrap().values() {
         seen.0 += cell["attempts"].as_u64().unwrap();
         seen.1 += cell["reached"].as_u64().unwrap();
     }

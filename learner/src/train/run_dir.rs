@@ -91,12 +91,12 @@ pub fn resolve_named(args: &Args, name: &str) -> Result<TrainConfig, Failure> {
     // The task, the protocol and the preset choose the defaults a file's settings were resolved
     // from: a file of one with a flag of another would mix the two.
     let choices = [
-        ("--env", "run.env", args.env.clone(), file.env.clone()),
+        ("--env", "run.env", args.env.clone(), file.flags.env.clone()),
         (
             "--mode",
             "lnt.mode",
             args.mode.map(|m| m.to_string()),
-            file.mode.map(|m| m.to_string()),
+            file.flags.mode.map(|m| m.to_string()),
         ),
         (
             "--preset",
@@ -115,19 +115,20 @@ pub fn resolve_named(args: &Args, name: &str) -> Result<TrainConfig, Failure> {
         }
     }
     let overrides = Overrides {
-        env: args.env.clone().or(file.env.clone()),
-        mode: args.mode.or(file.mode),
-        actors: args.actors.or(file.actors),
-        steps: steps.or(file.steps),
-        seed: args.seed.or(file.seed),
+        env: args.env.clone(),
+        mode: args.mode,
+        actors: args.actors,
+        steps,
+        seed: args.seed,
         q_min: args.q_min,
         ensemble: args.ensemble,
         abort_rule: args.abort_rule,
         reset_attempts: args.reset_attempts,
         inline: args.inline,
         manual_resets: args.manual_resets,
-        gym_hooks: args.gym_hooks.clone().or(file.gym_hooks.clone()),
-    };
+        gym_hooks: args.gym_hooks.clone(),
+    }
+    .or(&file.flags);
     // The flags the command line gave win over the file's keys for them.
     let flagged = [
         (args.q_min.is_some(), "lnt.q_min"),

@@ -5,27 +5,17 @@
 //! setting, applied before the command line's own `--set`s. A flag given on the command line
 //! wins over the file's key for it.
 
-use super::{ConfigError, Preset};
-use lnt_controller::Mode;
+use super::{ConfigError, Overrides, Preset};
 use std::path::Path;
 
 /// A configuration file, read and split into what stands for flags and the settings.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct ConfigFile {
-    /// `run.env`.
-    pub env: Option<String>,
     /// `run.preset`.
     pub preset: Option<Preset>,
-    /// `run.seed`.
-    pub seed: Option<u64>,
-    /// `run.steps`.
-    pub steps: Option<u64>,
-    /// `run.actors`.
-    pub actors: Option<usize>,
-    /// `lnt.mode`.
-    pub mode: Option<Mode>,
-    /// `task.gym_hooks`.
-    pub gym_hooks: Option<String>,
+    /// What stands for flags: `run.env`, `run.seed`, `run.steps`, `run.actors`, `lnt.mode` and
+    /// `task.gym_hooks` (the other fields stay unset).
+    pub flags: Overrides,
     /// Every other key, as `(SECTION.KEY, VALUE)` with the value in TOML.
     settings: Vec<(String, String)>,
 }
@@ -70,22 +60,22 @@ impl ConfigFile {
                 };
                 match (section.as_str(), key.as_str()) {
                     ("run", k) if LAUNCH_KEYS.contains(&k) => {}
-                    ("run", "env") => file.env = Some(text()?),
+                    ("run", "env") => file.flags.env = Some(text()?),
                     ("run", "preset") => {
                         file.preset = Some(text()?.parse().map_err(|e| err(format!("{name}: {e}")))?)
                     }
-                    ("run", "seed") => file.seed = Some(count()?),
-                    ("run", "steps") => file.steps = Some(count()?),
-                    ("run", "actors") => file.actors = Some(count()? as usize),
+                    ("run", "seed") => file.flags.seed = Some(count()?),
+                    ("run", "steps") => file.flags.steps = Some(count()?),
+                    ("run", "actors") => file.flags.actors = Some(count()? as usize),
                     ("run", k) => {
                         return Err(err(format!(
                             "unknown key run.{k} (the run section holds name, env, preset, seed, actors, steps, inline and manual_resets)"
                         )));
                     }
                     ("lnt", "mode") => {
-                        file.mode = Some(text()?.parse().map_err(|e| err(format!("{name}: {e}")))?)
+                        file.flags.mode = Some(text()?.parse().map_err(|e| err(format!("{name}: {e}")))?)
                     }
-                    ("task", "gym_hooks") => file.gym_hooks = Some(text()?),
+                    ("task", "gym_hooks") => file.flags.gym_hooks = Some(text()?),
                     _ => file.settings.push((name, value.to_string())),
                 }
             }
@@ -106,6 +96,7 @@ impl ConfigFile {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use lnt_controller::Mode;
 
     #[test]
     fn a_file_splits_into_what_stands_for_flags_and_settings() {
@@ -114,12 +105,12 @@ mod tests {
              [lnt]\nmode = \"status-quo\"\nq_min = 20.0\n[reset]\ntau = 0.01\n[reset.noise]\nkind = \"ou\"\nsigma = 0.3\n",
         )
         .unwrap();
-        assert_eq!(f.env.as_deref(), Some("cliff_cheetah"));
+        assert_eq!(f.flags.env.as_deref(), Some("cliff_cheetah"));
         assert_eq!(
-            (f.preset, f.seed, f.actors, f.steps),
+            (f.preset, f.flags.seed, f.flags.actors, f.flags.steps),
             (Some(Preset::Paper), Some(7), Some(2), Some(1000))
         );
-        assert_eq!(f.mode, Some(Mode::StatusQuo));
+        assert_eq!(f.flags.mode, Some(Mode::StatusQuo));
         let all = f.settings_without(&[]);
         assert!(all.contains(&"lnt.q_min=20.0".to_string()), "{all:?}");
         assert!(all.contains(&"reset.tau=0.01".to_string()), "{all:?}");

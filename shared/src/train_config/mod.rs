@@ -118,6 +118,27 @@ pub struct Overrides {
     pub gym_hooks: Option<String>,
 }
 
+impl Overrides {
+    /// These overrides, each one left unset taken from `fallback` (the switches set in either).
+    pub fn or(self, fallback: &Overrides) -> Overrides {
+        let f = fallback.clone();
+        Overrides {
+            env: self.env.or(f.env),
+            mode: self.mode.or(f.mode),
+            actors: self.actors.or(f.actors),
+            steps: self.steps.or(f.steps),
+            seed: self.seed.or(f.seed),
+            q_min: self.q_min.or(f.q_min),
+            ensemble: self.ensemble.or(f.ensemble),
+            abort_rule: self.abort_rule.or(f.abort_rule),
+            reset_attempts: self.reset_attempts.or(f.reset_attempts),
+            inline: self.inline || f.inline,
+            manual_resets: self.manual_resets || f.manual_resets,
+            gym_hooks: self.gym_hooks.or(f.gym_hooks),
+        }
+    }
+}
+
 /// A hooks module as the actors will load it: a `.py` path made absolute (they may start in
 /// another directory), checked to exist; a module name as it is.
 fn absolute_module(hooks: &str) -> Result<String, String> {
