@@ -6,6 +6,7 @@ policy's own step clock, and the steps each policy spent in irreversible states.
     deploy/replay_entries.py RUN_DIR [--every STEPS] [--list] [--obs I,J,...]
                              [--moves M [--from STEP] [--to STEP]]
                              [--attempts X,Y [--bin D]]
+                             [--pushes FX,FY:RX,RY [--share S] [--far D]]
 
 --every sets the width of the clock's bins (10000 env steps). --list adds one JSON line per
 entry: its env step, the policy, that policy's steps so far, the steps into its phase, and the
@@ -20,6 +21,13 @@ counted apart, and before them those begun in an irreversible state (on pusher,
 with --obs 8,9 --attempts 0.45,-0.3: how far the puck was from its start when an attempt began,
 and how often it was brought back). An attempt begun inside S_reset takes no step, and the replay
 does not see it.
+--pushes FX,FY:RX,RY (with --obs naming two values) adds how soon each policy learned to move
+them toward its target (the forward policy's FX,FY, the reset policy's RX,RY): per bin of the
+policy's own steps (--every), its forward episodes that ran to their end, or its reset attempts
+begun neither after an abort nor in an irreversible state, that began at least --far (0.2) from
+the target, and those of them that came --share (0.4) of the way to it; and the first bin of at
+least ten of them in which most did (on pusher, with --obs 8,9 --pushes 0.45,0.3:0.45,-0.3: when
+the forward policy learned to push the puck toward the goal, and the reset policy to push it back).
 --moves M (with --obs) adds how often what --obs names was moved and how often a move ended in
 an entry, over the stretches of steps between hard resets that begin in env steps [--from,
 --to): the stretches, those in which the named values came more than M (Euclidean) from where
@@ -90,47 +98,70 @@ def load(checkpoint):
     return obs, nobs, flags
 
 
-def attempts(obs, nobs, flags, picks, origin, width):
-    """The reset attempts by the distance of `picks` from `origin` where each began."""
-    by_bin, after_abort, fallen = {}, [0, 0], [0, 0]
+def phases(obs, nobs, flags, reset):
+    """The forward episodes (`reset` false) or reset attempts (true) in the replay, as (first, last)
+    record indices: runs of records of that phase, abort records aside, each continuing the one
+    before, up to a step that ends it (a forward episode at its time limit or a terminal, a reset
+    attempt in S_reset or at its time limit). The next may begin from the same state (an abort
+    refused the forward episode's first action between two attempts)."""
+    ends = IN_RESET_REGION | TRUNCATED if reset else TRUNCATED | TERMINATED
     i, n = 0, len(flags)
     while i < n:
-        if not flags[i] & RESET_PHASE or flags[i] & ABORT:
+        if bool(flags[i] & RESET_PHASE) != reset or flags[i] & ABORT:
             i += 1
             continue
-        first, j = i, i
-        # An attempt ends in S_reset or at its time limit; the next may begin from the same state
-        # (an abort refused the forward episode's first action between them).
+        j = i
         while (
             j + 1 < n
-            and not flags[j] & (IN_RESET_REGION | TRUNCATED)
-            and flags[j + 1] & RESET_PHASE
+            and not flags[j] & ends
+            and bool(flags[j + 1] & RESET_PHASE) == reset
             and not flags[j + 1] & ABORT
             and list(nobs[j]) == list(obs[j + 1])
         ):
             j += 1
-        reached = int(any(flags[k] & IN_RESET_REGION for k in range(first, j + 1)))
-        # What ended the forward episode before it: an abort refuses an action in the state the
-        # attempt begins from, so the forward step into that state was neither cut nor terminal,
-        # or there was none (the episode's first action refused, right after an attempt).
-        b = first - 1
-        leads = b >= 0 and list(nobs[b]) == list(obs[first])
-        aborted = b >= 0 and (
-            (flags[b] & ABORT and list(obs[b]) == list(obs[first]))
-            or (leads and (flags[b] & RESET_PHASE or not flags[b] & (TRUNCATED | TERMINATED)))
-        )
-        if leads and flags[b] & IRREVERSIBLE:
+        yield i, j
+        i = j + 1
+
+
+def began(obs, nobs, flags, first):
+    """What came before the reset attempt at `first`: "irreversible" (the step into its state
+    entered an irreversible state), "abort" (an early abort ended the forward episode) or None."""
+    # An abort refuses an action in the state the attempt begins from, so the forward step into
+    # that state was neither cut nor terminal, or there was none (the episode's first action
+    # refused, right after an attempt).
+    b = first - 1
+    leads = b >= 0 and list(nobs[b]) == list(obs[first])
+    if leads and flags[b] & IRREVERSIBLE:
+        return "irreversible"
+    if b >= 0 and (
+        (flags[b] & ABORT and list(obs[b]) == list(obs[first]))
+        or (leads and (flags[b] & RESET_PHASE or not flags[b] & (TRUNCATED | TERMINATED)))
+    ):
+        return "abort"
+    return None
+
+
+def distance(values, picks, point):
+    return sum((values[p] - o) ** 2 for p, o in zip(picks, point)) ** 0.5
+
+
+def attempts(obs, nobs, flags, picks, origin, width):
+    """The reset attempts by the distance of `picks` from `origin` where each began."""
+    by_bin, after_abort, fallen = {}, [0, 0], [0, 0]
+    for first, last in phases(obs, nobs, flags, reset=True):
+        reached = int(any(flags[k] & IN_RESET_REGION for k in range(first, last + 1)))
+        before = began(obs, nobs, flags, first)
+        if before == "irreversible":
             fallen[0] += 1
             fallen[1] += reached
-        elif aborted:
+        elif before == "abort":
             after_abort[0] += 1
             after_abort[1] += reached
         else:
-            d = sum((obs[first][p] - o) ** 2 for p, o in zip(picks, origin)) ** 0.5
+            d = distance(obs[first], picks, origin)
             cell = by_bin.setdefault(round(int(d / width) * width, 6), [0, 0])
             cell[0] += 1
             cell[1] += reached
-        i = j + 1
     return {
         "origin": origin,
         "bin": width,
@@ -138,6 +169,44 @@ def attempts(obs, nobs, flags, picks, origin, width):
         "after_abort": {"attempts": after_abort[0], "reached": after_abort[1]},
         "irreversible": {"attempts": fallen[0], "reached": fallen[1]},
     }
+
+
+def pushes(obs, nobs, flags, picks, targets, share, far, every):
+    """How soon each policy learned to move what `picks` names toward its target: the forward
+    episodes that ran to their end (toward `targets[0]`) and the reset attempts begun neither
+    after an abort nor in an irreversible state (toward `targets[1]`), each begun at least `far`
+    from its target, binned by the policy's own steps before it began (`every` wide); "pushed"
+    are those that came within (1 - `share`) of the distance they began at, in a state that was
+    not irreversible."""
+    # A policy's own steps before each record: the records of its phase, abort records aside.
+    own_steps = {False: [0], True: [0]}
+    for fl in flags:
+        mine = not fl & ABORT
+        for reset in (False, True):
+            own_steps[reset].append(own_steps[reset][-1] + int(mine and bool(fl & RESET_PHASE) == reset))
+    out = {}
+    for name, target, reset in (("forward", targets[0], False), ("reset", targets[1], True)):
+        by_bin = {}
+        for first, last in phases(obs, nobs, flags, reset):
+            own = own_steps[reset][first]
+            d0 = distance(obs[first], picks, target)
+            full = reset or flags[last] & (TRUNCATED | TERMINATED)
+            if d0 < far or not full or (reset and began(obs, nobs, flags, first)):
+                continue
+            near = min(
+                (distance(nobs[k], picks, target) for k in range(first, last + 1) if not flags[k] & IRREVERSIBLE),
+                default=d0,
+            )
+            cell = by_bin.setdefault(own // every * every, [0, 0])
+            cell[0] += 1
+            cell[1] += int(near <= (1 - share) * d0)
+        most = next((b for b, c in sorted(by_bin.items()) if c[0] >= 10 and 2 * c[1] > c[0]), None)
+        out[name] = {
+            "target": target,
+            "by_own_step": {str(b): {"phases": c[0], "pushed": c[1]} for b, c in sorted(by_bin.items())},
+            "most_pushed_from": most,
+        }
+    return {"share": share, "far": far, "every": every, **out}
 
 
 def main(argv):
@@ -162,6 +231,17 @@ def main(argv):
         width = float(rest[rest.index("--bin") + 1]) if "--bin" in rest else 0.1
         if not width > 0:
             raise ValueError("--bin must be positive")
+        targets = None
+        if "--pushes" in rest:
+            targets = [[float(x) for x in t.split(",")] for t in rest[rest.index("--pushes") + 1].split(":")]
+            if len(targets) != 2 or any(len(t) != len(picks) for t in targets):
+                raise ValueError("--pushes takes two points FORWARD:RESET, each with as many values as --obs names")
+        share = float(rest[rest.index("--share") + 1]) if "--share" in rest else 0.4
+        if not 0 < share <= 1:
+            raise ValueError("--share must lie in (0, 1]")
+        far = float(rest[rest.index("--far") + 1]) if "--far" in rest else 0.2
+        if not far > 0:
+            raise ValueError("--far must be positive")
         lo = int(rest[rest.index("--from") + 1]) if "--from" in rest else 0
         hi = int(rest[rest.index("--to") + 1]) if "--to" in rest else None
     except (IndexError, ValueError) as e:
@@ -249,6 +329,8 @@ def main(argv):
         }
     if origin is not None:
         summary["attempts"] = attempts(obs, nobs, flags, picks, origin, width)
+    if targets is not None:
+        summary["pushes"] = pushes(obs, nobs, flags, picks, targets, share, far, every)
     print(json.dumps(summary))
     if listing:
         for e in entries:

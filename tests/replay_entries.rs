@@ -132,6 +132,48 @@ fn the_replay_tells_the_same_irreversible_entries_as_the_run() {
     assert_eq!(out.status.code(), Some(2));
     assert!(stderr(&out).contains("--attempts"), "{}", stderr(&out));
 
+    // How soon each policy moved the robot toward its target (forward: on to 15 m, reset: back
+    // to its start): every phase counted is one the run made, none pushed more than counted.
+    let pushes = |extra: &[&str]| -> Value {
+        let mut args = vec![d, "--obs", "0", "--pushes", "15:13.7", "--every", "500"];
+        args.extend_from_slice(extra);
+        let out = script(&args);
+        assert!(out.status.success(), "{}", stderr(&out));
+        serde_json::from_str::<Value>(stdout(&out).lines().next().unwrap()).unwrap()["pushes"].clone()
+    };
+    let p = pushes(&[]);
+    let totals = |p: &Value, who: &str| -> (u64, u64) {
+        let bins = p[who]["by_own_step"]
+            .as_object()
+            .unwrap_or_else(|| panic!("{who} in {p}"));
+        bins.iter().fold((0, 0), |(n, k), (b, c)| {
+            let (phases, pushed) = (c["phases"].as_u64().unwrap(), c["pushed"].as_u64().unwrap());
+            assert!(pushed <= phases, "{p}");
+            assert_eq!(b.parse::<u64>().unwrap() % 500, 0, "bins of --every: {p}");
+            (n + phases, k + pushed)
+        })
+    };
+    let (forward, reset) = (totals(&p, "forward"), totals(&p, "reset"));
+    assert!(forward.0 >= 1, "the forward episodes begin 1.3 m from 15 m: {p}");
+    // Cliff cheetah's episodes end only at their time limit: those that ran to it are at most
+    // the forward steps over its length, the status quo's hard resets for them.
+    assert!(forward.0 <= s["status_quo_hard_resets"].as_u64().unwrap(), "{p}");
+    assert!(reset.0 <= seen.0, "{p}");
+    // Nothing begins a billion metres away; nothing comes all the way to the target.
+    assert_eq!(totals(&pushes(&["--far", "1e9"]), "forward"), (0, 0));
+    assert_eq!(totals(&pushes(&["--share", "1"]), "forward").1, 0);
+    for bad in [
+        &["--pushes", "15"][..],
+        &["--pushes", "15,1:13.7"],
+        &["--pushes", "15:13.7", "--share", "0"],
+    ] {
+        let mut args = vec![d, "--obs", "0"];
+        args.extend_from_slice(bad);
+        let out = script(&args);
+        assert_eq!(out.status.code(), Some(2), "{bad:?}");
+        assert!(stderr(&out).contains(bad[bad.len() - 2]), "{}", stderr(&out));
+    }
+
     let out = script(&[dir.join("no-such").to_str().unwrap()]);
     assert_eq!(out.status.code(), Some(2), "{}", stdout(&out));
     assert!(stderr(&out).contains("replay-header.bin"), "{}", stderr(&out));

@@ -335,5 +335,31 @@ pub fn pusher_check_studies() -> Vec<Experiment> {
             },
             ..study()
         },
+        Experiment {
+            name: "study-pusher-updates",
+            title: "Pusher at twice the updates per env step (learner.updates_per_step 1 against the quick preset's 0.5), LNT at its default fall check and the status quo alike",
+            claim: "At 60k env steps each of pusher's two pushing skills gets about half the budget, and each learner (the forward agent pushing the puck to the goal, the reset agent pushing it back) began to push in most of its tries only after 15-35k steps of its own (the status quo's forward agent after 20-35k): at fig6's seeds 10-14 LNT's forward policy never learned to push at two seeds, and its reset policy learned to push back at three. Whether twice the updates, for both agents and for the status quo too, brings both skills in sooner, so that LNT's hard resets fall by resets that work and its reward nears the status quo's at the same updates.",
+            seeds: 5,
+            cells: {
+                let twice = ["--set", "learner.updates_per_step=1"];
+                vec![
+                    cell("pusher", "the default", None, &fig6_lnt),
+                    cell(
+                        "pusher",
+                        "updates per step 1",
+                        None,
+                        &[&fig6_lnt[..], &twice].concat(),
+                    ),
+                    status_quo("pusher"),
+                    cell(
+                        "pusher",
+                        "status quo updates per step 1",
+                        None,
+                        &[&["--mode", "status-quo"][..], &twice].concat(),
+                    ),
+                ]
+            },
+            ..study()
+        },
     ]
 }

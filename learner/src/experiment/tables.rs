@@ -142,8 +142,50 @@ fn ratio_text(r: Option<MedianRatio>, seeds: Option<(usize, usize)>) -> String {
     })
 }
 
-/// Each arm against the status quo of its task, where the experiment has exactly one status-quo
-/// cell there and it ran the arm's env steps: the ratio of the medians of the final eval, the
+/// The status-quo cell an arm is set against: its task's only one, or of several the one whose
+/// flags besides `--mode` are most of the arm's own (a status quo at `--set
+/// learner.updates_per_step=1` for the arms at that setting); none where that is not one cell.
+fn status_quo_of<'a, 'c>(arm: &CellRuns<'c>, cells: &'a [CellRuns<'c>]) -> Option<&'a CellRuns<'c>> {
+    // A cell's flags as (flag, value) pairs, the mode aside.
+    fn settings(flags: &[String]) -> Vec<(&str, &str)> {
+        let mut out = Vec::new();
+        let mut it = flags.iter().map(String::as_str).peekable();
+        while let Some(f) = it.next() {
+            let value = it.next_if(|v| !v.starts_with("--")).unwrap_or("");
+            if f != "--mode" {
+                out.push((f, value));
+            }
+        }
+        out
+    }
+    let own = settings(&arm.cell.flags);
+    let quos: Vec<&CellRuns> = cells
+        .iter()
+        .filter(|q| q.cell.is_status_quo() && q.cell.task == arm.cell.task)
+        .collect();
+    if let [only] = quos[..] {
+        return Some(only);
+    }
+    let shared: Vec<(usize, &CellRuns)> = quos
+        .into_iter()
+        .filter_map(|q| {
+            let theirs = settings(&q.cell.flags);
+            theirs
+                .iter()
+                .all(|s| own.contains(s))
+                .then_some((theirs.len(), q))
+        })
+        .collect();
+    let most = shared.iter().map(|(n, _)| *n).max()?;
+    let mut best = shared.into_iter().filter(|(n, _)| *n == most);
+    match (best.next(), best.next()) {
+        (Some((_, q)), None) => Some(q),
+        _ => None,
+    }
+}
+
+/// Each arm against the status quo of its task (`status_quo_of`), where it ran the arm's env
+/// steps: the ratio of the medians of the final eval, the
 /// hard resets, the irreversible entries and the eval before an irreversible state, with their
 /// bootstrap intervals.
 fn status_quo_table(t: &mut String, cells: &[CellRuns]) {
@@ -158,10 +200,7 @@ fn status_quo_table(t: &mut String, cells: &[CellRuns]) {
     ];
     let mut rows = String::new();
     for c in cells.iter().filter(|c| !c.cell.is_status_quo()) {
-        let mut quo = cells
-            .iter()
-            .filter(|q| q.cell.is_status_quo() && q.cell.task == c.cell.task);
-        let (Some(q), None) = (quo.next(), quo.next()) else {
+        let Some(q) = status_quo_of(c, cells) else {
             continue;
         };
         // Only at the same budget: a status quo of other env steps says nothing of the arm.
@@ -350,6 +389,36 @@ mod tests {
             }
         }
         assert!(!section(&fig6, &[cell(lnt, &runs[0]), cell(quo, &longer)], "f.png").contains(heading));
+        // Of two status quos, each arm is set against the one of its own settings.
+        let twice = |c: &super::super::catalog::Cell| {
+            let mut c = c.clone();
+            c.arm = format!("{} twice", c.arm);
+            c.flags
+                .extend(["--set".into(), "learner.updates_per_step=1".into()]);
+            c
+        };
+        let (lnt2, quo2) = (twice(lnt), twice(quo));
+        let four = section(
+            &fig6,
+            &[
+                cell(lnt, &runs[0]),
+                cell(quo, &runs[1]),
+                cell(&lnt2, &runs[0]),
+                cell(&quo2, &runs[0]),
+            ],
+            "f.png",
+        );
+        let row = |arm: &str| {
+            four.lines()
+                .find(|l| l.starts_with(&format!("| cliff_cheetah | {arm} | 3 against 3 |")))
+                .unwrap_or_else(|| panic!("{arm}: {four}"))
+                .to_string()
+        };
+        assert!(row("LNT").contains(&format!("| {eval:.3}× (")), "{four}");
+        assert!(
+            row("LNT twice").contains("| 1.000× ("),
+            "against its own runs: {four}"
+        );
         // Without the task's status quo there is nothing to set an arm against.
         assert!(!section(&fig6, &[cell(lnt, &runs[0])], "f.png").contains(heading));
     }
