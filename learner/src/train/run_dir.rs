@@ -114,7 +114,7 @@ pub fn resolve_named(args: &Args, name: &str) -> Result<TrainConfig, Failure> {
             )));
         }
     }
-    let overrides = Overrides {
+    let flagged = Overrides {
         env: args.env.clone(),
         mode: args.mode,
         actors: args.actors,
@@ -127,16 +127,10 @@ pub fn resolve_named(args: &Args, name: &str) -> Result<TrainConfig, Failure> {
         inline: args.inline,
         manual_resets: args.manual_resets,
         gym_hooks: args.gym_hooks.clone(),
-    }
-    .or(&file.flags);
+    };
     // The flags the command line gave win over the file's keys for them.
-    let flagged = [
-        (args.q_min.is_some(), "lnt.q_min"),
-        (args.ensemble.is_some(), "reset.critics"),
-        (args.abort_rule.is_some(), "lnt.abort_rule"),
-        (args.reset_attempts.is_some(), "lnt.reset_attempts"),
-    ];
-    let given: Vec<&str> = flagged.iter().filter(|(g, _)| *g).map(|(_, k)| *k).collect();
+    let given = flagged.setting_keys();
+    let overrides = flagged.or(&file.flags);
     let preset = args.preset.or(file.preset).unwrap_or(Preset::Quick);
     let resolved = TrainConfig::resolve(preset, &overrides, name)?;
     let from_file = match &args.config {

@@ -137,6 +137,20 @@ impl Overrides {
             gym_hooks: self.gym_hooks.or(f.gym_hooks),
         }
     }
+
+    /// The config keys of the settings these overrides give (`q_min` is `lnt.q_min`, …): where a
+    /// config file holds them too, the overrides win ([`TrainConfig::resolve`] applies them).
+    pub fn setting_keys(&self) -> Vec<&'static str> {
+        [
+            (self.q_min.is_some(), "lnt.q_min"),
+            (self.ensemble.is_some(), "reset.critics"),
+            (self.abort_rule.is_some(), "lnt.abort_rule"),
+            (self.reset_attempts.is_some(), "lnt.reset_attempts"),
+        ]
+        .into_iter()
+        .filter_map(|(given, key)| given.then_some(key))
+        .collect()
+    }
 }
 
 /// A hooks module as the actors will load it: a `.py` path made absolute (they may start in

@@ -413,3 +413,32 @@ fn pushers_quick_lnt_runs_check_with_fall_critics_and_turning_the_check_off_give
         assert_eq!(plain.lnt.reset_refusal, ResetRefusal::HardReset, "{switch}");
     }
 }
+
+#[test]
+fn the_keys_of_the_setting_flags_are_where_resolve_puts_their_values() {
+    let o = Overrides {
+        q_min: Some(17.5),
+        ensemble: Some(3),
+        abort_rule: Some(AbortRule::Mean),
+        reset_attempts: Some(6),
+        ..Overrides::default()
+    };
+    let c = TrainConfig::resolve(Preset::Quick, &o, "t").unwrap();
+    let table: toml::Table = toml::from_str(&c.to_toml()).unwrap();
+    let keys = o.setting_keys();
+    assert_eq!(keys.len(), 4, "{keys:?}");
+    let values: Vec<String> = keys
+        .iter()
+        .map(|k| {
+            let (section, key) = k.split_once('.').unwrap();
+            table[section][key].to_string()
+        })
+        .collect();
+    assert_eq!(values, ["17.5", "3", "\"mean\"", "6"], "{keys:?}");
+    assert!(Overrides::default().setting_keys().is_empty());
+    let seed_only = Overrides {
+        seed: Some(4),
+        ..Overrides::default()
+    };
+    assert!(seed_only.setting_keys().is_empty(), "a seed is no setting");
+}
