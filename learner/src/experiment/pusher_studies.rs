@@ -361,5 +361,24 @@ pub fn pusher_check_studies() -> Vec<Experiment> {
             },
             ..study()
         },
+        Experiment {
+            name: "study-abort-grace",
+            title: "Pusher's check of the forward actions from 10k and 20k env steps (lnt.abort_grace_steps) instead of the start, at the default fall check otherwise",
+            claim: "At pusher's default fall check the forward episodes collapse to 0-20 steps from about 7k to 20-25k env steps, each ended by an early abort, mostly the fall critics', while the status quo's forward policy spends those steps learning to push (after 25-35k of its own steps at every seed); at 60k LNT's forward policy learned to push at three seeds of seven, its reward elsewhere the tip held at the puck, and its reset policy learned to push the puck back only where the forward policy had pushed it away. Whether a check of the forward actions that starts later, once the critics have learned from more steps, lets the forward policy learn to push, and the reset policy after it, for a reward nearer the status quo's and fewer hard resets, at the cost of the forward policy's own falls before the check starts.",
+            seeds: 5,
+            cells: ["10000", "20000"]
+                .into_iter()
+                .map(|grace| {
+                    let set = format!("lnt.abort_grace_steps={grace}");
+                    let flags = [&fig6_lnt[..], &["--set", &set]].concat();
+                    cell("pusher", &format!("check from {}k", &grace[..2]), None, &flags)
+                })
+                .chain([
+                    cell("pusher", "check from the start", None, &fig6_lnt),
+                    status_quo("pusher"),
+                ])
+                .collect(),
+            ..study()
+        },
     ]
 }
