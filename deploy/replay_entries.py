@@ -21,12 +21,12 @@ counted apart, and before them those begun in an irreversible state (on pusher,
 with --obs 8,9 --attempts 0.45,-0.3: how far the puck was from its start when an attempt began,
 and how often it was brought back). An attempt begun inside S_reset takes no step, and the replay
 does not see it.
---pushes FX,FY:RX,RY (with --obs naming two values) adds how soon each policy learned to move
-them toward its target (the forward policy's FX,FY, the reset policy's RX,RY): per bin of the
-policy's own steps (--every), its forward episodes that ran to their end, or its reset attempts
-begun neither after an abort nor in an irreversible state, that began at least --far (0.2) from
-the target, and those of them that came --share (0.4) of the way to it; and the first bin of at
-least ten of them in which most did (on pusher, with --obs 8,9 --pushes 0.45,0.3:0.45,-0.3: when
+--pushes FX,FY:RX,RY (with --obs naming as many values as each target has) adds how soon each
+policy learned to move them toward its target (the forward policy's FX,FY, the reset policy's
+RX,RY): per bin of the policy's own steps (--every), its forward episodes that ran to their end,
+or its reset attempts begun neither after an abort nor in an irreversible state, that began at
+least --far (0.2) from the target, and those of them that came --share (0.4) of the way to it;
+and the first bin of at least ten of them in which most did (on pusher, with --obs 8,9 --pushes 0.45,0.3:0.45,-0.3: when
 the forward policy learned to push the puck toward the goal, and the reset policy to push it back).
 --moves M (with --obs) adds how often what --obs names was moved and how often a move ended in
 an entry, over the stretches of steps between hard resets that begin in env steps [--from,
