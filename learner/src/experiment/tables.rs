@@ -185,9 +185,8 @@ fn status_quo_of<'a, 'c>(arm: &CellRuns<'c>, cells: &'a [CellRuns<'c>]) -> Optio
 }
 
 /// Each arm against the status quo of its task (`status_quo_of`), where it ran the arm's env
-/// steps: the ratio of the medians of the final eval, the
-/// hard resets, the irreversible entries and the eval before an irreversible state, with their
-/// bootstrap intervals.
+/// steps: the ratio of the medians of the final eval, the hard resets, the irreversible entries
+/// and the eval before an irreversible state, with their bootstrap intervals.
 fn status_quo_table(t: &mut String, cells: &[CellRuns]) {
     let values = |c: &CellRuns, f: fn(&crate::train::report::TrainSummary) -> Option<f64>| {
         seed_values(c, |r: &RunResult| r.train().and_then(|(s, _)| f(s)))
