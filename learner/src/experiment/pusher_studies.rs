@@ -380,5 +380,30 @@ pub fn pusher_check_studies() -> Vec<Experiment> {
                 .collect(),
             ..study()
         },
+        Experiment {
+            name: "study-hard-reset-rule",
+            title: "Pusher's reset attempts back to back (lnt.hard_reset_rule = back-to-back: N attempts in a row, then a hard reset) against Algorithm 1's interleaved attempts (a forward episode from wherever a failed attempt stopped before the next), at N = 2 and 4",
+            claim: "At pusher's default (N = 2, interleaved) 27-32% of the forward steps begin where a failed reset attempt left the puck, pushed away, and LNT's forward policy learned to push within its ~30k steps at three seeds of seven; at one attempt, where every forward episode begins after a hard reset or a reset that worked, it learned at five of five. Whether attempts back to back, so that every forward episode begins from the start distribution or S_reset as at N = 1, let the forward policy learn to push as at N = 1 and the reset policy a second try from where its first stopped, for the reward of N = 1 and fewer hard resets than it, and what they cost in hard resets against the interleaved rule, which counts a forward episode between two failed attempts as no hard reset.",
+            seeds: 5,
+            cells: {
+                let rule = |n: &'static str| {
+                    vec![
+                        "--mode",
+                        "lnt",
+                        "--reset-attempts",
+                        n,
+                        "--set",
+                        "lnt.hard_reset_rule=back-to-back",
+                    ]
+                };
+                vec![
+                    cell("pusher", "interleaved N = 2", None, &fig6_lnt),
+                    cell("pusher", "back to back N = 2", None, &rule("2")),
+                    cell("pusher", "back to back N = 4", None, &rule("4")),
+                    status_quo("pusher"),
+                ]
+            },
+            ..study()
+        },
     ]
 }
