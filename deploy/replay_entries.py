@@ -209,6 +209,14 @@ def pushes(obs, nobs, flags, picks, targets, share, far, every):
     return {"share": share, "far": far, "every": every, **out}
 
 
+def numbers(flag, text, kind):
+    """The comma-separated numbers of `flag`'s value, or a ValueError naming the flag."""
+    try:
+        return [kind(x) for x in text.split(",")]
+    except ValueError:
+        raise ValueError(f"{flag} takes comma-separated numbers, not {text!r}") from None
+
+
 def main(argv):
     if not argv or argv[0] in ("-h", "--help"):
         print(__doc__.strip())
@@ -221,11 +229,11 @@ def main(argv):
             if every <= 0:
                 raise ValueError("--every must be positive")
         if "--obs" in rest:
-            picks = [int(x) for x in rest[rest.index("--obs") + 1].split(",")]
+            picks = numbers("--obs", rest[rest.index("--obs") + 1], int)
         moves = float(rest[rest.index("--moves") + 1]) if "--moves" in rest else None
         if moves is not None and not (moves > 0 and picks):
             raise ValueError("--moves needs a distance > 0 and --obs naming what moves")
-        origin = [float(x) for x in rest[rest.index("--attempts") + 1].split(",")] if "--attempts" in rest else None
+        origin = numbers("--attempts", rest[rest.index("--attempts") + 1], float) if "--attempts" in rest else None
         if origin is not None and len(origin) != len(picks):
             raise ValueError("--attempts takes a point with as many values as --obs names")
         width = float(rest[rest.index("--bin") + 1]) if "--bin" in rest else 0.1
@@ -233,7 +241,7 @@ def main(argv):
             raise ValueError("--bin must be positive")
         targets = None
         if "--pushes" in rest:
-            targets = [[float(x) for x in t.split(",")] for t in rest[rest.index("--pushes") + 1].split(":")]
+            targets = [numbers("--pushes", t, float) for t in rest[rest.index("--pushes") + 1].split(":")]
             if len(targets) != 2 or any(len(t) != len(picks) for t in targets):
                 raise ValueError("--pushes takes two points FORWARD:RESET, each with as many values as --obs names")
         share = float(rest[rest.index("--share") + 1]) if "--share" in rest else 0.4

@@ -165,6 +165,7 @@ fn the_replay_tells_the_same_irreversible_entries_as_the_run() {
     for bad in [
         &["--pushes", "15"][..],
         &["--pushes", "15,1:13.7"],
+        &["--pushes", "a:13.7"],
         &["--pushes", "15:13.7", "--share", "0"],
     ] {
         let mut args = vec![d, "--obs", "0"];
