@@ -84,6 +84,11 @@ fn bad_config_files_are_refused_by_name() {
             ["--mode", "status-quo"],
             ["--mode", "lnt.mode"],
         ),
+        (
+            "[run]\npreset = \"paper\"\n",
+            ["--preset", "quick"],
+            ["--preset", "run.preset"],
+        ),
     ];
     for (i, (text, flag, names)) in clashes.iter().enumerate() {
         let f = dir.join(format!("clash{i}.toml"));
