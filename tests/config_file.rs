@@ -1,7 +1,7 @@
 //! `train --config FILE`: a run repeated from its own `config.toml`, flags winning over the
 //! file, and bad files refused by name.
 
-use lnt_tests::{bin, inline_summary, refused, run, scratch, stderr, timeless_summary};
+use lnt_tests::{bin, inline_run, refused, run, scratch, stderr, timeless_summary};
 use std::path::Path;
 
 fn train(args: &[&str]) -> std::process::Output {
@@ -12,12 +12,11 @@ fn train(args: &[&str]) -> std::process::Output {
 
 #[test]
 fn a_run_repeats_from_its_config_file_and_a_flag_wins_over_the_file() {
-    let a = inline_summary(
+    let (a, first) = inline_run(
         "config-a",
         &["--steps", "1500", "--seed", "5"],
         &["--set", "reset.tau=0.01"],
     );
-    let first = std::env::temp_dir().join(format!("lnt-tests-{}-config-a", std::process::id()));
     let file = first.join("config.toml");
     let (f, b) = (file.to_str().unwrap(), scratch("config-b"));
     let out = train(&["--inline", "--config", f, "--run-dir", b.to_str().unwrap()]);

@@ -4,7 +4,9 @@
 //! and do not judge); in process and with actor processes, its checkpoint resumed and evaluated,
 //! and refused where no abort check runs; a check that refuses nothing leaves the run unchanged.
 
-use lnt_tests::{bin, deploy, inline_summary, refused, run, scratch, stderr, stdout, summary, train_args};
+use lnt_tests::{
+    bin, deploy, inline_run, inline_summary, refused, run, scratch, stderr, stdout, summary, train_args,
+};
 use serde_json::Value;
 
 const NEAR_THE_EDGE: &[&str] = &["--env", "cliff_cheetah", "--set", "task.start_x=13.0"];
@@ -12,14 +14,19 @@ const FALL: &[&str] = &["--set", "lnt.fall_check=true", "--set", "lnt.reset_chec
 
 /// An in-process run of `steps` near the edge with `extra`, its summary without the timings.
 fn inline_near_the_edge(tag: &str, steps: &str, extra: &[&str]) -> Value {
+    inline_run_near_the_edge(tag, steps, extra).0
+}
+
+/// [`inline_near_the_edge`] and the run's directory.
+fn inline_run_near_the_edge(tag: &str, steps: &str, extra: &[&str]) -> (Value, lnt_tests::Scratch) {
     let mut head = vec!["--steps", steps, "--seed", "3"];
     head.extend_from_slice(NEAR_THE_EDGE);
-    inline_summary(tag, &head, extra)
+    inline_run(tag, &head, extra)
 }
 
 #[test]
 fn a_fall_checked_run_repeats_refuses_falls_resumes_and_evaluates() {
-    let a = inline_near_the_edge("fall-a", "2000", FALL);
+    let (a, dir) = inline_run_near_the_edge("fall-a", "2000", FALL);
     let b = inline_near_the_edge("fall-b", "2000", FALL);
     assert_eq!(a, b, "the same seed gives the same run");
     let plain = inline_near_the_edge("fall-plain", "2000", &[]);
@@ -32,7 +39,6 @@ fn a_fall_checked_run_repeats_refuses_falls_resumes_and_evaluates() {
         "the fall check let the robot into the pit more often: {a} {plain}"
     );
 
-    let dir = std::env::temp_dir().join(format!("lnt-tests-{}-fall-a", std::process::id()));
     assert!(
         dir.join("checkpoint/fall.bin").is_file(),
         "the checkpoint keeps the fall agent"

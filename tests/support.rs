@@ -66,12 +66,40 @@ pub fn stdout(o: &Output) -> String {
     String::from_utf8_lossy(&o.stdout).into_owned()
 }
 
-/// A fresh, empty scratch directory for one test.
-pub fn scratch(name: &str) -> PathBuf {
+/// A fresh, empty scratch directory for one test, removed when it goes out of scope (a run leaves
+/// tens of megabytes of checkpoint), except while a test is failing: then it is kept to look into,
+/// and its path printed.
+pub struct Scratch(PathBuf);
+
+impl std::ops::Deref for Scratch {
+    type Target = Path;
+    fn deref(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl AsRef<Path> for Scratch {
+    fn as_ref(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        if std::thread::panicking() {
+            eprintln!("kept the failing test's directory {}", self.0.display());
+        } else {
+            let _ = std::fs::remove_dir_all(&self.0);
+        }
+    }
+}
+
+/// A fresh, empty [`Scratch`] directory named `name` (and the test process).
+pub fn scratch(name: &str) -> Scratch {
     let dir = std::env::temp_dir().join(format!("lnt-tests-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).expect("scratch directory");
-    dir
+    Scratch(dir)
 }
 
 /// Settings that make a short run learn at once and evaluate often.
@@ -89,6 +117,11 @@ pub const SHORT: &[&str] = &[
 /// An in-process `lnt-learner train` of `head`, the [`SHORT`] settings and `extra` in a scratch
 /// directory named `tag`; its summary without the timings (which differ between two runs).
 pub fn inline_summary(tag: &str, head: &[&str], extra: &[&str]) -> Value {
+    inline_run(tag, head, extra).0
+}
+
+/// [`inline_summary`] and the run's directory, for a test that looks further into it.
+pub fn inline_run(tag: &str, head: &[&str], extra: &[&str]) -> (Value, Scratch) {
     let dir = scratch(tag);
     let mut args = vec!["train", "--inline"];
     args.extend_from_slice(head);
@@ -97,7 +130,7 @@ pub fn inline_summary(tag: &str, head: &[&str], extra: &[&str]) -> Value {
     args.extend_from_slice(&["--run-dir", dir.to_str().unwrap()]);
     let out = run(&bin("lnt-learner"), &args);
     assert!(out.status.success(), "{}", stderr(&out));
-    timeless_summary(&dir)
+    (timeless_summary(&dir), dir)
 }
 
 /// The run's `summary.json` without the timings (which differ between two runs).

@@ -132,7 +132,11 @@ fn inline_summary(tag: &str, seed: &str) -> Value {
 }
 
 fn inline_summary_with(tag: &str, seed: &str, extra: &[&str]) -> Value {
-    lnt_tests::inline_summary(tag, &["--steps", "1500", "--actors", "2", "--seed", seed], extra)
+    inline_run_with(tag, seed, extra).0
+}
+
+fn inline_run_with(tag: &str, seed: &str, extra: &[&str]) -> (Value, lnt_tests::Scratch) {
+    lnt_tests::inline_run(tag, &["--steps", "1500", "--actors", "2", "--seed", seed], extra)
 }
 
 #[test]
@@ -163,7 +167,7 @@ const NORMALIZE: &[&str] = &[
 
 #[test]
 fn a_run_that_normalizes_observations_repeats_and_resumes_with_its_statistics() {
-    let a = inline_summary_with("norm-a", "5", NORMALIZE);
+    let (a, dir) = inline_run_with("norm-a", "5", NORMALIZE);
     let b = inline_summary_with("norm-b", "5", NORMALIZE);
     assert_eq!(a, b, "the same seed gives the same run");
     let plain = inline_summary("norm-plain", "5");
@@ -171,7 +175,6 @@ fn a_run_that_normalizes_observations_repeats_and_resumes_with_its_statistics() 
         a["eval_history"], plain["eval_history"],
         "normalization changes what is learned"
     );
-    let dir = std::env::temp_dir().join(format!("lnt-tests-{}-norm-a", std::process::id()));
     for f in ["forward_obs_stats.bin", "reset_obs_stats.bin"] {
         assert!(
             dir.join("checkpoint").join(f).is_file(),

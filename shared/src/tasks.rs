@@ -71,10 +71,25 @@ mod tests {
     //! in the repository's `.venv-gym` (found above the test binary) or named by `LNT_GYM_VENV`.
     use super::*;
 
-    fn hooks(text: &str, tag: &str) -> String {
+    /// A hooks file, removed when dropped.
+    struct Hooks(std::path::PathBuf);
+
+    impl Hooks {
+        fn path(&self) -> String {
+            self.0.to_string_lossy().into_owned()
+        }
+    }
+
+    impl Drop for Hooks {
+        fn drop(&mut self) {
+            let _ = std::fs::remove_file(&self.0);
+        }
+    }
+
+    fn hooks(text: &str, tag: &str) -> Hooks {
         let path = std::env::temp_dir().join(format!("lnt-tasks-{}-{tag}.py", std::process::id()));
         std::fs::write(&path, text).unwrap();
-        path.to_string_lossy().into_owned()
+        Hooks(path)
     }
 
     #[test]
@@ -85,7 +100,7 @@ mod tests {
         );
         let range = hooks("REWARD_RANGE = (-4.0, 0.0)\n", "range");
         let config = TaskConfig {
-            gym_hooks: Some(range.clone()),
+            gym_hooks: Some(range.path()),
             episode_steps: Some(40),
             ..TaskConfig::default()
         };
@@ -97,7 +112,7 @@ mod tests {
             assert!(e.contains(needle), "{e}");
         };
         let gym = |c: TaskConfig| TaskConfig {
-            gym_hooks: Some(range.clone()),
+            gym_hooks: Some(range.path()),
             ..c
         };
         refused(
@@ -131,8 +146,9 @@ mod tests {
     #[test]
     fn the_probe_refuses_hooks_that_fail_on_the_first_step() {
         let text = "REWARD_RANGE = (-4.0, 0.0)\ncalls = [0]\ndef reset_reward(obs):\n    calls[0] += 1\n    return 0.5 if calls[0] == 1 else float('nan')\n";
+        let nan = hooks(text, "nan");
         let config = TaskConfig {
-            gym_hooks: Some(hooks(text, "nan")),
+            gym_hooks: Some(nan.path()),
             ..TaskConfig::default()
         };
         assert!(

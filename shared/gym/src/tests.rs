@@ -10,13 +10,27 @@ fn spec(name: &str, hooks: Option<&str>, needs_reset_reward: bool) -> GymSpec {
     GymSpec::parse(name, hooks, needs_reset_reward).expect("a gym name")
 }
 
-/// A hooks file in a fresh directory.
-fn hooks(name: &str, text: &str) -> String {
+/// A hooks file in a fresh directory, removed with it when dropped (the env reads it when made).
+struct Hooks(std::path::PathBuf);
+
+impl Hooks {
+    fn path(&self) -> &str {
+        self.0.to_str().unwrap()
+    }
+}
+
+impl Drop for Hooks {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(self.0.parent().unwrap());
+    }
+}
+
+fn hooks(name: &str, text: &str) -> Hooks {
     let dir = std::env::temp_dir().join(format!("lnt-gym-{}-{name}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("hooks.py");
     std::fs::write(&path, text).unwrap();
-    path.to_string_lossy().into_owned()
+    Hooks(path)
 }
 
 const PUSHER_HOOKS: &str = "
@@ -30,7 +44,7 @@ def irreversible(obs):
 ";
 
 fn pusher(hooks_text: &str, tag: &str) -> Result<GymTask, GymError> {
-    GymTask::new(&spec("gym:Pusher-v5", Some(&hooks(tag, hooks_text)), true))
+    GymTask::new(&spec("gym:Pusher-v5", Some(hooks(tag, hooks_text).path()), true))
 }
 
 #[test]
@@ -60,7 +74,12 @@ fn pusher_steps_with_both_rewards_and_resets_by_seed() {
 #[test]
 fn a_hard_reset_hook_replaces_env_reset() {
     let text = "REWARD_RANGE = (-4.0, 0.0)\nseeds = []\ndef hard_reset(env, seed):\n    seeds.append(seed)\n    obs, _ = env.reset(seed=seed)\n    obs[17] = 0.5\n    return obs\n";
-    let mut env = GymTask::new(&spec("gym:Pusher-v5", Some(&hooks("hard-reset", text)), false)).unwrap();
+    let mut env = GymTask::new(&spec(
+        "gym:Pusher-v5",
+        Some(hooks("hard-reset", text).path()),
+        false,
+    ))
+    .unwrap();
     assert_eq!(env.reset(Some(7)).obs[17], 0.5, "the hook's observation");
     assert_eq!(env.reset(None).obs[17], 0.5);
     assert!(env.take_failure().is_none());
@@ -70,7 +89,12 @@ fn a_hard_reset_hook_replaces_env_reset() {
 fn env_kwargs_reach_gym_make() {
     let text =
         "REWARD_RANGE = (-1.0, 10.0)\nENV_KWARGS = {'exclude_current_positions_from_observation': False}\n";
-    let env = GymTask::new(&spec("gym:HalfCheetah-v5", Some(&hooks("kwargs", text)), false)).unwrap();
+    let env = GymTask::new(&spec(
+        "gym:HalfCheetah-v5",
+        Some(hooks("kwargs", text).path()),
+        false,
+    ))
+    .unwrap();
     assert_eq!(env.observation_space().size(), 18, "x is in the observation");
     assert_eq!(env.episode_steps(), 1000);
 }
@@ -86,10 +110,14 @@ fn names_that_are_not_gymnasium_ones_are_left_alone() {
 fn bad_envs_and_hooks_are_refused_by_name() {
     let refused = |target: &str, hooks_text: Option<&str>, tag: &str, needs: bool| {
         let h = hooks_text.map(|t| hooks(tag, t));
-        GymTask::new(&spec(&format!("gym:{target}"), h.as_deref(), needs))
-            .err()
-            .expect("refused")
-            .0
+        GymTask::new(&spec(
+            &format!("gym:{target}"),
+            h.as_ref().map(Hooks::path),
+            needs,
+        ))
+        .err()
+        .expect("refused")
+        .0
     };
     let e = refused("NoSuchEnv-v9", Some("REWARD_RANGE = (0, 1)"), "unknown", false);
     assert!(e.contains("NoSuchEnv-v9"), "{e}");
