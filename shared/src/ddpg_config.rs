@@ -186,6 +186,11 @@ pub struct DdpgConfig {
     /// networks with the start folded in, so the abort check reads `Q(s, a; start)`. 0 (the
     /// default, the paper's) conditions on nothing; reset agent only, at most 1.
     pub goal_relabel: f32,
+    /// The agent learns only from the entries of its own phase: the forward agent from the
+    /// forward episodes' steps, the reset agent from the reset attempts' (each with its own
+    /// abort records). Off (the default), both learn from every step of the shared replay,
+    /// each with its own reward. The fall agent always learns from every step.
+    pub own_phase_only: bool,
 }
 
 impl Default for DdpgConfig {
@@ -228,6 +233,7 @@ impl Default for DdpgConfig {
             prior_units: 0,
             prior_scale: 0.0,
             goal_relabel: 0.0,
+            own_phase_only: false,
         }
     }
 }
@@ -314,6 +320,7 @@ impl DdpgConfig {
             prior_scale: 0.0,
             goal_relabel: 0.0,
             per_critic_batches: false,
+            own_phase_only: false,
             ..self.clone()
         }
     }

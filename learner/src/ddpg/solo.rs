@@ -3,7 +3,7 @@
 //! The learning test and quick experiments use it.
 
 use super::{Ddpg, DdpgConfig, Minibatch};
-use crate::replay::{Replay, SampleFor};
+use crate::replay::{DrawRules, Replay, SampleFor};
 use lnt_controller::{Phase, Transition};
 use lnt_envs::env::Env;
 use lnt_nn::PolicyNet;
@@ -69,7 +69,7 @@ where
         if t + 1 >= config.warmup_steps && replay.len() >= config.batch_size {
             for b in &mut batches {
                 replay
-                    .sample_into(SampleFor::Forward, false, b, &mut rng)
+                    .sample_into(SampleFor::Forward, DrawRules::default(), b, &mut rng)
                     .map_err(|e| e.to_string())?;
             }
             agent.update(&batches);

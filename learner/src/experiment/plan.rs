@@ -79,6 +79,8 @@ const KEY_NEUTRAL: &[(&str, &str)] = &[
     ("reset.backup_draws", "1"),
     ("forward.goal_relabel", "0.0"),
     ("reset.goal_relabel", "0.0"),
+    ("forward.own_phase_only", "false"),
+    ("reset.own_phase_only", "false"),
     ("lnt.reset_check", "false"),
     ("lnt.reset_check_grace_steps", "0"),
     ("lnt.reset_check_in_reset_region", "true"),

@@ -64,7 +64,7 @@ impl Replay {
         c.flags[..n].copy_from_slice(&held.flags);
         c.policy_version[..n].copy_from_slice(&held.policy_version);
         c.ring = held.ring;
-        r.recount_aborts();
+        r.recount();
         Ok(r)
     }
 }

@@ -8,7 +8,8 @@
 //! policy's refused actions are recorded only under `lnt.reset_refusal_record`); the other agent
 //! and the fall agent never sample one ([`SampleFor`]).
 //!
-//! Each agent samples uniformly over the entries it may learn from, with its own reward and its
+//! Each agent samples uniformly over the entries it may learn from (under its
+//! `own_phase_only`, only those of its own phase: [`DrawRules`]), with its own reward and its
 //! own bootstrap mask: the forward agent does not bootstrap past `terminated` or an abort; the
 //! reset task goes on past a forward terminal (the controller starts a reset from there), so the
 //! reset agent bootstraps everywhere, except past an irreversible state when the sampler asks for
@@ -122,6 +123,8 @@ pub struct Replay {
     c: Columns,
     /// Abort records held, of the forward and of the reset policy.
     aborts: [usize; 2],
+    /// Entries held (executed steps and abort records) of the forward and of the reset phase.
+    phases: [usize; 2],
 }
 
 /// Which agent a minibatch is drawn for: each learns from the executed steps and the abort
@@ -137,9 +140,31 @@ pub enum SampleFor {
     Fall,
 }
 
+/// How an agent's draw treats the entries beyond [`SampleFor`]'s own rules.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct DrawRules {
+    /// The reset agent does not bootstrap past a `next_obs` flagged [`flags::IRREVERSIBLE`].
+    pub stop_at_irreversible: bool,
+    /// The forward or reset agent draws only the entries of its own phase (the fall agent
+    /// ignores it).
+    pub own_phase_only: bool,
+}
+
 impl SampleFor {
+    /// The phase whose entries this agent draws alone under [`DrawRules::own_phase_only`].
+    fn own_phase(self, rules: DrawRules) -> Option<Phase> {
+        match self {
+            SampleFor::Forward if rules.own_phase_only => Some(Phase::Forward),
+            SampleFor::Reset if rules.own_phase_only => Some(Phase::Reset),
+            _ => None,
+        }
+    }
+
     /// Whether an entry with `flags` is one this agent learns from.
-    fn takes(self, flags: u32) -> bool {
+    fn takes(self, rules: DrawRules, flags: u32) -> bool {
+        if self.own_phase(rules).is_some_and(|p| p != flags::phase(flags)) {
+            return false;
+        }
         match (abort_of(flags), self) {
             (None, _) => true,
             (Some(Phase::Forward), SampleFor::Forward) | (Some(Phase::Reset), SampleFor::Reset) => true,
@@ -193,6 +218,7 @@ impl Replay {
                 policy_version: vec![0; capacity],
             },
             aborts: [0, 0],
+            phases: [0, 0],
         })
     }
 
@@ -221,8 +247,12 @@ impl Replay {
         self.aborts.iter().sum()
     }
 
-    /// Entries the agent `agent` learns from.
-    pub fn eligible(&self, agent: SampleFor) -> usize {
+    /// Entries the agent `agent` learns from under `rules`.
+    pub fn eligible(&self, agent: SampleFor, rules: DrawRules) -> usize {
+        if let Some(p) = agent.own_phase(rules) {
+            // Its own phase's entries, its own abort records among them.
+            return self.phases[phase_index(p)];
+        }
         let [forward, reset] = self.aborts;
         self.c.ring.len
             - match agent {
@@ -232,13 +262,14 @@ impl Replay {
             }
     }
 
-    /// Counts the abort records of the held entries again (after a load).
-    fn recount_aborts(&mut self) {
-        self.aborts = [0, 0];
+    /// Counts the abort records and the phases of the held entries again (after a load).
+    fn recount(&mut self) {
+        (self.aborts, self.phases) = ([0, 0], [0, 0]);
         for &f in &self.c.flags[..self.c.ring.len] {
             if let Some(p) = abort_of(f) {
                 self.aborts[phase_index(p)] += 1;
             }
+            self.phases[phase_index(flags::phase(f))] += 1;
         }
     }
 
@@ -265,10 +296,11 @@ impl Replay {
             return Err(ReplayError("refused an entry with a non-finite value".into()));
         }
         let i = c.ring.next;
-        if c.ring.len == c.ring.capacity
-            && let Some(p) = abort_of(c.flags[i])
-        {
-            self.aborts[phase_index(p)] -= 1;
+        if c.ring.len == c.ring.capacity {
+            if let Some(p) = abort_of(c.flags[i]) {
+                self.aborts[phase_index(p)] -= 1;
+            }
+            self.phases[phase_index(flags::phase(c.flags[i]))] -= 1;
         }
         c.obs[i * o..(i + 1) * o].copy_from_slice(obs);
         c.action[i * a..(i + 1) * a].copy_from_slice(action);
@@ -279,6 +311,7 @@ impl Replay {
         if let Some(p) = abort_of(r.flags) {
             self.aborts[phase_index(p)] += 1;
         }
+        self.phases[phase_index(flags::phase(r.flags))] += 1;
         c.ring.next = (i + 1) % c.ring.capacity;
         c.ring.len = (c.ring.len + 1).min(c.ring.capacity);
         c.ring.added += 1;
@@ -307,16 +340,15 @@ impl Replay {
     }
 
     /// Fills `batch` with entries drawn uniformly (with replacement) from those `agent` learns
-    /// from, with `agent`'s reward and bootstrap mask; with `reset_stops_at_irreversible` the
-    /// reset agent does not bootstrap past a `next_obs` flagged [`flags::IRREVERSIBLE`].
+    /// from under `rules`, with `agent`'s reward and bootstrap mask.
     pub fn sample_into(
         &self,
         agent: SampleFor,
-        reset_stops_at_irreversible: bool,
+        rules: DrawRules,
         batch: &mut Minibatch,
         rng: &mut Rng,
     ) -> Result<(), ReplayError> {
-        self.sample_slots_into(agent, reset_stops_at_irreversible, batch, rng, None)
+        self.sample_slots_into(agent, rules, batch, rng, None)
     }
 
     /// [`Replay::sample_into`], writing into `slots` (when given) the ring slot each sample
@@ -324,7 +356,7 @@ impl Replay {
     pub fn sample_slots_into(
         &self,
         agent: SampleFor,
-        reset_stops_at_irreversible: bool,
+        rules: DrawRules,
         batch: &mut Minibatch,
         rng: &mut Rng,
         mut slots: Option<&mut Vec<usize>>,
@@ -339,7 +371,7 @@ impl Replay {
                 batch.obs_dim, batch.act_dim, c.ring.obs_dim, c.ring.act_dim
             )));
         }
-        if self.eligible(agent) == 0 {
+        if self.eligible(agent, rules) == 0 {
             return Err(ReplayError(format!(
                 "no entries for the {agent:?} agent to sample yet"
             )));
@@ -349,7 +381,7 @@ impl Replay {
             // Rejection keeps the draw uniform over the agent's entries.
             let j = loop {
                 let j = rng.random_range(0..c.ring.len);
-                if agent.takes(c.flags[j]) {
+                if agent.takes(rules, c.flags[j]) {
                     break j;
                 }
             };
@@ -358,7 +390,7 @@ impl Replay {
                 SampleFor::Forward => (c.reward_forward[j], f & flags::TERMINATED == 0),
                 SampleFor::Reset | SampleFor::Fall => (
                     c.reward_reset[j],
-                    f & flags::ABORT == 0 && (!reset_stops_at_irreversible || f & flags::IRREVERSIBLE == 0),
+                    f & flags::ABORT == 0 && (!rules.stop_at_irreversible || f & flags::IRREVERSIBLE == 0),
                 ),
             };
             if let Some(s) = slots.as_deref_mut() {

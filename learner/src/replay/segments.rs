@@ -221,7 +221,7 @@ impl Replay {
             }
         }
         r.c.ring = h.ring;
-        r.recount_aborts();
+        r.recount();
         Ok(r)
     }
 }

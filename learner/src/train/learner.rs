@@ -313,8 +313,8 @@ impl<S: Service> Learner<S> {
 
     fn eligible(&self) -> Eligible {
         Eligible {
-            forward: self.replay.eligible(SampleFor::Forward),
-            reset: self.replay.eligible(SampleFor::Reset),
+            forward: self.replay.eligible(SampleFor::Forward, self.forward.rules()),
+            reset: self.replay.eligible(SampleFor::Reset, self.reset.rules()),
         }
     }
 

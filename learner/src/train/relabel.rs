@@ -5,7 +5,7 @@
 
 use crate::ddpg::Minibatch;
 use crate::ddpg::goal_input;
-use crate::replay::{Replay, ReplayError, SampleFor};
+use crate::replay::{DrawRules, Replay, ReplayError, SampleFor};
 use lnt_envs::rewards::ResetGoal;
 use lnt_seeding::Rng;
 use rand::Rng as _;
@@ -49,18 +49,12 @@ impl Relabel {
     pub fn sample_into(
         &mut self,
         replay: &Replay,
-        stop_at_irreversible: bool,
+        rules: DrawRules,
         out: &mut Minibatch,
         rng: &mut Rng,
     ) -> Result<(), ReplayError> {
         let mb = &mut self.plain;
-        replay.sample_slots_into(
-            SampleFor::Reset,
-            stop_at_irreversible,
-            mb,
-            rng,
-            Some(&mut self.slots),
-        )?;
+        replay.sample_slots_into(SampleFor::Reset, rules, mb, rng, Some(&mut self.slots))?;
         self.goals.clear();
         let (o, a) = (mb.obs_dim, mb.act_dim);
         for (i, &slot) in self.slots.iter().enumerate() {
@@ -109,7 +103,9 @@ mod tests {
         let mut out = Minibatch::new(256, 2, 1);
         for (fraction, want) in [(0.0, 0.0), (1.0, 1.0), (0.5, 0.5)] {
             let mut relabel = Relabel::new(goal.clone(), fraction, 4, 1, 1, 256);
-            relabel.sample_into(&replay, false, &mut out, &mut rng).unwrap();
+            relabel
+                .sample_into(&replay, DrawRules::default(), &mut out, &mut rng)
+                .unwrap();
             let mut relabeled = 0;
             for i in 0..256 {
                 let (s, s2, g) = (out.obs[2 * i], out.next_obs[2 * i], out.obs[2 * i + 1]);

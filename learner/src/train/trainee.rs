@@ -2,7 +2,7 @@
 
 use super::relabel::Relabel;
 use crate::ddpg::{Ddpg, Minibatch, UpdateStats};
-use crate::replay::{Replay, ReplayError, SampleFor};
+use crate::replay::{DrawRules, Replay, ReplayError, SampleFor};
 use lnt_seeding::Rng;
 
 /// One agent with the minibatches it reads.
@@ -35,14 +35,23 @@ impl Trainee {
         }
     }
 
+    /// How this agent's configuration has it draw from the replay.
+    pub fn rules(&self) -> DrawRules {
+        let c = self.agent.config();
+        DrawRules {
+            stop_at_irreversible: c.irreversible_terminal,
+            own_phase_only: c.own_phase_only,
+        }
+    }
+
     /// Draws the agent's minibatches (as `agent` learns) from `replay`, with their goals when
     /// the agent is goal-conditioned.
     pub fn sample(&mut self, replay: &Replay, agent: SampleFor, rng: &mut Rng) -> Result<(), ReplayError> {
-        let stop_at_irreversible = self.agent.config().irreversible_terminal;
+        let rules = self.rules();
         for b in &mut self.batches {
             match &mut self.relabel {
-                None => replay.sample_into(agent, stop_at_irreversible, b, rng)?,
-                Some(r) => r.sample_into(replay, stop_at_irreversible, b, rng)?,
+                None => replay.sample_into(agent, rules, b, rng)?,
+                Some(r) => r.sample_into(replay, rules, b, rng)?,
             }
         }
         Ok(())
