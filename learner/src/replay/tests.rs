@@ -204,32 +204,19 @@ fn the_reset_agent_stops_at_irreversible_states_only_when_asked() {
     let mut rng = seeding::rng(3, &["test"], 0);
     let mut b = Minibatch::new(256, 2, 1);
     for stop in [false, true] {
-        r.sample_into(
-            SampleFor::Reset,
-            DrawRules {
-                stop_at_irreversible: stop,
-                ..DrawRules::default()
-            },
-            &mut b,
-            &mut rng,
-        )
-        .unwrap();
+        let rules = DrawRules {
+            stop_at_irreversible: stop,
+            ..DrawRules::default()
+        };
+        r.sample_into(SampleFor::Reset, rules, &mut b, &mut rng).unwrap();
         for i in 0..256 {
             let fallen = b.obs[2 * i] >= 7.0;
             let expected = if stop && fallen { 0.0 } else { 1.0 };
             assert_eq!(b.bootstrap[i], expected, "stop {stop}, marker {}", b.obs[2 * i]);
         }
         // The forward agent's mask never reads the flag.
-        r.sample_into(
-            SampleFor::Forward,
-            DrawRules {
-                stop_at_irreversible: stop,
-                ..DrawRules::default()
-            },
-            &mut b,
-            &mut rng,
-        )
-        .unwrap();
+        r.sample_into(SampleFor::Forward, rules, &mut b, &mut rng)
+            .unwrap();
         assert!(b.bootstrap.iter().all(|&m| m == 1.0));
     }
 }
