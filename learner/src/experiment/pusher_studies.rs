@@ -408,7 +408,7 @@ pub fn pusher_check_studies() -> Vec<Experiment> {
         Experiment {
             name: "study-own-phase",
             title: "Pusher's agents each learning from its own phase's steps alone (forward.own_phase_only, reset.own_phase_only) instead of from every step of the shared replay, at the default fall check",
-            claim: "At pusher's default LNT's forward policy learned to push within its ~30k forward steps at three seeds of seven, the status quo's after 25-35k of its own steps at every seed, with the same updates per env step. LNT's forward agent draws half its minibatches from the reset policy's steps, pushes back toward the start it learns with its own reward, which the status quo's forward agent never sees. Whether a forward agent that learns from the forward episodes alone, as the status quo's does from all of its steps, learns to push as often as the status quo's, for its reward; and whether a reset agent that learns from its own attempts alone, without the forward steps (which the literature on reset-free RL credits with making a reset policy learn), loses resets; at fig6's two attempts and at one, the main job's.",
+            claim: "At pusher's default LNT's forward policy learned to push within its ~30k forward steps at three seeds of seven, the status quo's after 25-35k of its own steps at every seed, with the same updates per env step. LNT's forward agent draws half its minibatches from the reset policy's steps, pushes back toward the start it learns with its own reward, which the status quo's forward agent never sees. Whether a forward agent that learns from the forward episodes alone, as the status quo's does from all of its steps, learns to push as often as the status quo's, for its reward; and whether a reset agent that learns from its own attempts alone, without the forward steps (which the literature on reset-free RL credits with making a reset policy learn), loses resets; at fig6's two attempts and at one, the main job's; and, where the reset agent's own attempts stormed (its refused reset actions, each a hard reset), whether a refusal counted as a failed attempt instead (lnt.reset_refusal = failed-attempt) removes the storms.",
             seeds: 5,
             cells: {
                 let own = |agent: &'static str| [&fig6_lnt[..], &["--set", agent]].concat();
@@ -426,6 +426,16 @@ pub fn pusher_check_studies() -> Vec<Experiment> {
                         "reset agent own phase",
                         None,
                         &own("reset.own_phase_only=true"),
+                    ),
+                    cell(
+                        "pusher",
+                        "reset agent own phase, a refusal a failed attempt",
+                        None,
+                        &[
+                            &own("reset.own_phase_only=true")[..],
+                            &["--set", "lnt.reset_refusal=failed-attempt"],
+                        ]
+                        .concat(),
                     ),
                     cell("pusher", "every step N = 1", None, &one),
                     cell(
