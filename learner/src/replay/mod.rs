@@ -410,4 +410,6 @@ impl Replay {
 }
 
 #[cfg(test)]
+mod draw_tests;
+#[cfg(test)]
 mod tests;
