@@ -411,38 +411,37 @@ pub fn pusher_check_studies() -> Vec<Experiment> {
             claim: "At pusher's default LNT's forward policy learned to push within its ~30k forward steps at three seeds of seven, the status quo's after 25-35k of its own steps at every seed, with the same updates per env step. LNT's forward agent draws half its minibatches from the reset policy's steps, pushes back toward the start it learns with its own reward, which the status quo's forward agent never sees. Whether a forward agent that learns from the forward episodes alone, as the status quo's does from all of its steps, learns to push as often as the status quo's, for its reward; and whether a reset agent that learns from its own attempts alone, without the forward steps (which the literature on reset-free RL credits with making a reset policy learn), loses resets; at fig6's two attempts and at one, the main job's; and, where the reset agent's own attempts stormed (its refused reset actions, each a hard reset), whether a refusal counted as a failed attempt instead (lnt.reset_refusal = failed-attempt) removes the storms.",
             seeds: 5,
             cells: {
-                let own = |agent: &'static str| [&fig6_lnt[..], &["--set", agent]].concat();
+                // The option's flags added to those of an arm at N = 2 (fig6's) or N = 1.
+                let with = |base: &[&'static str], set: &[&'static str]| [base, set].concat();
                 let one = ["--mode", "lnt", "--reset-attempts", "1"];
+                let reset_own = ["--set", "reset.own_phase_only=true"];
+                let failed = ["--set", "lnt.reset_refusal=failed-attempt"];
                 vec![
                     cell("pusher", "every step", None, &fig6_lnt),
                     cell(
                         "pusher",
                         "forward agent own phase",
                         None,
-                        &own("forward.own_phase_only=true"),
+                        &with(&fig6_lnt, &["--set", "forward.own_phase_only=true"]),
                     ),
                     cell(
                         "pusher",
                         "reset agent own phase",
                         None,
-                        &own("reset.own_phase_only=true"),
+                        &with(&fig6_lnt, &reset_own),
                     ),
                     cell(
                         "pusher",
                         "reset agent own phase, a refusal a failed attempt",
                         None,
-                        &[
-                            &own("reset.own_phase_only=true")[..],
-                            &["--set", "lnt.reset_refusal=failed-attempt"],
-                        ]
-                        .concat(),
+                        &with(&with(&fig6_lnt, &reset_own), &failed),
                     ),
                     cell("pusher", "every step N = 1", None, &one),
                     cell(
                         "pusher",
                         "reset agent own phase N = 1",
                         None,
-                        &[&one[..], &["--set", "reset.own_phase_only=true"]].concat(),
+                        &with(&one, &reset_own),
                     ),
                     status_quo("pusher"),
                 ]
