@@ -407,8 +407,8 @@ pub fn pusher_check_studies() -> Vec<Experiment> {
         },
         Experiment {
             name: "study-own-phase",
-            title: "Pusher's agents each learning from its own phase's steps alone (forward.own_phase_only, reset.own_phase_only) instead of from every step of the shared replay, at the default fall check",
-            claim: "At pusher's default LNT's forward policy learned to push within its ~30k forward steps at three seeds of seven, the status quo's after 25-35k of its own steps at every seed, with the same updates per env step. LNT's forward agent draws half its minibatches from the reset policy's steps, pushes back toward the start it learns with its own reward, which the status quo's forward agent never sees. Whether a forward agent that learns from the forward episodes alone, as the status quo's does from all of its steps, learns to push as often as the status quo's, for its reward; and whether a reset agent that learns from its own attempts alone, without the forward steps (which the literature on reset-free RL credits with making a reset policy learn), loses resets; at fig6's two attempts and at one, the main job's; and, where the reset agent's own attempts stormed (its refused reset actions, each a hard reset), whether a refusal counted as a failed attempt instead (lnt.reset_refusal = failed-attempt) removes the storms.",
+            title: "The agents each learning from its own phase's steps alone (forward.own_phase_only, reset.own_phase_only) instead of from every step of the shared replay: on pusher at the default fall check, and the reset agent's on cliff cheetah and cliff walker",
+            claim: "At pusher's default LNT's forward policy learned to push within its ~30k forward steps at three seeds of seven, the status quo's after 25-35k of its own steps at every seed, with the same updates per env step. LNT's forward agent draws half its minibatches from the reset policy's steps, pushes back toward the start it learns with its own reward, which the status quo's forward agent never sees. Whether a forward agent that learns from the forward episodes alone, as the status quo's does from all of its steps, learns to push as often as the status quo's, for its reward; and whether a reset agent that learns from its own attempts alone, without the forward steps (which the literature on reset-free RL credits with making a reset policy learn), loses resets; at fig6's two attempts and at one, the main job's; and, where the reset agent's own attempts stormed (its refused reset actions, each a hard reset), whether a refusal counted as a failed attempt instead (lnt.reset_refusal = failed-attempt) removes the storms. And whether the reset agent on its own attempts does on cliff cheetah and cliff walker what it did on pusher's forward policy (at N = 2, fig6's arm), where the reset critics, which then learn from the reset attempts alone, are the check that keeps LNT out of the pit.",
             seeds: 5,
             cells: {
                 // The option's flags added to those of an arm at N = 2 (fig6's) or N = 1.
@@ -445,6 +445,16 @@ pub fn pusher_check_studies() -> Vec<Experiment> {
                     ),
                     status_quo("pusher"),
                 ]
+                .into_iter()
+                // The reset agent's own attempts on the cliff tasks, beside their fig6 cells.
+                .chain(["cliff_cheetah", "cliff_walker"].into_iter().flat_map(|task| {
+                    [
+                        cell(task, "every step", None, &fig6_lnt),
+                        cell(task, "reset agent own phase", None, &with(&fig6_lnt, &reset_own)),
+                        status_quo(task),
+                    ]
+                }))
+                .collect()
             },
             ..study()
         },
