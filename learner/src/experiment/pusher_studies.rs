@@ -408,7 +408,7 @@ pub fn pusher_check_studies() -> Vec<Experiment> {
         Experiment {
             name: "study-own-phase",
             title: "The agents each learning from its own phase's steps alone (forward.own_phase_only, reset.own_phase_only) instead of from every step of the shared replay: on pusher at the default fall check, and the reset agent's on cliff cheetah and cliff walker",
-            claim: "At pusher's default LNT's forward policy learned to push within its ~30k forward steps at three seeds of seven, the status quo's after 25-35k of its own steps at every seed, with the same updates per env step. LNT's forward agent draws half its minibatches from the reset policy's steps, pushes back toward the start it learns with its own reward, which the status quo's forward agent never sees. Whether a forward agent that learns from the forward episodes alone, as the status quo's does from all of its steps, learns to push as often as the status quo's, for its reward; and whether a reset agent that learns from its own attempts alone, without the forward steps (which the literature on reset-free RL credits with making a reset policy learn), loses resets; at fig6's two attempts and at one, the main job's; and, where the reset agent's own attempts stormed (its refused reset actions, each a hard reset), whether a refusal counted as a failed attempt instead (lnt.reset_refusal = failed-attempt) removes the storms. And whether the reset agent on its own attempts does on cliff cheetah and cliff walker what it did on pusher's forward policy (at N = 2, fig6's arm), where the reset critics, which then learn from the reset attempts alone, are the check that keeps LNT out of the pit.",
+            claim: "At pusher's default LNT's forward policy learned to push within its ~30k forward steps at three seeds of seven, the status quo's after 25-35k of its own steps at every seed, with the same updates per env step. LNT's forward agent draws half its minibatches from the reset policy's steps, pushes back toward the start it learns with its own reward, which the status quo's forward agent never sees. Whether a forward agent that learns from the forward episodes alone, as the status quo's does from all of its steps, learns to push as often as the status quo's, for its reward; and whether a reset agent that learns from its own attempts alone, without the forward steps (which the literature on reset-free RL credits with making a reset policy learn), loses resets; at fig6's two attempts and at one, the main job's; and, where the reset agent's own attempts stormed (its refused reset actions, each a hard reset), whether a refusal counted as a failed attempt instead (lnt.reset_refusal = failed-attempt) removes the storms; and, since the reset agent's own attempts made its critics refuse far fewer forward actions (33 against 173 in median), whether the reset critics that never refuse one (Q_min -1000; the fall critics still judge) let the forward policy learn as well. And whether the reset agent on its own attempts does on cliff cheetah and cliff walker what it did on pusher's forward policy (at N = 2, fig6's arm), where the reset critics, which then learn from the reset attempts alone, are the check that keeps LNT out of the pit.",
             seeds: 5,
             cells: {
                 // The option's flags added to those of an arm at N = 2 (fig6's) or N = 1.
@@ -435,6 +435,15 @@ pub fn pusher_check_studies() -> Vec<Experiment> {
                         "reset agent own phase, a refusal a failed attempt",
                         None,
                         &with(&with(&fig6_lnt, &reset_own), &failed),
+                    ),
+                    // The reset critics never refuse a forward action (the fall critics still
+                    // do): is the reset agent's own phase good for the forward policy only by
+                    // making its critics abort less?
+                    cell(
+                        "pusher",
+                        "every step, no abort by the reset critics",
+                        None,
+                        &with(&fig6_lnt, &["--q-min", "-1000"]),
                     ),
                     cell("pusher", "every step N = 1", None, &one),
                     cell(
