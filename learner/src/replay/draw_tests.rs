@@ -92,39 +92,39 @@ fn each_agent_samples_its_own_entries_rewards_and_masks() {
     );
     r.sample_into(SampleFor::Reset, DrawRules::default(), &mut b, &mut rng)
         .unwrap();
-    let mut saw_refusal = false;
-    for i in 0..256 {
+    holds_its_own_refusals(&b, 77.0, 99.0, |i, m| {
+        assert_eq!(b.reward[i], 1.0 - m / 100.0);
+        assert_eq!(b.bootstrap[i], 1.0);
+    });
+    r.sample_into(SampleFor::Forward, DrawRules::default(), &mut b, &mut rng)
+        .unwrap();
+    holds_its_own_refusals(&b, 99.0, 77.0, |i, m| {
+        assert_eq!(b.reward[i], m / 100.0);
+        assert_eq!(b.bootstrap[i], if m == 5.0 { 0.0 } else { 1.0 });
+        assert_eq!(b.next_obs[2 * i], m + 0.5);
+    });
+}
+
+/// Checks a minibatch of an agent whose refused actions are marked `own` (in the first
+/// observation) and the other agent's `other`: none of the other's, some of its own, each a
+/// zero-reward terminal; every executed entry is handed to `executed` with its marker.
+fn holds_its_own_refusals(b: &Minibatch, own: f32, other: f32, executed: impl Fn(usize, f32)) {
+    let mut saw_own = false;
+    for i in 0..b.reward.len() {
         let m = b.obs[2 * i];
-        assert!(m != 99.0, "the reset agent drew a refused forward action");
-        if m == 77.0 {
-            saw_refusal = true;
+        assert!(m != other, "drew the other agent's refused action ({other})");
+        if m == own {
+            saw_own = true;
             assert_eq!(
                 (b.reward[i], b.bootstrap[i]),
                 (0.0, 0.0),
                 "a zero-reward terminal"
             );
         } else {
-            assert_eq!(b.reward[i], 1.0 - m / 100.0);
-            assert_eq!(b.bootstrap[i], 1.0);
+            executed(i, m);
         }
     }
-    assert!(saw_refusal);
-    r.sample_into(SampleFor::Forward, DrawRules::default(), &mut b, &mut rng)
-        .unwrap();
-    let mut saw_abort = false;
-    for i in 0..256 {
-        let m = b.obs[2 * i];
-        assert!(m != 77.0, "the forward agent drew a refused reset action");
-        if m == 99.0 {
-            saw_abort = true;
-            assert_eq!((b.reward[i], b.bootstrap[i]), (0.0, 0.0));
-        } else {
-            assert_eq!(b.reward[i], m / 100.0);
-            assert_eq!(b.bootstrap[i], if m == 5.0 { 0.0 } else { 1.0 });
-            assert_eq!(b.next_obs[2 * i], m + 0.5);
-        }
-    }
-    assert!(saw_abort);
+    assert!(saw_own, "drew none of its own refused actions ({own})");
 }
 
 #[test]
